@@ -1,0 +1,47 @@
+# gfvsi: the README's two commands are `make run` and `make test`; both set up .venv on first use.
+PYTHON ?= python3.11
+VENV := .venv
+PY := $(VENV)/bin/python
+STAMP := $(VENV)/.gfvsi-installed
+PACKAGES := src/inverter_plant src/pll_refgen src/hinf_controller src/pr_baseline
+# ament_index look-ups (the RMW implementation, message type support) search AMENT_PREFIX_PATH.
+export AMENT_PREFIX_PATH := $(abspath $(VENV))
+export ROS_AUTOMATIC_DISCOVERY_RANGE := LOCALHOST
+export MPLBACKEND := Agg
+
+.PHONY: run test bench lint build clean venv
+
+venv: $(STAMP)
+
+$(STAMP): requirements.txt requirements-dev.txt $(foreach p,$(PACKAGES),$(p)/setup.py)
+	@command -v $(PYTHON) >/dev/null 2>&1 || { \
+	  echo "error: '$(PYTHON)' not found. The ROS 2 Jazzy wheels on PyPI are built for CPython 3.11 (x86_64) only;"; \
+	  echo "       install Python 3.11 or point to it: make PYTHON=/path/to/python3.11 ..."; exit 1; }
+	@$(PYTHON) -c 'import sys; sys.exit(sys.version_info[:2] != (3, 11))' || { \
+	  echo "error: '$(PYTHON)' is Python $$($(PYTHON) -c 'import platform; print(platform.python_version())'), need 3.11"; exit 1; }
+	@if [ -x $(PY) ] && ! $(PY) -c 'import sys; sys.exit(sys.version_info[:2] != (3, 11))'; then \
+	  echo "error: $(VENV) is not a Python 3.11 venv; remove it (rm -rf $(VENV)) and rerun"; exit 1; fi
+	@[ -x $(PY) ] || $(PYTHON) -m venv $(VENV)
+	$(PY) -m pip install --quiet --upgrade pip
+	$(PY) -m pip install --quiet -r requirements.txt -r requirements-dev.txt
+	$(PY) -m pip install --quiet --no-deps $(foreach p,$(PACKAGES),-e $(p)) -e scripts
+	@touch $@
+
+run: $(STAMP)
+	$(PY) -m inverter_plant.open_loop
+
+test: $(STAMP)
+	$(PY) -m pytest
+
+bench: $(STAMP)
+	$(PY) scripts/bench.py
+
+lint: $(STAMP)
+	$(VENV)/bin/ruff check .
+
+# What a ROS user does: colcon from the venv builds the ament_python packages into install/.
+build: $(STAMP)
+	$(VENV)/bin/colcon build --base-paths src
+
+clean:
+	rm -rf build install log .pytest_cache

@@ -1,0 +1,1 @@
+"""gfvsi tools: scenario runner, bag recorder, bag analysis and benchmarks."""

@@ -1,0 +1,1 @@
+"""Robust H-infinity current controller: synthesis toolchain and runtime node."""

@@ -1,0 +1,158 @@
+"""The H-infinity design file: a discrete SISO controller written by ``hinf_design``, read by the node.
+
+Format (YAML)::
+
+    ts: 5.0e-05              # s, sampling period of the discrete controller
+    a: [[...], ...]          # n x n
+    b: [[...], ...]          # n x 1, input e = i_ref - i_inv (A)
+    c: [[...]]               # 1 x n, output v_inv (V)
+    d: [[...]]               # 1 x 1
+    provenance: {...}        # free-form mapping: design-YAML hash, gamma, order, library versions, date
+
+so that ``x[k+1] = a x[k] + b e[k]`` and ``v_inv[k] = c x[k] + d e[k]``.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import control
+import numpy as np
+import yaml
+
+
+class DesignFileError(ValueError):
+    """The design file is missing or malformed; the message names the file and the problem."""
+
+
+@dataclass(frozen=True)
+class Design:
+    """A discrete SISO controller, arrays of shapes (n, n), (n, 1), (1, n), (1, 1); ``ts`` in s."""
+
+    ts: float
+    a: np.ndarray
+    b: np.ndarray
+    c: np.ndarray
+    d: np.ndarray
+    provenance: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def order(self) -> int:
+        return int(self.a.shape[0])
+
+    def to_statespace(self) -> control.StateSpace:
+        """The controller as a discrete python-control system (input ``e``, output ``v_inv``)."""
+        return control.ss(self.a, self.b, self.c, self.d, self.ts, inputs="e", outputs="v_inv")
+
+    @classmethod
+    def from_statespace(cls, system: control.StateSpace, provenance: dict[str, Any] | None = None) -> Design:
+        """Wrap a discrete SISO python-control system; raises :class:`DesignFileError` if it is not one."""
+        if not system.isdtime(strict=True):
+            raise DesignFileError("the controller must be discrete-time (give it a sampling period)")
+        design = cls(
+            float(system.dt),
+            np.asarray(system.A, dtype=float),
+            np.asarray(system.B, dtype=float),
+            np.asarray(system.C, dtype=float),
+            np.asarray(system.D, dtype=float),
+            dict(provenance or {}),
+        )
+        _check_shapes("<system>", design)
+        return design
+
+
+def _matrix(where: str, key: str, value: Any) -> np.ndarray:
+    if not isinstance(value, list) or not all(isinstance(row, list) for row in value):
+        raise DesignFileError(f"{where}: '{key}' must be a list of rows (lists of numbers)")
+    if value and len({len(row) for row in value}) != 1:
+        raise DesignFileError(f"{where}: '{key}' has rows of different lengths")
+    for row in value:
+        for entry in row:
+            if isinstance(entry, bool) or not isinstance(entry, (int, float)):
+                raise DesignFileError(f"{where}: '{key}' holds a non-number {entry!r}")
+    array = np.array(value, dtype=float).reshape(len(value), len(value[0]) if value else 0)
+    if not np.all(np.isfinite(array)):
+        raise DesignFileError(f"{where}: '{key}' has non-finite entries (NaN or inf)")
+    return array
+
+
+def _check_shapes(where: str, design: Design) -> None:
+    n = design.a.shape[0]
+    expected = {"a": (n, n), "b": (n, 1), "c": (1, n), "d": (1, 1)}
+    for key, shape in expected.items():
+        actual = getattr(design, key).shape
+        if actual != shape:
+            raise DesignFileError(
+                f"{where}: '{key}' is {actual[0]}x{actual[1]}, expected {shape[0]}x{shape[1]} "
+                "(one input e = i_ref - i_inv, one output v_inv)"
+            )
+
+
+def load_design(path: str | Path, expected_ts: float | None = None) -> Design:
+    """Read and validate a design file.
+
+    Parameters
+    ----------
+    path : str or Path
+    expected_ts : float, optional
+        The plant's control period in s; the file's ``ts`` must match it to 1e-9 relative.
+
+    Raises
+    ------
+    DesignFileError
+        If the file is missing, not YAML, lacks a key, has non-finite entries, the wrong sizes, or another ``ts``.
+    """
+    file = Path(path)
+    where = str(file)
+    try:
+        data = yaml.safe_load(file.read_text())
+    except OSError as error:
+        raise DesignFileError(f"{where}: cannot read the design file ({error.strerror})") from error
+    except yaml.YAMLError as error:
+        raise DesignFileError(f"{where}: not valid YAML: {error}") from error
+    if not isinstance(data, dict):
+        raise DesignFileError(f"{where}: expected a mapping with keys ts, a, b, c, d, provenance")
+    missing = [key for key in ("ts", "a", "b", "c", "d") if key not in data]
+    if missing:
+        raise DesignFileError(f"{where}: missing key(s) {missing}")
+    ts = data["ts"]
+    if isinstance(ts, bool) or not isinstance(ts, (int, float)) or not math.isfinite(ts) or ts <= 0:
+        raise DesignFileError(f"{where}: 'ts' must be a positive number of seconds, got {ts!r}")
+    provenance = data.get("provenance", {})
+    if not isinstance(provenance, dict):
+        raise DesignFileError(f"{where}: 'provenance' must be a mapping")
+    design = Design(
+        float(ts),
+        _matrix(where, "a", data["a"]),
+        _matrix(where, "b", data["b"]),
+        _matrix(where, "c", data["c"]),
+        _matrix(where, "d", data["d"]),
+        provenance,
+    )
+    _check_shapes(where, design)
+    if expected_ts is not None and not math.isclose(design.ts, expected_ts, rel_tol=1e-9):
+        raise DesignFileError(
+            f"{where}: 'ts' is {design.ts!r} s but the plant's control period is {expected_ts!r} s; "
+            "rerun hinf_design for this plant"
+        )
+    return design
+
+
+def save_design(path: str | Path, design: Design) -> Path:
+    """Write ``design`` as YAML; floats are written with ``repr`` precision so a round trip is bit-exact."""
+    _check_shapes(str(path), design)
+    file = Path(path)
+    data = {
+        "ts": float(design.ts),
+        "a": design.a.tolist(),
+        "b": design.b.tolist(),
+        "c": design.c.tolist(),
+        "d": design.d.tolist(),
+        "provenance": design.provenance,
+    }
+    file.parent.mkdir(parents=True, exist_ok=True)
+    file.write_text(yaml.safe_dump(data, sort_keys=False))
+    return file

@@ -1,0 +1,45 @@
+"""H-bridge models: the averaged bridge and unipolar sinusoidal PWM with a symmetric triangular carrier.
+
+Both turn the voltage command held over one switching period ``ts`` into a sequence of constant-voltage
+sub-intervals ``((duration, v_inv), ...)``; the plant integrates its linear model exactly over each one.
+"""
+
+from __future__ import annotations
+
+BRIDGE_MODELS = ("averaged", "switched")
+
+
+def saturate(v_command: float, v_dc: float) -> float:
+    """The command clipped to what the bridge can produce, ``[-v_dc, v_dc]`` (V)."""
+    return max(-v_dc, min(v_dc, v_command))
+
+
+def averaged_intervals(v_command: float, v_dc: float, ts: float) -> tuple[tuple[float, float], ...]:
+    """Averaged bridge: the saturated command over the whole period (the switching-cycle average, eqs. (1)-(3))."""
+    return ((ts, saturate(v_command, v_dc)),)
+
+
+def unipolar_intervals(v_command: float, v_dc: float, ts: float) -> tuple[tuple[float, float], ...]:
+    """Unipolar SPWM, regular sampled: the sub-intervals of one carrier period.
+
+    Leg A switches on while the carrier is below ``m = v_command / v_dc``, leg B while it is below ``-m``; the
+    carrier falls from +1 at the start of the period to -1 at its middle and rises back to +1 at its end.
+    The bridge output ``v_dc (S_A - S_B)`` then has two pulses of width ``|m| ts / 2`` placed symmetrically around
+    the middle of the period, so its average is ``m v_dc`` and its ripple is at twice the carrier frequency.
+
+    Returns
+    -------
+    tuple of (duration in s, v_inv in V)
+        Five intervals ``0, +-v_dc, 0, +-v_dc, 0`` whose durations sum to ``ts`` (zero-length ones are kept so the
+        pattern always has the same shape).
+    """
+    m = saturate(v_command, v_dc) / v_dc
+    level = v_dc if m >= 0.0 else -v_dc
+    m = abs(m)
+    edge = 0.25 * ts * (1.0 - m)  # zero state at each end of the period
+    pulse = 0.5 * ts * m
+    middle = ts - 2.0 * edge - 2.0 * pulse  # both legs on: zero state around the carrier valley
+    return ((edge, 0.0), (pulse, level), (middle, 0.0), (pulse, level), (edge, 0.0))
+
+
+INTERVALS = {"averaged": averaged_intervals, "switched": unipolar_intervals}

@@ -1,0 +1,106 @@
+"""A node in its own rclpy context that watches and drives a graph: the scenario runner's and the tests' handle.
+
+It follows ``/inverter/sim_status`` and ``/inverter/trip_reason``, sets parameters of any node through its
+standard SetParameters service, and can collect the per-step measurements.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from typing import Any
+
+import rclpy
+from rcl_interfaces.msg import Parameter as ParameterMsg
+from rcl_interfaces.srv import SetParameters
+from rclpy.context import Context
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.parameter import Parameter
+from std_msgs.msg import Float64MultiArray, String
+
+from . import interfaces as io
+
+
+class GraphError(RuntimeError):
+    """The graph did not do what was asked in time, or a node rejected a request."""
+
+
+class GraphClient:
+    """Parameters
+    ----------
+    domain_id : int
+        The graph's ROS domain.
+    collect_measurements : bool
+        Keep every measurement (decoded, in arrival order) in :attr:`measurements`.
+    """
+
+    def __init__(self, domain_id: int, collect_measurements: bool = False, name: str = "graph_client") -> None:
+        self.context = Context()
+        rclpy.init(context=self.context, domain_id=domain_id)
+        self.node = rclpy.create_node(name, context=self.context)
+        self.executor = SingleThreadedExecutor(context=self.context)
+        self.executor.add_node(self.node)
+        self.status: tuple[float, ...] | None = None
+        self.trip_reason = ""
+        self.measurements: list[tuple[float, ...]] = []
+        self.node.create_subscription(Float64MultiArray, io.STATUS_TOPIC, self._on_status, io.LATCHED_QOS)
+        self.node.create_subscription(String, io.TRIP_TOPIC, self._on_trip, io.LATCHED_QOS)
+        if collect_measurements:
+            self.node.create_subscription(Float64MultiArray, io.MEASUREMENT_TOPIC, self._on_measurement, io.STEP_QOS)
+        self._parameter_clients: dict[str, Any] = {}
+
+    def close(self) -> None:
+        self.executor.shutdown()
+        self.node.destroy_node()
+        rclpy.try_shutdown(context=self.context)
+
+    def __enter__(self) -> GraphClient:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+    def _on_status(self, message: Float64MultiArray) -> None:
+        self.status = io.STATUS.decode(message)
+
+    def _on_trip(self, message: String) -> None:
+        self.trip_reason = message.data
+
+    def _on_measurement(self, message: Float64MultiArray) -> None:
+        self.measurements.append(io.MEASUREMENT.decode(message))
+
+    def spin_until(self, condition: Callable[[], bool], timeout: float, what: str,
+                   abort: Callable[[], str | None] | None = None) -> None:
+        """Serve callbacks until ``condition()`` holds; raise :class:`GraphError` naming ``what`` on time-out,
+        or with ``abort()``'s message as soon as it returns one (e.g. a node process died)."""
+        deadline = time.monotonic() + timeout
+        while not condition():
+            if abort is not None and (reason := abort()):
+                raise GraphError(reason)
+            if time.monotonic() > deadline:
+                raise GraphError(f"timed out after {timeout:g} s waiting for {what}")
+            self.executor.spin_once(timeout_sec=0.02)
+
+    def held_at(self, step: int) -> bool:
+        """True once the plant reports that it holds before ``step``."""
+        return self.status is not None and int(self.status[0]) == step and self.status[2] == 1.0
+
+    def set_parameters(self, node_name: str, values: dict[str, Any], timeout: float = 10.0) -> None:
+        """Set parameters of ``node_name`` atomically in order; raise :class:`GraphError` with the node's reason."""
+        client = self._parameter_clients.get(node_name)
+        if client is None:
+            client = self.node.create_client(SetParameters, f"/{node_name}/set_parameters")
+            self._parameter_clients[node_name] = client
+        self.spin_until(client.service_is_ready, timeout, f"the parameter service of {node_name}")
+        request = SetParameters.Request()
+        request.parameters = [Parameter(name, value=value).to_parameter_msg() for name, value in values.items()]
+        future = client.call_async(request)
+        self.spin_until(future.done, timeout, f"{node_name} to answer set_parameters")
+        for message, result in zip(request.parameters, future.result().results, strict=True):
+            if not result.successful:
+                raise GraphError(f"{node_name} rejected {_show(message)}: {result.reason}")
+
+
+def _show(message: ParameterMsg) -> str:
+    value = Parameter.from_parameter_msg(message).value
+    return f"{message.name} = {value!r}"

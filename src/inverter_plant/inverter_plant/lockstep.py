@@ -1,0 +1,76 @@
+"""The lean per-step path of the lockstep nodes: an rclpy wait set plus ``take_message``, outside the executor.
+
+The stock executor costs about 90 us per delivered callback here; waiting on the per-step subscriptions directly
+and taking their messages costs a fraction of that. Everything else a node has (parameter services, timers) is
+still served by the executor, spun between steps.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import time
+from collections.abc import Callable, Sequence
+from typing import Any
+
+from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
+from rclpy.node import Node
+from rclpy.subscription import Subscription
+
+
+class FastTake:
+    """Waits on a fixed set of subscriptions and hands every message to its subscription's callback.
+
+    Parameters
+    ----------
+    node : rclpy.node.Node
+    subscriptions : sequence of Subscription
+        Created with ``node.create_subscription`` as usual; their callbacks receive the messages taken here,
+        so a message is handled the same way whether the executor or this class takes it.
+    """
+
+    def __init__(self, node: Node, subscriptions: Sequence[Subscription]) -> None:
+        self._context = node.context
+        self._subscriptions = list(subscriptions)
+        self._callbacks: list[Callable[[Any], None]] = [sub.callback for sub in self._subscriptions]
+        self._wait_set = _rclpy.WaitSet(len(self._subscriptions), 0, 0, 0, 0, 0, self._context.handle)
+        self._handles = contextlib.ExitStack()
+        for sub in self._subscriptions:
+            self._handles.enter_context(sub.handle)
+
+    def close(self) -> None:
+        self._handles.close()
+
+    def take_ready(self) -> int:
+        """Take every message already queued, without waiting; returns how many were taken."""
+        taken = 0
+        for sub, callback in zip(self._subscriptions, self._callbacks, strict=True):
+            while True:
+                result = sub.handle.take_message(sub.msg_type, sub.raw)
+                if result is None:
+                    break
+                callback(result[0])
+                taken += 1
+        return taken
+
+    def wait(self, timeout: float) -> int:
+        """Wait up to ``timeout`` seconds (wall clock) for messages, take them; returns how many were taken.
+
+        Returns 0 on time-out or when the context is shutting down (check ``context.ok()``).
+        """
+        taken = self.take_ready()
+        if taken:
+            return taken
+        deadline = time.monotonic() + timeout
+        while self._context.ok():
+            remaining = deadline - time.monotonic()
+            if remaining <= 0.0:
+                return 0
+            self._wait_set.clear_entities()
+            for sub in self._subscriptions:
+                self._wait_set.add_subscription(sub.handle)
+            # Wake at least every 0.1 s so a shutdown (Ctrl-C) is noticed.
+            self._wait_set.wait(int(min(remaining, 0.1) * 1e9))
+            taken = self.take_ready()
+            if taken:
+                return taken
+        return 0

@@ -1,0 +1,315 @@
+"""The plant node: owns simulation time and steps :class:`InverterPlant` in lockstep with the controller.
+
+Per step k (control period ``ts``):
+
+1. publish ``/inverter/measurement`` for step k (samples at ``t_k``);
+2. wait for the voltage command computed from the samples of step k - 1 (the one-sample computation delay of a
+   controller board: a command computed from step k drives the bridge from ``t_{k+1}``);
+3. integrate ``[t_k, t_{k+1})`` with it, k += 1.
+
+The controller can therefore work on step k while the plant integrates with its previous command. A gate holds the
+plant before step ``run_until_step`` (the scenario runner sets events there), a wall-clock watchdog trips the
+bridge when a command does not come, and ``/inverter/sim_status`` (latched) says where the plant is.
+"""
+
+from __future__ import annotations
+
+import copy
+import math
+import sys
+import time
+from typing import Any
+
+import rclpy
+from rcl_interfaces.msg import ParameterDescriptor, ParameterType, SetParametersResult
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+from rosgraph_msgs.msg import Clock
+from std_msgs.msg import Float64MultiArray, String
+from std_srvs.srv import Trigger
+
+from . import interfaces as io
+from .lockstep import FastTake
+from .parameters import HARMONIC_ORDERS, ParameterError, load_parameters
+from .simulator import InverterPlant
+
+NODE_NAME = "inverter_plant"
+
+_DOUBLE, _INT, _STRING = ParameterType.PARAMETER_DOUBLE, ParameterType.PARAMETER_INTEGER, ParameterType.PARAMETER_STRING
+
+
+def _descriptor(kind: int, text: str, read_only: bool = False) -> ParameterDescriptor:
+    return ParameterDescriptor(type=kind, description=text, read_only=read_only)
+
+
+def apply_plant_parameter(plant: InverterPlant, name: str, value: Any) -> bool:
+    """Apply one plant parameter; returns False if ``name`` is not a plant parameter.
+
+    Raises
+    ------
+    ParameterError
+        If the value is invalid (the message names the parameter).
+    """
+    if isinstance(value, float) and math.isnan(value):
+        raise ParameterError(f"'{name}' must not be NaN")
+    if name == "l_th":
+        plant.set_grid_impedance(value, plant.r_th)
+    elif name == "r_th":
+        plant.set_grid_impedance(plant.l_th, value)
+    elif name == "grid_voltage_scale":
+        plant.grid.set_scale(value)
+    elif name == "grid_frequency":
+        plant.grid.set_frequency(value)
+    elif name.startswith("harmonic_"):
+        _, order_text, part = name.split("_")
+        order = int(order_text)
+        harmonic = plant.grid.harmonics[order]
+        amplitude = value if part == "amplitude" else harmonic.amplitude
+        phase = value if part == "phase" else harmonic.phase
+        plant.grid.set_harmonic(order, amplitude, phase)
+    elif name == "bridge_model":
+        plant.set_bridge_model(value)
+    elif name == "trip_current":
+        plant.set_trip_current(value)
+    else:
+        return False
+    return True
+
+
+class PlantNode(Node):
+    """rclpy wrapper of :class:`InverterPlant`; see the module docstring for the lockstep protocol."""
+
+    def __init__(self, **kwargs: Any) -> None:
+        super().__init__(NODE_NAME, **kwargs)
+        system_file = self.declare_parameter(
+            "system_file", "", _descriptor(_STRING, "YAML with the Table I parameters; empty: the shipped file", True)
+        ).value
+        params = load_parameters(system_file or None)
+        self.plant = InverterPlant(params)
+        self.ts = params.ts
+        self._declare_plant_parameters(params)
+        self.watchdog_timeout = self.declare_parameter(
+            "watchdog_timeout", 2.0, _descriptor(_DOUBLE, "s (wall clock) to wait for a command before tripping")
+        ).value
+        self.run_until_step = self.declare_parameter(
+            "run_until_step", -1, _descriptor(_INT, "hold before this step until changed; -1: run freely")
+        ).value
+        self.clock_period_steps = self.declare_parameter(
+            "clock_period_steps", 20, _descriptor(_INT, "publish /clock every this many steps (20 = 1 ms)")
+        ).value
+        for name in ("l_th", "r_th", "grid_voltage_scale", "grid_frequency", "bridge_model", "trip_current"):
+            apply_plant_parameter(self.plant, name, self.get_parameter(name).value)
+        for order in HARMONIC_ORDERS:
+            apply_plant_parameter(self.plant, f"harmonic_{order}_amplitude",
+                                  self.get_parameter(f"harmonic_{order}_amplitude").value)
+            apply_plant_parameter(self.plant, f"harmonic_{order}_phase",
+                                  self.get_parameter(f"harmonic_{order}_phase").value)
+        self._check_node_parameter("watchdog_timeout", self.watchdog_timeout)
+        self._check_node_parameter("run_until_step", self.run_until_step)
+        self._check_node_parameter("clock_period_steps", self.clock_period_steps)
+        self.add_on_set_parameters_callback(self._validate_parameters)
+        self.add_post_set_parameters_callback(self._apply_parameters)
+
+        self._measurement_pub = self.create_publisher(Float64MultiArray, io.MEASUREMENT_TOPIC, io.STEP_QOS)
+        self._clock_pub = self.create_publisher(Clock, "/clock", 10)
+        self._status_pub = self.create_publisher(Float64MultiArray, io.STATUS_TOPIC, io.LATCHED_QOS)
+        self._trip_pub = self.create_publisher(String, io.TRIP_TOPIC, io.LATCHED_QOS)
+        self._commands: dict[int, float] = {}
+        self._command_sub = self.create_subscription(
+            Float64MultiArray, io.COMMAND_TOPIC, self._on_command, io.STEP_QOS
+        )
+        self.create_service(Trigger, "~/reset_trip", self._on_reset_trip)
+        self._stopped = False  # a watchdog trip ends the simulation: the controller is gone
+        self._steps_per_s = 0.0
+
+    # -- parameters ----------------------------------------------------------------------------------------
+    def _declare_plant_parameters(self, params: Any) -> None:
+        self.declare_parameter("l_th", 0.0, _descriptor(_DOUBLE, "Thevenin grid inductance, H (>= 0)"))
+        self.declare_parameter("r_th", 0.0, _descriptor(_DOUBLE, "Thevenin grid resistance, Ohm (>= 0)"))
+        self.declare_parameter(
+            "grid_voltage_scale", 1.0, _descriptor(_DOUBLE, "grid emf scale, 1 = nominal, 0.8 = 20 % sag, [0, 2]")
+        )
+        self.declare_parameter("grid_frequency", params.f0, _descriptor(_DOUBLE, "grid frequency, Hz"))
+        for order in HARMONIC_ORDERS:
+            harmonic = params.harmonics[order]
+            self.declare_parameter(
+                f"harmonic_{order}_amplitude",
+                harmonic.amplitude,
+                _descriptor(_DOUBLE, f"grid emf harmonic {order}, fraction of the fundamental, [0, 1]"),
+            )
+            self.declare_parameter(
+                f"harmonic_{order}_phase", harmonic.phase, _descriptor(_DOUBLE, f"phase of harmonic {order}, rad")
+            )
+        self.declare_parameter(
+            "bridge_model", "averaged", _descriptor(_STRING, "'averaged' (switching-cycle average) or 'switched'")
+        )
+        self.declare_parameter(
+            "trip_current", params.trip_current, _descriptor(_DOUBLE, "over-current trip level on |i_l|, |i_inv|, A")
+        )
+
+    @staticmethod
+    def _check_node_parameter(name: str, value: Any) -> None:
+        if name == "watchdog_timeout" and not (math.isfinite(value) and value > 0.0):
+            raise ParameterError(f"'watchdog_timeout' must be a positive number of seconds, got {value!r}")
+        if name == "run_until_step" and value < -1:
+            raise ParameterError(f"'run_until_step' must be -1 (free run) or a step >= 0, got {value!r}")
+        if name == "clock_period_steps" and value < 1:
+            raise ParameterError(f"'clock_period_steps' must be >= 1, got {value!r}")
+
+    def _validate_parameters(self, parameters: list[Parameter]) -> SetParametersResult:
+        trial = copy.deepcopy(self.plant)
+        try:
+            for parameter in parameters:
+                if not apply_plant_parameter(trial, parameter.name, parameter.value):
+                    self._check_node_parameter(parameter.name, parameter.value)
+        except (ParameterError, ValueError, TypeError) as error:
+            return SetParametersResult(successful=False, reason=str(error))
+        return SetParametersResult(successful=True)
+
+    def _apply_parameters(self, parameters: list[Parameter]) -> None:
+        for parameter in parameters:
+            if not apply_plant_parameter(self.plant, parameter.name, parameter.value) and parameter.name in (
+                "watchdog_timeout",
+                "run_until_step",
+                "clock_period_steps",
+            ):
+                setattr(self, parameter.name, parameter.value)
+
+    # -- callbacks -----------------------------------------------------------------------------------------
+    def _on_command(self, message: Float64MultiArray) -> None:
+        try:
+            values = io.COMMAND.decode(message)
+        except io.LabelError as error:
+            self.get_logger().error(f"ignored a voltage command: {error}")
+            return
+        self._commands[int(values[0])] = values[2]
+
+    def _on_reset_trip(self, _request: Trigger.Request, response: Trigger.Response) -> Trigger.Response:
+        if self._stopped:
+            response.success = False
+            response.message = f"cannot reset a watchdog trip ({self.plant.trip_reason}); restart the graph"
+        else:
+            response.success = True
+            response.message = f"cleared: {self.plant.trip_reason}" if self.plant.tripped else "was not tripped"
+            self.plant.reset_trip()
+            self._publish_status(held=False)
+        return response
+
+    # -- publishing ----------------------------------------------------------------------------------------
+    def _publish_status(self, held: bool) -> None:
+        values = (self.plant.step_index, self.plant.time, float(held), float(self.plant.tripped), self._steps_per_s)
+        self._status_pub.publish(io.STATUS.encode(values))
+
+    def _publish_clock(self) -> None:
+        nanoseconds = round(self.plant.time * 1e9)
+        message = Clock()
+        message.clock.sec, message.clock.nanosec = divmod(nanoseconds, 1_000_000_000)
+        self._clock_pub.publish(message)
+
+    def _report_trip(self) -> None:
+        self.get_logger().error(f"tripped: {self.plant.trip_reason}")
+        self._trip_pub.publish(String(data=self.plant.trip_reason))
+
+    # -- the lockstep loop ---------------------------------------------------------------------------------
+    def _held(self) -> bool:
+        return self._stopped or 0 <= self.run_until_step <= self.plant.step_index
+
+    def _wait_for_peers(self, executor: SingleThreadedExecutor) -> None:
+        logged = False
+        while rclpy.ok() and not (
+            self._measurement_pub.get_subscription_count() and self._command_sub.get_publisher_count()
+        ):
+            if not logged:
+                self.get_logger().info("waiting for a controller (command publisher, measurement subscriber)")
+                logged = True
+            executor.spin_once(timeout_sec=0.05)
+
+    def run(self, executor: SingleThreadedExecutor) -> None:
+        """Step until shutdown; serves parameters and services between steps and while held."""
+        fast = FastTake(self, [self._command_sub])
+        self._publish_status(held=self._held())
+        self._wait_for_peers(executor)
+        self.get_logger().info(f"running: ts = {self.ts * 1e6:.1f} us, bridge = {self.plant.bridge_model}")
+        held_reported = False
+        window_start, window_steps = time.monotonic(), 0
+        try:
+            while rclpy.ok():
+                if self._held():
+                    if not held_reported:
+                        self._publish_clock()
+                        self._publish_status(held=True)
+                        held_reported = True
+                    executor.spin_once(timeout_sec=0.05)
+                    window_start, window_steps = time.monotonic(), 0
+                    continue
+                if held_reported:
+                    self._publish_status(held=False)
+                    held_reported = False
+                self._step(fast)
+                window_steps += 1
+                if window_steps == 2000:
+                    now = time.monotonic()
+                    self._steps_per_s = window_steps / (now - window_start)
+                    window_start, window_steps = now, 0
+                if self.plant.step_index % 100 == 0:
+                    executor.spin_once(timeout_sec=0.0)
+        finally:
+            fast.close()
+
+    def _step(self, fast: FastTake) -> None:
+        plant = self.plant
+        step = plant.step_index
+        was_tripped = plant.tripped
+        self._measurement_pub.publish(io.MEASUREMENT.encode(plant.measure()))
+        command = 0.0
+        if step > 0:
+            wanted = step - 1
+            deadline = time.monotonic() + self.watchdog_timeout
+            while wanted not in self._commands:
+                remaining = deadline - time.monotonic()
+                if remaining <= 0.0 or not rclpy.ok():
+                    break
+                fast.wait(remaining)
+            if wanted in self._commands:
+                command = self._commands.pop(wanted)
+                for stale in [s for s in self._commands if s < wanted]:
+                    del self._commands[stale]
+            elif rclpy.ok():
+                plant.trip(
+                    f"watchdog: no voltage command for step {wanted} within {self.watchdog_timeout:g} s (wall clock)"
+                )
+                self._stopped = True
+        plant.advance(command)
+        if plant.tripped and not was_tripped:
+            self._report_trip()
+        if self._stopped:
+            # One more sample so subscribers see tripped = 1, then hold for good.
+            self._measurement_pub.publish(io.MEASUREMENT.encode(plant.measure()))
+        if plant.step_index % self.clock_period_steps == 0:
+            self._publish_clock()
+
+
+def main(args: list[str] | None = None) -> int:
+    rclpy.init(args=args)
+    try:
+        node = PlantNode()
+    except ParameterError as error:
+        print(f"inverter_plant: {error}", file=sys.stderr)
+        rclpy.try_shutdown()
+        return 2
+    executor = SingleThreadedExecutor()
+    executor.add_node(node)
+    try:
+        node.run(executor)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        executor.shutdown()
+        node.destroy_node()
+        rclpy.try_shutdown()
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

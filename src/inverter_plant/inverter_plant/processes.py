@@ -1,0 +1,174 @@
+"""Start, watch and end the node processes of one graph, isolated on its own ROS domain.
+
+There is no ``ros2 launch`` in the PyPI wheels, so the scenario runner, the benchmarks and the graph tests start
+node processes themselves. Only a distinct ``ROS_DOMAIN_ID`` isolates two graphs on one machine, so each graph
+claims a free domain id with a lock file held for its lifetime.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import fcntl
+import os
+import signal
+import subprocess
+import sys
+import tempfile
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import IO
+
+
+def _lock_dir() -> Path:
+    path = Path(tempfile.gettempdir()) / "gfvsi-domains"
+    path.mkdir(exist_ok=True)
+    return path
+
+
+@dataclass
+class DomainLease:
+    """An exclusively held ROS domain id (1..232); released by :meth:`release`."""
+
+    domain_id: int
+    _handle: IO[bytes]
+
+    def release(self) -> None:
+        fcntl.flock(self._handle, fcntl.LOCK_UN)
+        self._handle.close()
+
+
+def claim_domain_id() -> DomainLease:
+    """Claim a ROS domain id no other graph on this machine holds (lock files in the temp directory).
+
+    Raises
+    ------
+    RuntimeError
+        If all 232 ids are held.
+    """
+    start = os.getpid() % 232
+    for offset in range(232):
+        domain_id = 1 + (start + offset) % 232
+        handle = open(_lock_dir() / f"{domain_id}.lock", "wb")  # noqa: SIM115 - held for the lease's lifetime
+        try:
+            fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            handle.close()
+            continue
+        return DomainLease(domain_id, handle)
+    raise RuntimeError("no free ROS domain id: 232 graphs are running on this machine")
+
+
+def graph_environment(domain_id: int, udp_only: bool = False) -> dict[str, str]:
+    """The environment for node processes of one graph: its domain, discovery on this host only.
+
+    ``udp_only`` disables Fast DDS shared memory, whose files a SIGKILLed process would leave in /dev/shm.
+    """
+    env = dict(os.environ)
+    env["ROS_DOMAIN_ID"] = str(domain_id)
+    env["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
+    env.setdefault("RMW_IMPLEMENTATION", "rmw_fastrtps_cpp")
+    env.setdefault("AMENT_PREFIX_PATH", sys.prefix)
+    env["PYTHONUNBUFFERED"] = "1"
+    if udp_only:
+        env["FASTDDS_BUILTIN_TRANSPORTS"] = "UDPv4"
+    return env
+
+
+@dataclass
+class NodeProcess:
+    """One node process; its stdout and stderr go to ``log_path``."""
+
+    name: str
+    process: subprocess.Popen[bytes]
+    log_path: Path
+
+    def alive(self) -> bool:
+        return self.process.poll() is None
+
+    def log_tail(self, lines: int = 20) -> str:
+        try:
+            text = self.log_path.read_text(errors="replace")
+        except OSError:
+            return ""
+        return "\n".join(text.splitlines()[-lines:])
+
+
+@dataclass
+class Graph:
+    """The processes of one graph on one claimed domain. Use as a context manager: every process is ended on
+    exit, also when the body raises.
+
+    Parameters
+    ----------
+    log_dir : Path
+        Where each process's log goes (``<name>.log``).
+    udp_only : bool
+        See :func:`graph_environment`.
+    """
+
+    log_dir: Path
+    udp_only: bool = False
+    processes: list[NodeProcess] = field(default_factory=list)
+    lease: DomainLease | None = None
+
+    def __enter__(self) -> Graph:
+        self.lease = claim_domain_id()
+        self.log_dir.mkdir(parents=True, exist_ok=True)
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.stop()
+        if self.lease is not None:
+            self.lease.release()
+            self.lease = None
+
+    @property
+    def domain_id(self) -> int:
+        if self.lease is None:
+            raise RuntimeError("the graph has not been entered (use it as a context manager)")
+        return self.lease.domain_id
+
+    @property
+    def env(self) -> dict[str, str]:
+        return graph_environment(self.domain_id, self.udp_only)
+
+    def start(self, name: str, module: str, parameters: dict[str, object] | None = None) -> NodeProcess:
+        """Start ``python -m module`` with ``--ros-args -p key:=value ...``."""
+        command = [sys.executable, "-m", module, "--ros-args"]
+        for key, value in (parameters or {}).items():
+            command += ["-p", f"{key}:={_ros_value(value)}"]
+        log_path = self.log_dir / f"{name}.log"
+        log = open(log_path, "wb")  # noqa: SIM115 - the child writes to it until it ends
+        process = subprocess.Popen(command, stdout=log, stderr=subprocess.STDOUT, env=self.env, start_new_session=True)
+        log.close()
+        node = NodeProcess(name, process, log_path)
+        self.processes.append(node)
+        return node
+
+    def dead(self) -> list[NodeProcess]:
+        return [node for node in self.processes if not node.alive()]
+
+    def stop(self, timeout: float = 5.0) -> None:
+        """End every process: SIGINT (a clean rclpy shutdown), then SIGTERM, then SIGKILL."""
+        for sig in (signal.SIGINT, signal.SIGTERM, signal.SIGKILL):
+            running = [node for node in self.processes if node.alive()]
+            if not running:
+                return
+            for node in running:
+                with contextlib.suppress(ProcessLookupError):
+                    os.killpg(node.process.pid, sig)
+            deadline = time.monotonic() + timeout
+            for node in running:
+                with contextlib.suppress(subprocess.TimeoutExpired):
+                    node.process.wait(max(0.0, deadline - time.monotonic()))
+
+
+def _ros_value(value: object) -> str:
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, float):
+        return repr(value)
+    if isinstance(value, str):
+        return value if value else "''"
+    return str(value)

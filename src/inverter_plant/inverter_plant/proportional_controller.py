@@ -1,0 +1,81 @@
+"""A minimal lockstep controller for smoke tests and benchmarks of the plant node.
+
+``v_inv = v_pcc + k_p (i_ref - i_l)`` with a fixed sinusoidal ``i_ref`` in phase with the nominal grid. It feeds back
+the inverter-side current ``i_l``: proportional feedback of the grid current ``i_inv`` is unstable on this LCL filter
+with the one-sample delay for any useful gain (closed-loop pole radius > 1 from k_p = 0.5 V/A), while ``i_l`` feedback
+with k_p = 10 V/A keeps every pole inside radius 0.98 for L_Th in [0, 0.53] mH. It answers
+every measurement with one command, labelled with the measurement's step (``controller`` = -1), through the same lean wait-set path
+as the real controllers.
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+from typing import Any
+
+import rclpy
+from rcl_interfaces.msg import ParameterDescriptor, ParameterType
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+from std_msgs.msg import Float64MultiArray
+
+from . import interfaces as io
+from .lockstep import FastTake
+
+
+class ProportionalController(Node):
+    def __init__(self, **kwargs: Any) -> None:
+        super().__init__("proportional_controller", **kwargs)
+        double = ParameterType.PARAMETER_DOUBLE
+        self.k_p = self.declare_parameter(
+            "k_p", 10.0, ParameterDescriptor(type=double, description="proportional gain, V/A")
+        ).value
+        self.i_ref_amplitude = self.declare_parameter(
+            "i_ref_amplitude", 20.0, ParameterDescriptor(type=double, description="reference peak current, A")
+        ).value
+        self.frequency = self.declare_parameter(
+            "frequency", 60.0, ParameterDescriptor(type=double, description="reference frequency, Hz")
+        ).value
+        self._publisher = self.create_publisher(Float64MultiArray, io.COMMAND_TOPIC, io.STEP_QOS)
+        self._pending: list[tuple[float, ...]] = []
+        self._subscription = self.create_subscription(
+            Float64MultiArray, io.MEASUREMENT_TOPIC, self._on_measurement, io.STEP_QOS
+        )
+
+    def _on_measurement(self, message: Float64MultiArray) -> None:
+        self._pending.append(io.MEASUREMENT.decode(message))
+
+    def command(self, sample: tuple[float, ...]) -> float:
+        t, v_pcc, i_l = sample[1], sample[3], sample[4]
+        i_ref = self.i_ref_amplitude * math.sin(2.0 * math.pi * self.frequency * t)
+        return v_pcc + self.k_p * (i_ref - i_l)
+
+    def run(self) -> None:
+        fast = FastTake(self, [self._subscription])
+        try:
+            while rclpy.ok():
+                fast.wait(0.1)
+                for sample in self._pending:
+                    values = (sample[0], sample[1], self.command(sample), -1.0)
+                    self._publisher.publish(io.COMMAND.encode(values))
+                self._pending.clear()
+        finally:
+            fast.close()
+
+
+def main(args: list[str] | None = None) -> int:
+    rclpy.init(args=args)
+    node = ProportionalController()
+    try:
+        node.run()
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown()
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

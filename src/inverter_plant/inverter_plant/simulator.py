@@ -1,0 +1,275 @@
+"""Sampled-data simulation of the VSI plant: exact integration of eqs. (1)-(3) between bridge events.
+
+One call of :meth:`InverterPlant.advance` moves the plant over one control period ``ts``. The bridge turns the
+command into constant-voltage sub-intervals (one for the averaged bridge, five for unipolar PWM); over each the
+linear model is integrated exactly (zero-order hold on ``v_inv`` and on the grid emf, the emf taken at the middle
+of the sub-interval, which removes the half-interval lag a start-of-interval sample would add).
+"""
+
+from __future__ import annotations
+
+import cmath
+import math
+from typing import NamedTuple
+
+import numpy as np
+import scipy.linalg
+import scipy.optimize
+
+from .bridge import BRIDGE_MODELS, INTERVALS
+from .grid import GridSource
+from .model import check_grid_impedance, state_space
+from .parameters import ParameterError, SystemParameters
+
+
+class Measurement(NamedTuple):
+    """The samples of one control step (the fields of ``/inverter/measurement``), SI units."""
+
+    step: int
+    t: float
+    i_inv: float
+    v_pcc: float
+    i_l: float
+    v_c: float
+    v_th: float
+    l_th: float
+    r_th: float
+    tripped: bool
+
+
+MEASUREMENT_FIELDS = Measurement._fields
+
+
+def van_loan(a: np.ndarray, b: np.ndarray, duration: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Exact discretisation over ``duration`` for an input that ramps linearly from ``u0`` to ``u1``.
+
+    ``x(duration) = phi x(0) + gamma0 u0 + gamma1 (u1 - u0)``, from one matrix exponential of the block matrix
+    ``[[A T, B T, 0], [0, 0, I], [0, 0, 0]]`` (Van Loan; the same construction as first-order-hold discretisation).
+    A constant input is the case ``u1 = u0``, i.e. the zero-order hold.
+    """
+    n, m = b.shape
+    block = np.zeros((n + 2 * m, n + 2 * m))
+    block[:n, :n] = a * duration
+    block[:n, n : n + m] = b * duration
+    block[n : n + m, n + m :] = np.eye(m)
+    exponential = scipy.linalg.expm(block)
+    return exponential[:n, :n], exponential[:n, n : n + m], exponential[:n, n + m :]
+
+
+class ExactPropagator:
+    """Exact solution of ``dx/dt = A x + B [v_inv, v_th]`` over intervals where ``v_inv`` is constant and the grid
+    emf ``v_th`` is linear in time (given by its values at the two ends of the interval).
+
+    The piecewise-linear emf matters: holding it constant over a period would add a sawtooth of about
+    ``w0 ts V / 2`` (3 V here) whose current ripple, sampled at the same phase every period, biases the sampled
+    fundamental by about 0.2 %. The chord error of a 60 Hz sine over 50 us is below 0.02 V.
+
+    The full control period uses precomputed matrices (:func:`van_loan`); intervals of other lengths (PWM
+    sub-intervals) use the modal form ``A = V diag(lambda) V^-1``, in which every mode has a closed-form solution.
+    The model is lossy (``R_f, R_T > 0``), so no eigenvalue is zero and the three modes are distinct.
+
+    Parameters
+    ----------
+    a : ndarray, shape (n, n)
+    b : ndarray, shape (n, 2)
+        Input columns for ``v_inv`` and ``v_th``.
+    ts : float
+        Control period in s.
+    """
+
+    def __init__(self, a: np.ndarray, b: np.ndarray, ts: float) -> None:
+        self.a = np.asarray(a, dtype=float)
+        self.b = np.asarray(b, dtype=float)
+        phi, gamma0, gamma1 = van_loan(self.a, self.b, ts)
+        # x+ = [phi | gamma0 | gamma1[:, v_th]] @ [x, v_inv, v_th0, v_th1 - v_th0]
+        self._period = [
+            [*row_phi, *row_g0, row_g1[1]] for row_phi, row_g0, row_g1 in zip(phi, gamma0, gamma1, strict=True)
+        ]
+        eigenvalues, vectors = np.linalg.eig(self.a)
+        inverse = np.linalg.inv(vectors)
+        beta = inverse @ self.b
+        self._lam = [complex(v) for v in eigenvalues]
+        self._vec = [[complex(v) for v in row] for row in vectors]
+        self._inv = [[complex(v) for v in row] for row in inverse]
+        self._beta = [(complex(row[0]), complex(row[1])) for row in beta]
+
+    def period(self, x: list[float], v_inv: float, v_th0: float, v_th1: float) -> list[float]:
+        """State after one full control period."""
+        vector = (*x, v_inv, v_th0, v_th1 - v_th0)
+        return [sum(m * v for m, v in zip(row, vector, strict=True)) for row in self._period]
+
+    def intervals(self, x: list[float], segments: list[tuple[float, float, float, float]]) -> list[float]:
+        """State after consecutive ``(duration, v_inv, v_th0, v_th1)`` segments (zero durations are skipped)."""
+        z = [sum(m * v for m, v in zip(row, x, strict=True)) for row in self._inv]
+        for duration, v_inv, v_th0, v_th1 in segments:
+            if duration <= 0.0:
+                continue
+            for j, lam in enumerate(self._lam):
+                arg = lam * duration
+                decay = cmath.exp(arg)
+                if abs(arg) > 1e-4:
+                    hold = (decay - 1.0) / lam
+                    ramp = (decay - 1.0 - arg) / (lam * arg)
+                else:  # series of the two integrals, avoiding the cancellation in decay - 1 - arg
+                    hold = duration * (1.0 + arg / 2.0 + arg * arg / 6.0)
+                    ramp = duration * (0.5 + arg / 6.0 + arg * arg / 24.0)
+                b_inv, b_th = self._beta[j]
+                z[j] = decay * z[j] + hold * (b_inv * v_inv + b_th * v_th0) + ramp * b_th * (v_th1 - v_th0)
+        return [sum(m * v for m, v in zip(row, z, strict=True)).real for row in self._vec]
+
+    def span(self, x: list[float], duration: float, v_inv: float, v_th0: float, v_th1: float) -> list[float]:
+        """State after one interval of any length, from its matrix exponential (slow: rare paths and checks)."""
+        phi, gamma0, gamma1 = van_loan(self.a, self.b, duration)
+        u0 = np.array([v_inv, v_th0])
+        du = np.array([0.0, v_th1 - v_th0])
+        return list(phi @ np.asarray(x) + gamma0 @ u0 + gamma1 @ du)
+
+
+class InverterPlant:
+    """The LCL-filtered H-bridge on a Thevenin grid, advanced one control period at a time.
+
+    Parameters
+    ----------
+    params : SystemParameters
+        Table I values (``load_parameters()``).
+    l_th, r_th : float
+        Initial Thevenin inductance (H) and resistance (Ohm).
+    bridge_model : {'averaged', 'switched'}
+    trip_current : float, optional
+        Over-current trip level in A; ``params.trip_current`` if omitted.
+
+    Notes
+    -----
+    After a trip the bridge is blocked until :meth:`reset_trip`: with the gates off, the freewheeling diodes
+    clamp ``v_inv`` to ``-v_dc sign(i_l)`` until ``i_l`` reaches zero, after which ``i_l`` stays at zero
+    (``|v_c| < v_dc``) and only the capacitor and the grid branch remain.
+    """
+
+    def __init__(
+        self,
+        params: SystemParameters,
+        l_th: float = 0.0,
+        r_th: float = 0.0,
+        bridge_model: str = "averaged",
+        trip_current: float | None = None,
+    ) -> None:
+        self.params = params
+        self.grid = GridSource(params.v_rms, params.f0, harmonics=dict(params.harmonics))
+        self.step_index = 0
+        self.tripped = False
+        self.trip_reason = ""
+        self._x = [0.0, 0.0, 0.0]
+        self.set_bridge_model(bridge_model)
+        self.set_trip_current(params.trip_current if trip_current is None else trip_current)
+        self.set_grid_impedance(l_th, r_th)
+
+    # -- configuration -------------------------------------------------------------------------------------
+    def set_grid_impedance(self, l_th: float, r_th: float) -> None:
+        """Change L_Th (H) and R_Th (Ohm); the states carry over, so currents and voltage stay continuous."""
+        check_grid_impedance(l_th, r_th)
+        system = state_space(self.params, l_th, r_th)
+        self.l_th, self.r_th = l_th, r_th
+        self._l_t = self.params.l_g + l_th
+        self._r_t = self.params.r_g + r_th
+        self._full = ExactPropagator(system.A, system.B, self.params.ts)
+        # Bridge blocked and i_l = 0: states (v_c, i_inv) with the grid emf as the only input.
+        self._blocked = ExactPropagator(system.A[1:, 1:], np.column_stack([np.zeros(2), system.B[1:, 1]]), self.params.ts)
+
+    def set_bridge_model(self, bridge_model: str) -> None:
+        if bridge_model not in BRIDGE_MODELS:
+            raise ParameterError(f"'bridge_model' must be one of {BRIDGE_MODELS}, got {bridge_model!r}")
+        self.bridge_model = bridge_model
+        self._intervals = INTERVALS[bridge_model]
+
+    def set_trip_current(self, trip_current: float) -> None:
+        if not math.isfinite(trip_current) or trip_current <= 0.0:
+            raise ParameterError(f"'trip_current' must be a positive number of amperes, got {trip_current!r}")
+        self.trip_current = trip_current
+
+    @property
+    def state(self) -> tuple[float, float, float]:
+        """``(i_l, v_c, i_inv)`` in A, V, A."""
+        return (self._x[0], self._x[1], self._x[2])
+
+    @state.setter
+    def state(self, value: tuple[float, float, float]) -> None:
+        self._x = [float(v) for v in value]
+
+    @property
+    def time(self) -> float:
+        """Simulation time of the current sample, s."""
+        return self.step_index * self.params.ts
+
+    # -- protection ----------------------------------------------------------------------------------------
+    def trip(self, reason: str) -> None:
+        """Block the bridge (the first reason is kept)."""
+        if not self.tripped:
+            self.tripped = True
+            self.trip_reason = reason
+
+    def reset_trip(self) -> None:
+        self.tripped = False
+        self.trip_reason = ""
+
+    # -- simulation ----------------------------------------------------------------------------------------
+    def measure(self) -> Measurement:
+        """The samples at the current time ``t_k = k ts``."""
+        i_l, v_c, i_inv = self._x
+        v_th = self.grid.value()
+        di_inv = (v_c - v_th - self._r_t * i_inv) / self._l_t
+        v_pcc = v_th + self.l_th * di_inv + self.r_th * i_inv
+        return Measurement(
+            self.step_index, self.time, i_inv, v_pcc, i_l, v_c, v_th, self.l_th, self.r_th, self.tripped
+        )
+
+    def advance(self, v_command: float) -> None:
+        """Apply ``v_command`` (V, saturated to +-v_dc by the bridge) over ``[t_k, t_k + ts)`` and move to k + 1.
+
+        The command is ignored while tripped. The one-sample computation delay of a digital controller is the
+        caller's business (see :func:`inverter_plant.closed_loop.simulate`).
+        """
+        ts = self.params.ts
+        if self.tripped:
+            self._advance_blocked(ts)
+        elif self.bridge_model == "averaged":
+            ((_, v_inv),) = self._intervals(v_command, self.params.v_dc, ts)
+            self._x = self._full.period(self._x, v_inv, self.grid.value(), self.grid.value(ts))
+        else:
+            segments = []
+            start = 0.0
+            v_th0 = self.grid.value()
+            for duration, v_inv in self._intervals(v_command, self.params.v_dc, ts):
+                v_th1 = self.grid.value(start + duration)
+                segments.append((duration, v_inv, v_th0, v_th1))
+                start += duration
+                v_th0 = v_th1
+            self._x = self._full.intervals(self._x, segments)
+        self.grid.advance(ts)
+        self.step_index += 1
+        peak = max(abs(self._x[0]), abs(self._x[2]))
+        if peak > self.trip_current and not self.tripped:
+            self.trip(
+                f"over-current: |i| = {peak:.1f} A > trip_current {self.trip_current:.1f} A at step {self.step_index}"
+            )
+
+    def _advance_blocked(self, ts: float) -> None:
+        v_th0, v_th1 = self.grid.value(), self.grid.value(ts)
+        i_l = self._x[0]
+        if i_l != 0.0:
+            clamp = -math.copysign(self.params.v_dc, i_l)  # the diodes conduct against the current
+            after = self._full.period(self._x, clamp, v_th0, v_th1)
+            if math.copysign(1.0, after[0]) == math.copysign(1.0, i_l):
+                self._x = after
+                return
+            start = list(self._x)
+            slope = (v_th1 - v_th0) / ts
+
+            def i_l_at(tau: float) -> float:
+                return self._full.span(start, tau, clamp, v_th0, v_th0 + slope * tau)[0]
+
+            zero_at = scipy.optimize.brentq(i_l_at, 0.0, ts, xtol=1e-13)
+            self._x = self._full.span(start, zero_at, clamp, v_th0, v_th0 + slope * zero_at)
+            reduced = self._blocked.span(self._x[1:], ts - zero_at, 0.0, v_th0 + slope * zero_at, v_th1)
+        else:
+            reduced = self._blocked.period(self._x[1:], 0.0, v_th0, v_th1)
+        self._x = [0.0, reduced[0], reduced[1]]

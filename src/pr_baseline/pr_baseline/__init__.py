@@ -1,0 +1,1 @@
+"""PR current controller with harmonic compensators and PCC voltage feed-forward: design helper and runtime node."""
