@@ -17,7 +17,10 @@ setup(
     zip_safe=True,
     maintainer='gfvsi maintainers',
     maintainer_email='maintainers@gfvsi.dev',
-    description='Single-phase grid-feeding VSI with LCL filter and Thevenin grid: ROS-free plant model and the lockstep plant node.',
+    description=(
+        'Single-phase grid-feeding VSI with LCL filter and Thevenin grid: '
+        'ROS-free plant model and the lockstep plant node.'
+    ),
     license='Apache-2.0',
     entry_points={
         'console_scripts': [

@@ -49,7 +49,7 @@ def claim_domain_id() -> DomainLease:
     start = os.getpid() % 232
     for offset in range(232):
         domain_id = 1 + (start + offset) % 232
-        handle = open(_lock_dir() / f"{domain_id}.lock", "wb")  # noqa: SIM115 - held for the lease's lifetime
+        handle = open(_lock_dir() / f"{domain_id}.lock", "wb")
         try:
             fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
         except BlockingIOError:
@@ -139,7 +139,7 @@ class Graph:
         for key, value in (parameters or {}).items():
             command += ["-p", f"{key}:={_ros_value(value)}"]
         log_path = self.log_dir / f"{name}.log"
-        log = open(log_path, "wb")  # noqa: SIM115 - the child writes to it until it ends
+        log = open(log_path, "wb")
         process = subprocess.Popen(command, stdout=log, stderr=subprocess.STDOUT, env=self.env, start_new_session=True)
         log.close()
         node = NodeProcess(name, process, log_path)

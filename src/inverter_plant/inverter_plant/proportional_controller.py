@@ -3,9 +3,9 @@
 ``v_inv = v_pcc + k_p (i_ref - i_l)`` with a fixed sinusoidal ``i_ref`` in phase with the nominal grid. It feeds back
 the inverter-side current ``i_l``: proportional feedback of the grid current ``i_inv`` is unstable on this LCL filter
 with the one-sample delay for any useful gain (closed-loop pole radius > 1 from k_p = 0.5 V/A), while ``i_l`` feedback
-with k_p = 10 V/A keeps every pole inside radius 0.98 for L_Th in [0, 0.53] mH. It answers
-every measurement with one command, labelled with the measurement's step (``controller`` = -1), through the same lean wait-set path
-as the real controllers.
+with k_p = 10 V/A keeps every pole inside radius 0.98 for L_Th in [0, 0.53] mH. It answers every measurement with
+one command, labelled with the measurement's step (``controller`` = -1), through the same lean wait-set path as the
+real controllers.
 """
 
 from __future__ import annotations

@@ -173,7 +173,8 @@ class InverterPlant:
         self._r_t = self.params.r_g + r_th
         self._full = ExactPropagator(system.A, system.B, self.params.ts)
         # Bridge blocked and i_l = 0: states (v_c, i_inv) with the grid emf as the only input.
-        self._blocked = ExactPropagator(system.A[1:, 1:], np.column_stack([np.zeros(2), system.B[1:, 1]]), self.params.ts)
+        blocked_input = np.column_stack([np.zeros(2), system.B[1:, 1]])
+        self._blocked = ExactPropagator(system.A[1:, 1:], blocked_input, self.params.ts)
 
     def set_bridge_model(self, bridge_model: str) -> None:
         if bridge_model not in BRIDGE_MODELS:
