@@ -1,0 +1,54 @@
+"""``colcon build`` of the workspace installs every node executable where ``ros2 run`` looks for it."""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+from importlib.metadata import distribution
+from pathlib import Path
+
+WORKSPACE = Path(__file__).resolve().parents[1]
+PACKAGES = ("inverter_plant", "pll_refgen", "hinf_controller", "pr_baseline")
+
+
+def console_scripts(package: str) -> list[str]:
+    """The executables a package declares (its setup.py entry points, as installed in the venv)."""
+    return sorted(ep.name for ep in distribution(package).entry_points if ep.group == "console_scripts")
+
+
+def test_colcon_build_installs_the_executables_and_one_runs(tmp_path: Path) -> None:
+    colcon = Path(sys.executable).with_name("colcon")
+    result = subprocess.run(
+        [str(colcon), "--log-base", str(tmp_path / "log"), "build", "--base-paths", str(WORKSPACE / "src"),
+         "--build-base", str(tmp_path / "build"), "--install-base", str(tmp_path / "install")],
+        cwd=tmp_path, capture_output=True, text=True, timeout=300,
+    )
+    assert result.returncode == 0, result.stdout + result.stderr
+    install = tmp_path / "install"
+    for package in PACKAGES:
+        assert (install / package / "share" / package / "package.xml").is_file()
+        assert (install / package / "share" / "ament_index" / "resource_index" / "packages" / package).is_file()
+        for executable in console_scripts(package):
+            path = install / package / "lib" / package / executable
+            assert path.is_file() and os.access(path, os.X_OK), f"{path} missing or not executable"
+    assert "plant_node" in console_scripts("inverter_plant")
+
+    # What `source install/setup.bash` provides: the installed packages first on the path and in the index.
+    site = [str(p) for p in sorted(install.glob("*/lib/python3.11/site-packages"))]
+    env = dict(os.environ)
+    env["PYTHONPATH"] = os.pathsep.join(site)
+    env["AMENT_PREFIX_PATH"] = os.pathsep.join([*(str(install / p) for p in PACKAGES), sys.prefix])
+    where = subprocess.run(
+        [sys.executable, "-c", "import inverter_plant.parameters as m; print(m.__file__, m.default_parameters_path())"],
+        cwd=tmp_path, env=env, capture_output=True, text=True, timeout=60,
+    )
+    module_file, config_file = where.stdout.split()
+    assert module_file.startswith(str(install)) and config_file.startswith(str(install)), where.stdout + where.stderr
+
+    run = subprocess.run(
+        [str(install / "inverter_plant" / "lib" / "inverter_plant" / "plant_open_loop"), "--duration", "0.1"],
+        cwd=tmp_path, env=env, capture_output=True, text=True, timeout=120,
+    )
+    assert run.returncode == 0, run.stdout + run.stderr
+    assert "i_inv amplitude, A" in run.stdout and "tripped: False" in run.stdout
