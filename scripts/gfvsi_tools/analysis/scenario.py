@@ -1,0 +1,193 @@
+"""The scenario file saved beside a bag, and the run's segmentation at its event times.
+
+The runner writes ``<run>/scenario.yaml`` next to ``<run>/bag/`` with keys ``duration`` (s), ``controller``
+(``hinf``/``pr``), ``initial`` (node -> {parameter: value}) and ``events`` (list of {t, node, parameter, value}).
+Other keys are allowed and ignored.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+REFGEN_NODE = "pll_refgen"
+
+
+class ScenarioError(ValueError):
+    """A scenario file is malformed; the message names the bad key."""
+
+
+@dataclass(frozen=True)
+class Event:
+    """A parameter change at simulation time ``t`` (s)."""
+
+    t: float
+    node: str
+    parameter: str
+    value: Any
+
+    def describe(self) -> str:
+        """Short text such as ``inverter_plant.l_th = 0.00053``."""
+        return f"{self.node}.{self.parameter} = {self.value}"
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """A parsed scenario file.
+
+    Attributes
+    ----------
+    path : Path or None
+        Where it was read from.
+    duration : float or None
+        Planned run length, s.
+    controller : str or None
+        ``hinf`` or ``pr``.
+    initial : dict
+        node -> {parameter: value} at t = 0.
+    events : tuple of Event
+        Sorted by time.
+    """
+
+    path: Path | None
+    duration: float | None
+    controller: str | None
+    initial: dict[str, dict[str, Any]] = field(default_factory=dict)
+    events: tuple[Event, ...] = ()
+
+
+@dataclass(frozen=True)
+class SegmentPlan:
+    """A stretch of the run between events, with the P/Q set-points in force.
+
+    Attributes
+    ----------
+    index : int
+        0 for the start of the run.
+    t_start, t_end : float
+        Segment bounds, s; samples with ``t_start <= t < t_end`` belong to it (the last segment includes ``t_end``).
+    events : tuple of Event
+        Events applied at ``t_start`` (empty for the first segment).
+    p_ref_w, q_ref_var : float or None
+        Active (W) and reactive (var) power set-points, None when the scenario does not say.
+    """
+
+    index: int
+    t_start: float
+    t_end: float
+    events: tuple[Event, ...]
+    p_ref_w: float | None
+    q_ref_var: float | None
+
+    @property
+    def label(self) -> str:
+        """Short description of what started the segment."""
+        return "start" if not self.events else "; ".join(e.describe() for e in self.events)
+
+
+def _number(value: Any, where: str) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+        raise ScenarioError(f"'{where}' must be a finite number, got {value!r}")
+    return float(value)
+
+
+def parse_scenario(data: Any, path: Path | None = None) -> Scenario:
+    """Validate the mapping loaded from a scenario file; raises :class:`ScenarioError` naming the bad key."""
+    where = f"{path}: " if path else ""
+    if not isinstance(data, dict):
+        raise ScenarioError(f"{where}a scenario must be a mapping, got {type(data).__name__}")
+    duration = None
+    if data.get("duration") is not None:
+        duration = _number(data["duration"], "duration")
+        if duration <= 0:
+            raise ScenarioError(f"{where}'duration' must be > 0 s, got {duration}")
+    controller = data.get("controller")
+    if controller is not None and controller not in ("hinf", "pr"):
+        raise ScenarioError(f"{where}'controller' must be 'hinf' or 'pr', got {controller!r}")
+    initial = data.get("initial") or {}
+    if not isinstance(initial, dict) or not all(isinstance(v, dict) for v in initial.values()):
+        raise ScenarioError(f"{where}'initial' must map node names to {{parameter: value}} mappings")
+    events_raw = data.get("events") or []
+    if not isinstance(events_raw, list):
+        raise ScenarioError(f"{where}'events' must be a list of {{t, node, parameter, value}}")
+    events = []
+    for i, item in enumerate(events_raw):
+        if not isinstance(item, dict):
+            raise ScenarioError(f"{where}'events[{i}]' must be a mapping with keys t, node, parameter, value")
+        missing = [k for k in ("t", "node", "parameter", "value") if k not in item]
+        if missing:
+            raise ScenarioError(f"{where}'events[{i}]' lacks key(s) {', '.join(missing)}")
+        t = _number(item["t"], f"events[{i}].t")
+        if t < 0:
+            raise ScenarioError(f"{where}'events[{i}].t' must be >= 0 s, got {t}")
+        events.append(Event(t, str(item["node"]), str(item["parameter"]), item["value"]))
+    events.sort(key=lambda e: e.t)
+    return Scenario(path, duration, controller, {str(k): dict(v) for k, v in initial.items()}, tuple(events))
+
+
+def load_scenario(path: str | Path) -> Scenario:
+    """Read and validate a scenario YAML file."""
+    path = Path(path)
+    try:
+        data = yaml.safe_load(path.read_text(encoding="utf-8"))
+    except (OSError, yaml.YAMLError) as err:
+        raise ScenarioError(f"cannot read scenario file {path}: {err}") from err
+    return parse_scenario(data, path)
+
+
+def find_scenario(bag: Path) -> Path | None:
+    """The ``scenario.yaml`` saved beside ``bag`` (in its parent run directory), or None."""
+    for candidate in (bag.parent / "scenario.yaml", bag / "scenario.yaml"):
+        if candidate.is_file():
+            return candidate
+    return None
+
+
+def _setpoint(params: dict[str, Any], key: str) -> float | None:
+    value = params.get(key)
+    return None if value is None else _number(value, f"{REFGEN_NODE}.{key}")
+
+
+def plan_segments(scenario: Scenario | None, t_start: float, t_end: float) -> list[SegmentPlan]:
+    """Split ``[t_start, t_end]`` at the scenario's event times.
+
+    Parameters
+    ----------
+    scenario : Scenario or None
+        None gives a single segment without set-points.
+    t_start, t_end : float
+        Time span of the recorded data, s.
+
+    Returns
+    -------
+    list of SegmentPlan
+        Events at the same time share a segment; events outside ``(t_start, t_end)`` only update set-points.
+    """
+    if scenario is None:
+        return [SegmentPlan(0, t_start, t_end, (), None, None)]
+    refgen = dict(scenario.initial.get(REFGEN_NODE, {}))
+    p_ref, q_ref = _setpoint(refgen, "p_ref"), _setpoint(refgen, "q_ref")
+    plans: list[SegmentPlan] = []
+    seg_start: float = t_start
+    seg_events: tuple[Event, ...] = ()
+    times = sorted({e.t for e in scenario.events})
+    for t_event in times:
+        group = tuple(e for e in scenario.events if e.t == t_event)
+        if t_event <= t_start:
+            seg_events = seg_events + group
+        elif t_event < t_end:
+            plans.append(SegmentPlan(len(plans), seg_start, t_event, seg_events, p_ref, q_ref))
+            seg_start, seg_events = t_event, group
+        else:
+            break
+        for e in group:
+            if e.node == REFGEN_NODE and e.parameter == "p_ref":
+                p_ref = _number(e.value, "events[].value (p_ref)")
+            elif e.node == REFGEN_NODE and e.parameter == "q_ref":
+                q_ref = _number(e.value, "events[].value (q_ref)")
+    plans.append(SegmentPlan(len(plans), seg_start, t_end, seg_events, p_ref, q_ref))
+    return plans

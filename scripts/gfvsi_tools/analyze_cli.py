@@ -1,0 +1,86 @@
+"""``analyze_bag``: analyse recorded gfvsi bags and write report.md, summary.json and PNG figures."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from collections.abc import Sequence
+from pathlib import Path
+
+from gfvsi_tools.analysis.bag_reader import BagFormatError, resolve_bag_path
+from gfvsi_tools.analysis.config import ConfigError, load_analysis_config
+from gfvsi_tools.analysis.pipeline import analyse_bag
+from gfvsi_tools.analysis.report import build_report
+from gfvsi_tools.analysis.scenario import ScenarioError
+
+DESCRIPTION = """\
+Analyse one or more recorded gfvsi bags (rosbag2, MCAP or sqlite3) and write report.md, summary.json and PNG figures.
+
+Each run is split at the events of the scenario.yaml saved beside the bag (<run>/scenario.yaml next to <run>/bag);
+without it the run is one segment. Per segment: tracking error i_ref - i_inv (RMS, peak), THD and TDD of i_inv
+(IEC 61000-4-7 12-cycle windows, harmonics 2..50) with the IEEE 519 individual-harmonic limits, P and Q per cycle
+against the set-points, settling (5 %, 2 %) and overshoot after the event, trips and growing oscillations.
+With two or more bags an overlay figure compares them (e.g. H-infinity against PR).
+"""
+
+EPILOG = """\
+examples:
+  analyze_bag runs/case3_hinf/bag
+  analyze_bag runs/case3_hinf runs/case3_pr --out report_case3
+
+exit status: 0 report written, 1 a bag or scenario could not be analysed, 2 usage error.
+"""
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The command-line parser."""
+    parser = argparse.ArgumentParser(
+        prog="analyze_bag", description=DESCRIPTION, epilog=EPILOG, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
+    parser.add_argument("bags", nargs="+", type=Path, metavar="BAG",
+                        help="bag directory (or a run directory holding bag/ and scenario.yaml)")
+    parser.add_argument("--out", type=Path, default=None, metavar="DIR",
+                        help="output directory (default: <run>/analysis for one bag, ./analysis for several)")
+    parser.add_argument("--config", type=Path, default=None, metavar="YAML",
+                        help="analysis settings (default: the shipped gfvsi_tools/analysis/config/analysis.yaml)")
+    parser.add_argument("--quiet", action="store_true", help="print only the summary table")
+    return parser
+
+
+def default_out_dir(bags: Sequence[Path]) -> Path:
+    """``<run>/analysis`` beside a single bag, ``./analysis`` for several."""
+    if len(bags) == 1:
+        return resolve_bag_path(bags[0]).parent / "analysis"
+    return Path("analysis")
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run the CLI; returns the exit status."""
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    missing = [str(b) for b in args.bags if not b.exists()]
+    if missing:
+        parser.error(f"no such bag: {', '.join(missing)}")
+
+    def say(msg: str) -> None:
+        if not args.quiet:
+            print(msg, file=sys.stderr, flush=True)
+
+    try:
+        config = load_analysis_config(args.config)
+        analyses = []
+        for i, bag in enumerate(args.bags, start=1):
+            say(f"[{i}/{len(args.bags)}] reading and analysing {bag}")
+            analyses.append(analyse_bag(bag, config=config))
+        out = args.out or default_out_dir(args.bags)
+        files = build_report(analyses, out, progress=lambda m: say(f"  {m}"))
+    except (BagFormatError, ScenarioError, ConfigError) as err:
+        print(f"analyze_bag: error: {err}", file=sys.stderr)
+        return 1
+    print(files.console)
+    say(f"wrote {files.report_md}, {files.summary_json} and {len(files.figures)} figure(s)")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
