@@ -1,0 +1,87 @@
+"""``make bench``: speed figures of the models in process and of the lockstep graph over DDS.
+
+Each DDS figure is printed beside the bare two-process rclpy ping-pong measured in the same run, since absolute
+rates depend on how loaded the machine is.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import math
+import tempfile
+import time
+from collections.abc import Callable
+from pathlib import Path
+
+from inverter_plant.graph_client import GraphClient
+from inverter_plant.processes import Graph
+from inverter_plant.simulator import InverterPlant
+
+from inverter_plant import load_parameters
+
+from . import pingpong
+
+
+def plant_in_process(bridge: str, n_steps: int) -> dict[str, float]:
+    params = load_parameters()
+    plant = InverterPlant(params, l_th=1e-4, bridge_model=bridge)
+    omega, ts = params.omega0, params.ts
+    start = time.perf_counter()
+    for k in range(n_steps):
+        plant.measure()
+        plant.advance(350.0 * math.sin(omega * k * ts))
+    seconds = time.perf_counter() - start
+    return {"steps_per_s": n_steps / seconds, "realtime_factor": n_steps * ts / seconds}
+
+
+def lockstep_over_dds(n_steps: int, log_dir: Path) -> dict[str, float]:
+    """Plant node + proportional controller (two processes), and the ping-pong between two processes."""
+    with Graph(log_dir / "lockstep") as graph:
+        graph.start("plant", "inverter_plant.plant_node", {"run_until_step": 0})
+        graph.start("controller", "inverter_plant.proportional_controller")
+        with GraphClient(graph.domain_id) as client:
+            client.spin_until(lambda: client.held_at(0), 30.0, "the plant to hold at step 0")
+            start = time.perf_counter()
+            client.set_parameters("inverter_plant", {"run_until_step": n_steps})
+            client.spin_until(lambda: client.held_at(n_steps), 300.0, f"the plant to reach step {n_steps}")
+            lockstep = n_steps / (time.perf_counter() - start)
+    with Graph(log_dir / "pingpong") as graph:
+        graph.start("echo", "gfvsi_tools.pingpong")
+        bare = pingpong.ping(graph.domain_id, n_steps)
+    return {"lockstep_steps_per_s": lockstep, "pingpong_round_trips_per_s": bare, "ratio": lockstep / bare}
+
+
+def _optional(module: str, function: str) -> Callable[[], dict] | None:
+    """Benchmarks of packages that provide one (``module.function() -> dict``)."""
+    try:
+        return getattr(importlib.import_module(module), function)
+    except (ImportError, AttributeError):
+        return None
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="bench", description=__doc__.split("\n\n")[0])
+    parser.add_argument("--steps", type=int, default=10_000, help="lockstep steps over DDS (and ping-pongs)")
+    parser.add_argument("--model-steps", type=int, default=40_000, help="plant steps in process per bridge")
+    args = parser.parse_args(argv)
+    print("plant model in process:")
+    for bridge in ("averaged", "switched"):
+        result = plant_in_process(bridge, args.model_steps)
+        print(f"  {bridge:<9} {result['steps_per_s']:>10,.0f} steps/s  ({result['realtime_factor']:.2f}x real time)")
+    with tempfile.TemporaryDirectory(prefix="gfvsi-bench-") as tmp:
+        print(f"lockstep over DDS, {args.steps} steps (plant + proportional controller, two processes):")
+        dds = lockstep_over_dds(args.steps, Path(tmp))
+    rate = dds["lockstep_steps_per_s"]
+    print(f"  lockstep  {rate:>10,.0f} steps/s  ({rate / 20000:.3f}x real time)")
+    print(f"  ping-pong {dds['pingpong_round_trips_per_s']:>10,.0f} round trips/s (bare rclpy, same run)")
+    print(f"  lockstep / ping-pong = {dds['ratio']:.2f}")
+    for name, module, function in (
+        ("PLL + reference in process", "pll_refgen.bench", "bench_pll"),
+        ("bag analysis of a 1 s bag", "gfvsi_tools.analysis.bench", "bench_analysis"),
+    ):
+        bench = _optional(module, function)
+        if bench is not None:
+            print(f"{name}: " + ", ".join(f"{k} = {v:,.4g}" if isinstance(v, float) else f"{k} = {v}"
+                                         for k, v in bench().items()))
+    return 0
