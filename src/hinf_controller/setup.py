@@ -21,6 +21,7 @@ setup(
     license='Apache-2.0',
     entry_points={
         'console_scripts': [
+            'hinf_design = hinf_controller.design.cli:main',
         ],
     },
 )

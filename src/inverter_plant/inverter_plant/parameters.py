@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import importlib.util
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -151,14 +152,25 @@ def parameters_from_dict(data: Any, where: str = "<dict>") -> SystemParameters:
     )
 
 
-def default_parameters_path() -> Path:
-    """Path of the shipped ``system.yaml`` (source tree first, then the ament share directory)."""
-    source = Path(__file__).resolve().parent.parent / "config" / "system.yaml"
-    if source.is_file():
-        return source
+def shipped_config(package: str, filename: str) -> Path:
+    """Path of ``config/<filename>`` of a workspace package.
+
+    The source tree comes first (``src/<pkg>/config``, what an editable pip install runs from); a colcon install
+    has it in the package's ament share directory instead.
+    """
+    spec = importlib.util.find_spec(package)
+    if spec is not None and spec.origin is not None:
+        source = Path(spec.origin).resolve().parent.parent / "config" / filename
+        if source.is_file():
+            return source
     from ament_index_python.packages import get_package_share_directory
 
-    return Path(get_package_share_directory("inverter_plant")) / "config" / "system.yaml"
+    return Path(get_package_share_directory(package)) / "config" / filename
+
+
+def default_parameters_path() -> Path:
+    """Path of the shipped ``system.yaml``."""
+    return shipped_config("inverter_plant", "system.yaml")
 
 
 def load_parameters(path: str | Path | None = None) -> SystemParameters:

@@ -12,6 +12,7 @@ from pathlib import Path
 from typing import Any
 
 import yaml
+from inverter_plant.parameters import shipped_config
 
 from inverter_plant import ParameterError
 
@@ -135,13 +136,8 @@ def config_from_dict(data: Any, where: str = "<dict>") -> RefgenConfig:
 
 
 def default_config_path() -> Path:
-    """Path of the shipped ``pll.yaml`` (source tree first, then the ament share directory)."""
-    source = Path(__file__).resolve().parent.parent / "config" / "pll.yaml"
-    if source.is_file():
-        return source
-    from ament_index_python.packages import get_package_share_directory
-
-    return Path(get_package_share_directory("pll_refgen")) / "config" / "pll.yaml"
+    """Path of the shipped ``pll.yaml``."""
+    return shipped_config("pll_refgen", "pll.yaml")
 
 
 def load_config(path: str | Path | None = None) -> RefgenConfig:

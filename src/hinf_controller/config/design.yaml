@@ -1,0 +1,61 @@
+# H-infinity current-controller design (paper Sec. III-IV), read by `hinf_design`.
+# SI units; frequencies in Hz unless a key says otherwise. The paper prints the weight forms but not their
+# constants: each value below says how it was chosen. Weight poles need zeta > 0 (an imaginary-axis pole makes
+# slycot hang).
+
+plant: null                 # path to an inverter_plant system YAML; null = the shipped Table I (inverter_plant)
+
+w_s:                        # W_S = k_S1(s) * peak(w0) * peak(w_r), shapes the sensitivity e/i_ref
+  gain: 0.25                # dc gain of k_S1; |W_S| -> 0.25 means |S| < 4 gamma where no peak asks more
+  rolloff_hz: 1000.0        # k_S1 corner: the tracking bandwidth asked for, below the LCL resonance (1.4-1.95 kHz)
+  rolloff_zeta: 0.7         # Butterworth roll-off of k_S1 (second order, as the paper says)
+  peak_w0: 150.0            # k_S2: |W_S(j w0)| = 0.25*150 = 37.5 -> |S(j w0)| < gamma/37.5, i.e. |G(j w0)| within ~2.5 %
+  zeta_w0: 0.02             # peak width +-1.2 Hz around 60 Hz: covers grid-frequency deviations (paper's zeta)
+  peak_wr: 1.5              # k_S3: mild emphasis at the nominal LCL resonance (active damping); 2 and more cost gamma
+  zeta_wr: 0.2              # wide peak: the resonance moves 1.4-1.95 kHz over the grid box
+  f_r_hz: null              # null = LCL resonance at the centre of the box (inverter_plant.resonance_frequency)
+
+w_cs:                       # W_CS = k_CS (s + k1 w0) / (s + k2 w0), high-pass on the control effort v_inv
+  gain: 0.2                 # k_CS: caps |K S| near 5 V/A at high frequency; 0.01 left a 5 kHz controller mode that
+                            # Tustin at 20 kHz cannot represent (sampled loop unstable, radius 1.08), 1.0 costs gamma
+  k1: 1.0                   # zero at w0: control effort at the fundamental is free (k1 << k2)
+  k2: 333.3333333           # pole at k2*w0 = 2 pi 20 kHz, the switching frequency (paper)
+
+w_d:                        # W_d = k_d(s) prod_h peak(h w0), shapes the grid-voltage disturbance v_th
+  gain: 1.0                 # k_d dc gain: the disturbance is normalised to the loop's 1 V <-> 1 A scale
+  lowpass_hz: 1000.0        # k_d corner: the grid voltage has no content above the 7th harmonic worth weighting
+  zeta: 0.02                # same peak width as W_S
+  peaks:                    # k_d,h: gains at h*w0; 8 = 1/(IEEE 519 THD limit 8 % x ~1.6) asks |Y| ~ 0.1-0.15
+    1: 1.0
+    3: 8.0
+    5: 8.0
+    7: 8.0
+
+delay:
+  samples: 1.5              # computation (1 Ts) + PWM/ZOH (Ts/2) delay, in control periods
+  pade_order: 2             # synthesis model; second order is accurate to ~3 deg of phase up to 2 kHz
+
+synthesis:
+  time_scale_hz: 1591.5494  # omega_n = 1e4 rad/s: puts the LCL dynamics near 1 in normalised time
+  gamma_start: 1000.0       # bisection start; nothing below it = infeasible weights
+  gamma_rel_tol: 0.001      # final bracket width of the bisection
+  back_off: 1.02            # deliver the controller at 2 % above the best gamma (tamer central controller)
+  time_limit_s: 30.0        # wall-clock limit per synthesis; a hang becomes an error
+  d_scales: [0.45, 0.04]    # start of the D-scale search (d_L, d_R); the search result replaces it
+  d_scale_iterations: 30    # Nelder-Mead iterations on log(d); converges in ~20 here
+
+reduction:
+  order: null               # null = smallest order with gamma < 1 and a robustly stable sampled loop
+  min_order: 6              # lowest order tried
+  marginal_rad_s: 1.0       # modes slower than this (rad/s) are split off and kept unreduced
+
+discretisation:
+  prewarp_hz: 60.0          # Tustin prewarped at f0: exact controller response at the fundamental
+
+verification:
+  grid_points: 41           # d_L x d_R grid of the box (>= 41)
+  g_mag_tol: 0.02           # |G(j w0)| within 2 % of 1
+  g_deg_tol: 2.0            # angle of G(j w0) within 2 deg
+  y_max: 0.2                # |Y(j h w0)| for h = 1, 3, 5, 7 below this ("well below 1")
+  edge_pade_order: 6        # delay model of the edge-theorem check (accurate to Nyquist)
+  l_th_limit_h: 0.1         # search the stability limit in l_th up to 100 mH (SCR ~ 0.05, far past weak)

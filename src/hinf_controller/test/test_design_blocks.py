@@ -1,0 +1,78 @@
+"""Building blocks of the design toolchain: weight sections, the stable/unstable split, balanced truncation, the
+time limit and config validation."""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+
+import control
+import numpy as np
+import pytest
+import yaml
+from hinf_controller.design.config import DEFAULT_CONFIG, DesignConfigError, load_design_config
+from hinf_controller.design.reduction import reduce_controller, split_stable
+from hinf_controller.design.timelimit import TimeLimitExceeded, run_with_time_limit
+from hinf_controller.design.weights import WeightError, lead_lag_section, lowpass2_section, peak_section
+
+
+def test_peak_section_has_its_depth_at_the_centre() -> None:
+    # |H(j omega)| = depth exactly, -> 1 far away; the realisation is exact up to rounding (1e-12).
+    section = peak_section(377.0, 150.0, 0.02)
+    assert abs(complex(section(1j * 377.0))) == pytest.approx(150.0, rel=1e-12)
+    assert abs(complex(section(1j * 1e7))) == pytest.approx(1.0, rel=1e-3)
+    assert np.all(section.poles().real < 0.0)
+
+
+def test_sections_match_their_transfer_functions() -> None:
+    checks = [
+        (lowpass2_section(0.25, 6283.0, 0.7), control.tf([0.25 * 6283.0**2], [1.0, 2 * 0.7 * 6283.0, 6283.0**2])),
+        (lead_lag_section(0.2, 377.0, 1.25e5), control.tf([0.2, 0.2 * 377.0], [1.0, 1.25e5])),
+    ]
+    for section, reference in checks:
+        for omega in (10.0, 377.0, 6283.0, 1e5):
+            assert complex(section(1j * omega)) == pytest.approx(complex(reference(1j * omega)), rel=1e-10)
+
+
+def test_imaginary_axis_weight_is_refused() -> None:
+    with pytest.raises(WeightError, match="zeta"):
+        peak_section(377.0, 10.0, 0.0)
+
+
+def test_split_stable_is_an_exact_additive_decomposition() -> None:
+    system = control.ss(control.tf([1.0, 3.0, 5.0], [1.0, 1.0, -2.0, 0.5]) * control.tf([1.0], [1.0, 4.0]))
+    split = split_stable(system, 0.0)
+    assert np.all(split.stable.poles().real < 0.0) and np.all(split.kept.poles().real >= 0.0)
+    for omega in (0.1, 1.0, 10.0):
+        total = complex(split.stable(1j * omega)) + complex(split.kept(1j * omega))
+        assert total == pytest.approx(complex(system(1j * omega)), rel=1e-9)
+
+
+def test_balanced_truncation_error_within_its_bound() -> None:
+    # ||K - K_r||_inf <= 2 * sum of discarded Hankel singular values (balanced-truncation theorem).
+    system = control.ss(control.tf([1.0, 2.0, 30.0], [1.0, 3.0, 20.0]) * control.tf([5.0], [1.0, 0.5, 4.0])
+                        * control.tf([1.0], [1.0, 50.0]))
+    reduced = reduce_controller(control.ss(system, inputs="e", outputs="v_inv"), 3, 0.0)
+    error = control.linfnorm(control.ss(system) - reduced.controller)[0]
+    assert error <= reduced.error_bound * (1.0 + 1e-6)
+
+
+def test_hang_becomes_an_error_not_a_hang() -> None:
+    start = time.perf_counter()
+    with pytest.raises(TimeLimitExceeded, match=r"did not finish within 0\.5 s"):
+        run_with_time_limit(time.sleep, (30.0,), 0.5, "a sleeping job", "nothing to check")
+    assert time.perf_counter() - start < 10.0
+
+
+def test_config_errors_name_the_key(tmp_path: Path) -> None:
+    data = yaml.safe_load(DEFAULT_CONFIG.read_text())
+    data["w_s"]["zeta_w0"] = 0.0
+    bad = tmp_path / "bad.yaml"
+    bad.write_text(yaml.safe_dump(data))
+    with pytest.raises(DesignConfigError, match="zeta_w0"):
+        load_design_config(bad)
+    data["w_s"]["zeta_w0"] = 0.02
+    data["verification"]["grid_points"] = 11
+    bad.write_text(yaml.safe_dump(data))
+    with pytest.raises(DesignConfigError, match="grid_points"):
+        load_design_config(bad)
