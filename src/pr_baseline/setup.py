@@ -17,10 +17,13 @@ setup(
     zip_safe=True,
     maintainer='gfvsi maintainers',
     maintainer_email='maintainers@gfvsi.dev',
-    description='PR current controller with harmonic compensators and PCC voltage feed-forward: design helper and runtime node.',
+    description=(
+        'PR current controller with harmonic compensators and PCC voltage feed-forward: design helper and runtime node.'
+    ),
     license='Apache-2.0',
     entry_points={
         'console_scripts': [
+            'pr_design = pr_baseline.design_cli:main',
         ],
     },
 )

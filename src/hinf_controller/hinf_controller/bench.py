@@ -1,0 +1,50 @@
+"""Benchmarks of the runtime controller (called by ``make bench``): microseconds per step."""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from .design_file import Design
+from .runtime import StateSpaceController
+
+
+def _design(order: int, ts: float = 5e-5) -> Design:
+    """A dense, stable, deterministic order-``order`` SISO design (cost does not depend on the values)."""
+    rng = np.random.default_rng(order)
+    a = rng.standard_normal((order, order))
+    a *= 0.95 / max(np.max(np.abs(np.linalg.eigvals(a))), 1e-12)
+    return Design(ts, a, rng.standard_normal((order, 1)), rng.standard_normal((1, order)), np.array([[0.5]]))
+
+
+def _time_steps(controller: StateSpaceController, steps: int) -> float:
+    step = controller.step
+    start = time.perf_counter()
+    for k in range(steps):
+        step(0.001 * (k % 7), 0.0)
+    return (time.perf_counter() - start) / steps * 1e6
+
+
+def bench_runtime(orders: tuple[int, ...] = (2, 4, 6, 8, 11, 16), steps: int = 20000, repeats: int = 3) -> dict:
+    """Microseconds per :meth:`StateSpaceController.step` for each back-end and controller order (best of repeats).
+
+    Returns
+    -------
+    dict
+        ``{"python": {order: us}, "numpy": {order: us}, "auto_backend": {order: name}, "us_per_step_order_11": us}``.
+    """
+    result: dict = {"python": {}, "numpy": {}, "auto_backend": {}}
+    for order in orders:
+        design = _design(order)
+        for backend in ("python", "numpy"):
+            controller = StateSpaceController(design, v_limit=500.0, backend=backend)
+            result[backend][order] = min(_time_steps(controller, steps) for _ in range(repeats))
+        result["auto_backend"][order] = StateSpaceController(design, v_limit=500.0).backend
+    auto = StateSpaceController(_design(11), v_limit=500.0)
+    result["us_per_step_order_11"] = min(_time_steps(auto, steps) for _ in range(repeats))
+    return result
+
+
+if __name__ == "__main__":
+    print(bench_runtime())

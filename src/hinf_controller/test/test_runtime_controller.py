@@ -1,0 +1,151 @@
+"""The runtime state-space controller: linear behaviour, anti-windup recovery, bumpless tracking, no allocation."""
+
+from __future__ import annotations
+
+import math
+
+import control
+import numpy as np
+import pytest
+from hinf_controller.design_file import Design
+from hinf_controller.runtime import StateSpaceController, antiwindup_gain
+from scipy.signal import cont2discrete
+
+from inverter_plant import load_parameters, state_space
+
+PARAMS = load_parameters()
+TS = PARAMS.ts
+CYCLE = round(PARAMS.f_sw / PARAMS.f0)  # control steps per grid cycle (333)
+
+
+def lqg_design() -> Design:
+    """A stand-in for the H-infinity design: LQG servo with an ideal 60 Hz internal model on the delayed LCL.
+
+    The controller sees only e = i_ref - i_inv, like the H-infinity one; it is strictly proper (D = 0).
+    """
+    plant = control.sample_system(state_space(PARAMS, 1.0e-4)[0, 0], TS, method="zoh")
+    delayed = control.series(control.ss([[0.0]], [[1.0]], [[1.0]], [[0.0]], TS), plant)
+    ap, bp, cp = delayed.A, delayed.B, delayed.C
+    resonator = control.sample_system(control.ss(control.tf([1.0, 0.0], [1.0, 0.0, PARAMS.omega0**2])), TS, "tustin",
+                                      prewarp_frequency=PARAMS.omega0)
+    ar, br, cr = resonator.A, resonator.B, resonator.C
+    n, m = ap.shape[0], ar.shape[0]
+    a_aug = np.block([[ap, np.zeros((n, m))], [br @ cp, ar]])
+    b_aug = np.vstack([bp, np.zeros((m, 1))])
+    q = np.block([[cp.T @ cp, np.zeros((n, m))], [np.zeros((m, n)), 1e6 * cr.T @ cr]])
+    k, _, _ = control.dlqr(a_aug, b_aug, q, 1e-3 * np.eye(1))
+    lo, _, _ = control.dlqe(ap, np.eye(n), cp, np.eye(n), 1e-4 * np.eye(1))
+    kp, kr = k[:, :n], k[:, n:]
+    # y = i_inv = -e (the reference enters only through e: one degree of freedom)
+    a = np.block([[ap - bp @ kp - lo @ cp, -bp @ kr], [np.zeros((m, n)), ar]])
+    b = -np.vstack([lo, br])
+    return Design.from_statespace(control.ss(a, b, np.hstack([-kp, -kr]), [[0.0]], TS), {"source": "test LQG"})
+
+
+class ZohPlant:
+    """Averaged bridge + LCL + Thevenin grid, exact ZOH; one sample of computation delay; emf at the midpoint."""
+
+    def __init__(self, l_th: float) -> None:
+        system = state_space(PARAMS, l_th, 0.0)
+        self.ad, bd, _, _, _ = cont2discrete((system.A, system.B, system.C, system.D), TS, method="zoh")
+        self.b_v, self.b_th = bd[:, 0], bd[:, 1]
+        self.c_i = np.asarray(system.C)[0]
+        self.x = np.zeros(3)
+        self.v_applied = 0.0
+
+    def i_inv(self) -> float:
+        return float(self.c_i @ self.x)
+
+    def advance(self, v_command: float, v_th_mid: float) -> None:
+        self.x = self.ad @ self.x + self.b_v * self.v_applied + self.b_th * v_th_mid
+        self.v_applied = max(-PARAMS.v_dc, min(PARAMS.v_dc, v_command))
+
+
+@pytest.fixture(scope="module")
+def design() -> Design:
+    return lqg_design()
+
+
+@pytest.mark.parametrize("backend", ["python", "numpy"])
+def test_unsaturated_step_is_the_linear_controller(design, backend):
+    controller = StateSpaceController(design, v_limit=1e9, backend=backend)
+    e = np.sin(np.arange(400) * 0.05) + 0.1 * np.cos(np.arange(400) * 1.3)
+    expected = control.forced_response(design.to_statespace(), U=e).outputs
+    got = np.array([controller.step(float(x), 0.0) for x in e])
+    # same arithmetic in another order: agreement to a few ulps of the output scale
+    np.testing.assert_allclose(got, expected, rtol=0, atol=1e-9 * np.max(np.abs(expected)))
+
+
+def test_antiwindup_gain_is_stabilising(design):
+    gain = antiwindup_gain(design)
+    assert np.max(np.abs(np.linalg.eigvals(design.a - gain @ design.c))) < 1.0
+    hanus = Design(TS, np.array([[0.5]]), np.array([[1.0]]), np.array([[0.2]]), np.array([[2.0]]))
+    np.testing.assert_allclose(antiwindup_gain(hanus), [[0.5]])  # L = B / D when the zeros are stable
+
+
+def run_sag(design: Design, antiwindup=None) -> tuple[float, float]:
+    """Short-circuit grid (emf 0), sine reference of rated amplitude; the bridge limit is cut to 20 V for 5 cycles
+    (the loop needs ~60 V), then restored. Returns (peak |i_inv| after recovery / reference peak, steady error %)."""
+    controller = StateSpaceController(design, v_limit=PARAMS.v_dc, antiwindup=antiwindup)
+    plant = ZohPlant(1.0e-4)
+    peak, errors = 0.0, []
+    sag_start, sag_end, total = 10 * CYCLE, 15 * CYCLE, 30 * CYCLE
+    saturated_steps = 0
+    for k in range(total):
+        i_ref = PARAMS.i_rated_peak * math.sin(PARAMS.omega0 * k * TS)
+        controller.v_limit = 20.0 if sag_start <= k < sag_end else PARAMS.v_dc
+        v = controller.step(i_ref, plant.i_inv())
+        saturated_steps += controller.saturated
+        if k >= sag_end:
+            peak = max(peak, abs(plant.i_inv()))
+        if k >= total - 5 * CYCLE:
+            errors.append(i_ref - plant.i_inv())
+        plant.advance(v, 0.0)
+    assert saturated_steps > 2 * CYCLE  # it did saturate, for a large part of the 5 cycles
+    error = 100.0 * math.sqrt(float(np.mean(np.square(errors)))) / PARAMS.i_rated_peak
+    return peak / PARAMS.i_rated_peak, error
+
+
+def test_recovers_from_five_cycles_of_saturation_without_overshoot(design):
+    ratio, error = run_sag(design)
+    print(f"peak after recovery: {ratio:.3f} of the reference peak; steady error {error:.3f} % of peak")
+    assert ratio < 1.10  # the issue's bound: overshoot below 10 %
+    assert error < 1.0  # and it settles back onto the reference
+
+
+def test_without_antiwindup_the_same_event_overshoots(design):
+    # the check above can fail: the resonant state winds up while saturated and overshoots on recovery
+    ratio, _ = run_sag(design, antiwindup=np.zeros((design.order, 1)))
+    assert ratio > 1.10
+
+
+def test_tracking_makes_the_swap_bumpless(design):
+    """An inactive controller tracking the active one's command takes over with a small output step."""
+    active = StateSpaceController(design, v_limit=PARAMS.v_dc)
+    standby = StateSpaceController(design, v_limit=PARAMS.v_dc)
+    standby_untracked = StateSpaceController(design, v_limit=PARAMS.v_dc)
+    plant = ZohPlant(1.0e-4)
+    for k in range(6 * CYCLE):
+        i_ref, i_inv = PARAMS.i_rated_peak * math.sin(PARAMS.omega0 * k * TS), plant.i_inv()
+        v = active.step(i_ref, i_inv)
+        standby.track(v, i_ref, i_inv)
+        plant.advance(v, 0.0)
+    i_ref, i_inv = PARAMS.i_rated_peak * math.sin(PARAMS.omega0 * 6 * CYCLE * TS), plant.i_inv()
+    v_active = active.step(i_ref, i_inv)
+    # the same design: tracking converges (A - L C is stable) to the active controller's state
+    assert standby.step(i_ref, i_inv) == pytest.approx(v_active, abs=1e-6 * PARAMS.v_dc)
+    assert abs(standby_untracked.step(i_ref, i_inv) - v_active) > 1.0
+
+
+def test_reset_and_validation(design):
+    controller = StateSpaceController(design, v_limit=100.0)
+    for _ in range(10):
+        controller.step(1.0, 0.0)
+    controller.reset()
+    assert not controller.state.any()
+    with pytest.raises(ValueError, match="v_limit"):
+        StateSpaceController(design, v_limit=-1.0)
+    with pytest.raises(ValueError, match="backend"):
+        StateSpaceController(design, v_limit=1.0, backend="gpu")
+    with pytest.raises(ValueError, match="unstable"):
+        StateSpaceController(design, v_limit=1.0, antiwindup=np.full((design.order, 1), 1e6))

@@ -1,0 +1,80 @@
+"""Design-file round trip (bit for bit) and rejection of each malformed case with its reason."""
+
+from __future__ import annotations
+
+import control
+import numpy as np
+import pytest
+import yaml
+from hinf_controller.design_file import Design, DesignFileError, load_design, save_design
+
+from inverter_plant import load_parameters
+
+TS = load_parameters().ts
+
+
+def lead_design() -> Design:
+    """A discretised lead compensator with a 60 Hz resonator: awkward binary fractions in every entry."""
+    lead = control.tf([1.0 / 3000.0, 1.0], [1.0 / 30000.0, 1.0]) * 7.3
+    resonant = control.tf([2.0 * 5.0 * 250.0, 0.0], [1.0, 10.0, (2 * np.pi * 60.0) ** 2])
+    system = control.sample_system(control.ss(lead + resonant), TS, method="tustin", prewarp_frequency=2 * np.pi * 60)
+    return Design.from_statespace(system, {"source": "test lead + resonator", "gamma": 0.63})
+
+
+def write(path, **changes):
+    design = lead_design()
+    data = {"ts": design.ts, "a": design.a.tolist(), "b": design.b.tolist(), "c": design.c.tolist(),
+            "d": design.d.tolist(), "provenance": {}}
+    data.update(changes)
+    for key in [k for k, v in changes.items() if v is None]:
+        del data[key]
+    path.write_text(yaml.safe_dump(data))
+    return path
+
+
+def test_round_trip_is_bit_for_bit(tmp_path):
+    design = lead_design()
+    loaded = load_design(save_design(tmp_path / "sub" / "design.yaml", design), expected_ts=TS)
+    for key in ("a", "b", "c", "d"):
+        original, back = getattr(design, key), getattr(loaded, key)
+        assert back.shape == original.shape
+        assert back.tobytes() == original.tobytes()  # bit for bit, not approximately
+    assert loaded.ts == design.ts
+    assert loaded.provenance == design.provenance
+
+
+@pytest.mark.parametrize(
+    ("content", "reason"),
+    [
+        ("ts: [unclosed", "not valid YAML"),
+        ("- just\n- a list\n", "expected a mapping"),
+    ],
+)
+def test_unreadable_content_is_rejected(tmp_path, content, reason):
+    path = tmp_path / "design.yaml"
+    path.write_text(content)
+    with pytest.raises(DesignFileError, match=reason):
+        load_design(path)
+
+
+def test_missing_file_is_rejected(tmp_path):
+    with pytest.raises(DesignFileError, match="cannot read the design file"):
+        load_design(tmp_path / "absent.yaml")
+
+
+@pytest.mark.parametrize(
+    ("changes", "reason"),
+    [
+        ({"c": None}, r"missing key\(s\) \['c'\]"),
+        ({"a": [[float("nan"), 0.0], [0.0, 0.5]]}, "'a' has non-finite entries"),
+        ({"d": [[float("inf")]]}, "'d' has non-finite entries"),
+        ({"b": [[1.0], [2.0], [3.0], [4.0]]}, "'b' is 4x1, expected 3x1"),
+        ({"d": [[1.0, 2.0]]}, "'d' is 1x2, expected 1x1"),
+        ({"ts": 1e-4}, "plant's control period"),
+        ({"ts": -5e-5}, "'ts' must be a positive number"),
+        ({"a": [[1.0, "x"]]}, "non-number"),
+    ],
+)
+def test_malformed_design_is_rejected_with_its_reason(tmp_path, changes, reason):
+    with pytest.raises(DesignFileError, match=reason):
+        load_design(write(tmp_path / "design.yaml", **changes), expected_ts=TS)

@@ -1,0 +1,23 @@
+# PR current controller (pr_baseline): gains in SI units, loaded and validated by pr_baseline.load_gains().
+#
+# Shipped default: "highest damped PR" from `pr_design` (the helper's output for paper Table I, Ts = 50 us).
+# Why this one: the paper's spec (1.5 kHz bandwidth, PM >= 45 deg, GM >= 40 dB) cannot be met on this LCL with one
+# sample of computation delay. Plain PR with grid-current feedback is unstable at 1.5 kHz for every L_Th in the box
+# (the LCL resonance, 1.95 kHz at L_Th = 0, lies below fs/6 = 3.3 kHz), and no plain PR above ~10 Hz crossover is
+# stable with PM >= 45 deg. With capacitor-current active damping, 1.5 kHz reaches at best PM ~19 deg. The highest
+# crossover that keeps PM >= 45 deg (and GM >= 6 dB) at the stiff grid is ~0.8 kHz with k_ad = 20 Ohm:
+#   L_Th = 0:       PM 46.3 deg @ 793 Hz, GM 6.1 dB @ 1905 Hz
+#   L_Th = 0.1 mH:  PM 41.9 deg @ 776 Hz, GM 6.2 dB @ 1683 Hz
+#   L_Th = 0.53 mH: PM 28.8 deg @ 686 Hz, GM 6.1 dB @ 1195 Hz   (all stable)
+# The GM is set by the -180 deg crossing at the damped LCL resonance just above the crossover; 40 dB is out of reach.
+
+kp: 11.97                 # Ohm, proportional gain = 2 pi f_x (L_f + L_g) with f_x = 794 Hz
+resonant_gains:           # Ohm, peak gain of the resonator at h * w0 (5 deg of phase at the crossover in total)
+  1: 260.6
+  3: 86.88
+  5: 86.88
+  7: 86.88
+cutoff: 5.0               # rad/s, resonator cut-off omega_c (damping ratio omega_c / (h w0): 0.013 at 60 Hz)
+discretisation: prewarp   # Tustin prewarped at each h * w0, so the peaks stay at their frequencies at 20 kHz
+active_damping: 20.0      # Ohm, capacitor-current feedback v_inv -= k_ad (i_l - i_inv); 0 turns it off
+feedforward: true         # add the measured PCC voltage to the command

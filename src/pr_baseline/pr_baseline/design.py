@@ -1,0 +1,220 @@
+"""PR design helper: gains for the paper's specification, checked on the discrete loop at several grid impedances.
+
+Design rules (Yazdani & Iravani's current-loop design, adapted to the LCL and the digital delay):
+
+* ``kp = 2 pi f_x (L_f + L_g)``: the crossover ``f_x`` of the L-filter approximation (the loop's "bandwidth").
+* Resonators at 1, 3, 5, 7 ``w0`` with cut-off ``omega_c``: together they may cost ``phase_budget`` degrees at
+  the crossover (``R_h(j w) ~ 2 k_h omega_c / (j w)`` for ``w >> h w0``), so
+  ``sum_h k_h = budget kp 2 pi f_x / (2 omega_c)``, half of it on the fundamental, a sixth on each harmonic.
+* Capacitor-current active damping ``k_ad`` (Ohm), when allowed, is chosen from a grid to maximise the phase margin
+  at the stiff grid subject to closed-loop stability and a gain margin of at least ``gm_floor_db``.
+
+Every candidate is judged with :func:`pr_baseline.loop.analyse` (exact ZOH plant, one-sample delay, feed-forward and
+damping paths closed, python-control margin conventions).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from inverter_plant import SystemParameters
+
+from .gains import PRGains
+from .loop import LoopReport, analyse
+
+Progress = Callable[[str], None]
+
+
+@dataclass(frozen=True)
+class Spec:
+    """The design specification (paper Sec. IV-C) and the design-rule constants.
+
+    Attributes
+    ----------
+    crossover_hz : float
+        Target current-loop bandwidth (gain crossover) in Hz.
+    pm_deg, gm_db : float
+        Required phase margin (deg) and gain margin (dB) at the stiff grid.
+    gm_floor_db : float
+        The gain margin (dB) a candidate must at least have: the textbook 6 dB, since the spec's 40 dB is out of reach.
+    cutoff : float
+        Resonator cut-off in rad/s.
+    phase_budget_deg : float
+        Phase lag the resonators may add at the crossover, deg.
+    damping_candidates : tuple[float, ...]
+        Active-damping gains (Ohm) tried.
+    l_th_values : tuple[float, ...]
+        Grid inductances (H) at which every option is reported.
+    """
+
+    crossover_hz: float = 1500.0
+    pm_deg: float = 45.0
+    gm_db: float = 40.0
+    gm_floor_db: float = 6.0
+    cutoff: float = 5.0
+    phase_budget_deg: float = 5.0
+    damping_candidates: tuple[float, ...] = tuple(float(k) for k in np.arange(2.5, 40.01, 2.5))
+    l_th_values: tuple[float, ...] = (0.0, 1.0e-4, 5.3e-4)
+    minimum_crossover_hz: float = 10.0
+    crossover_tolerance_hz: float = 10.0
+
+
+@dataclass(frozen=True)
+class Option:
+    """One candidate design and its loop reports (first at the stiff grid, then the other ``l_th_values``)."""
+
+    name: str
+    gains: PRGains
+    crossover_target_hz: float
+    reports: tuple[LoopReport, ...]
+
+    @property
+    def stiff(self) -> LoopReport:
+        return self.reports[0]
+
+    def meets(self, spec: Spec) -> bool:
+        """Stable with PM >= spec and GM >= the floor at the stiff grid (the spec's GM: see :func:`design`)."""
+        return _acceptable(self.stiff, spec)
+
+
+@dataclass(frozen=True)
+class DesignResult:
+    """Everything the helper found; ``recommended`` is the option to ship, ``notes`` explain the choice."""
+
+    spec: Spec
+    options: tuple[Option, ...]
+    recommended: Option
+    notes: tuple[str, ...] = field(default_factory=tuple)
+
+
+def gains_for(params: SystemParameters, crossover_hz: float, active_damping: float, spec: Spec) -> PRGains:
+    """PR gains by the design rules above for a crossover ``crossover_hz`` (Hz) and damping gain (Ohm)."""
+    kp = 2.0 * math.pi * crossover_hz * (params.l_f + params.l_g)
+    total = math.radians(spec.phase_budget_deg) * kp * 2.0 * math.pi * crossover_hz / (2.0 * spec.cutoff)
+    resonant = {1: total / 2.0, 3: total / 6.0, 5: total / 6.0, 7: total / 6.0}
+    return PRGains(kp=kp, resonant_gains=resonant, cutoff=spec.cutoff, discretisation="prewarp",
+                   active_damping=active_damping, feedforward=True)
+
+
+def _acceptable(report: LoopReport, spec: Spec) -> bool:
+    return report.stable and report.margins.pm_deg >= spec.pm_deg and report.margins.gm_db >= spec.gm_floor_db
+
+
+def best_damping(params: SystemParameters, crossover_hz: float, spec: Spec) -> tuple[PRGains, LoopReport] | None:
+    """The damping gain from ``spec.damping_candidates`` with the largest stiff-grid PM among stable loops whose GM
+    reaches ``spec.gm_floor_db`` (or, if none does, among all stable loops)."""
+    stable = []
+    for k in spec.damping_candidates:
+        gains = gains_for(params, crossover_hz, k, spec)
+        report = analyse(params, gains, 0.0)
+        if report.stable:
+            stable.append((gains, report))
+    enough = [c for c in stable if c[1].margins.gm_db >= spec.gm_floor_db] or stable
+    return max(enough, key=lambda c: c[1].margins.pm_deg, default=None)
+
+
+def highest_crossover(
+    params: SystemParameters, spec: Spec, damped: bool, progress: Progress | None = None
+) -> PRGains | None:
+    """Bisection for the highest crossover (up to the spec's) that is stable with PM >= spec and GM >= the floor
+    at the stiff grid; ``None`` if not even ``spec.minimum_crossover_hz`` is."""
+
+    def candidate(f_x: float) -> PRGains | None:
+        if damped:
+            found = best_damping(params, f_x, spec)
+            gains, report = found if found else (None, None)
+        else:
+            gains = gains_for(params, f_x, 0.0, spec)
+            report = analyse(params, gains, 0.0)
+        ok = report is not None and _acceptable(report, spec)
+        if progress:
+            progress(f"  {'damped' if damped else 'plain '} f_x = {f_x:7.1f} Hz: {'meets' if ok else 'fails'}")
+        return gains if ok else None
+
+    top = candidate(spec.crossover_hz)
+    if top is not None:
+        return top
+    low, high = spec.minimum_crossover_hz, spec.crossover_hz
+    best = candidate(low)
+    if best is None:
+        return None
+    while high - low > spec.crossover_tolerance_hz:
+        middle = math.sqrt(low * high)
+        found = candidate(middle)
+        if found is None:
+            high = middle
+        else:
+            low, best = middle, found
+    return best
+
+
+def report_option(params: SystemParameters, name: str, gains: PRGains, f_x: float, spec: Spec) -> Option:
+    """Analyse ``gains`` at every ``spec.l_th_values`` (the stiff grid first)."""
+    values = (0.0, *[value for value in spec.l_th_values if value != 0.0])
+    return Option(name, gains, f_x, tuple(analyse(params, gains, l_th) for l_th in values))
+
+
+def design(params: SystemParameters, spec: Spec | None = None, progress: Progress | None = None) -> DesignResult:
+    """Run the helper: plain PR and PR with active damping at the spec, and the best of each meeting the PM.
+
+    Returns
+    -------
+    DesignResult
+        Options in this order: plain PR at the spec's crossover, damped PR at the spec's crossover (best damping),
+        then, if the spec is not met, the highest-crossover plain PR and damped PR that meet the PM at the stiff grid.
+    """
+    spec = spec or Spec()
+    say = progress or (lambda _message: None)
+    notes: list[str] = []
+    say(f"plain PR at f_x = {spec.crossover_hz:.0f} Hz")
+    options = [report_option(params, "plain PR at spec", gains_for(params, spec.crossover_hz, 0.0, spec),
+                             spec.crossover_hz, spec)]
+    say(f"PR + active damping at f_x = {spec.crossover_hz:.0f} Hz: searching k_ad")
+    found = best_damping(params, spec.crossover_hz, spec)
+    if found:
+        options.append(report_option(params, "damped PR at spec", found[0], spec.crossover_hz, spec))
+    if options[0].meets(spec):
+        recommended = options[0]
+        notes.append("plain PR meets the phase-margin spec at the stiff grid")
+    elif len(options) > 1 and options[1].meets(spec):
+        recommended = options[1]
+        notes.append("plain PR cannot meet the spec; PR with capacitor-current active damping does")
+    else:
+        notes.append(
+            f"the spec (f_x = {spec.crossover_hz:.0f} Hz, PM >= {spec.pm_deg:.0f} deg, "
+            f"GM >= {spec.gm_floor_db:.0f} dB) "
+            "is met neither by plain PR nor by PR with capacitor-current active damping"
+        )
+        say("searching the highest crossover of plain PR meeting the PM")
+        plain = highest_crossover(params, spec, damped=False, progress=progress)
+        if plain is None:
+            notes.append(f"no plain PR down to f_x = {spec.minimum_crossover_hz:.0f} Hz is stable with the PM")
+        else:
+            f_x = plain.kp / (2.0 * math.pi * (params.l_f + params.l_g))
+            options.append(report_option(params, "highest plain PR", plain, f_x, spec))
+        say("searching the highest crossover of damped PR meeting the PM")
+        damped = highest_crossover(params, spec, damped=True, progress=progress)
+        if damped is not None:
+            f_x = damped.kp / (2.0 * math.pi * (params.l_f + params.l_g))
+            options.append(report_option(params, "highest damped PR", damped, f_x, spec))
+        meeting = [o for o in options if o.meets(spec)]
+        stable = [o for o in options if o.stiff.stable]
+        if meeting:
+            recommended = max(meeting, key=lambda o: o.crossover_target_hz)
+        elif stable:
+            recommended = max(stable, key=lambda o: o.stiff.margins.pm_deg)
+        else:
+            recommended = options[0]
+            notes.append("no option is stable at the stiff grid")
+    gm = recommended.stiff.margins.gm_db
+    if gm < spec.gm_db:
+        notes.append(
+            f"GM reached: {gm:.1f} dB (spec {spec.gm_db:.0f} dB) at {recommended.stiff.margins.f_gm:.0f} Hz: the phase "
+            "crosses -180 deg at the LCL resonance just above the crossover, where |L| is within a few dB of 1; "
+            "40 dB would need |L| < 0.01 there, i.e. a crossover far below the fundamental"
+        )
+    return DesignResult(spec, tuple(options), recommended, tuple(notes))

@@ -1,0 +1,82 @@
+"""``pr_design``: design the PR baseline for the paper's spec, or check a gains file, on the discrete loop."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from collections.abc import Sequence
+
+import yaml
+
+from inverter_plant import ParameterError, load_parameters
+
+from .design import Option, Spec, design
+from .gains import GainsError, load_gains
+from .loop import analyse
+
+
+def _parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="pr_design",
+        description=(
+            "Design the PR current controller (resonators at 1, 3, 5, 7 w0, PCC feed-forward, optional "
+            "capacitor-current active damping) for a crossover, phase and gain margin, with the exact ZOH plant and "
+            "one sample of computation delay, and report margins, stability and closed-loop damping at several grid "
+            "inductances. With --check, analyse a gains file instead (exit 1 if it is unstable at the stiff grid)."
+        ),
+    )
+    parser.add_argument("--params", help="plant parameter YAML (default: inverter_plant's shipped Table I)")
+    parser.add_argument("--crossover", type=float, default=1500.0, help="target bandwidth (crossover) in Hz [1500]")
+    parser.add_argument("--pm", type=float, default=45.0, help="required phase margin in deg [45]")
+    parser.add_argument("--gm", type=float, default=40.0, help="requested gain margin in dB [40]")
+    parser.add_argument("--l-th", type=float, nargs="+", default=[0.0, 0.1, 0.53], metavar="MH",
+                        help="grid inductances to report, in mH [0 0.1 0.53]")
+    parser.add_argument("--check", metavar="GAINS_YAML", nargs="?", const="", default=None,
+                        help="analyse this PR gains file (the shipped config/pr.yaml if no path is given)")
+    parser.add_argument("--yaml", action="store_true", help="print the recommended gains as YAML")
+    return parser
+
+
+def _print_option(option: Option) -> None:
+    g = option.gains
+    print(f"{option.name}: f_x = {option.crossover_target_hz:.1f} Hz, kp = {g.kp:.4g} Ohm, "
+          f"k_r = {[round(g.resonant_gains[h], 4) for h in sorted(g.resonant_gains)]} Ohm, "
+          f"k_ad = {g.active_damping:g} Ohm")
+    for report in option.reports:
+        print("    " + report.summary())
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    args = _parser().parse_args(argv)
+    if args.crossover <= 0 or args.pm <= 0 or any(value < 0 for value in args.l_th):
+        _parser().error("--crossover and --pm must be > 0 and --l-th values >= 0")
+    try:
+        params = load_parameters(args.params)
+    except ParameterError as error:
+        print(f"pr_design: {error}", file=sys.stderr)
+        return 2
+    l_th = tuple(value * 1e-3 for value in args.l_th)
+    if args.check is not None:
+        try:
+            gains = load_gains(args.check or None)
+        except GainsError as error:
+            print(f"pr_design: {error}", file=sys.stderr)
+            return 2
+        reports = [analyse(params, gains, value) for value in (0.0, *[v for v in l_th if v != 0.0])]
+        for report in reports:
+            print(report.summary())
+        return 0 if reports[0].stable else 1
+    spec = Spec(crossover_hz=args.crossover, pm_deg=args.pm, gm_db=args.gm, l_th_values=l_th)
+    result = design(params, spec, progress=lambda message: print(message, file=sys.stderr, flush=True))
+    for option in result.options:
+        _print_option(option)
+    print(f"recommended: {result.recommended.name}")
+    for note in result.notes:
+        print(f"note: {note}")
+    if args.yaml:
+        print(yaml.safe_dump(result.recommended.gains.as_dict(), sort_keys=False), end="")
+    return 0 if result.recommended.stiff.stable else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,61 @@
+"""The PR controller step: the linear controller it implements, its feed-forward and damping terms, its gains file."""
+
+from __future__ import annotations
+
+import control
+import numpy as np
+import pytest
+from pr_baseline.gains import gains_from_dict
+
+from inverter_plant import load_parameters
+from pr_baseline import GainsError, PRController, PRGains, feedback_controller, load_gains
+
+PARAMS = load_parameters()
+
+
+def test_step_is_kp_plus_resonators_plus_feedforward_minus_damping():
+    gains = load_gains()
+    controller = PRController(gains, PARAMS.omega0, PARAMS.ts, v_limit=1e9)
+    k = np.arange(600)
+    e = 3.0 * np.sin(PARAMS.omega0 * k * PARAMS.ts) + 0.5 * np.sin(9.0 * PARAMS.omega0 * k * PARAMS.ts)
+    v_pcc, i_l = 300.0 * np.cos(0.02 * k), 0.7 * np.sin(0.3 * k)
+    i_inv = 0.25 * np.ones_like(e)
+    expected = control.forced_response(feedback_controller(gains, PARAMS.omega0, PARAMS.ts), U=e).outputs
+    expected = expected + v_pcc - gains.active_damping * (i_l - i_inv)
+    got = [controller.step(float(e[j] + i_inv[j]), float(i_inv[j]), float(v_pcc[j]), float(i_l[j])) for j in k]
+    np.testing.assert_allclose(got, expected, rtol=0, atol=1e-9 * np.max(np.abs(expected)))
+
+
+def test_output_is_clipped_and_reset_clears_the_state():
+    controller = PRController(load_gains(), PARAMS.omega0, PARAMS.ts, v_limit=PARAMS.v_dc)
+    assert controller.step(1000.0, 0.0) == PARAMS.v_dc
+    assert controller.saturated
+    controller.reset()
+    assert controller.step(0.0, 0.0, v_pcc=10.0) == pytest.approx(10.0)
+
+
+@pytest.mark.parametrize(
+    ("data", "reason"),
+    [
+        ({}, "missing key 'kp'"),
+        ({"kp": -1.0}, "'kp' must be > 0"),
+        ({"kp": 1.0, "resonant_gains": {2: 1.0}}, "only"),
+        ({"kp": 1.0, "resonant_gains": {1: float("nan")}}, "'resonant_gains.1' must be a finite number"),
+        ({"kp": 1.0, "discretisation": "euler"}, "'discretisation' must be one of"),
+        ({"kp": 1.0, "feedforward": "yes"}, "'feedforward' must be true or false"),
+        ({"kp": 1.0, "gain": 2.0}, "unknown key"),
+        ({"kp": 1.0, "active_damping": -3.0}, "'active_damping' must be >= 0"),
+    ],
+)
+def test_bad_gains_are_rejected_with_the_key(data, reason):
+    with pytest.raises(GainsError, match=reason):
+        gains_from_dict(data)
+
+
+def test_missing_gains_file(tmp_path):
+    with pytest.raises(GainsError, match="cannot read"):
+        load_gains(tmp_path / "none.yaml")
+
+
+def test_shipped_gains_load():
+    assert isinstance(load_gains(), PRGains)
