@@ -9,7 +9,8 @@ import numpy as np
 import pytest
 from hinf_controller.design_file import Design
 from hinf_controller.runtime import StateSpaceController, antiwindup_gain
-from scipy.signal import cont2discrete
+from inverter_plant.closed_loop import simulate
+from inverter_plant.simulator import InverterPlant, Measurement
 
 from inverter_plant import load_parameters, state_space
 
@@ -42,23 +43,20 @@ def lqg_design() -> Design:
     return Design.from_statespace(control.ss(a, b, np.hstack([-kp, -kr]), [[0.0]], TS), {"source": "test LQG"})
 
 
-class ZohPlant:
-    """Averaged bridge + LCL + Thevenin grid, exact ZOH; one sample of computation delay; emf at the midpoint."""
+def short_circuit_plant() -> InverterPlant:
+    """The averaged-bridge plant at L_Th = 0.1 mH with a short-circuited grid (emf 0), so only the loop acts.
 
-    def __init__(self, l_th: float) -> None:
-        system = state_space(PARAMS, l_th, 0.0)
-        self.ad, bd, _, _, _ = cont2discrete((system.A, system.B, system.C, system.D), TS, method="zoh")
-        self.b_v, self.b_th = bd[:, 0], bd[:, 1]
-        self.c_i = np.asarray(system.C)[0]
-        self.x = np.zeros(3)
-        self.v_applied = 0.0
+    The over-current trip would block the bridge and hide the wind-up overshoot these tests look for, so it is
+    kept out of reach.
+    """
+    plant = InverterPlant(PARAMS, l_th=1.0e-4, trip_current=100.0 * PARAMS.i_rated_peak)
+    plant.grid.set_scale(0.0)
+    return plant
 
-    def i_inv(self) -> float:
-        return float(self.c_i @ self.x)
 
-    def advance(self, v_command: float, v_th_mid: float) -> None:
-        self.x = self.ad @ self.x + self.b_v * self.v_applied + self.b_th * v_th_mid
-        self.v_applied = max(-PARAMS.v_dc, min(PARAMS.v_dc, v_command))
+def reference(t: float) -> float:
+    """Rated-amplitude sine current reference, A."""
+    return PARAMS.i_rated_peak * math.sin(PARAMS.omega0 * t)
 
 
 @pytest.fixture(scope="module")
@@ -87,20 +85,19 @@ def run_sag(design: Design, antiwindup=None) -> tuple[float, float]:
     """Short-circuit grid (emf 0), sine reference of rated amplitude; the bridge limit is cut to 20 V for 5 cycles
     (the loop needs ~60 V), then restored. Returns (peak |i_inv| after recovery / reference peak, steady error %)."""
     controller = StateSpaceController(design, v_limit=PARAMS.v_dc, antiwindup=antiwindup)
-    plant = ZohPlant(1.0e-4)
-    peak, errors = 0.0, []
     sag_start, sag_end, total = 10 * CYCLE, 15 * CYCLE, 30 * CYCLE
     saturated_steps = 0
-    for k in range(total):
-        i_ref = PARAMS.i_rated_peak * math.sin(PARAMS.omega0 * k * TS)
-        controller.v_limit = 20.0 if sag_start <= k < sag_end else PARAMS.v_dc
-        v = controller.step(i_ref, plant.i_inv())
+
+    def law(m: Measurement) -> float:
+        nonlocal saturated_steps
+        controller.v_limit = 20.0 if sag_start <= m.step < sag_end else PARAMS.v_dc
+        v = controller.step(reference(m.t), m.i_inv)
         saturated_steps += controller.saturated
-        if k >= sag_end:
-            peak = max(peak, abs(plant.i_inv()))
-        if k >= total - 5 * CYCLE:
-            errors.append(i_ref - plant.i_inv())
-        plant.advance(v, 0.0)
+        return v
+
+    measurements, _ = simulate(short_circuit_plant(), law, total)
+    peak = max(abs(m.i_inv) for m in measurements if m.step >= sag_end)
+    errors = [reference(m.t) - m.i_inv for m in measurements if m.step >= total - 5 * CYCLE]
     assert saturated_steps > 2 * CYCLE  # it did saturate, for a large part of the 5 cycles
     error = 100.0 * math.sqrt(float(np.mean(np.square(errors)))) / PARAMS.i_rated_peak
     return peak / PARAMS.i_rated_peak, error
@@ -124,13 +121,16 @@ def test_tracking_makes_the_swap_bumpless(design):
     active = StateSpaceController(design, v_limit=PARAMS.v_dc)
     standby = StateSpaceController(design, v_limit=PARAMS.v_dc)
     standby_untracked = StateSpaceController(design, v_limit=PARAMS.v_dc)
-    plant = ZohPlant(1.0e-4)
-    for k in range(6 * CYCLE):
-        i_ref, i_inv = PARAMS.i_rated_peak * math.sin(PARAMS.omega0 * k * TS), plant.i_inv()
-        v = active.step(i_ref, i_inv)
-        standby.track(v, i_ref, i_inv)
-        plant.advance(v, 0.0)
-    i_ref, i_inv = PARAMS.i_rated_peak * math.sin(PARAMS.omega0 * 6 * CYCLE * TS), plant.i_inv()
+    plant = short_circuit_plant()
+
+    def law(m: Measurement) -> float:
+        v = active.step(reference(m.t), m.i_inv)
+        standby.track(v, reference(m.t), m.i_inv)
+        return v
+
+    simulate(plant, law, 6 * CYCLE)
+    m = plant.measure()
+    i_ref, i_inv = reference(m.t), m.i_inv
     v_active = active.step(i_ref, i_inv)
     # the same design: tracking converges (A - L C is stable) to the active controller's state
     assert standby.step(i_ref, i_inv) == pytest.approx(v_active, abs=1e-6 * PARAMS.v_dc)
