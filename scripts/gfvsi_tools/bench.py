@@ -14,11 +14,10 @@ import time
 from collections.abc import Callable
 from pathlib import Path
 
+from inverter_plant import load_parameters
 from inverter_plant.graph_client import GraphClient
 from inverter_plant.processes import Graph
 from inverter_plant.simulator import InverterPlant
-
-from inverter_plant import load_parameters
 
 from . import pingpong
 

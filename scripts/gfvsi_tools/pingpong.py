@@ -11,12 +11,12 @@ import sys
 import time
 
 import rclpy
-from inverter_plant.lockstep import FastTake
 from rclpy.context import Context
 from rclpy.executors import ExternalShutdownException
 from std_msgs.msg import Float64MultiArray
 
 from inverter_plant import interfaces as io
+from inverter_plant.lockstep import FastTake
 
 PING, PONG = "/bench/ping", "/bench/pong"
 

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+
 from gfvsi_tools.analysis import BagFormatError, read_run
 from gfvsi_tools.analysis.bag_reader import COMMAND, KNOWN_FIELDS, MEASUREMENT, REFERENCE
 from gfvsi_tools.analysis.synthetic import write_topics

@@ -4,10 +4,10 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+
 from gfvsi_tools.analysis import analyse_bag, load_analysis_config
 from gfvsi_tools.analysis.harmonics import analyse_windows, harmonic_groups
 from gfvsi_tools.analysis.synthetic import write_run_bag
-
 from inverter_plant import load_parameters
 
 P = load_parameters()

@@ -4,9 +4,9 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+
 from gfvsi_tools.analysis import analyse_bag
 from gfvsi_tools.analysis.synthetic import write_run_bag, write_scenario
-
 from inverter_plant import load_parameters
 
 P = load_parameters()

@@ -5,11 +5,11 @@ from __future__ import annotations
 import json
 
 import numpy as np
+from matplotlib import image
+
 from gfvsi_tools.analysis import analyse_bag, build_report
 from gfvsi_tools.analysis.synthetic import write_run_bag, write_scenario
 from gfvsi_tools.analyze_cli import main
-from matplotlib import image
-
 from inverter_plant import load_parameters
 
 P = load_parameters()

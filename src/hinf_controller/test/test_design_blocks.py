@@ -10,6 +10,7 @@ import control
 import numpy as np
 import pytest
 import yaml
+
 from hinf_controller.design.config import DEFAULT_CONFIG, DesignConfigError, load_design_config
 from hinf_controller.design.reduction import reduce_controller, split_stable
 from hinf_controller.design.timelimit import TimeLimitExceeded, run_with_time_limit

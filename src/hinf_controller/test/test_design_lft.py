@@ -6,9 +6,9 @@ from __future__ import annotations
 import control
 import numpy as np
 import pytest
+
 from hinf_controller.design.generalized_plant import generalized_plant, pade_delay
 from hinf_controller.design.uncertainty import GridBox, lft_m, upper_lft
-
 from inverter_plant import load_parameters, transfer_functions
 
 PARAMS = load_parameters()

@@ -12,13 +12,13 @@ import control
 import numpy as np
 import pytest
 import yaml
+
 from hinf_controller.design.cli import main
 from hinf_controller.design.config import DEFAULT_CONFIG, load_design_config
 from hinf_controller.design.export_c import float32_error_bound, simulate
 from hinf_controller.design.pipeline import run_design
 from hinf_controller.design.verification import closed_loop
 from hinf_controller.design_file import load_design
-
 from inverter_plant import load_parameters
 
 PARAMS = load_parameters()

@@ -7,12 +7,12 @@ import math
 import control
 import numpy as np
 import pytest
+
 from hinf_controller.design_file import Design
 from hinf_controller.runtime import StateSpaceController, antiwindup_gain
+from inverter_plant import load_parameters, state_space
 from inverter_plant.closed_loop import simulate
 from inverter_plant.simulator import InverterPlant, Measurement
-
-from inverter_plant import load_parameters, state_space
 
 PARAMS = load_parameters()
 TS = PARAMS.ts

@@ -6,8 +6,8 @@ import control
 import numpy as np
 import pytest
 import yaml
-from hinf_controller.design_file import Design, DesignFileError, load_design, save_design
 
+from hinf_controller.design_file import Design, DesignFileError, load_design, save_design
 from inverter_plant import load_parameters
 
 TS = load_parameters().ts

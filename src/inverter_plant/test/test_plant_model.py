@@ -9,10 +9,10 @@ import math
 import control
 import numpy as np
 import pytest
-from inverter_plant.bridge import unipolar_intervals
-from inverter_plant.simulator import ExactPropagator, InverterPlant
 
 from inverter_plant import load_parameters, resonance_frequency, state_space, transfer_functions
+from inverter_plant.bridge import unipolar_intervals
+from inverter_plant.simulator import ExactPropagator, InverterPlant
 
 P = load_parameters()
 TS = P.ts

@@ -7,10 +7,10 @@ from pathlib import Path
 
 import pytest
 import yaml
-from inverter_plant.parameters import parameters_from_dict
-from inverter_plant.simulator import InverterPlant
 
 from inverter_plant import ParameterError, load_parameters
+from inverter_plant.parameters import parameters_from_dict
+from inverter_plant.simulator import InverterPlant
 
 
 def shipped() -> dict:

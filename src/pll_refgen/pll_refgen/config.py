@@ -12,9 +12,9 @@ from pathlib import Path
 from typing import Any
 
 import yaml
-from inverter_plant.parameters import shipped_config
 
 from inverter_plant import ParameterError
+from inverter_plant.parameters import shipped_config
 
 
 @dataclass(frozen=True)

@@ -6,10 +6,10 @@ import math
 
 import numpy as np
 import pytest
-from inverter_plant.closed_loop import simulate
-from inverter_plant.simulator import InverterPlant, Measurement
 
 from inverter_plant import load_parameters
+from inverter_plant.closed_loop import simulate
+from inverter_plant.simulator import InverterPlant, Measurement
 from pr_baseline import PRController, load_gains
 
 PARAMS = load_parameters()

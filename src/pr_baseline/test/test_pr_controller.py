@@ -5,10 +5,10 @@ from __future__ import annotations
 import control
 import numpy as np
 import pytest
-from pr_baseline.gains import gains_from_dict
 
 from inverter_plant import load_parameters
 from pr_baseline import GainsError, PRController, PRGains, feedback_controller, load_gains
+from pr_baseline.gains import gains_from_dict
 
 PARAMS = load_parameters()
 

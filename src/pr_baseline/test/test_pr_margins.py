@@ -7,12 +7,12 @@ import math
 import control
 import numpy as np
 import pytest
-from pr_baseline.design import Spec, gains_for
-from pr_baseline.gains import load_gains
-from pr_baseline.loop import analyse
 from scipy.signal import cont2discrete
 
 from inverter_plant import load_parameters, state_space
+from pr_baseline.design import Spec, gains_for
+from pr_baseline.gains import load_gains
+from pr_baseline.loop import analyse
 
 PARAMS = load_parameters()
 TS = PARAMS.ts

@@ -5,9 +5,9 @@ from __future__ import annotations
 import math
 
 import pytest
-from pr_baseline.resonator import biquad, discretise, peak_frequency, resonator
 
 from inverter_plant import load_parameters
+from pr_baseline.resonator import biquad, discretise, peak_frequency, resonator
 
 PARAMS = load_parameters()
 CUTOFF = 5.0  # rad/s, the shipped cut-off

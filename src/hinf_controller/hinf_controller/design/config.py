@@ -8,6 +8,7 @@ from pathlib import Path
 from typing import Any
 
 import yaml
+
 from inverter_plant.parameters import shipped_config
 
 from .weights import ControlWeight, DisturbanceWeight, SensitivityWeight
