@@ -8,10 +8,13 @@ still served by the executor, spun between steps.
 from __future__ import annotations
 
 import contextlib
+import sys
 import time
 from collections.abc import Callable, Sequence
-from typing import Any
+from typing import Any, Protocol
 
+import rclpy
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.node import Node
 from rclpy.subscription import Subscription
@@ -74,3 +77,36 @@ class FastTake:
             if taken:
                 return taken
         return 0
+
+
+class LockstepNode(Protocol):
+    """A node with a lean per-step loop that spins ``executor`` between steps for everything else."""
+
+    def run(self, executor: SingleThreadedExecutor) -> None: ...
+
+    def destroy_node(self) -> None: ...
+
+
+def run_node(make_node: Callable[[], LockstepNode], name: str, args: list[str] | None = None) -> int:
+    """The ``main`` of every lockstep node: init, build, run until Ctrl-C or shutdown, clean up.
+
+    A ``ValueError`` while building (a bad file, parameter or set-point) is printed and gives exit code 2.
+    """
+    rclpy.init(args=args)
+    try:
+        node = make_node()
+    except ValueError as error:
+        print(f"{name}: {error}", file=sys.stderr)
+        rclpy.try_shutdown()
+        return 2
+    executor = SingleThreadedExecutor()
+    executor.add_node(node)
+    try:
+        node.run(executor)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        executor.shutdown()
+        node.destroy_node()
+        rclpy.try_shutdown()
+    return 0

@@ -16,12 +16,12 @@ from typing import Any
 
 import rclpy
 from rcl_interfaces.msg import ParameterDescriptor, ParameterType
-from rclpy.executors import ExternalShutdownException
+from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from std_msgs.msg import Float64MultiArray
 
 from . import interfaces as io
-from .lockstep import FastTake
+from .lockstep import FastTake, run_node
 
 
 class ProportionalController(Node):
@@ -51,11 +51,13 @@ class ProportionalController(Node):
         i_ref = self.i_ref_amplitude * math.sin(2.0 * math.pi * self.frequency * t)
         return v_pcc + self.k_p * (i_ref - i_l)
 
-    def run(self) -> None:
+    def run(self, executor: SingleThreadedExecutor) -> None:
+        """Answer measurements until shutdown; parameters are served whenever no measurement is waiting."""
         fast = FastTake(self, [self._subscription])
         try:
             while rclpy.ok():
-                fast.wait(0.1)
+                if not fast.wait(0.05):
+                    executor.spin_once(timeout_sec=0.0)
                 for sample in self._pending:
                     values = (sample[0], sample[1], self.command(sample), -1.0)
                     self._publisher.publish(io.COMMAND.encode(values))
@@ -65,17 +67,7 @@ class ProportionalController(Node):
 
 
 def main(args: list[str] | None = None) -> int:
-    rclpy.init(args=args)
-    node = ProportionalController()
-    try:
-        node.run()
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        node.destroy_node()
-        rclpy.try_shutdown()
-    return 0
-
+    return run_node(ProportionalController, "proportional_controller", args)
 
 if __name__ == "__main__":
     sys.exit(main())

@@ -1,0 +1,140 @@
+"""The reference node: SOGI-SRF-PLL on ``v_pcc`` and the current reference from the P/Q set-point.
+
+For every ``/inverter/measurement`` of step k it steps :class:`SogiPll` with that sample's ``v_pcc`` and publishes
+one ``/inverter/current_reference`` labelled step k + 1 (DESIGN.md, "Timing": the reference for step k + 1 is made
+from the samples of step k, the phase advanced by ``2 pi f Ts``), so a controller working on step k + 1 never
+waits for it. Step 0 has no reference; controllers treat it as zero.
+
+Fields: ``step`` = k + 1, ``t`` = (k + 1) Ts in s, ``i_ref`` in A, ``theta`` = the PLL phase predicted for step
+k + 1 in rad [0, 2 pi), ``v_rms`` in V and ``freq`` in Hz (the PLL estimates from the sample of step k).
+"""
+
+from __future__ import annotations
+
+import sys
+from typing import Any
+
+import rclpy
+from rcl_interfaces.msg import ParameterDescriptor, ParameterType, SetParametersResult
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+from std_msgs.msg import Float64MultiArray
+
+from inverter_plant import interfaces as io
+from inverter_plant import load_parameters
+from inverter_plant.lockstep import FastTake, run_node
+from inverter_plant.simulator import MEASUREMENT_FIELDS
+
+from .config import load_config
+from .reference import ReferenceGenerator, SetpointError
+from .sogi_pll import SogiPll
+
+NODE_NAME = "pll_refgen"
+
+_DOUBLE, _STRING = ParameterType.PARAMETER_DOUBLE, ParameterType.PARAMETER_STRING
+_STEP, _V_PCC = MEASUREMENT_FIELDS.index("step"), MEASUREMENT_FIELDS.index("v_pcc")
+# Serve the parameter services at least every this many references while the plant runs.
+_SPIN_EVERY = 100
+
+
+def _descriptor(kind: int, text: str, read_only: bool = False) -> ParameterDescriptor:
+    return ParameterDescriptor(type=kind, description=text, read_only=read_only)
+
+
+class RefgenNode(Node):
+    """rclpy wrapper of :class:`SogiPll` and :class:`ReferenceGenerator`; see the module docstring."""
+
+    def __init__(self, **kwargs: Any) -> None:
+        super().__init__(NODE_NAME, **kwargs)
+        system_file = self.declare_parameter(
+            "system_file", "", _descriptor(_STRING, "YAML with the Table I parameters; empty: the shipped file", True)
+        ).value
+        pll_file = self.declare_parameter(
+            "pll_file", "", _descriptor(_STRING, "YAML with the PLL and reference settings; empty: the shipped file",
+                                        True)
+        ).value
+        params = load_parameters(system_file or None)
+        config = load_config(pll_file or None)
+        self.ts = params.ts
+        self.pll = SogiPll.from_settings(config.pll, params.ts, params.f0, params.v_rms)
+        self.reference = ReferenceGenerator(params, config.reference)
+        p_ref = self.declare_parameter(
+            "p_ref", 0.0, _descriptor(_DOUBLE, "active-power set-point, W (> 0: delivered to the grid)")
+        ).value
+        q_ref = self.declare_parameter(
+            "q_ref", 0.0, _descriptor(_DOUBLE, "reactive-power set-point, var (> 0: current lags the voltage)")
+        ).value
+        self.reference.set_power(p_ref, q_ref)
+        self.add_on_set_parameters_callback(self._validate_parameters)
+        self.add_post_set_parameters_callback(self._apply_parameters)
+
+        self._publisher = self.create_publisher(Float64MultiArray, io.REFERENCE_TOPIC, io.STEP_QOS)
+        self._pending: list[tuple[float, ...]] = []
+        self._subscription = self.create_subscription(
+            Float64MultiArray, io.MEASUREMENT_TOPIC, self._on_measurement, io.STEP_QOS
+        )
+
+    # -- parameters ----------------------------------------------------------------------------------------
+    def _setpoint_after(self, parameters: list[Parameter]) -> tuple[float, float]:
+        """The (p_ref, q_ref) in force once ``parameters`` are applied."""
+        values = {"p_ref": self.reference.p_ref, "q_ref": self.reference.q_ref}
+        for parameter in parameters:
+            if parameter.name in values:
+                values[parameter.name] = parameter.value
+        return values["p_ref"], values["q_ref"]
+
+    def _validate_parameters(self, parameters: list[Parameter]) -> SetParametersResult:
+        try:
+            self.reference.check_power(*self._setpoint_after(parameters))
+        except (SetpointError, TypeError) as error:
+            return SetParametersResult(successful=False, reason=str(error))
+        return SetParametersResult(successful=True)
+
+    def _apply_parameters(self, parameters: list[Parameter]) -> None:
+        self.reference.set_power(*self._setpoint_after(parameters))
+
+    # -- the per-step path ---------------------------------------------------------------------------------
+    def _on_measurement(self, message: Float64MultiArray) -> None:
+        try:
+            self._pending.append(io.MEASUREMENT.decode(message))
+        except io.LabelError as error:
+            self.get_logger().error(f"ignored a measurement: {error}")
+
+    def _answer_pending(self) -> int:
+        """Step the PLL with every queued sample and publish its reference; returns how many were published."""
+        step_pll = self.pll.step
+        reference = self.reference
+        for sample in self._pending:
+            theta, v_rms, freq = step_pll(sample[_V_PCC])
+            step = int(sample[_STEP]) + 1
+            values = (step, step * self.ts, reference.i_ref_next(theta, v_rms, freq),
+                      reference.theta_next(theta, freq), v_rms, freq)
+            self._publisher.publish(io.REFERENCE.encode(values))
+        answered = len(self._pending)
+        self._pending.clear()
+        return answered
+
+    def run(self, executor: SingleThreadedExecutor) -> None:
+        """Answer measurements until shutdown; serves parameters when idle and every ``_SPIN_EVERY`` steps."""
+        fast = FastTake(self, [self._subscription])
+        since_spin = 0
+        try:
+            while rclpy.ok():
+                # The executor may take a measurement too; it lands in the same queue.
+                if fast.wait(0.05) == 0:
+                    executor.spin_once(timeout_sec=0.0)
+                    since_spin = 0
+                since_spin += self._answer_pending()
+                if since_spin >= _SPIN_EVERY:
+                    executor.spin_once(timeout_sec=0.0)
+                    since_spin = 0
+        finally:
+            fast.close()
+
+
+def main(args: list[str] | None = None) -> int:
+    return run_node(RefgenNode, NODE_NAME, args)
+
+if __name__ == "__main__":
+    sys.exit(main())
