@@ -11,6 +11,7 @@ k + 1 in rad [0, 2 pi), ``v_rms`` in V and ``freq`` in Hz (the PLL estimates fro
 
 from __future__ import annotations
 
+import dataclasses
 import sys
 from typing import Any
 
@@ -26,7 +27,7 @@ from inverter_plant import load_parameters
 from inverter_plant.lockstep import FastTake, run_node
 from inverter_plant.simulator import MEASUREMENT_FIELDS
 
-from .config import load_config
+from .config import config_from_dict, load_config
 from .reference import ReferenceGenerator, SetpointError
 from .sogi_pll import SogiPll
 
@@ -36,6 +37,14 @@ _DOUBLE, _STRING = ParameterType.PARAMETER_DOUBLE, ParameterType.PARAMETER_STRIN
 _STEP, _V_PCC = MEASUREMENT_FIELDS.index("step"), MEASUREMENT_FIELDS.index("v_pcc")
 # Serve the parameter services at least every this many references while the plant runs.
 _SPIN_EVERY = 100
+
+
+_TUNING = (
+    ("pll", "k", "SOGI gain (sqrt(2): damping 0.707)"),
+    ("pll", "settling_time", "2 % settling time of the linearised PLL, s (sets kp = 8/t_s)"),
+    ("pll", "damping", "damping ratio of the linearised PLL (sets ki)"),
+    ("reference", "current_limit_pu", "largest set-point current amplitude at nominal voltage, x rated peak"),
+)
 
 
 def _descriptor(kind: int, text: str, read_only: bool = False) -> ParameterDescriptor:
@@ -56,6 +65,14 @@ class RefgenNode(Node):
         ).value
         params = load_parameters(system_file or None)
         config = load_config(pll_file or None)
+        # Gains and limits: start-up parameters (read-only) whose defaults are the YAML's values, validated by the
+        # same loader as the file.
+        settings = {"pll": dataclasses.asdict(config.pll), "reference": dataclasses.asdict(config.reference)}
+        for section, name, text in _TUNING:
+            settings[section][name] = self.declare_parameter(
+                name, settings[section][name], _descriptor(_DOUBLE, text, True)
+            ).value
+        config = config_from_dict(settings, where=f"{NODE_NAME} parameters")
         self.ts = params.ts
         self.pll = SogiPll.from_settings(config.pll, params.ts, params.f0, params.v_rms)
         self.reference = ReferenceGenerator(params, config.reference)
