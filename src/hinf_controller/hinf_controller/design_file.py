@@ -23,6 +23,8 @@ import control
 import numpy as np
 import yaml
 
+from inverter_plant.parameters import read_yaml
+
 
 class DesignFileError(ValueError):
     """The design file is missing or malformed; the message names the file and the problem."""
@@ -107,12 +109,7 @@ def load_design(path: str | Path, expected_ts: float | None = None) -> Design:
     """
     file = Path(path)
     where = str(file)
-    try:
-        data = yaml.safe_load(file.read_text())
-    except OSError as error:
-        raise DesignFileError(f"{where}: cannot read the design file ({error.strerror})") from error
-    except yaml.YAMLError as error:
-        raise DesignFileError(f"{where}: not valid YAML: {error}") from error
+    data = read_yaml(file, "design file", DesignFileError)
     if not isinstance(data, dict):
         raise DesignFileError(f"{where}: expected a mapping with keys ts, a, b, c, d, provenance")
     missing = [key for key in ("ts", "a", "b", "c", "d") if key not in data]

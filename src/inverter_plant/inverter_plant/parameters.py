@@ -152,6 +152,18 @@ def parameters_from_dict(data: Any, where: str = "<dict>") -> SystemParameters:
     )
 
 
+def read_yaml(file: Path, what: str, error: type[ValueError] = ParameterError) -> Any:
+    """The content of a YAML file; ``error`` (naming the file and ``what`` it is) if unreadable or not YAML."""
+    try:
+        text = file.read_text()
+    except OSError as failure:
+        raise error(f"{file}: cannot read the {what} ({failure.strerror})") from failure
+    try:
+        return yaml.safe_load(text)
+    except yaml.YAMLError as failure:
+        raise error(f"{file}: not valid YAML: {failure}") from failure
+
+
 def shipped_config(package: str, filename: str) -> Path:
     """Path of ``config/<filename>`` of a workspace package.
 
@@ -186,12 +198,4 @@ def load_parameters(path: str | Path | None = None) -> SystemParameters:
     SystemParameters
     """
     file = Path(path) if path is not None else default_parameters_path()
-    try:
-        text = file.read_text()
-    except OSError as error:
-        raise ParameterError(f"{file}: cannot read the parameter file ({error.strerror})") from error
-    try:
-        data = yaml.safe_load(text)
-    except yaml.YAMLError as error:
-        raise ParameterError(f"{file}: not valid YAML: {error}") from error
-    return parameters_from_dict(data, where=str(file))
+    return parameters_from_dict(read_yaml(file, "parameter file"), where=str(file))

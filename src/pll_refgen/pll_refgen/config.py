@@ -11,10 +11,8 @@ from dataclasses import dataclass, field, fields
 from pathlib import Path
 from typing import Any
 
-import yaml
-
 from inverter_plant import ParameterError
-from inverter_plant.parameters import shipped_config
+from inverter_plant.parameters import read_yaml, shipped_config
 
 
 @dataclass(frozen=True)
@@ -153,12 +151,4 @@ def load_config(path: str | Path | None = None) -> RefgenConfig:
     RefgenConfig
     """
     file = Path(path) if path is not None else default_config_path()
-    try:
-        text = file.read_text()
-    except OSError as error:
-        raise ParameterError(f"{file}: cannot read the settings file ({error.strerror})") from error
-    try:
-        data = yaml.safe_load(text)
-    except yaml.YAMLError as error:
-        raise ParameterError(f"{file}: not valid YAML: {error}") from error
-    return config_from_dict(data, where=str(file))
+    return config_from_dict(read_yaml(file, "settings file"), where=str(file))

@@ -7,7 +7,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-import yaml
+from inverter_plant.parameters import read_yaml, shipped_config
 
 from .resonator import METHODS
 
@@ -102,25 +102,12 @@ def gains_from_dict(data: Any, where: str = "<dict>") -> PRGains:
 
 
 def default_gains_path() -> Path:
-    """The shipped ``pr.yaml`` (source tree first, then the ament share directory)."""
-    source = Path(__file__).resolve().parent.parent / "config" / "pr.yaml"
-    if source.is_file():
-        return source
-    from ament_index_python.packages import get_package_share_directory
-
-    return Path(get_package_share_directory("pr_baseline")) / "config" / "pr.yaml"
+    """The shipped ``pr.yaml``."""
+    return shipped_config("pr_baseline", "pr.yaml")
 
 
 def load_gains(path: str | Path | None = None) -> PRGains:
     """Load and validate PR gains from ``path`` (the shipped ``config/pr.yaml`` if omitted)."""
     file = Path(path) if path is not None else default_gains_path()
-    try:
-        text = file.read_text()
-    except OSError as error:
-        raise GainsError(f"{file}: cannot read the PR gains file ({error.strerror})") from error
-    try:
-        data = yaml.safe_load(text)
-    except yaml.YAMLError as error:
-        raise GainsError(f"{file}: not valid YAML: {error}") from error
-    return gains_from_dict(data, where=str(file))
+    return gains_from_dict(read_yaml(file, "PR gains file", GainsError), where=str(file))
 
