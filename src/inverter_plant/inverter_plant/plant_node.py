@@ -273,8 +273,9 @@ class PlantNode(Node):
                 fast.wait(remaining)
             if wanted in self._commands:
                 command = self._commands.pop(wanted)
-                for stale in [s for s in self._commands if s < wanted]:
-                    del self._commands[stale]
+                if self._commands:  # only after a duplicate or late command: drop what can no longer be used
+                    for stale in [s for s in self._commands if s < wanted]:
+                        del self._commands[stale]
             elif rclpy.ok():
                 plant.trip(
                     f"watchdog: no voltage command for step {wanted} within {self.watchdog_timeout:g} s (wall clock)"
