@@ -106,17 +106,21 @@ class StateSpaceController:
             self._x[i] = 0.0
         self.saturated = False
 
+    def _applied(self, v: float, forced: float | None) -> float:
+        """What reaches the bridge: ``v`` saturated to +-v_limit, or the other controller's ``forced`` command."""
+        if forced is not None:
+            return forced
+        limit = self.v_limit
+        out = limit if v > limit else (-limit if v < -limit else v)
+        self.saturated = out != v
+        return out
+
     def _step_python(self, e: float, forced: float | None) -> float:
         x, c, n = self._x, self._c, self._n
         v = self._d * e
         for j in range(n):
             v += c[j] * x[j]
-        if forced is None:
-            limit = self.v_limit
-            out = limit if v > limit else (-limit if v < -limit else v)
-            self.saturated = out != v
-        else:
-            out = forced
+        out = self._applied(v, forced)
         dv = out - v
         x_next = self._x_next
         for i, row in enumerate(self._rows):
@@ -130,12 +134,7 @@ class StateSpaceController:
     def _step_numpy(self, e: float, forced: float | None) -> float:
         z = self._z
         v = self._d * e + float(self._c_row.dot(self._zx))
-        if forced is None:
-            limit = self.v_limit
-            out = limit if v > limit else (-limit if v < -limit else v)
-            self.saturated = out != v
-        else:
-            out = forced
+        out = self._applied(v, forced)
         n = self._n
         z[n] = e
         z[n + 1] = out - v

@@ -49,7 +49,7 @@ def claim_domain_id() -> DomainLease:
     start = os.getpid() % 232
     for offset in range(232):
         domain_id = 1 + (start + offset) % 232
-        handle = open(_lock_dir() / f"{domain_id}.lock", "wb")
+        handle = open(_lock_dir() / f"{domain_id}.lock", "wb")  # held open: the lock lives as long as the lease
         try:
             fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
         except BlockingIOError:
@@ -139,7 +139,7 @@ class Graph:
         for key, value in (parameters or {}).items():
             command += ["-p", f"{key}:={_ros_value(value)}"]
         log_path = self.log_dir / f"{name}.log"
-        log = open(log_path, "wb")
+        log = open(log_path, "wb")  # the child keeps its own descriptor; ours closes below
         process = subprocess.Popen(command, stdout=log, stderr=subprocess.STDOUT, env=self.env, start_new_session=True)
         log.close()
         node = NodeProcess(name, process, log_path)
