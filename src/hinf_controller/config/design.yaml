@@ -9,8 +9,9 @@ w_s:                        # W_S = k_S1(s) * peak(w0) * peak(w_r), shapes the s
   gain: 0.25                # dc gain of k_S1; |W_S| -> 0.25 means |S| < 4 gamma where no peak asks more
   rolloff_hz: 1000.0        # k_S1 corner: the tracking bandwidth asked for, below the LCL resonance (1.4-1.95 kHz)
   rolloff_zeta: 0.7         # Butterworth roll-off of k_S1 (second order, as the paper says)
-  peak_w0: 150.0            # k_S2: |W_S(j w0)| = 0.25*150 = 37.5 -> |S(j w0)| < gamma/37.5, i.e. |G(j w0)| within ~2.5 %
-  zeta_w0: 0.02             # peak width +-1.2 Hz around 60 Hz: covers grid-frequency deviations (paper's zeta)
+  peak_w0: 1500.0           # k_S2: |W_S(j w0)| = 375 -> |S(j w0)| ~ 0.1 %: the emf leak |Y(j w0)| x 340 V stays
+                            # ~0.4 A peak, so steady tracking error < 1 % of rated (150 left 6.4 %)
+  zeta_w0: 0.002            # narrow peak (+-0.12 Hz): a deep wide one costs gamma (3000 at 0.02: gamma 3.1)
   peak_wr: 1.5              # k_S3: mild emphasis at the nominal LCL resonance (active damping); 2 and more cost gamma
   zeta_wr: 0.2              # wide peak: the resonance moves 1.4-1.95 kHz over the grid box
   f_r_hz: null              # null = LCL resonance at the centre of the box (inverter_plant.resonance_frequency)
@@ -24,7 +25,7 @@ w_cs:                       # W_CS = k_CS (s + k1 w0) / (s + k2 w0), high-pass o
 w_d:                        # W_d = k_d(s) prod_h peak(h w0), shapes the grid-voltage disturbance v_th
   gain: 1.0                 # k_d dc gain: the disturbance is normalised to the loop's 1 V <-> 1 A scale
   lowpass_hz: 1000.0        # k_d corner: the grid voltage has no content above the 7th harmonic worth weighting
-  zeta: 0.02                # same peak width as W_S
+  zeta: 0.02                # +-1.2 Hz around each harmonic: the disturbance peaks need no sharper emphasis
   peaks:                    # k_d,h: gains at h*w0; 8 = 1/(IEEE 519 THD limit 8 % x ~1.6) asks |Y| ~ 0.1-0.15
     1: 1.0
     3: 8.0

@@ -15,7 +15,7 @@ import yaml
 
 from hinf_controller.design.cli import main
 from hinf_controller.design.config import DEFAULT_CONFIG, load_design_config
-from hinf_controller.design.export_c import float32_error_bound, simulate
+from hinf_controller.design.export_c import float32_error_bound, float32_error_scale, simulate
 from hinf_controller.design.pipeline import run_design
 from hinf_controller.design.verification import closed_loop
 from hinf_controller.design_file import load_design
@@ -92,10 +92,14 @@ def test_c_export_matches_python(shipped, tmp_path: Path) -> None:
     v_c = np.array([float(line) for line in result.stdout.split()])
     v_py, states = simulate(design, e)
     assert v_c.shape == v_py.shape == (steps,)
-    # Tolerance: the worst-case float32 rounding of this run propagated through the controller (export_c).
-    bound = float32_error_bound(design, e, states)
-    assert bound < 1e-2 * np.max(np.abs(v_py)), "the bound itself must be small for the test to mean anything"
-    assert np.max(np.abs(v_c - v_py)) <= bound
+    # Tolerance: six standard deviations of float32 rounding propagated through the controller (export_c's
+    # standard rounding model); the worst-case bound holds too but is ~1000x looser (the lightly damped 60 Hz
+    # resonator adds the rounding of ~25 000 steps).
+    error = np.max(np.abs(v_c - v_py))
+    scale = float32_error_scale(design, e, states)
+    assert 6.0 * scale < 1e-3 * np.max(np.abs(v_py)), "the tolerance itself must be small for the test to mean anything"
+    assert error <= 6.0 * scale
+    assert error <= float32_error_bound(design, e, states)
 
 
 def test_impossible_weight_fails_with_a_message(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:

@@ -104,3 +104,24 @@ def float32_error_bound(design: Design, e: np.ndarray, states: np.ndarray, horiz
         row = row @ design.a
     output_rounding = (n + 3) * eps * float(np.max(states @ abs_c + np.abs(e) * abs(float(design.d[0, 0]))))
     return gain * per_step + output_rounding
+
+
+def float32_error_scale(design: Design, e: np.ndarray, states: np.ndarray, horizon: int = 50000) -> float:
+    """Standard deviation (V) of the float32 output error under the standard rounding model.
+
+    Rounding errors as independent, zero-mean, uniform in +-eps32/2 relative per operation (Higham's model):
+    per step and state at most ``(n + 3)`` of them of size ``|A||x| + |B||e|``, i.e. a standard deviation of
+    ``sqrt(n + 3) eps32 / sqrt(12)`` times that size; propagated to the output through the impulse response
+    ``C A^k``, the variances add with ``||C A^k||_2^2`` (not the l1 norm of the worst case, which for the
+    lightly damped 60 Hz resonator is three orders of magnitude more pessimistic).
+    """
+    eps = float(np.finfo(np.float32).eps)
+    n = design.order
+    size = float(np.max(states @ np.abs(design.a).T + np.outer(np.abs(e), np.abs(design.b[:, 0]))))
+    sigma_local = np.sqrt(n + 3) * eps / np.sqrt(12.0) * size
+    energy, row = 0.0, design.c[0].copy()
+    for _ in range(horizon):
+        energy += float(row @ row)
+        row = row @ design.a
+    return sigma_local * float(np.sqrt(energy))
+
