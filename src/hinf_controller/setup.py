@@ -22,6 +22,7 @@ setup(
     entry_points={
         'console_scripts': [
             'hinf_design = hinf_controller.design.cli:main',
+            'hinf_node = hinf_controller.hinf_node:main',
         ],
     },
 )

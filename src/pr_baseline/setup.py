@@ -24,6 +24,7 @@ setup(
     entry_points={
         'console_scripts': [
             'pr_design = pr_baseline.design_cli:main',
+            'pr_node = pr_baseline.pr_node:main',
         ],
     },
 )

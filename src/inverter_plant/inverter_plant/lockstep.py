@@ -17,6 +17,7 @@ import rclpy
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.node import Node
+from rclpy.publisher import Publisher
 from rclpy.subscription import Subscription
 
 
@@ -77,6 +78,21 @@ class FastTake:
             if taken:
                 return taken
         return 0
+
+
+def wait_for_readers(node: Node, publisher: Publisher, count: int, executor: SingleThreadedExecutor) -> None:
+    """Hold, serving the executor, until ``publisher`` has matched ``count`` readers.
+
+    The per-step topics are volatile: a reader that matches after a message was published never gets it, and
+    a reader seeing the writer does not mean the writer has matched the reader yet; only the writer's side can
+    tell, so each publishing node waits here before its first message.
+    """
+    logged = False
+    while rclpy.ok() and publisher.get_subscription_count() < count:
+        if not logged:
+            node.get_logger().info(f"waiting for {count} reader(s) of {publisher.topic_name}")
+            logged = True
+        executor.spin_once(timeout_sec=0.02)
 
 
 class LockstepNode(Protocol):

@@ -30,7 +30,7 @@ from std_msgs.msg import Float64MultiArray, String
 from std_srvs.srv import Trigger
 
 from . import interfaces as io
-from .lockstep import FastTake, run_node
+from .lockstep import FastTake, run_node, wait_for_readers
 from .parameters import HARMONIC_ORDERS, ParameterError, load_parameters
 from .simulator import InverterPlant
 
@@ -94,6 +94,9 @@ class PlantNode(Node):
         ).value
         self.run_until_step = self.declare_parameter(
             "run_until_step", -1, _descriptor(_INT, "hold before this step until changed; -1: run freely")
+        ).value
+        self.min_readers = self.declare_parameter(
+            "min_readers", 1, _descriptor(_INT, "start only once this many measurement readers have matched", True)
         ).value
         self.clock_period_steps = self.declare_parameter(
             "clock_period_steps", 20, _descriptor(_INT, "publish /clock every this many steps (20 = 1 ms)")
@@ -216,12 +219,11 @@ class PlantNode(Node):
         return self._stopped or 0 <= self.run_until_step <= self.plant.step_index
 
     def _wait_for_peers(self, executor: SingleThreadedExecutor) -> None:
+        wait_for_readers(self, self._measurement_pub, self.min_readers, executor)
         logged = False
-        while rclpy.ok() and not (
-            self._measurement_pub.get_subscription_count() and self._command_sub.get_publisher_count()
-        ):
+        while rclpy.ok() and not self._command_sub.get_publisher_count():
             if not logged:
-                self.get_logger().info("waiting for a controller (command publisher, measurement subscriber)")
+                self.get_logger().info("waiting for a controller (a voltage command publisher)")
                 logged = True
             executor.spin_once(timeout_sec=0.05)
 

@@ -21,7 +21,7 @@ from rclpy.node import Node
 from std_msgs.msg import Float64MultiArray
 
 from . import interfaces as io
-from .lockstep import FastTake, run_node
+from .lockstep import FastTake, run_node, wait_for_readers
 
 
 class ProportionalController(Node):
@@ -36,6 +36,10 @@ class ProportionalController(Node):
         ).value
         self.frequency = self.declare_parameter(
             "frequency", 60.0, ParameterDescriptor(type=double, description="reference frequency, Hz")
+        ).value
+        self.min_readers = self.declare_parameter(
+            "min_readers", 1, ParameterDescriptor(type=ParameterType.PARAMETER_INTEGER, read_only=True,
+                                                  description="publish only once this many readers have matched")
         ).value
         self._publisher = self.create_publisher(Float64MultiArray, io.COMMAND_TOPIC, io.STEP_QOS)
         self._pending: list[tuple[float, ...]] = []
@@ -53,6 +57,7 @@ class ProportionalController(Node):
 
     def run(self, executor: SingleThreadedExecutor) -> None:
         """Answer measurements until shutdown; parameters are served whenever no measurement is waiting."""
+        wait_for_readers(self, self._publisher, self.min_readers, executor)
         fast = FastTake(self, [self._subscription])
         try:
             while rclpy.ok():

@@ -24,7 +24,8 @@ def test_lockstep_publishes_every_step_once_in_order_and_trips_on_a_dead_control
     # UDP only: the test SIGKILLs a process, which would leave Fast DDS shared-memory files behind.
     with Graph(tmp_path, udp_only=True) as graph:
         plant = graph.start(
-            "plant", "inverter_plant.plant_node", {"run_until_step": 0, "watchdog_timeout": WATCHDOG_S}
+            "plant", "inverter_plant.plant_node",
+            {"run_until_step": 0, "watchdog_timeout": WATCHDOG_S, "min_readers": 2},  # controller, this client
         )
         controller = graph.start("controller", "inverter_plant.proportional_controller", {"i_ref_amplitude": 30.0})
 

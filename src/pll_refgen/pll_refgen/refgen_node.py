@@ -24,7 +24,7 @@ from std_msgs.msg import Float64MultiArray
 
 from inverter_plant import interfaces as io
 from inverter_plant import load_parameters
-from inverter_plant.lockstep import FastTake, run_node
+from inverter_plant.lockstep import FastTake, run_node, wait_for_readers
 from inverter_plant.simulator import MEASUREMENT_FIELDS
 
 from .config import config_from_dict, load_config
@@ -76,6 +76,10 @@ class RefgenNode(Node):
         self.ts = params.ts
         self.pll = SogiPll.from_settings(config.pll, params.ts, params.f0, params.v_rms)
         self.reference = ReferenceGenerator(params, config.reference)
+        self.min_readers = self.declare_parameter(
+            "min_readers", 1, ParameterDescriptor(type=ParameterType.PARAMETER_INTEGER, read_only=True, description=(
+                "publish the first reference only once this many readers have matched"))
+        ).value
         p_ref = self.declare_parameter(
             "p_ref", 0.0, _descriptor(_DOUBLE, "active-power set-point, W (> 0: delivered to the grid)")
         ).value
@@ -134,6 +138,7 @@ class RefgenNode(Node):
 
     def run(self, executor: SingleThreadedExecutor) -> None:
         """Answer measurements until shutdown; serves parameters when idle and every ``_SPIN_EVERY`` steps."""
+        wait_for_readers(self, self._publisher, self.min_readers, executor)
         fast = FastTake(self, [self._subscription])
         since_spin = 0
         try:

@@ -28,9 +28,9 @@ def test_refgen_answers_every_measurement_with_the_step_ahead_reference(tmp_path
     p_ref, q_ref = 10450.0, 3430.0  # 11 kVA at pf 0.95
     generator.set_power(p_ref, q_ref)
     with Graph(tmp_path, udp_only=True) as graph:
-        graph.start("plant", "inverter_plant.plant_node", {"run_until_step": 0})
+        graph.start("plant", "inverter_plant.plant_node", {"run_until_step": 0, "min_readers": 2})
         graph.start("controller", "inverter_plant.proportional_controller", {"i_ref_amplitude": 30.0})
-        graph.start("refgen", "pll_refgen.refgen_node")
+        graph.start("refgen", "pll_refgen.refgen_node", {"min_readers": 1})
 
         def died() -> str | None:
             dead = graph.dead()

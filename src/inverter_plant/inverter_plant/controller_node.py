@@ -1,0 +1,191 @@
+"""The lockstep controller node shared by the H-infinity and PR nodes: buffering, the swap, the per-step loop.
+
+For every ``/inverter/measurement`` of step k the node takes the ``/inverter/current_reference`` labelled k (step 0
+has none: ``i_ref`` = 0), buffering both by step since they may arrive in either order, and asks its subclass for
+the voltage command.
+
+Parameter ``active`` (default true) makes controllers swappable at run time:
+
+- active: publishes one ``/inverter/voltage_command`` per measurement, labelled step k, ``t`` = t_k,
+  ``controller`` = its id;
+- inactive: publishes nothing; for step k it waits for the command of step k from the active controller (a
+  command whose ``controller`` id is not its own) and tracks it, so that taking over later is bumpless.
+
+The output depends only on the messages' contents, never on their arrival order. Parameters are served between
+steps (the executor is spun only there), and a change of ``active`` takes effect once the node has handled every
+measurement it holds, or has waited ``_IDLE_S`` for a missing input (so a node can take over from a controller
+that died). Swapping both nodes while the plant holds at a gate therefore swaps exactly at the gate's step,
+however late either node is; swapping one node alone leaves both or neither publishing.
+"""
+
+from __future__ import annotations
+
+from collections import deque
+from typing import Any
+
+import rclpy
+from rcl_interfaces.msg import ParameterDescriptor, ParameterType, SetParametersResult
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+from std_msgs.msg import Float64MultiArray
+
+from . import interfaces as io
+from .lockstep import FastTake, wait_for_readers
+from .simulator import MEASUREMENT_FIELDS
+
+_BOOL, _INT = ParameterType.PARAMETER_BOOL, ParameterType.PARAMETER_INTEGER
+_STEP, _T = MEASUREMENT_FIELDS.index("step"), MEASUREMENT_FIELDS.index("t")
+_REF_STEP, _I_REF = io.REFERENCE_FIELDS.index("step"), io.REFERENCE_FIELDS.index("i_ref")
+_CMD_STEP, _V_INV, _ID = (io.COMMAND_FIELDS.index(name) for name in ("step", "v_inv", "controller"))
+# Serve the parameter services at least every this many steps while the plant runs.
+_SPIN_EVERY = 100
+# s (wall clock) without a message after which the node counts as idle: parameters are served, a swap applies.
+_IDLE_S = 0.05
+
+
+class ControllerNode(Node):
+    """Base of the controller nodes; subclasses implement :meth:`compute` and :meth:`follow`.
+
+    Parameters
+    ----------
+    node_name : str
+    controller_id : float
+        The ``controller`` field of its commands (``interfaces.CONTROLLER_IDS``).
+    """
+
+    def __init__(self, node_name: str, controller_id: float, **kwargs: Any) -> None:
+        super().__init__(node_name, **kwargs)
+        self.controller_id = controller_id
+        self.active: bool = self.declare_parameter(
+            "active", True, ParameterDescriptor(type=_BOOL, description="true: publish the voltage command; false: "
+                                                "track the active controller's command (bumpless swap)")
+        ).value
+        self.min_readers: int = self.declare_parameter(
+            "min_readers", 1, ParameterDescriptor(type=_INT, read_only=True, description=(
+                "publish the first command only once this many readers have matched (volatile QoS: a reader that "
+                "matches later misses what came before)"))
+        ).value
+        self._requested_active = self.active
+        self.add_on_set_parameters_callback(self._validate_parameters)
+        self.add_post_set_parameters_callback(self._apply_parameters)
+
+        self._publisher = self.create_publisher(Float64MultiArray, io.COMMAND_TOPIC, io.STEP_QOS)
+        self._measurements: deque[tuple[float, ...]] = deque()
+        self._references: dict[int, float] = {}
+        self._commands: dict[int, float] = {}
+        self._subscriptions_per_step = [
+            self.create_subscription(Float64MultiArray, io.MEASUREMENT_TOPIC, self._on_measurement, io.STEP_QOS),
+            self.create_subscription(Float64MultiArray, io.REFERENCE_TOPIC, self._on_reference, io.STEP_QOS),
+            self.create_subscription(Float64MultiArray, io.COMMAND_TOPIC, self._on_command, io.STEP_QOS),
+        ]
+
+    def compute(self, i_ref: float, sample: tuple[float, ...]) -> float:
+        """The command (V) for the measurement ``sample`` (MEASUREMENT field order) and reference ``i_ref`` (A)."""
+        raise NotImplementedError
+
+    def follow(self, v_applied: float, i_ref: float, sample: tuple[float, ...]) -> None:
+        """Track the command ``v_applied`` (V) that the active controller computed for ``sample``."""
+        raise NotImplementedError
+
+    # -- parameters ----------------------------------------------------------------------------------------
+    def _validate_parameters(self, parameters: list[Parameter]) -> SetParametersResult:
+        for parameter in parameters:
+            if parameter.name == "active" and not isinstance(parameter.value, bool):
+                return SetParametersResult(successful=False, reason=f"'active' must be true or false, got "
+                                                                    f"{parameter.value!r}")
+        return SetParametersResult(successful=True)
+
+    def _apply_parameters(self, parameters: list[Parameter]) -> None:
+        for parameter in parameters:
+            if parameter.name == "active":
+                self._requested_active = parameter.value
+
+    def _switch(self) -> None:
+        """Make the requested ``active`` the current one (between steps)."""
+        self.active = self._requested_active
+        self._commands.clear()  # tracking starts afresh from the step the node is at
+        at = f"step {int(self._measurements[0][_STEP])}" if self._measurements else "the next measurement"
+        self.get_logger().info(f"{'active: publishing' if self.active else 'inactive: tracking'} from {at}")
+
+    # -- the per-step path ---------------------------------------------------------------------------------
+    def _on_measurement(self, message: Float64MultiArray) -> None:
+        try:
+            self._measurements.append(io.MEASUREMENT.decode(message))
+        except io.LabelError as error:
+            self.get_logger().error(f"ignored a measurement: {error}")
+
+    def _on_reference(self, message: Float64MultiArray) -> None:
+        try:
+            values = io.REFERENCE.decode(message)
+        except io.LabelError as error:
+            self.get_logger().error(f"ignored a current reference: {error}")
+            return
+        self._references[int(values[_REF_STEP])] = values[_I_REF]
+
+    def _on_command(self, message: Float64MultiArray) -> None:
+        try:
+            values = io.COMMAND.decode(message)
+        except io.LabelError as error:
+            self.get_logger().error(f"ignored a voltage command: {error}")
+            return
+        # Only an inactive node uses commands, and only the active controller's (its own are echoes).
+        if not self.active and values[_ID] != self.controller_id:
+            self._commands[int(values[_CMD_STEP])] = values[_V_INV]
+
+    @staticmethod
+    def _drop_before(table: dict[int, float], step: int) -> None:
+        """Forget entries older than ``step``: they belong to measurements this node never saw."""
+        if table:
+            for stale in [s for s in table if s < step]:
+                del table[stale]
+
+    def _answer_ready(self) -> int:
+        """Handle every queued measurement whose inputs are all here, in step order; returns how many."""
+        handled = 0
+        measurements, references, commands = self._measurements, self._references, self._commands
+        while measurements:
+            sample = measurements[0]
+            step = int(sample[_STEP])
+            if step == 0:
+                i_ref = 0.0  # there is no reference for step 0
+            elif step in references:
+                i_ref = references[step]
+            else:
+                break
+            if self.active:
+                v_inv = self.compute(i_ref, sample)
+                self._publisher.publish(io.COMMAND.encode((step, sample[_T], v_inv, self.controller_id)))
+            elif step in commands:
+                self.follow(commands.pop(step), i_ref, sample)
+                self._drop_before(commands, step)
+            else:
+                break
+            references.pop(step, None)
+            self._drop_before(references, step)
+            measurements.popleft()
+            handled += 1
+        return handled
+
+    def run(self, executor: SingleThreadedExecutor) -> None:
+        """Answer measurements until shutdown; serves parameters when idle and every ``_SPIN_EVERY`` steps."""
+        wait_for_readers(self, self._publisher, self.min_readers, executor)
+        fast = FastTake(self, self._subscriptions_per_step)
+        since_spin = 0
+        try:
+            while rclpy.ok():
+                # The executor may take a message too; it lands in the same buffers.
+                idle = fast.wait(_IDLE_S) == 0
+                if idle:
+                    executor.spin_once(timeout_sec=0.0)
+                    since_spin = 0
+                since_spin += self._answer_ready()
+                if self._requested_active != self.active and (idle or not self._measurements):
+                    self._switch()
+                    since_spin += self._answer_ready()
+                if since_spin >= _SPIN_EVERY:
+                    executor.spin_once(timeout_sec=0.0)
+                    since_spin = 0
+        finally:
+            fast.close()
+

@@ -1,0 +1,60 @@
+"""The PR baseline controller node: :class:`PRController` with the gains file on the lockstep loop.
+
+``v_inv = C(z) (i_ref - i_inv) + v_pcc - k_ad (i_l - i_inv)`` (PCC voltage feed-forward and capacitor-current active
+damping from the same measurement; saturated to +-V_dc, anti-windup); the buffering, the ``active`` swap and the
+loop are :class:`inverter_plant.controller_node.ControllerNode`'s.
+"""
+
+from __future__ import annotations
+
+import sys
+from typing import Any
+
+from rcl_interfaces.msg import ParameterDescriptor, ParameterType
+
+from inverter_plant import interfaces as io
+from inverter_plant import load_parameters
+from inverter_plant.controller_node import ControllerNode
+from inverter_plant.lockstep import run_node
+from inverter_plant.simulator import MEASUREMENT_FIELDS
+
+from .controller import PRController
+from .gains import default_gains_path, load_gains
+
+NODE_NAME = "pr_baseline"
+CONTROLLER_ID = io.CONTROLLER_IDS["pr"]
+_STRING = ParameterType.PARAMETER_STRING
+_I_INV, _V_PCC, _I_L = (MEASUREMENT_FIELDS.index(name) for name in ("i_inv", "v_pcc", "i_l"))
+
+
+class PrNode(ControllerNode):
+    """rclpy wrapper of :class:`PRController`; see the module docstring."""
+
+    def __init__(self, **kwargs: Any) -> None:
+        super().__init__(NODE_NAME, CONTROLLER_ID, **kwargs)
+        system_file = self.declare_parameter("system_file", "", ParameterDescriptor(
+            type=_STRING, read_only=True, description="YAML with the Table I parameters; empty: the shipped file")
+        ).value
+        gains_file = self.declare_parameter("gains_file", "", ParameterDescriptor(
+            type=_STRING, read_only=True, description="YAML with the PR gains; empty: the shipped config/pr.yaml")
+        ).value
+        params = load_parameters(system_file or None)
+        self.controller = PRController(load_gains(gains_file or None), params.omega0, params.ts, params.v_dc)
+        self.get_logger().info(
+            f"gains {gains_file or default_gains_path()}: kp {self.controller.gains.kp:g} Ohm, active damping "
+            f"{self.controller.gains.active_damping:g} Ohm; {'active' if self.active else 'inactive (tracking)'}"
+        )
+
+    def compute(self, i_ref: float, sample: tuple[float, ...]) -> float:
+        return self.controller.step(i_ref, sample[_I_INV], sample[_V_PCC], sample[_I_L])
+
+    def follow(self, v_applied: float, i_ref: float, sample: tuple[float, ...]) -> None:
+        self.controller.track(v_applied, i_ref, sample[_I_INV], sample[_V_PCC], sample[_I_L])
+
+
+def main(args: list[str] | None = None) -> int:
+    return run_node(PrNode, NODE_NAME, args)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,139 @@
+"""A run-time swap H-infinity -> PR at rated power over DDS: plant, pll_refgen and both controller nodes as real
+processes; the swap is set while the plant holds at a gate, and the current transient after it is measured."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+from std_msgs.msg import Float64MultiArray
+
+from hinf_controller.design_file import load_design
+from hinf_controller.hinf_node import default_design_path
+from hinf_controller.runtime import StateSpaceController
+from inverter_plant import interfaces as io
+from inverter_plant import load_parameters
+from inverter_plant.graph_client import GraphClient
+from inverter_plant.processes import Graph
+from inverter_plant.simulator import InverterPlant
+from pll_refgen import ReferenceGenerator, SogiPll, load_config
+from pr_baseline import PRController, load_gains
+
+pytestmark = pytest.mark.graph
+
+PARAMS = load_parameters()
+SWAP_STEP = 2000  # 0.1 s of H-infinity
+END_STEP = 3000  # then 0.05 s of PR
+TWO_CYCLES = 667  # steps in 2 cycles of 60 Hz (666.7)
+P_REF, Q_REF = 10450.0, 3430.0  # 11 kVA at pf 0.95
+HINF_ID, PR_ID = io.CONTROLLER_IDS["hinf"], io.CONTROLLER_IDS["pr"]
+
+
+def in_process(steps: int, swap_step: int | None) -> tuple[np.ndarray, np.ndarray]:
+    """The graph's loop without ROS: H-infinity drives and PR tracks until ``swap_step``, then the reverse.
+
+    Returns i_inv and v_inv per step.
+    """
+    plant = InverterPlant(PARAMS)
+    config = load_config()
+    pll = SogiPll.from_settings(config.pll, PARAMS.ts, PARAMS.f0, PARAMS.v_rms)
+    generator = ReferenceGenerator(PARAMS, config.reference)
+    generator.set_power(P_REF, Q_REF)
+    hinf = StateSpaceController(load_design(default_design_path(), PARAMS.ts), v_limit=PARAMS.v_dc)
+    pr = PRController(load_gains(), PARAMS.omega0, PARAMS.ts, PARAMS.v_dc)
+    i_inv, v_inv = np.zeros(steps), np.zeros(steps)
+    i_ref, held = 0.0, 0.0
+    for k in range(steps):
+        m = plant.measure()
+        i_inv[k] = m.i_inv
+        if swap_step is None or k < swap_step:
+            v_inv[k] = hinf.step(i_ref, m.i_inv)
+            pr.track(v_inv[k], i_ref, m.i_inv, m.v_pcc, m.i_l)
+        else:
+            v_inv[k] = pr.step(i_ref, m.i_inv, m.v_pcc, m.i_l)
+            hinf.track(v_inv[k], i_ref, m.i_inv)
+        theta, v_rms, freq = pll.step(m.v_pcc)
+        i_ref = generator.i_ref_next(theta, v_rms, freq)
+        plant.advance(held)
+        held = v_inv[k]
+    return i_inv, v_inv
+
+
+def test_swap_from_hinf_to_pr_at_rated_power_is_bumpless(tmp_path: Path) -> None:
+    with Graph(tmp_path, udp_only=True) as graph:
+        graph.start("plant", "inverter_plant.plant_node", {"run_until_step": 0, "min_readers": 4})
+        graph.start("refgen", "pll_refgen.refgen_node", {"p_ref": P_REF, "q_ref": Q_REF, "min_readers": 3})
+        graph.start("hinf", "hinf_controller.hinf_node", {"active": True, "min_readers": 4})
+        graph.start("pr", "pr_baseline.pr_node", {"active": False, "min_readers": 4})
+
+        def died() -> str | None:
+            dead = graph.dead()
+            return f"{dead[0].name} died:\n{dead[0].log_tail()}" if dead else None
+
+        with GraphClient(graph.domain_id, collect_measurements=True) as client:
+            references: list[tuple[float, ...]] = []
+            commands: list[tuple[float, ...]] = []
+            node = client.node
+            node.create_subscription(Float64MultiArray, io.REFERENCE_TOPIC,
+                                     lambda m: references.append(io.REFERENCE.decode(m)), io.STEP_QOS)
+            command_subscription = node.create_subscription(
+                Float64MultiArray, io.COMMAND_TOPIC, lambda m: commands.append(io.COMMAND.decode(m)), io.STEP_QOS)
+            client.spin_until(lambda: client.held_at(0), 30.0, "the plant to hold at step 0", died)
+            # Volatile QoS: match every per-step path before step 0 (the client's own readers by their matched
+            # writers). Measurement: refgen, both controllers, client; reference: both controllers, client;
+            # command: plant, both controllers, client.
+            client.spin_until(
+                lambda: node.count_subscribers(io.MEASUREMENT_TOPIC) >= 4
+                and node.count_subscribers(io.REFERENCE_TOPIC) >= 3 and node.count_subscribers(io.COMMAND_TOPIC) >= 4
+                and all(s.get_publisher_count() >= 1 for s in node.subscriptions)
+                and command_subscription.get_publisher_count() >= 2,
+                30.0, "every node to match the per-step topics", died,
+            )
+            client.set_parameters("inverter_plant", {"run_until_step": SWAP_STEP})
+            client.spin_until(lambda: client.held_at(SWAP_STEP), 60.0, f"the plant to reach step {SWAP_STEP}", died)
+            # Both nodes take the change once they have handled every measurement (steps < SWAP_STEP), so the
+            # swap lands exactly at the gate whichever node is behind.
+            client.set_parameters("hinf_controller", {"active": False})
+            client.set_parameters("pr_baseline", {"active": True})
+            client.set_parameters("inverter_plant", {"run_until_step": END_STEP})
+            client.spin_until(lambda: client.held_at(END_STEP), 60.0, f"the plant to reach step {END_STEP}", died)
+            client.spin_until(lambda: len(commands) >= END_STEP and len(client.measurements) >= END_STEP, 10.0,
+                              "a command per measurement", died)
+            client.executor.spin_once(timeout_sec=0.2)  # a second command for any step would show up here
+
+    # One command per step, from H-infinity before the gate and from PR after it.
+    assert [int(c[0]) for c in commands] == list(range(END_STEP))
+    assert [c[3] for c in commands] == [HINF_ID] * SWAP_STEP + [PR_ID] * (END_STEP - SWAP_STEP)
+    i_inv = np.array([m[2] for m in client.measurements])
+    i_ref = np.zeros(END_STEP)
+    for r in references[: END_STEP - 1]:
+        i_ref[int(r[0])] = r[2]
+    # Deterministic lockstep (float64 over DDS, the same arithmetic in the same order): bit-for-bit the loop in
+    # process, so the tracking PR saw exactly the H-infinity commands up to the gate.
+    expected_i_inv, expected_v_inv = in_process(END_STEP, SWAP_STEP)
+    np.testing.assert_allclose(np.array([c[2] for c in commands]), expected_v_inv, rtol=0.0, atol=1e-9)
+    np.testing.assert_allclose(i_inv, expected_i_inv, rtol=0.0, atol=1e-9)
+
+    before = slice(SWAP_STEP - TWO_CYCLES, SWAP_STEP)
+    after = slice(SWAP_STEP, SWAP_STEP + TWO_CYCLES)
+    # Transient 1: i_inv against the steady waveform fitted (fundamental + offset) over the 2 cycles before the
+    # swap; transient 2: against the same run without a swap. Both include PR removing the H-infinity design's
+    # steady error (its current is ~4.3 A peak off the reference at rated power), so they are reported, and the
+    # swap is judged on what it adds to the tracking error.
+    t = np.arange(END_STEP) * PARAMS.ts
+    basis = np.column_stack([np.sin(PARAMS.omega0 * t), np.cos(PARAMS.omega0 * t), np.ones(END_STEP)])
+    fit, *_ = np.linalg.lstsq(basis[before], i_inv[before], rcond=None)
+    against_fit = float(np.max(np.abs(i_inv[after] - basis[after] @ fit)))
+    no_swap_i_inv, _ = in_process(END_STEP, None)
+    against_no_swap = float(np.max(np.abs(i_inv[after] - no_swap_i_inv[after])))
+    error_before = float(np.max(np.abs(i_ref[before] - i_inv[before])))
+    error_after = float(np.max(np.abs(i_ref[after] - i_inv[after])))
+    print(f"swap H-infinity -> PR at rated power: max |i_inv - fitted pre-swap waveform| {against_fit:.3f} A, "
+          f"max |i_inv - no-swap run| {against_no_swap:.3f} A over 2 cycles; max |i_ref - i_inv| "
+          f"{error_before:.3f} A before, {error_after:.3f} A after (rated peak {PARAMS.i_rated_peak:.1f} A)")
+    # Issue 5's target, a transient below 5 % of the rated peak current, as added tracking error. A bump fails
+    # it: an untracked PR taking over from zero states leaves 12.5 A (in process), 8 A more than before. The
+    # deviation from the pre-swap waveform is bounded by the pre-existing error plus the same 5 %.
+    assert error_after < error_before + 0.05 * PARAMS.i_rated_peak
+    assert against_fit < error_before + 0.05 * PARAMS.i_rated_peak
