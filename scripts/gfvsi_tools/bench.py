@@ -78,6 +78,7 @@ def main(argv: list[str] | None = None) -> int:
     for name, module, function in (
         ("PLL + reference in process", "pll_refgen.bench", "bench_pll"),
         ("bag analysis of a 1 s bag", "gfvsi_tools.analysis.bench", "bench_analysis"),
+        ("bag recorder", "gfvsi_tools.recorder", "bench_recorder"),
     ):
         bench = _optional(module, function)
         if bench is not None:

@@ -1,0 +1,300 @@
+"""The bag recorder: every graph topic, raw, into an MCAP rosbag2 bag with the Jazzy message definitions.
+
+``python -m gfvsi_tools.recorder --ros-args -p output:=runs/x/bag`` (or ``record_bag``) records until SIGINT,
+SIGTERM or an rclpy shutdown, then closes the bag (MCAP summary and ``metadata.yaml``) so it reads.
+
+Messages are taken raw (CDR with its encapsulation header, exactly what a rosbag2 bag stores) through the lean
+wait-set path of the lockstep nodes, so the recorder keeps up with thousands of messages per second; the per-step
+topics use the reliable keep-all QoS of their publishers, so none is dropped. Each message is stamped with its
+receive time (wall clock, ns, made strictly increasing so the bag's time order is the order of reception).
+
+The recorder publishes its counts on ``/recorder/status`` (latched, :data:`STATUS` layout) at least every
+:data:`STATUS_PERIOD_S` while messages arrive and as soon as it is idle after a change, so a runner can wait until
+the bag holds exactly N messages of each per-step topic, and how many publishers each per-step topic has matched.
+
+A SIGKILLed recorder cannot finalise its bag: ``metadata.yaml`` is missing and the ``.mcap`` file holds only the
+chunks already flushed (about 1 MiB each, the last possibly cut short), without summary or footer, so rosbags
+readers refuse it; the MCAP tools' ``mcap recover`` can salvage the complete chunks.
+"""
+
+from __future__ import annotations
+
+import argparse
+import contextlib
+import signal
+import sys
+import tempfile
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+from types import FrameType
+from typing import Any, Literal
+
+import rclpy
+from rcl_interfaces.msg import Log, ParameterDescriptor, ParameterType
+from rclpy.context import Context
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.serialization import deserialize_message
+from rclpy.signals import uninstall_signal_handlers
+from rclpy.subscription import Subscription
+from rclpy.utilities import remove_ros_args
+from rosbags.interfaces import Connection, Qos, QosDurability, QosHistory, QosLiveliness, QosReliability, QosTime
+from rosbags.rosbag2 import StoragePlugin, Writer
+from rosbags.typesys import Stores, get_typestore
+from rosgraph_msgs.msg import Clock
+from std_msgs.msg import Float64MultiArray, String
+
+from inverter_plant import interfaces as io
+from inverter_plant.lockstep import FastTake, run_node
+
+NODE_NAME = "bag_recorder"
+RECORDER_STATUS_TOPIC = "/recorder/status"
+STATUS_PERIOD_S = 0.2
+BAG_VERSION: Literal[9] = 9  # rosbag2 metadata version of Jazzy
+
+CLOCK_QOS = QoSProfile(
+    history=HistoryPolicy.KEEP_LAST, depth=100, reliability=ReliabilityPolicy.RELIABLE,
+    durability=DurabilityPolicy.VOLATILE,
+)
+# rcl's rosout publisher QoS (reliable, transient local, depth 1000): a late recorder still gets recent logs.
+ROSOUT_QOS = QoSProfile(
+    history=HistoryPolicy.KEEP_LAST, depth=1000, reliability=ReliabilityPolicy.RELIABLE,
+    durability=DurabilityPolicy.TRANSIENT_LOCAL,
+)
+
+
+@dataclass(frozen=True)
+class RecordedTopic:
+    """One recorded topic: its name, message class, subscription QoS and its count's field in :data:`STATUS`."""
+
+    name: str
+    message_type: type
+    qos: QoSProfile
+    field: str
+
+    @property
+    def type_name(self) -> str:
+        """The ROS type name, e.g. ``std_msgs/msg/Float64MultiArray``."""
+        return f"{self.message_type.__module__.split('.')[0]}/msg/{self.message_type.__name__}"
+
+
+TOPICS = (
+    RecordedTopic(io.MEASUREMENT_TOPIC, Float64MultiArray, io.STEP_QOS, "measurement"),
+    RecordedTopic(io.REFERENCE_TOPIC, Float64MultiArray, io.STEP_QOS, "reference"),
+    RecordedTopic(io.COMMAND_TOPIC, Float64MultiArray, io.STEP_QOS, "command"),
+    RecordedTopic(io.STATUS_TOPIC, Float64MultiArray, io.LATCHED_QOS, "sim_status"),
+    RecordedTopic(io.TRIP_TOPIC, String, io.LATCHED_QOS, "trip_reason"),
+    RecordedTopic("/clock", Clock, CLOCK_QOS, "clock"),
+    RecordedTopic("/rosout", Log, ROSOUT_QOS, "rosout"),
+)
+STEP_TOPICS = TOPICS[:3]
+
+# step, t: of the last measurement recorded (-1, NaN before the first); then the message count of every recorded
+# topic; then how many publishers each per-step topic has matched (a runner waits for these before releasing time).
+STATUS = io.Layout(
+    ("step", "t", *(topic.field for topic in TOPICS), *(f"{topic.field}_publishers" for topic in STEP_TOPICS))
+)
+
+
+def _bag_qos(qos: QoSProfile) -> Qos:
+    """The rosbags form of an rclpy QoS profile (deadline, lifespan, lease: 0 = the rmw default, infinite)."""
+    zero = QosTime(0, 0)
+    return Qos(
+        history=QosHistory[qos.history.name], depth=qos.depth, reliability=QosReliability[qos.reliability.name],
+        durability=QosDurability[qos.durability.name], deadline=zero, lifespan=zero,
+        liveliness=QosLiveliness.AUTOMATIC, liveliness_lease_duration=zero, avoid_ros_namespace_conventions=False,
+    )
+
+
+class BagRecorder(Node):
+    """Records :data:`TOPICS` into the MCAP bag at parameter ``output`` (a directory that must not exist yet).
+
+    Raises
+    ------
+    ValueError
+        If ``output`` is empty or already exists.
+    """
+
+    def __init__(self, **kwargs: Any) -> None:
+        super().__init__(NODE_NAME, **kwargs)
+        string, strings = ParameterType.PARAMETER_STRING, ParameterType.PARAMETER_STRING_ARRAY
+        output = self.declare_parameter(
+            "output", "", ParameterDescriptor(type=string, read_only=True,
+                                              description="bag directory to create (must not exist)")
+        ).value
+        self.declare_parameter(
+            "topics", [topic.name for topic in TOPICS],
+            ParameterDescriptor(type=strings, read_only=True, description="the recorded topics"),
+        )
+        if not output:
+            raise ValueError("parameter 'output' is required: the bag directory to create, e.g. runs/x/bag")
+        self.output = Path(output)
+        if self.output.exists():
+            raise ValueError(f"output {self.output} exists already; give a new directory (bags are never overwritten)")
+        self.counts = [0] * len(TOPICS)
+        self._last_measurement: bytes | None = None
+        self._last_stamp = 0
+        self._stop_requested = False
+        self._status_pub = self.create_publisher(Float64MultiArray, RECORDER_STATUS_TOPIC, io.LATCHED_QOS)
+
+        self.output.parent.mkdir(parents=True, exist_ok=True)
+        typestore = get_typestore(Stores.ROS2_JAZZY)
+        self._writer: Writer | None = Writer(self.output, version=BAG_VERSION, storage_plugin=StoragePlugin.MCAP)
+        self._writer.open()
+        self._subscriptions_recorded: list[Subscription] = []
+        for index, topic in enumerate(TOPICS):
+            connection = self._writer.add_connection(
+                topic.name, topic.type_name, typestore=typestore, offered_qos_profiles=[_bag_qos(topic.qos)]
+            )
+            self._subscriptions_recorded.append(self.create_subscription(
+                topic.message_type, topic.name, self._recorder_for(index, connection), topic.qos, raw=True
+            ))
+
+    def _recorder_for(self, index: int, connection: Connection) -> Callable[[bytes], None]:
+        writer = self._writer
+        assert writer is not None
+        write, counts, is_measurement = writer.write, self.counts, TOPICS[index].name == io.MEASUREMENT_TOPIC
+
+        def record(data: bytes) -> None:
+            stamp = time.time_ns()
+            if stamp <= self._last_stamp:
+                stamp = self._last_stamp + 1
+            self._last_stamp = stamp
+            write(connection, stamp, data)
+            counts[index] += 1
+            if is_measurement:
+                self._last_measurement = data
+
+        return record
+
+    def request_stop(self) -> None:
+        """End :meth:`run` after the messages in hand (safe to call from a signal handler)."""
+        self._stop_requested = True
+
+    def status(self) -> tuple[float, ...]:
+        """The values of :data:`STATUS` now."""
+        step, t = -1.0, float("nan")
+        if self._last_measurement is not None:
+            message = deserialize_message(self._last_measurement, Float64MultiArray)
+            with contextlib.suppress(io.LabelError):  # a foreign layout is recorded all the same
+                step, t = io.MEASUREMENT.decode(message)[:2]
+        publishers = [self._subscriptions_recorded[i].get_publisher_count() for i in range(len(STEP_TOPICS))]
+        return (step, t, *map(float, self.counts), *map(float, publishers))
+
+    def _publish_status(self) -> None:
+        self._status_pub.publish(STATUS.encode(self.status()))
+
+    def run(self, executor: SingleThreadedExecutor) -> None:
+        """Record until shutdown or :meth:`request_stop`, then close the bag."""
+        fast = FastTake(self, self._subscriptions_recorded)
+        published_counts: list[int] = []
+        last_status = -1.0
+        try:
+            while rclpy.ok() and not self._stop_requested:
+                taken = fast.wait(0.05)
+                now = time.monotonic()
+                due = now - last_status >= STATUS_PERIOD_S
+                if due or (not taken and self.counts != published_counts):
+                    self._publish_status()
+                    published_counts, last_status = list(self.counts), now
+                if due or not taken:
+                    executor.spin_once(timeout_sec=0.0)  # parameter services: when idle, else every 0.2 s
+        finally:
+            with contextlib.suppress(Exception):  # the context may be gone already; take what is still queued
+                fast.take_ready()
+            fast.close()
+            self.close_bag()
+            with contextlib.suppress(Exception):
+                self._publish_status()
+
+    def close_bag(self) -> None:
+        """Finalise the bag (idempotent): MCAP summary and footer, then ``metadata.yaml``."""
+        writer, self._writer = self._writer, None
+        if writer is None:
+            return
+        writer.close()
+        counts = ", ".join(f"{topic.field} {count}" for topic, count in zip(TOPICS, self.counts, strict=True))
+        print(f"{NODE_NAME}: closed {self.output} ({counts})", file=sys.stderr)
+
+    def destroy_node(self) -> None:
+        self.close_bag()
+        super().destroy_node()
+
+
+def _make_recorder() -> BagRecorder:
+    recorder = BagRecorder()
+
+    # Stop by flag, not by rclpy's handler (which also raises KeyboardInterrupt): an exception in the middle of a
+    # write would leave the chunk's index inconsistent. The loop notices the flag within 0.1 s.
+    def stop(_signum: int, _frame: FrameType | None) -> None:
+        recorder.request_stop()
+
+    uninstall_signal_handlers()
+    signal.signal(signal.SIGINT, stop)
+    signal.signal(signal.SIGTERM, stop)
+    return recorder
+
+
+def main(args: list[str] | None = None) -> int:
+    argv = sys.argv if args is None else args
+    parser = argparse.ArgumentParser(
+        prog="record_bag",
+        description="Record the gfvsi graph topics into an MCAP rosbag2 bag until SIGINT/SIGTERM.",
+        epilog="ROS parameters (after --ros-args): -p output:=DIR (required, must not exist: the bag directory); "
+        f"read-only 'topics' lists what is recorded: {', '.join(topic.name for topic in TOPICS)}. "
+        f"Counts are published on {RECORDER_STATUS_TOPIC} (labels {STATUS.label}).",
+    )
+    parser.parse_args(remove_ros_args(argv)[1:])
+    return run_node(_make_recorder, NODE_NAME, argv)
+
+
+def bench_recorder(n_messages: int = 20_000) -> dict[str, float]:
+    """Messages/s a recorder process sustains: one publisher sends ``n_messages`` measurements as fast as it can.
+
+    Returns the publisher's rate and the recorder's (first publish until ``/recorder/status`` counts them all); when
+    the two are close, the publisher was the limit and the recorder keeps up with at least that rate.
+    """
+    from inverter_plant.processes import Graph  # only the benchmark starts processes
+
+    status: list[tuple[float, ...]] = []
+    with tempfile.TemporaryDirectory(prefix="gfvsi-bench-recorder-") as tmp, Graph(Path(tmp)) as graph:
+        graph.start("recorder", "gfvsi_tools.recorder", {"output": str(Path(tmp) / "bag")})
+        context = Context()
+        rclpy.init(context=context, domain_id=graph.domain_id)
+        node = rclpy.create_node("bench_recorder", context=context)
+        executor = SingleThreadedExecutor(context=context)
+        executor.add_node(node)
+        try:
+            publisher = node.create_publisher(Float64MultiArray, io.MEASUREMENT_TOPIC, io.STEP_QOS)
+            node.create_subscription(Float64MultiArray, RECORDER_STATUS_TOPIC,
+                                     lambda message: status.append(STATUS.decode(message)), io.LATCHED_QOS)
+            measurement = STATUS.fields.index("measurement")
+
+            def spin_until(condition: Callable[[], bool], what: str) -> None:
+                deadline = time.monotonic() + 60.0
+                while not condition():
+                    if time.monotonic() > deadline or graph.dead():
+                        raise RuntimeError(f"bench_recorder: no {what}; see the log in {tmp}")
+                    executor.spin_once(timeout_sec=0.01)
+
+            spin_until(lambda: bool(status) and status[-1][-len(STEP_TOPICS)] >= 1.0, "matched recorder")
+            values = [0.0] * len(io.MEASUREMENT.fields)
+            start = time.perf_counter()
+            for k in range(n_messages):
+                values[0] = float(k)
+                publisher.publish(io.MEASUREMENT.encode(values))
+            published = time.perf_counter()
+            spin_until(lambda: status[-1][measurement] >= n_messages, f"{n_messages} recorded measurements")
+            recorded = time.perf_counter()
+        finally:
+            executor.shutdown()
+            node.destroy_node()
+            rclpy.try_shutdown(context=context)
+    return {"published_per_s": n_messages / (published - start), "recorded_per_s": n_messages / (recorded - start)}
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,167 @@
+"""The bag recorder over DDS with real processes: nothing lost, bags that read after SIGTERM, SIGINT and a trip."""
+
+from __future__ import annotations
+
+import os
+import signal
+from collections.abc import Callable
+from pathlib import Path
+
+import pytest
+import rclpy
+from rclpy.context import Context
+from rclpy.parameter import Parameter
+from rosbags.highlevel import AnyReader
+from std_msgs.msg import Float64MultiArray
+
+from gfvsi_tools.recorder import RECORDER_STATUS_TOPIC, STATUS, TOPICS, BagRecorder
+from inverter_plant import interfaces as io
+from inverter_plant.graph_client import GraphClient
+from inverter_plant.processes import Graph, NodeProcess
+
+pytestmark = pytest.mark.graph
+
+N_STEPS = 2000
+FIELD = {name: i for i, name in enumerate(STATUS.fields)}
+
+
+class RecorderWatch:
+    """Follows ``/recorder/status`` on a :class:`GraphClient`'s node."""
+
+    def __init__(self, client: GraphClient) -> None:
+        self.status: tuple[float, ...] | None = None
+        client.node.create_subscription(Float64MultiArray, RECORDER_STATUS_TOPIC, self._on_status, io.LATCHED_QOS)
+
+    def _on_status(self, message: Float64MultiArray) -> None:
+        self.status = STATUS.decode(message)
+
+    def __getitem__(self, field: str) -> float:
+        return -1.0 if self.status is None else self.status[FIELD[field]]
+
+
+def _died(graph: Graph) -> Callable[[], str | None]:
+    def died() -> str | None:
+        dead = graph.dead()
+        return f"{dead[0].name} died:\n{dead[0].log_tail()}" if dead else None
+
+    return died
+
+
+def _start(graph: Graph, bag: Path, watchdog_s: float = 2.0) -> tuple[NodeProcess, NodeProcess, NodeProcess]:
+    recorder = graph.start("recorder", "gfvsi_tools.recorder", {"output": str(bag)})
+    plant = graph.start("plant", "inverter_plant.plant_node",
+                        {"run_until_step": 0, "watchdog_timeout": watchdog_s, "min_readers": 2})
+    controller = graph.start("controller", "inverter_plant.proportional_controller",
+                             {"i_ref_amplitude": 30.0, "min_readers": 2})
+    return recorder, plant, controller
+
+
+def _wait_matched(client: GraphClient, watch: RecorderWatch, died: Callable[[], str | None]) -> None:
+    client.spin_until(lambda: client.held_at(0), 30.0, "the plant to hold at step 0", died)
+    client.spin_until(
+        lambda: watch["measurement_publishers"] >= 1 and watch["command_publishers"] >= 1, 30.0,
+        "the recorder to match the measurement and command publishers", died,
+    )
+
+
+def _read(bag: Path) -> dict[str, list]:
+    """Every message of the bag, deserialised with the definitions stored in it, per topic in bag order."""
+    with AnyReader([bag]) as reader:
+        messages: dict[str, list] = {connection.topic: [] for connection in reader.connections}
+        for connection, _stamp, raw in reader.messages():
+            messages[connection.topic].append(reader.deserialize(raw, connection.msgtype))
+        assert {c.topic: c.msgcount for c in reader.connections} == {k: len(v) for k, v in messages.items()}
+    return messages
+
+
+def _decode(layout: io.Layout, message: object) -> tuple[float, ...]:
+    """Decode a rosbags Float64MultiArray by its label, as the analysis does."""
+    label = message.layout.dim[0].label  # type: ignore[attr-defined]
+    assert label == layout.label
+    return tuple(float(v) for v in message.data)  # type: ignore[attr-defined]
+
+
+def test_bag_holds_every_step_once_in_order_and_reads_after_sigterm(tmp_path: Path) -> None:
+    bag = tmp_path / "run" / "bag"
+    # UDP only, as in the plant's graph test: a killed process would leave Fast DDS shared-memory files behind.
+    with Graph(tmp_path / "logs", udp_only=True) as graph:
+        recorder, _plant, _controller = _start(graph, bag)
+        died = _died(graph)
+        with GraphClient(graph.domain_id) as client:
+            watch = RecorderWatch(client)
+            _wait_matched(client, watch, died)
+            client.set_parameters("inverter_plant", {"run_until_step": N_STEPS})
+            client.spin_until(lambda: client.held_at(N_STEPS), 60.0, f"the plant to reach step {N_STEPS}", died)
+            client.spin_until(
+                lambda: watch["measurement"] == N_STEPS and watch["command"] == N_STEPS, 10.0,
+                f"the recorder to count {N_STEPS} measurements and commands", died,
+            )
+            assert watch["step"] == N_STEPS - 1
+            os.killpg(recorder.process.pid, signal.SIGTERM)
+            assert recorder.process.wait(10.0) == 0
+        graph.stop()  # SIGINT for the plant and the controller
+    assert (bag / "metadata.yaml").is_file()
+
+    messages = _read(bag)
+    assert set(messages) == {topic.name for topic in TOPICS}
+    measurements = [_decode(io.MEASUREMENT, m) for m in messages[io.MEASUREMENT_TOPIC]]
+    commands = [_decode(io.COMMAND, m) for m in messages[io.COMMAND_TOPIC]]
+    # Exactly one of each per step, in step order: reliable keep-all lost nothing, and the bag keeps arrival order.
+    assert [int(m[0]) for m in measurements] == list(range(N_STEPS))
+    assert [int(c[0]) for c in commands] == list(range(N_STEPS))
+    assert not any(m[io.MEASUREMENT.fields.index("tripped")] for m in measurements)
+    assert messages[io.REFERENCE_TOPIC] == []  # no pll_refgen in this graph
+    assert messages[io.TRIP_TOPIC] == []
+    statuses = [_decode(io.STATUS, s) for s in messages[io.STATUS_TOPIC]]
+    assert statuses and all(0 <= s[0] <= N_STEPS for s in statuses)
+    # /clock comes every 20 steps (1 ms) and at each hold; the hold at 0 and steps 20..N-20 precede the last
+    # measurement, so at least N / 20 of them are in the bag whatever the race with SIGTERM.
+    assert len(messages["/clock"]) >= N_STEPS // 20
+    assert any("running" in log.msg for log in messages["/rosout"])
+
+
+def test_bag_reads_after_a_watchdog_trip_and_sigint(tmp_path: Path) -> None:
+    bag = tmp_path / "run" / "bag"
+    with Graph(tmp_path / "logs", udp_only=True) as graph:
+        recorder, plant, controller = _start(graph, bag, watchdog_s=1.0)
+        died = _died(graph)
+        with GraphClient(graph.domain_id) as client:
+            watch = RecorderWatch(client)
+            _wait_matched(client, watch, died)
+            client.set_parameters("inverter_plant", {"run_until_step": 1_000_000})
+            client.spin_until(lambda: watch["measurement"] >= 500, 30.0, "500 recorded measurements", died)
+            os.killpg(controller.process.pid, signal.SIGKILL)
+            controller.process.wait(10.0)
+            client.spin_until(lambda: client.status is not None and client.status[3] == 1.0, 15.0, "the trip")
+            assert client.status is not None
+            stopped_at = int(client.status[0])
+            # The plant publishes the sample of the step it stopped at, with tripped = 1, after the trip reason.
+            client.spin_until(
+                lambda: watch["step"] == stopped_at and watch["trip_reason"] >= 1, 10.0,
+                "the recorder to hold the trip reason and the tripped sample",
+            )
+            assert plant.alive()
+            os.killpg(recorder.process.pid, signal.SIGINT)
+            assert recorder.process.wait(10.0) == 0
+
+    messages = _read(bag)
+    [reason] = messages[io.TRIP_TOPIC]
+    assert "watchdog: no voltage command for step" in reason.data
+    measurements = [_decode(io.MEASUREMENT, m) for m in messages[io.MEASUREMENT_TOPIC]]
+    assert [int(m[0]) for m in measurements] == list(range(stopped_at + 1))
+    tripped = [m[io.MEASUREMENT.fields.index("tripped")] for m in measurements]
+    assert tripped[-1] == 1.0 and not any(tripped[:-1])
+    assert any("watchdog" in log.msg for log in messages["/rosout"])
+
+
+@pytest.mark.parametrize(("output", "problem"), [("", "is required"), (".", "exists already")])
+def test_bad_output_is_refused_before_anything_is_written(tmp_path: Path, output: str, problem: str) -> None:
+    context = Context()
+    rclpy.init(context=context)
+    try:
+        path = str(tmp_path) if output == "." else output
+        with pytest.raises(ValueError, match=problem):
+            BagRecorder(context=context, parameter_overrides=[Parameter("output", value=path)])
+    finally:
+        rclpy.try_shutdown(context=context)
+    assert list(tmp_path.iterdir()) == []
