@@ -12,7 +12,7 @@ from typing import Any
 
 import rclpy
 from rcl_interfaces.msg import Parameter as ParameterMsg
-from rcl_interfaces.srv import SetParameters
+from rcl_interfaces.srv import GetParameters, ListParameters, SetParameters
 from rclpy.context import Context
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.parameter import Parameter
@@ -99,6 +99,25 @@ class GraphClient:
         for message, result in zip(request.parameters, future.result().results, strict=True):
             if not result.successful:
                 raise GraphError(f"{node_name} rejected {_show(message)}: {result.reason}")
+
+
+    def get_parameters(self, node_name: str, timeout: float = 10.0) -> dict[str, Any]:
+        """Every parameter of ``node_name`` with its current value."""
+        lister = self.node.create_client(ListParameters, f"/{node_name}/list_parameters")
+        getter = self.node.create_client(GetParameters, f"/{node_name}/get_parameters")
+        try:
+            self.spin_until(lambda: lister.service_is_ready() and getter.service_is_ready(), timeout,
+                            f"the parameter services of {node_name}")
+            listed = lister.call_async(ListParameters.Request())
+            self.spin_until(listed.done, timeout, f"{node_name} to list its parameters")
+            names = sorted(listed.result().result.names)
+            got = getter.call_async(GetParameters.Request(names=names))
+            self.spin_until(got.done, timeout, f"{node_name} to report its parameters")
+            return {name: Parameter.from_parameter_msg(ParameterMsg(name=name, value=value)).value
+                    for name, value in zip(names, got.result().values, strict=True)}
+        finally:
+            self.node.destroy_client(lister)
+            self.node.destroy_client(getter)
 
 
 def _show(message: ParameterMsg) -> str:

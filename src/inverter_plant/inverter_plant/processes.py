@@ -8,6 +8,7 @@ claims a free domain id with a lock file held for its lifetime.
 from __future__ import annotations
 
 import contextlib
+import ctypes
 import fcntl
 import os
 import signal
@@ -140,7 +141,10 @@ class Graph:
             command += ["-p", f"{key}:={_ros_value(value)}"]
         log_path = self.log_dir / f"{name}.log"
         log = open(log_path, "wb")  # the child keeps its own descriptor; ours closes below
-        process = subprocess.Popen(command, stdout=log, stderr=subprocess.STDOUT, env=self.env, start_new_session=True)
+        process = subprocess.Popen(
+            command, stdout=log, stderr=subprocess.STDOUT, env=self.env, start_new_session=True,
+            preexec_fn=_terminate_with_parent,
+        )
         log.close()
         node = NodeProcess(name, process, log_path)
         self.processes.append(node)
@@ -162,6 +166,14 @@ class Graph:
             for node in running:
                 with contextlib.suppress(subprocess.TimeoutExpired):
                     node.process.wait(max(0.0, deadline - time.monotonic()))
+
+
+def _terminate_with_parent() -> None:
+    """In the child before exec: get SIGTERM when the starting process dies, even by SIGKILL (Linux prctl), so a
+    killed runner leaves no graph behind and the recorder still closes its bag."""
+    pr_set_pdeathsig = 1
+    libc = ctypes.CDLL(None, use_errno=True)
+    libc.prctl(pr_set_pdeathsig, signal.SIGTERM)
 
 
 def _ros_value(value: object) -> str:

@@ -1,0 +1,279 @@
+"""``run_scenario``: run a scenario file through the real node graph and record it to a rosbag2 bag.
+
+Starts the plant, pll_refgen, the controller and the recorder as separate processes on a fresh ROS domain, waits
+until every topic is matched, then gates simulated time: the plant runs to the step of the next event and holds;
+once the recorder holds every message of the steps before it, the runner sets the event's parameters through the
+nodes' SetParameters services and releases the plant. The data recorded therefore depend only on the scenario,
+never on timing, and a rejected value stops the run with the node's reason. Every process is ended on completion,
+on Ctrl-C and when any of them dies.
+"""
+
+from __future__ import annotations
+
+import argparse
+import datetime
+import sys
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import yaml
+from std_msgs.msg import Float64MultiArray
+
+from inverter_plant import ParameterError, load_parameters
+from inverter_plant import interfaces as io
+from inverter_plant.graph_client import GraphClient, GraphError
+from inverter_plant.processes import Graph, NodeProcess
+
+from . import recorder
+from .analysis.scenario import Scenario, ScenarioError
+from .scenario import CONTROLLER_NODES, REFGEN, event_step, load_scenario_file
+
+PLANT = "inverter_plant"
+RECORDER = recorder.NODE_NAME
+NODE_MODULES = {
+    PLANT: "inverter_plant.plant_node",
+    REFGEN: "pll_refgen.refgen_node",
+    "hinf_controller": "hinf_controller.hinf_node",
+    "pr_baseline": "pr_baseline.pr_node",
+    RECORDER: "gfvsi_tools.recorder",
+}
+PROGRESS_STEPS = 2000  # gate at least this often to report progress (0.1 s of simulated time)
+
+
+class RunError(RuntimeError):
+    """The run could not complete; the message says which node or request failed and why."""
+
+
+@dataclass
+class RunResult:
+    """Where a completed run is and what it did."""
+
+    out: Path
+    bag: Path
+    steps: int
+    wall_s: float
+    counts: dict[str, int] = field(default_factory=dict)
+
+    @property
+    def steps_per_s(self) -> float:
+        return self.steps / self.wall_s
+
+
+def _plan(scenario: Scenario, ts: float) -> list[tuple[int, dict[str, dict[str, Any]]]]:
+    """Gate steps with the parameter changes to make there, grouped per node (set together, in file order)."""
+    n_steps = round(scenario.duration / ts) if scenario.duration else 0
+    changes: dict[int, dict[str, dict[str, Any]]] = {}
+    for event in scenario.events:
+        step = event_step(event.t, ts)
+        changes.setdefault(step, {}).setdefault(event.node, {})[event.parameter] = event.value
+    gates = sorted({*changes, *range(PROGRESS_STEPS, n_steps, PROGRESS_STEPS), n_steps} - {0})
+    return [(step, changes.get(step, {})) for step in gates]
+
+
+class _Progress:
+    def __init__(self, n_steps: int, ts: float, show: Callable[[str], None]) -> None:
+        self.n_steps, self.ts, self.show = n_steps, ts, show
+        self.start = time.monotonic()
+
+    def __call__(self, step: int) -> None:
+        elapsed = max(time.monotonic() - self.start, 1e-9)
+        rate = step / elapsed
+        self.show(
+            f"  t = {step * self.ts:6.3f} / {self.n_steps * self.ts:.3f} s   step {step:>6} / {self.n_steps}"
+            f"   {rate:7,.0f} steps/s   real-time factor {rate * self.ts:.3f}"
+        )
+
+
+def run_scenario(
+    scenario_file: str | Path,
+    out: str | Path,
+    controller: str | None = None,
+    bridge: str = "averaged",
+    show: Callable[[str], None] = print,
+    udp_only: bool = False,
+) -> RunResult:
+    """Run one scenario; see the module docstring.
+
+    Parameters
+    ----------
+    scenario_file : path
+    out : path
+        Run directory: ``bag/``, ``scenario.yaml``, ``parameters.yaml``, ``logs/``.
+    controller : {'hinf', 'pr'}, optional
+        Overrides the scenario's controller.
+    bridge : {'averaged', 'switched'}
+    show : callable
+        Receives progress lines.
+    udp_only : bool
+        Fast DDS without shared memory (see :func:`inverter_plant.processes.graph_environment`).
+
+    Raises
+    ------
+    ScenarioError
+        The file is invalid (nothing was started).
+    RunError
+        A node died, rejected a value or did not answer; everything started has been ended.
+    """
+    params = load_parameters()
+    scenario = load_scenario_file(scenario_file, controller, params)
+    if bridge not in ("averaged", "switched"):
+        raise ScenarioError(f"--bridge must be 'averaged' or 'switched', got {bridge!r}")
+    assert scenario.controller is not None and scenario.duration is not None
+    controller_node = CONTROLLER_NODES[scenario.controller]
+    run_dir = Path(out)
+    bag = run_dir / "bag"
+    if bag.exists():
+        raise RunError(f"{bag} exists already; choose another --out")
+    run_dir.mkdir(parents=True, exist_ok=True)
+    n_steps = round(scenario.duration / params.ts)
+    initial = {node: dict(values) for node, values in scenario.initial.items()}
+    # Volatile per-step topics: each publisher starts only once all its readers have matched (its own
+    # subscriptions count: a controller reads the command topic too).
+    plant_start = {**initial.get(PLANT, {}), "bridge_model": bridge, "run_until_step": 0, "min_readers": 3}
+    _write_scenario(run_dir / "scenario.yaml", scenario, Path(scenario_file))
+    show(f"run_scenario: {Path(scenario_file).name} with {scenario.controller}, {bridge} bridge, "
+         f"{scenario.duration} s = {n_steps} steps -> {run_dir}")
+
+    with Graph(run_dir / "logs", udp_only=udp_only) as graph:
+        processes = {
+            RECORDER: graph.start(RECORDER, NODE_MODULES[RECORDER], {"output": str(bag)}),
+            PLANT: graph.start(PLANT, NODE_MODULES[PLANT], plant_start),
+            REFGEN: graph.start(REFGEN, NODE_MODULES[REFGEN], {**initial.get(REFGEN, {}), "min_readers": 2}),
+            controller_node: graph.start(controller_node, NODE_MODULES[controller_node],
+                                         {**initial.get(controller_node, {}), "min_readers": 3}),
+        }
+        try:
+            with GraphClient(graph.domain_id, name="scenario_runner") as client:
+                result = _drive(client, processes, scenario, params.ts, controller_node, run_dir, show)
+        except GraphError as error:
+            raise RunError(str(error)) from error
+        except KeyboardInterrupt:
+            raise RunError("interrupted (Ctrl-C); the bag holds what was recorded so far") from None
+        finally:
+            graph.stop()
+        code = processes[RECORDER].process.returncode
+        if code != 0:
+            raise RunError(f"the recorder ended with exit code {code}:\n{processes[RECORDER].log_tail()}")
+    return result
+
+
+def _drive(
+    client: GraphClient,
+    processes: dict[str, NodeProcess],
+    scenario: Scenario,
+    ts: float,
+    controller_node: str,
+    run_dir: Path,
+    show: Callable[[str], None],
+) -> RunResult:
+    assert scenario.duration is not None
+    n_steps = round(scenario.duration / ts)
+    counts: dict[str, int] = {}
+    reported_trip = False
+
+    def on_recorder_status(message: Float64MultiArray) -> None:
+        values = dict(zip(recorder.STATUS.fields, recorder.STATUS.decode(message), strict=True))
+        counts.update({name: int(values[name]) for name in recorder.STATUS.fields[2:]})
+
+    client.node.create_subscription(
+        Float64MultiArray, recorder.RECORDER_STATUS_TOPIC, on_recorder_status, io.LATCHED_QOS
+    )
+
+    def died() -> str | None:
+        for name, node in processes.items():
+            if not node.alive():
+                return (f"node '{name}' died (exit code {node.process.returncode}); last lines of its log "
+                        f"{node.log_path}:\n{node.log_tail()}")
+        nonlocal reported_trip
+        if client.trip_reason and not reported_trip:
+            show(f"  the plant tripped: {client.trip_reason}")
+            reported_trip = True
+        if client.trip_reason.startswith("watchdog"):  # the plant has stopped for good
+            return f"the plant stopped on its watchdog: {client.trip_reason}"
+        return None
+
+    client.spin_until(lambda: client.held_at(0), 60.0, "the plant to start (hold at step 0)", died)
+    matched = {
+        io.MEASUREMENT_TOPIC: (1, 3),  # plant -> pll_refgen, controller, recorder
+        io.REFERENCE_TOPIC: (1, 2),  # pll_refgen -> controller, recorder
+        io.COMMAND_TOPIC: (1, 2),  # controller -> plant, recorder
+    }
+    client.spin_until(
+        lambda: all(client.node.count_publishers(topic) >= pubs and client.node.count_subscribers(topic) >= subs
+                    for topic, (pubs, subs) in matched.items())
+        and all(counts.get(f"{name}_publishers", 0) >= 1 for name in ("measurement", "reference", "command")),
+        60.0, "every node to be discovered and every topic matched", died,
+    )
+    parameters = {name: client.get_parameters(name) for name in (PLANT, REFGEN, controller_node)}
+    (run_dir / "parameters.yaml").write_text(
+        yaml.safe_dump(parameters, sort_keys=True)
+    )
+    progress = _Progress(n_steps, ts, show)
+    start = time.monotonic()
+    for step, changes in _plan(scenario, ts):
+        client.set_parameters(PLANT, {"run_until_step": step})
+        client.spin_until(lambda step=step: client.held_at(step), 600.0, f"the plant to reach step {step}", died)
+        # Every message of the steps before the gate is in the bag before anything changes.
+        client.spin_until(
+            lambda step=step: all(counts.get(name, -1) >= step for name in ("measurement", "reference", "command")),
+            60.0, f"the recorder to hold every message up to step {step}", died,
+        )
+        for node, values in changes.items():
+            client.set_parameters(node, values)
+            show(f"  t = {step * ts:.4f} s (step {step}): {node} " +
+                 ", ".join(f"{key} = {value}" for key, value in values.items()))
+        progress(step)
+    wall = time.monotonic() - start
+    exact = {name: counts.get(name) for name in ("measurement", "reference", "command")}
+    if any(value != n_steps for value in exact.values()):
+        raise GraphError(f"the recorder holds {exact} messages, expected exactly {n_steps} of each")
+    return RunResult(run_dir, run_dir / "bag", n_steps, wall, dict(counts))
+
+
+def _write_scenario(file: Path, scenario: Scenario, source: Path) -> None:
+    data = {
+        "duration": scenario.duration,
+        "controller": scenario.controller,
+        "initial": scenario.initial,
+        "events": [{"t": e.t, "node": e.node, "parameter": e.parameter, "value": e.value} for e in scenario.events],
+    }
+    file.write_text(f"# Resolved from {source}\n" + yaml.safe_dump(data, sort_keys=False))
+
+
+def default_out(scenario_file: Path, controller: str | None) -> Path:
+    stamp = datetime.datetime.now().strftime("%Y%m%d-%H%M%S")
+    return Path("runs") / f"{stamp}-{scenario_file.stem}-{controller or 'scenario'}"
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(
+        prog="run_scenario",
+        description=__doc__.split("\n\n")[1].replace("\n", " "),
+        epilog="Scenario files: scripts/scenarios/case1.yaml, case2.yaml, case3.yaml (the paper's CASE-1..3). "
+        "Exit status: 0 done, 1 the run failed (the reason is printed), 2 invalid scenario or arguments.",
+    )
+    parser.add_argument("scenario", type=Path, help="scenario YAML (duration, controller, initial, events)")
+    parser.add_argument("--controller", choices=sorted(CONTROLLER_NODES), help="override the scenario's controller")
+    parser.add_argument("--bridge", choices=("averaged", "switched"), default="averaged",
+                        help="bridge model (default: averaged)")
+    parser.add_argument("--out", type=Path, help="run directory (default: runs/<timestamp>-<scenario>-<controller>)")
+    args = parser.parse_args(argv)
+    out = args.out or default_out(args.scenario, args.controller)
+    try:
+        result = run_scenario(args.scenario, out, args.controller, args.bridge)
+    except (ScenarioError, ParameterError) as error:
+        print(f"run_scenario: invalid scenario: {error}", file=sys.stderr)
+        return 2
+    except RunError as error:
+        print(f"run_scenario: the run failed: {error}", file=sys.stderr)
+        return 1
+    print(f"run_scenario: {result.steps} steps in {result.wall_s:.1f} s ({result.steps_per_s:,.0f} steps/s); "
+          f"bag: {result.bag}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

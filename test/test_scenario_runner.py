@@ -1,0 +1,117 @@
+"""The scenario runner end to end through real node processes: counts, event timing, determinism, a dying node."""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+from rosbags.highlevel import AnyReader
+from rosbags.typesys import Stores, get_typestore
+
+from gfvsi_tools.runner import run_scenario
+from inverter_plant import interfaces as io
+from inverter_plant import load_parameters
+
+pytestmark = pytest.mark.graph
+TS = load_parameters().ts
+SHORT = """duration: 0.05
+controller: hinf
+initial:
+  inverter_plant: {l_th: 1.0e-4}
+  pll_refgen: {p_ref: 10450.0, q_ref: 3434.75}
+events:
+  - {t: 0.02, node: inverter_plant, parameter: l_th, value: 5.3e-4}
+  - {t: 0.03, node: pll_refgen, parameter: p_ref, value: 5000.0}
+"""
+
+
+def read_topics(bag: Path) -> dict[str, list[tuple[float, ...]]]:
+    """Decoded per-step topics of a bag, in bag order."""
+    layouts = {io.MEASUREMENT_TOPIC: io.MEASUREMENT, io.REFERENCE_TOPIC: io.REFERENCE, io.COMMAND_TOPIC: io.COMMAND}
+    topics: dict[str, list[tuple[float, ...]]] = {topic: [] for topic in layouts}
+    with AnyReader([bag], default_typestore=get_typestore(Stores.ROS2_JAZZY)) as reader:
+        connections = [c for c in reader.connections if c.topic in layouts]
+        for connection, _, raw in reader.messages(connections=connections):
+            message = reader.deserialize(raw, connection.msgtype)
+            label = message.layout.dim[0].label.split(",")
+            fields = layouts[connection.topic].fields
+            assert label == list(fields)
+            topics[connection.topic].append(tuple(message.data))
+    return topics
+
+
+def test_short_scenario_lands_every_event_on_its_step_and_repeats_bit_for_bit(tmp_path: Path) -> None:
+    scenario = tmp_path / "short.yaml"
+    scenario.write_text(SHORT)
+    n_steps = round(0.05 / TS)
+    runs = []
+    for name in ("first", "second"):
+        result = run_scenario(scenario, tmp_path / name, show=lambda _line: None, udp_only=True)
+        assert result.steps == n_steps
+        topics = read_topics(result.bag)
+        measurements = np.array(topics[io.MEASUREMENT_TOPIC])
+        # Exactly one measurement, one reference and one command per step, in order.
+        assert measurements[:, 0].tolist() == list(range(n_steps))
+        assert [int(r[0]) for r in topics[io.REFERENCE_TOPIC]] == list(range(1, n_steps + 1))
+        assert [int(c[0]) for c in topics[io.COMMAND_TOPIC]] == list(range(n_steps))
+        # The plant's l_th field changes exactly at the event's step (0.02 s = step 400).
+        l_th = measurements[:, io.MEASUREMENT.fields.index("l_th")]
+        assert np.flatnonzero(np.diff(l_th)).tolist() == [399]
+        assert l_th[399] == 1.0e-4 and l_th[400] == 5.3e-4
+        # The p_ref change at 0.03 s (step 600) first shows in the reference of step 601 (made from sample 600):
+        # each reference is the paper's i_ref of its own theta and v_rms fields with the set-point then in force.
+        references = np.array(topics[io.REFERENCE_TOPIC])
+        step, i_ref, theta, v_rms = (references[:, io.REFERENCE.fields.index(f)] for f in ("step", "i_ref", "theta",
+                                                                                          "v_rms"))
+        p_ref = np.where(step <= 600, 10450.0, 5000.0)
+        expected = np.sqrt(2.0) * np.hypot(p_ref, 3434.75) / v_rms * np.sin(theta - np.arctan2(3434.75, p_ref))
+        locked = step >= 300  # v_rms above the reference generator's 0.5 pu floor from here on
+        assert v_rms[locked].min() > 0.5 * 240.0
+        assert np.max(np.abs(i_ref[locked] - expected[locked])) < 1e-9
+        assert (result.out / "scenario.yaml").is_file() and (result.out / "parameters.yaml").is_file()
+        runs.append(topics)
+    for topic in runs[0]:
+        assert runs[0][topic] == runs[1][topic], f"{topic} differs between two runs of the same scenario"
+
+
+def _children(pid: int) -> list[int]:
+    text = Path(f"/proc/{pid}/task/{pid}/children").read_text()
+    return [int(child) for child in text.split()]
+
+
+def test_a_killed_controller_stops_the_run_names_the_node_and_leaves_a_readable_bag(tmp_path: Path) -> None:
+    scenario = tmp_path / "long.yaml"
+    scenario.write_text(SHORT.replace("duration: 0.05", "duration: 2.0"))
+    out = tmp_path / "run"
+    env = dict(os.environ, FASTDDS_BUILTIN_TRANSPORTS="UDPv4", PYTHONUNBUFFERED="1")
+    runner = subprocess.Popen(
+        [sys.executable, "-m", "gfvsi_tools.runner", str(scenario), "--out", str(out)],
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env,
+    )
+    try:
+        assert runner.stdout is not None
+        for line in runner.stdout:  # wait until simulated time runs
+            if "step " in line and "/ 40000" in line:
+                break
+        controller = next(
+            pid for pid in _children(runner.pid) if "hinf_node" in Path(f"/proc/{pid}/cmdline").read_text()
+        )
+        killed_at = time.monotonic()
+        os.kill(controller, signal.SIGKILL)
+        _, stderr = runner.communicate(timeout=30)
+        assert time.monotonic() - killed_at < 10.0
+    finally:
+        if runner.poll() is None:
+            runner.kill()
+            runner.wait()
+    assert runner.returncode == 1
+    assert "node 'hinf_controller' died" in stderr
+    topics = read_topics(out / "bag")
+    steps = [int(m[0]) for m in topics[io.MEASUREMENT_TOPIC]]
+    assert steps and steps == list(range(len(steps)))  # what was recorded up to then, in order, readable
