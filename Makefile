@@ -28,7 +28,7 @@ $(STAMP): requirements.txt requirements-dev.txt $(foreach p,$(PACKAGES),$(p)/set
 	@touch $@
 
 run: $(STAMP)
-	$(PY) -m inverter_plant.open_loop
+	$(PY) -m gfvsi_tools.main_job
 
 test: $(STAMP)
 	$(PY) -m pytest
