@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import os
 import signal
 import subprocess
@@ -14,6 +15,8 @@ import pytest
 from rosbags.highlevel import AnyReader
 from rosbags.typesys import Stores, get_typestore
 
+from gfvsi_tools.analysis.pipeline import analyse_bag
+from gfvsi_tools.analysis.report import build_report
 from gfvsi_tools.runner import run_scenario
 from inverter_plant import interfaces as io
 from inverter_plant import load_parameters
@@ -78,6 +81,12 @@ def test_short_scenario_lands_every_event_on_its_step_and_repeats_bit_for_bit(tm
         runs.append(topics)
     for topic in runs[0]:
         assert runs[0][topic] == runs[1][topic], f"{topic} differs between two runs of the same scenario"
+
+    # The analysis builds its report on this real bag: three segments (start, the two events), PNG figures.
+    files = build_report([analyse_bag(tmp_path / "first")], tmp_path / "analysis")
+    summary = json.loads(files.summary_json.read_text())
+    assert [s["t_start"] for s in summary["runs"][0]["segments"]] == pytest.approx([0.0, 0.02, 0.03])
+    assert files.figures and all(f.read_bytes().startswith(b"\x89PNG\r\n\x1a\n") for f in files.figures)
 
 
 def _children(pid: int) -> list[int]:
