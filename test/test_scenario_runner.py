@@ -25,6 +25,7 @@ pytestmark = pytest.mark.graph
 TS = load_parameters().ts
 SHORT = """duration: 0.05
 controller: hinf
+warmup: 0.01
 initial:
   inverter_plant: {l_th: 1.0e-4}
   pll_refgen: {p_ref: 10450.0, q_ref: 3434.75}
@@ -52,7 +53,7 @@ def read_topics(bag: Path) -> dict[str, list[tuple[float, ...]]]:
 def test_short_scenario_lands_every_event_on_its_step_and_repeats_bit_for_bit(tmp_path: Path) -> None:
     scenario = tmp_path / "short.yaml"
     scenario.write_text(SHORT)
-    n_steps = round(0.05 / TS)
+    n_steps = round(0.06 / TS)  # 10 ms warm-up + 50 ms
     runs = []
     for name in ("first", "second"):
         result = run_scenario(scenario, tmp_path / name, show=lambda _line: None, udp_only=True)
@@ -63,16 +64,19 @@ def test_short_scenario_lands_every_event_on_its_step_and_repeats_bit_for_bit(tm
         assert measurements[:, 0].tolist() == list(range(n_steps))
         assert [int(r[0]) for r in topics[io.REFERENCE_TOPIC]] == list(range(1, n_steps + 1))
         assert [int(c[0]) for c in topics[io.COMMAND_TOPIC]] == list(range(n_steps))
-        # The plant's l_th field changes exactly at the event's step (0.02 s = step 400).
+        # Sample k is at t = k ts - warmup; the plant's l_th field changes exactly at the event's step
+        # (t = 0.02 s: step 600).
+        t = measurements[:, io.MEASUREMENT.fields.index("t")]
+        assert t[0] == pytest.approx(-0.01, abs=1e-12) and t[600] == pytest.approx(0.02, abs=1e-12)
         l_th = measurements[:, io.MEASUREMENT.fields.index("l_th")]
-        assert np.flatnonzero(np.diff(l_th)).tolist() == [399]
-        assert l_th[399] == 1.0e-4 and l_th[400] == 5.3e-4
-        # The p_ref change at 0.03 s (step 600) first shows in the reference of step 601 (made from sample 600):
+        assert np.flatnonzero(np.diff(l_th)).tolist() == [599]
+        assert l_th[599] == 1.0e-4 and l_th[600] == 5.3e-4
+        # The p_ref change at 0.03 s (step 800) first shows in the reference of step 801 (made from sample 800):
         # each reference is the paper's i_ref of its own theta and v_rms fields with the set-point then in force.
         references = np.array(topics[io.REFERENCE_TOPIC])
         step, i_ref, theta, v_rms = (references[:, io.REFERENCE.fields.index(f)] for f in ("step", "i_ref", "theta",
                                                                                           "v_rms"))
-        p_ref = np.where(step <= 600, 10450.0, 5000.0)
+        p_ref = np.where(step <= 800, 10450.0, 5000.0)
         expected = np.sqrt(2.0) * np.hypot(p_ref, 3434.75) / v_rms * np.sin(theta - np.arctan2(3434.75, p_ref))
         locked = step >= 300  # v_rms above the reference generator's 0.5 pu floor from here on
         assert v_rms[locked].min() > 0.5 * 240.0
@@ -82,10 +86,10 @@ def test_short_scenario_lands_every_event_on_its_step_and_repeats_bit_for_bit(tm
     for topic in runs[0]:
         assert runs[0][topic] == runs[1][topic], f"{topic} differs between two runs of the same scenario"
 
-    # The analysis builds its report on this real bag: three segments (start, the two events), PNG figures.
+    # The analysis builds its report on this real bag: the warm-up, the start, the two events; PNG figures.
     files = build_report([analyse_bag(tmp_path / "first")], tmp_path / "analysis")
     summary = json.loads(files.summary_json.read_text())
-    assert [s["t_start"] for s in summary["runs"][0]["segments"]] == pytest.approx([0.0, 0.02, 0.03])
+    assert [s["t_start"] for s in summary["runs"][0]["segments"]] == pytest.approx([-0.01, 0.0, 0.02, 0.03])
     assert files.figures and all(f.read_bytes().startswith(b"\x89PNG\r\n\x1a\n") for f in files.figures)
 
 
@@ -96,7 +100,7 @@ def _children(pid: int) -> list[int]:
 
 def test_a_killed_controller_stops_the_run_names_the_node_and_leaves_a_readable_bag(tmp_path: Path) -> None:
     scenario = tmp_path / "long.yaml"
-    scenario.write_text(SHORT.replace("duration: 0.05", "duration: 2.0"))
+    scenario.write_text(SHORT.replace("duration: 0.05", "duration: 2.0").replace("warmup: 0.01", "warmup: 0.0"))
     out = tmp_path / "run"
     env = dict(os.environ, FASTDDS_BUILTIN_TRANSPORTS="UDPv4", PYTHONUNBUFFERED="1")
     runner = subprocess.Popen(

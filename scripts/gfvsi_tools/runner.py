@@ -64,25 +64,32 @@ class RunResult:
 
 def _plan(scenario: Scenario, ts: float) -> list[tuple[int, dict[str, dict[str, Any]]]]:
     """Gate steps with the parameter changes to make there, grouped per node (set together, in file order)."""
-    n_steps = round(scenario.duration / ts) if scenario.duration else 0
+    n_steps = total_steps(scenario, ts)
     changes: dict[int, dict[str, dict[str, Any]]] = {}
     for event in scenario.events:
-        step = event_step(event.t, ts)
+        step = event_step(event.t + scenario.warmup, ts)
         changes.setdefault(step, {}).setdefault(event.node, {})[event.parameter] = event.value
     gates = sorted({*changes, *range(PROGRESS_STEPS, n_steps, PROGRESS_STEPS), n_steps} - {0})
     return [(step, changes.get(step, {})) for step in gates]
 
 
+def total_steps(scenario: Scenario, ts: float) -> int:
+    """Steps of a run: the warm-up and the duration."""
+    assert scenario.duration is not None
+    return round((scenario.warmup + scenario.duration) / ts)
+
+
 class _Progress:
-    def __init__(self, n_steps: int, ts: float, show: Callable[[str], None]) -> None:
-        self.n_steps, self.ts, self.show = n_steps, ts, show
+    def __init__(self, n_steps: int, ts: float, warmup: float, show: Callable[[str], None]) -> None:
+        self.n_steps, self.ts, self.warmup, self.show = n_steps, ts, warmup, show
         self.start = time.monotonic()
 
     def __call__(self, step: int) -> None:
         elapsed = max(time.monotonic() - self.start, 1e-9)
         rate = step / elapsed
         self.show(
-            f"  t = {step * self.ts:6.3f} / {self.n_steps * self.ts:.3f} s   step {step:>6} / {self.n_steps}"
+            f"  t = {step * self.ts - self.warmup:6.3f} / {self.n_steps * self.ts - self.warmup:.3f} s   "
+            f"step {step:>6} / {self.n_steps}"
             f"   {rate:7,.0f} steps/s   real-time factor {rate * self.ts:.3f}"
         )
 
@@ -128,14 +135,15 @@ def run_scenario(
     if bag.exists():
         raise RunError(f"{bag} exists already; choose another --out")
     run_dir.mkdir(parents=True, exist_ok=True)
-    n_steps = round(scenario.duration / params.ts)
+    n_steps = total_steps(scenario, params.ts)
     initial = {node: dict(values) for node, values in scenario.initial.items()}
     # Volatile per-step topics: each publisher starts only once all its readers have matched (its own
     # subscriptions count: a controller reads the command topic too).
-    plant_start = {**initial.get(PLANT, {}), "bridge_model": bridge, "run_until_step": 0, "min_readers": 3}
+    plant_start = {**initial.get(PLANT, {}), "bridge_model": bridge, "run_until_step": 0, "min_readers": 3,
+                   "time_origin": scenario.warmup}
     _write_scenario(run_dir / "scenario.yaml", scenario, Path(scenario_file))
     show(f"run_scenario: {Path(scenario_file).name} with {scenario.controller}, {bridge} bridge, "
-         f"{scenario.duration} s = {n_steps} steps -> {run_dir}")
+         f"{scenario.warmup} s warm-up + {scenario.duration} s = {n_steps} steps -> {run_dir}")
 
     with Graph(run_dir / "logs", udp_only=udp_only) as graph:
         processes = {
@@ -169,8 +177,7 @@ def _drive(
     run_dir: Path,
     show: Callable[[str], None],
 ) -> RunResult:
-    assert scenario.duration is not None
-    n_steps = round(scenario.duration / ts)
+    n_steps = total_steps(scenario, ts)
     counts: dict[str, int] = {}
     reported_trip = False
 
@@ -211,7 +218,7 @@ def _drive(
     (run_dir / "parameters.yaml").write_text(
         yaml.safe_dump(parameters, sort_keys=True)
     )
-    progress = _Progress(n_steps, ts, show)
+    progress = _Progress(n_steps, ts, scenario.warmup, show)
     start = time.monotonic()
     for step, changes in _plan(scenario, ts):
         client.set_parameters(PLANT, {"run_until_step": step})
@@ -223,7 +230,7 @@ def _drive(
         )
         for node, values in changes.items():
             client.set_parameters(node, values)
-            show(f"  t = {step * ts:.4f} s (step {step}): {node} " +
+            show(f"  t = {step * ts - scenario.warmup:.4f} s (step {step}): {node} " +
                  ", ".join(f"{key} = {value}" for key, value in values.items()))
         progress(step)
     wall = time.monotonic() - start
@@ -237,6 +244,7 @@ def _write_scenario(file: Path, scenario: Scenario, source: Path) -> None:
     data = {
         "duration": scenario.duration,
         "controller": scenario.controller,
+        "warmup": scenario.warmup,
         "initial": scenario.initial,
         "events": [{"t": e.t, "node": e.node, "parameter": e.parameter, "value": e.value} for e in scenario.events],
     }

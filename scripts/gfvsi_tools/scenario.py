@@ -1,11 +1,12 @@
 """Scenario files (``scripts/scenarios/*.yaml``): strict validation before anything starts.
 
-A scenario has ``duration`` (s), ``controller`` (``hinf`` | ``pr``), ``initial`` (node -> {parameter: value}) and
-``events`` (a list of ``{t, node, parameter, value}`` in time order). Every error names the file, the line and the key.
-Values are checked by the same code the nodes use (the plant model's setters, the reference generator's limit),
-so a file that validates here is not rejected by a node later.
+A scenario has ``duration`` (s), ``controller`` (``hinf`` | ``pr``), ``warmup`` (s simulated before t = 0 with the
+initial parameters, so that t = 0 finds the loop in steady state; default 0), ``initial`` (node -> {parameter:
+value}) and ``events`` (a list of ``{t, node, parameter, value}`` in time order). Every error names the file, the
+line and the key. Values are checked by the same code the nodes use (the plant model's setters, the reference
+generator's limit), so a file that validates here is not rejected by a node later.
 
-When an event at time t lands (step ``k = t / ts``): the plant's parameters are in force from sample k (its
+When an event at time t lands (step ``k = (t + warmup) / ts``): the plant's parameters are in force from sample k (its
 measurement k shows them), a controller's from its command of step k, and pll_refgen's from the reference of step
 k + 1 (the reference of step k was made from the samples of step k - 1, before the event).
 """
@@ -32,7 +33,7 @@ REFGEN = "pll_refgen"
 CONTROLLER_NODES = {"hinf": "hinf_controller", "pr": "pr_baseline"}
 # Parameters the runner owns (the gate) or that only make sense at start-up.
 _RESERVED = {"run_until_step", "system_file", "watchdog_timeout", "clock_period_steps"}
-_TOP_KEYS = ("duration", "controller", "initial", "events")
+_TOP_KEYS = ("duration", "controller", "warmup", "initial", "events")
 _EVENT_KEYS = ("t", "node", "parameter", "value")
 
 
@@ -163,6 +164,11 @@ def load_scenario_file(
     duration = data["duration"]
     if isinstance(duration, bool) or not isinstance(duration, (int, float)) or not 0 < duration <= 3600:
         raise check.fail(f"'duration' must be a number of seconds in (0, 3600], got {duration!r}", "duration")
+    warmup = data.get("warmup", 0.0)
+    if isinstance(warmup, bool) or not isinstance(warmup, (int, float)) or not 0 <= warmup <= 60:
+        raise check.fail(f"'warmup' must be a number of seconds in [0, 60], got {warmup!r}", "warmup")
+    if abs(warmup / params.ts - round(warmup / params.ts)) > 1e-6:
+        raise check.fail(f"'warmup' = {warmup} s is not a whole number of control steps", "warmup")
     chosen = controller or data["controller"]
     if chosen not in CONTROLLER_NODES:
         raise check.fail(f"'controller' must be one of {sorted(CONTROLLER_NODES)}, got {chosen!r}", "controller")

@@ -3,6 +3,7 @@
 # this case: the centre of the Table I box is used.
 duration: 0.42
 controller: hinf
+warmup: 0.5            # s before t = 0 with the initial set-points: the paper shows a loop long in steady state
 initial:
   inverter_plant: {l_th: 2.65e-4, r_th: 0.025}
   pll_refgen: {p_ref: 0.0, q_ref: 0.0}          # no load

@@ -2,6 +2,7 @@
 # 0 to 0.53 mH (stiff to weak grid). 1 pu = 11 kVA at pf 0.95.
 duration: 0.30
 controller: hinf
+warmup: 0.5            # s before t = 0 with the initial set-points: the paper shows a loop long in steady state
 initial:
   inverter_plant: {l_th: 0.0, r_th: 0.0}
   pll_refgen: {p_ref: 10450.0, q_ref: 3434.75}

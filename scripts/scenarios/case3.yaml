@@ -2,6 +2,7 @@
 # inductance jumps to 0.53 mH, then 150 % load on the weak grid. Run with each controller (--controller hinf|pr).
 duration: 0.30
 controller: hinf
+warmup: 0.5            # s before t = 0 with the initial set-points: the paper shows a loop long in steady state
 initial:
   inverter_plant: {l_th: 1.0e-4, r_th: 0.0}
   pll_refgen: {p_ref: 10450.0, q_ref: 3434.75}

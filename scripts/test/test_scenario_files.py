@@ -20,7 +20,7 @@ def times(scenario, node: str, parameter: str) -> list[tuple[float, float]]:
 
 def test_case1_is_the_papers_load_and_voltage_sequence() -> None:
     s = load_scenario_file(SCENARIOS / "case1.yaml")
-    assert s.duration == 0.42 and s.controller == "hinf"
+    assert s.duration == 0.42 and s.controller == "hinf" and s.warmup == 0.5
     assert s.initial["pll_refgen"] == {"p_ref": 0.0, "q_ref": 0.0}
     p = times(s, "pll_refgen", "p_ref")
     assert p == [(0.03, pytest.approx(RATED_P)), (0.20, pytest.approx(1.5 * RATED_P)), (0.28, pytest.approx(RATED_P)),
@@ -57,6 +57,7 @@ events:
     [
         ("duration: 0.1", "duraton: 0.1", 1, "unknown key 'duraton'"),
         ("controller: hinf", "controller: lqr", 2, "'controller' must be one of ['hinf', 'pr']"),
+        ("controller: hinf", "controller: hinf\nwarmup: -0.5", 3, "'warmup' must be a number of seconds in [0, 60]"),
         ("node: pll_refgen, parameter: p_ref", "node: pll, parameter: p_ref", 8, "unknown node 'pll'"),
         ("parameter: l_th, value: 5.3e-4", "parameter: l_grid, value: 5.3e-4", 7,
          "unknown parameter 'inverter_plant.l_grid'"),

@@ -51,6 +51,8 @@ class Scenario:
         node -> {parameter: value} at t = 0.
     events : tuple of Event
         Sorted by time.
+    warmup : float
+        s simulated before t = 0 with the initial parameters (samples at t < 0), so the run starts in steady state.
     """
 
     path: Path | None
@@ -58,6 +60,7 @@ class Scenario:
     controller: str | None
     initial: dict[str, dict[str, Any]] = field(default_factory=dict)
     events: tuple[Event, ...] = ()
+    warmup: float = 0.0
 
 
 @dataclass(frozen=True)
@@ -68,6 +71,8 @@ class SegmentPlan:
     ----------
     index : int
         0 for the start of the run.
+    warmup : bool
+        The samples before t = 0 (the scenario's warm-up), not part of the scenario proper.
     t_start, t_end : float
         Segment bounds, s; samples with ``t_start <= t < t_end`` belong to it (the last segment includes ``t_end``).
     events : tuple of Event
@@ -82,10 +87,13 @@ class SegmentPlan:
     events: tuple[Event, ...]
     p_ref_w: float | None
     q_ref_var: float | None
+    warmup: bool = False
 
     @property
     def label(self) -> str:
         """Short description of what started the segment."""
+        if self.warmup:
+            return "warm-up"
         return "start" if not self.events else "; ".join(e.describe() for e in self.events)
 
 
@@ -126,7 +134,10 @@ def parse_scenario(data: Any, path: Path | None = None) -> Scenario:
             raise ScenarioError(f"{where}'events[{i}].t' must be >= 0 s, got {t}")
         events.append(Event(t, str(item["node"]), str(item["parameter"]), item["value"]))
     events.sort(key=lambda e: e.t)
-    return Scenario(path, duration, controller, {str(k): dict(v) for k, v in initial.items()}, tuple(events))
+    warmup = _number(data.get("warmup", 0.0), "warmup")
+    if warmup < 0:
+        raise ScenarioError(f"{where}'warmup' must be >= 0 s, got {warmup}")
+    return Scenario(path, duration, controller, {str(k): dict(v) for k, v in initial.items()}, tuple(events), warmup)
 
 
 def load_scenario(path: str | Path) -> Scenario:
@@ -172,6 +183,9 @@ def plan_segments(scenario: Scenario | None, t_start: float, t_end: float) -> li
     refgen = dict(scenario.initial.get(REFGEN_NODE, {}))
     p_ref, q_ref = _setpoint(refgen, "p_ref"), _setpoint(refgen, "q_ref")
     plans: list[SegmentPlan] = []
+    if t_start < 0.0 < t_end:
+        plans.append(SegmentPlan(0, t_start, 0.0, (), p_ref, q_ref, warmup=True))
+        t_start = 0.0
     seg_start: float = t_start
     seg_events: tuple[Event, ...] = ()
     times = sorted({e.t for e in scenario.events})

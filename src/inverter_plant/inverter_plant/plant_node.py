@@ -95,6 +95,11 @@ class PlantNode(Node):
         self.run_until_step = self.declare_parameter(
             "run_until_step", -1, _descriptor(_INT, "hold before this step until changed; -1: run freely")
         ).value
+        self.plant.time_origin = self.declare_parameter(
+            "time_origin", 0.0, _descriptor(_DOUBLE, "s of warm-up before t = 0: sample k is at t = k ts - time_origin",
+                                            True)
+        ).value
+        self._check_node_parameter("time_origin", self.plant.time_origin)
         self.min_readers = self.declare_parameter(
             "min_readers", 1, _descriptor(_INT, "start only once this many measurement readers have matched", True)
         ).value
@@ -157,6 +162,8 @@ class PlantNode(Node):
             raise ParameterError(f"'watchdog_timeout' must be a positive number of seconds, got {value!r}")
         if name == "run_until_step" and value < -1:
             raise ParameterError(f"'run_until_step' must be -1 (free run) or a step >= 0, got {value!r}")
+        if name == "time_origin" and not (math.isfinite(value) and value >= 0.0):
+            raise ParameterError(f"'time_origin' must be a finite number of seconds >= 0, got {value!r}")
         if name == "clock_period_steps" and value < 1:
             raise ParameterError(f"'clock_period_steps' must be >= 1, got {value!r}")
 
@@ -205,7 +212,7 @@ class PlantNode(Node):
         self._status_pub.publish(io.STATUS.encode(values))
 
     def _publish_clock(self) -> None:
-        nanoseconds = round(self.plant.time * 1e9)
+        nanoseconds = round(self.plant.step_index * self.ts * 1e9)  # the ROS clock counts from step 0
         message = Clock()
         message.clock.sec, message.clock.nanosec = divmod(nanoseconds, 1_000_000_000)
         self._clock_pub.publish(message)

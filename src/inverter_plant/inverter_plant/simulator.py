@@ -156,6 +156,7 @@ class InverterPlant:
         self.params = params
         self.grid = GridSource(params.v_rms, params.f0, harmonics=dict(params.harmonics))
         self.step_index = 0
+        self.time_origin = 0.0  # s; > 0 puts a warm-up before t = 0 (step 0 is at t = -time_origin)
         self.tripped = False
         self.trip_reason = ""
         self._x = [0.0, 0.0, 0.0]
@@ -198,8 +199,8 @@ class InverterPlant:
 
     @property
     def time(self) -> float:
-        """Simulation time of the current sample, s."""
-        return self.step_index * self.params.ts
+        """Simulation time of the current sample, s: ``step_index ts - time_origin``."""
+        return self.step_index * self.params.ts - self.time_origin
 
     # -- protection ----------------------------------------------------------------------------------------
     def trip(self, reason: str) -> None:

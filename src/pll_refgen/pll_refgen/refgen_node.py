@@ -5,7 +5,7 @@ one ``/inverter/current_reference`` labelled step k + 1 (DESIGN.md, "Timing": th
 from the samples of step k, the phase advanced by ``2 pi f Ts``), so a controller working on step k + 1 never
 waits for it. Step 0 has no reference; controllers treat it as zero.
 
-Fields: ``step`` = k + 1, ``t`` = (k + 1) Ts in s, ``i_ref`` in A, ``theta`` = the PLL phase predicted for step
+Fields: ``step`` = k + 1, ``t`` = t_k + Ts in s, ``i_ref`` in A, ``theta`` = the PLL phase predicted for step
 k + 1 in rad [0, 2 pi), ``v_rms`` in V and ``freq`` in Hz (the PLL estimates from the sample of step k).
 """
 
@@ -34,7 +34,7 @@ from .sogi_pll import SogiPll
 NODE_NAME = "pll_refgen"
 
 _DOUBLE, _STRING = ParameterType.PARAMETER_DOUBLE, ParameterType.PARAMETER_STRING
-_STEP, _V_PCC = MEASUREMENT_FIELDS.index("step"), MEASUREMENT_FIELDS.index("v_pcc")
+_STEP, _T, _V_PCC = (MEASUREMENT_FIELDS.index(name) for name in ("step", "t", "v_pcc"))
 # Serve the parameter services at least every this many references while the plant runs.
 _SPIN_EVERY = 100
 
@@ -129,7 +129,7 @@ class RefgenNode(Node):
         for sample in self._pending:
             theta, v_rms, freq = step_pll(sample[_V_PCC])
             step = int(sample[_STEP]) + 1
-            values = (step, step * self.ts, reference.i_ref_next(theta, v_rms, freq),
+            values = (step, sample[_T] + self.ts, reference.i_ref_next(theta, v_rms, freq),
                       reference.theta_next(theta, freq), v_rms, freq)
             self._publisher.publish(io.REFERENCE.encode(values))
         answered = len(self._pending)
