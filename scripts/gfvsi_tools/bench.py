@@ -7,19 +7,25 @@ rates depend on how loaded the machine is.
 from __future__ import annotations
 
 import argparse
-import importlib
 import math
 import tempfile
 import time
-from collections.abc import Callable
 from pathlib import Path
 
+from hinf_controller.bench import bench_runtime
+from hinf_controller.design.bench import bench_pipeline
 from inverter_plant import load_parameters
 from inverter_plant.graph_client import GraphClient
 from inverter_plant.processes import Graph
 from inverter_plant.simulator import InverterPlant
+from pll_refgen.bench import bench_pll
+from pr_baseline.bench import bench_controller
 
 from . import pingpong
+from .analysis.bench import bench_analysis
+from .main_job import SCENARIOS
+from .recorder import bench_recorder
+from .runner import run_scenario
 
 
 def plant_in_process(bridge: str, n_steps: int) -> dict[str, float]:
@@ -51,14 +57,6 @@ def lockstep_over_dds(n_steps: int, log_dir: Path) -> dict[str, float]:
     return {"lockstep_steps_per_s": lockstep, "pingpong_round_trips_per_s": bare, "ratio": lockstep / bare}
 
 
-def _optional(module: str, function: str) -> Callable[[], dict] | None:
-    """Benchmarks of packages that provide one (``module.function() -> dict``)."""
-    try:
-        return getattr(importlib.import_module(module), function)
-    except (ImportError, AttributeError):
-        return None
-
-
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="bench", description=__doc__.split("\n\n")[0])
     parser.add_argument("--steps", type=int, default=10_000, help="lockstep steps over DDS (and ping-pongs)")
@@ -75,13 +73,20 @@ def main(argv: list[str] | None = None) -> int:
     print(f"  lockstep  {rate:>10,.0f} steps/s  ({rate / 20000:.3f}x real time)")
     print(f"  ping-pong {dds['pingpong_round_trips_per_s']:>10,.0f} round trips/s (bare rclpy, same run)")
     print(f"  lockstep / ping-pong = {dds['ratio']:.2f}")
-    for name, module, function in (
-        ("PLL + reference in process", "pll_refgen.bench", "bench_pll"),
-        ("bag analysis of a 1 s bag", "gfvsi_tools.analysis.bench", "bench_analysis"),
-        ("bag recorder", "gfvsi_tools.recorder", "bench_recorder"),
+    with tempfile.TemporaryDirectory(prefix="gfvsi-bench-") as tmp:
+        print("CASE-3 through the full graph (plant, pll_refgen, H-infinity controller, recorder):")
+        for bridge in ("averaged", "switched"):
+            run = run_scenario(SCENARIOS / "case3.yaml", Path(tmp) / bridge, "hinf", bridge, show=lambda _: None)
+            print(f"  {bridge:<9} {run.steps_per_s:>10,.0f} steps/s  ({run.steps_per_s / 20000:.3f}x real time), "
+                  f"{run.steps} steps; ping-pong above: {dds['pingpong_round_trips_per_s']:,.0f} round trips/s")
+    for name, bench in (
+        ("PLL + reference in process", bench_pll),
+        ("H-infinity runtime controller", bench_runtime),
+        ("PR controller", bench_controller),
+        ("H-infinity design pipeline, s per stage", bench_pipeline),
+        ("bag recorder", bench_recorder),
+        ("bag analysis of a 1 s bag", bench_analysis),
     ):
-        bench = _optional(module, function)
-        if bench is not None:
-            print(f"{name}: " + ", ".join(f"{k} = {v:,.4g}" if isinstance(v, float) else f"{k} = {v}"
-                                         for k, v in bench().items()))
+        print(f"{name}: " + ", ".join(f"{k} = {v:,.4g}" if isinstance(v, float) else f"{k} = {v}"
+                                     for k, v in bench().items()))
     return 0
