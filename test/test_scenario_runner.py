@@ -76,11 +76,12 @@ def test_short_scenario_lands_every_event_on_its_step_and_repeats_bit_for_bit(tm
         references = np.array(topics[io.REFERENCE_TOPIC])
         step, i_ref, theta, v_rms = (references[:, io.REFERENCE.fields.index(f)] for f in ("step", "i_ref", "theta",
                                                                                           "v_rms"))
+        locked = step >= 300  # v_rms above the reference generator's 0.5 pu floor from here on
+        step, i_ref, theta, v_rms = step[locked], i_ref[locked], theta[locked], v_rms[locked]
+        assert v_rms.min() > 0.5 * 240.0
         p_ref = np.where(step <= 800, 10450.0, 5000.0)
         expected = np.sqrt(2.0) * np.hypot(p_ref, 3434.75) / v_rms * np.sin(theta - np.arctan2(3434.75, p_ref))
-        locked = step >= 300  # v_rms above the reference generator's 0.5 pu floor from here on
-        assert v_rms[locked].min() > 0.5 * 240.0
-        assert np.max(np.abs(i_ref[locked] - expected[locked])) < 1e-9
+        assert np.max(np.abs(i_ref - expected)) < 1e-9
         assert (result.out / "scenario.yaml").is_file() and (result.out / "parameters.yaml").is_file()
         runs.append(topics)
     for topic in runs[0]:
