@@ -7,7 +7,6 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from std_msgs.msg import Float64MultiArray
 
 from hinf_controller.design_file import load_design
 from hinf_controller.hinf_node import default_design_path
@@ -62,44 +61,24 @@ def in_process(steps: int, swap_step: int | None) -> tuple[np.ndarray, np.ndarra
 
 def test_swap_from_hinf_to_pr_at_rated_power_is_bumpless(tmp_path: Path) -> None:
     with Graph(tmp_path, udp_only=True) as graph:
+        # Every writer waits for its readers (volatile QoS): measurement -> refgen, both controllers, this client;
+        # reference -> both controllers, client; command -> plant, both controllers, client.
         graph.start("plant", "inverter_plant.plant_node", {"run_until_step": 0, "min_readers": 4})
         graph.start("refgen", "pll_refgen.refgen_node", {"p_ref": P_REF, "q_ref": Q_REF, "min_readers": 3})
         graph.start("hinf", "hinf_controller.hinf_node", {"active": True, "min_readers": 4})
         graph.start("pr", "pr_baseline.pr_node", {"active": False, "min_readers": 4})
 
-        def died() -> str | None:
-            dead = graph.dead()
-            return f"{dead[0].name} died:\n{dead[0].log_tail()}" if dead else None
-
-        with GraphClient(graph.domain_id, collect_measurements=True) as client:
-            references: list[tuple[float, ...]] = []
-            commands: list[tuple[float, ...]] = []
-            node = client.node
-            node.create_subscription(Float64MultiArray, io.REFERENCE_TOPIC,
-                                     lambda m: references.append(io.REFERENCE.decode(m)), io.STEP_QOS)
-            command_subscription = node.create_subscription(
-                Float64MultiArray, io.COMMAND_TOPIC, lambda m: commands.append(io.COMMAND.decode(m)), io.STEP_QOS)
-            client.spin_until(lambda: client.held_at(0), 30.0, "the plant to hold at step 0", died)
-            # Volatile QoS: match every per-step path before step 0 (the client's own readers by their matched
-            # writers). Measurement: refgen, both controllers, client; reference: both controllers, client;
-            # command: plant, both controllers, client.
-            client.spin_until(
-                lambda: node.count_subscribers(io.MEASUREMENT_TOPIC) >= 4
-                and node.count_subscribers(io.REFERENCE_TOPIC) >= 3 and node.count_subscribers(io.COMMAND_TOPIC) >= 4
-                and all(s.get_publisher_count() >= 1 for s in node.subscriptions)
-                and command_subscription.get_publisher_count() >= 2,
-                30.0, "every node to match the per-step topics", died,
-            )
-            client.set_parameters("inverter_plant", {"run_until_step": SWAP_STEP})
-            client.spin_until(lambda: client.held_at(SWAP_STEP), 60.0, f"the plant to reach step {SWAP_STEP}", died)
+        with GraphClient(graph.domain_id, collect=True) as client:
+            references, commands = client.references, client.commands
+            client.spin_until(lambda: client.held_at(0), 30.0, "the plant to hold at step 0", graph.first_death)
+            client.run_to(SWAP_STEP, 60.0, graph.first_death)
             # Both nodes take the change once they have handled every measurement (steps < SWAP_STEP), so the
             # swap lands exactly at the gate whichever node is behind.
             client.set_parameters("hinf_controller", {"active": False})
             client.set_parameters("pr_baseline", {"active": True})
-            client.set_parameters("inverter_plant", {"run_until_step": END_STEP})
-            client.spin_until(lambda: client.held_at(END_STEP), 60.0, f"the plant to reach step {END_STEP}", died)
+            client.run_to(END_STEP, 60.0, graph.first_death)
             client.spin_until(lambda: len(commands) >= END_STEP and len(client.measurements) >= END_STEP, 10.0,
-                              "a command per measurement", died)
+                              "a command per measurement", graph.first_death)
             client.executor.spin_once(timeout_sec=0.2)  # a second command for any step would show up here
 
     # One command per step, from H-infinity before the gate and from PR after it.

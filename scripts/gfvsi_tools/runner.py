@@ -25,7 +25,7 @@ from std_msgs.msg import Float64MultiArray
 from inverter_plant import ParameterError, load_parameters
 from inverter_plant import interfaces as io
 from inverter_plant.graph_client import GraphClient, GraphError
-from inverter_plant.processes import Graph, NodeProcess
+from inverter_plant.processes import Graph
 
 from . import recorder
 from .analysis.scenario import Scenario, ScenarioError
@@ -155,7 +155,7 @@ def run_scenario(
         }
         try:
             with GraphClient(graph.domain_id, name="scenario_runner") as client:
-                result = _drive(client, processes, scenario, params.ts, controller_node, run_dir, show)
+                result = _drive(client, graph, scenario, params.ts, controller_node, run_dir, show)
         except GraphError as error:
             raise RunError(str(error)) from error
         except KeyboardInterrupt:
@@ -170,7 +170,7 @@ def run_scenario(
 
 def _drive(
     client: GraphClient,
-    processes: dict[str, NodeProcess],
+    graph: Graph,
     scenario: Scenario,
     ts: float,
     controller_node: str,
@@ -190,10 +190,8 @@ def _drive(
     )
 
     def died() -> str | None:
-        for name, node in processes.items():
-            if not node.alive():
-                return (f"node '{name}' died (exit code {node.process.returncode}); last lines of its log "
-                        f"{node.log_path}:\n{node.log_tail()}")
+        if death := graph.first_death():
+            return death
         nonlocal reported_trip
         if client.trip_reason and not reported_trip:
             show(f"  the plant tripped: {client.trip_reason}")

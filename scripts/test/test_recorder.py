@@ -39,14 +39,6 @@ class RecorderWatch:
         return -1.0 if self.status is None else self.status[FIELD[field]]
 
 
-def _died(graph: Graph) -> Callable[[], str | None]:
-    def died() -> str | None:
-        dead = graph.dead()
-        return f"{dead[0].name} died:\n{dead[0].log_tail()}" if dead else None
-
-    return died
-
-
 def _start(graph: Graph, bag: Path, watchdog_s: float = 2.0) -> tuple[NodeProcess, NodeProcess, NodeProcess]:
     recorder = graph.start("recorder", "gfvsi_tools.recorder", {"output": str(bag)})
     plant = graph.start("plant", "inverter_plant.plant_node",
@@ -86,7 +78,7 @@ def test_bag_holds_every_step_once_in_order_and_reads_after_sigterm(tmp_path: Pa
     # UDP only, as in the plant's graph test: a killed process would leave Fast DDS shared-memory files behind.
     with Graph(tmp_path / "logs", udp_only=True) as graph:
         recorder, _plant, _controller = _start(graph, bag)
-        died = _died(graph)
+        died = graph.first_death
         with GraphClient(graph.domain_id) as client:
             watch = RecorderWatch(client)
             _wait_matched(client, watch, died)
@@ -124,7 +116,7 @@ def test_bag_reads_after_a_watchdog_trip_and_sigint(tmp_path: Path) -> None:
     bag = tmp_path / "run" / "bag"
     with Graph(tmp_path / "logs", udp_only=True) as graph:
         recorder, plant, controller = _start(graph, bag, watchdog_s=1.0)
-        died = _died(graph)
+        died = graph.first_death
         with GraphClient(graph.domain_id) as client:
             watch = RecorderWatch(client)
             _wait_matched(client, watch, died)

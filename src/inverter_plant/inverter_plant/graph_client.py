@@ -30,11 +30,12 @@ class GraphClient:
     ----------
     domain_id : int
         The graph's ROS domain.
-    collect_measurements : bool
-        Keep every measurement (decoded, in arrival order) in :attr:`measurements`.
+    collect : bool
+        Keep every measurement, reference and command (decoded, in arrival order) in :attr:`measurements`,
+        :attr:`references` and :attr:`commands`.
     """
 
-    def __init__(self, domain_id: int, collect_measurements: bool = False, name: str = "graph_client") -> None:
+    def __init__(self, domain_id: int, collect: bool = False, name: str = "graph_client") -> None:
         self.context = Context()
         rclpy.init(context=self.context, domain_id=domain_id)
         self.node = rclpy.create_node(name, context=self.context)
@@ -45,8 +46,16 @@ class GraphClient:
         self.measurements: list[tuple[float, ...]] = []
         self.node.create_subscription(Float64MultiArray, io.STATUS_TOPIC, self._on_status, io.LATCHED_QOS)
         self.node.create_subscription(String, io.TRIP_TOPIC, self._on_trip, io.LATCHED_QOS)
-        if collect_measurements:
-            self.node.create_subscription(Float64MultiArray, io.MEASUREMENT_TOPIC, self._on_measurement, io.STEP_QOS)
+        self.references: list[tuple[float, ...]] = []
+        self.commands: list[tuple[float, ...]] = []
+        if collect:
+            for topic, layout, store in ((io.MEASUREMENT_TOPIC, io.MEASUREMENT, self.measurements),
+                                         (io.REFERENCE_TOPIC, io.REFERENCE, self.references),
+                                         (io.COMMAND_TOPIC, io.COMMAND, self.commands)):
+                self.node.create_subscription(
+                    Float64MultiArray, topic, lambda m, layout=layout, store=store: store.append(layout.decode(m)),
+                    io.STEP_QOS,
+                )
         self._parameter_clients: dict[str, Any] = {}
 
     def close(self) -> None:
@@ -66,9 +75,6 @@ class GraphClient:
     def _on_trip(self, message: String) -> None:
         self.trip_reason = message.data
 
-    def _on_measurement(self, message: Float64MultiArray) -> None:
-        self.measurements.append(io.MEASUREMENT.decode(message))
-
     def spin_until(self, condition: Callable[[], bool], timeout: float, what: str,
                    abort: Callable[[], str | None] | None = None) -> None:
         """Serve callbacks until ``condition()`` holds; raise :class:`GraphError` naming ``what`` on time-out,
@@ -80,6 +86,11 @@ class GraphClient:
             if time.monotonic() > deadline:
                 raise GraphError(f"timed out after {timeout:g} s waiting for {what}")
             self.executor.spin_once(timeout_sec=0.02)
+
+    def run_to(self, step: int, timeout: float, abort: Callable[[], str | None] | None = None) -> None:
+        """Release the plant to hold again before ``step``; returns once it holds there."""
+        self.set_parameters("inverter_plant", {"run_until_step": step})
+        self.spin_until(lambda: self.held_at(step), timeout, f"the plant to reach step {step}", abort)
 
     def held_at(self, step: int) -> bool:
         """True once the plant reports that it holds before ``step``."""

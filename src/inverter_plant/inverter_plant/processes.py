@@ -153,6 +153,13 @@ class Graph:
     def dead(self) -> list[NodeProcess]:
         return [node for node in self.processes if not node.alive()]
 
+    def first_death(self) -> str | None:
+        """Which process has ended, with its exit code and the end of its log; None while all run."""
+        for node in self.dead():
+            return (f"node '{node.name}' died (exit code {node.process.returncode}); last lines of its log "
+                    f"{node.log_path}:\n{node.log_tail()}")
+        return None
+
     def stop(self, timeout: float = 5.0) -> None:
         """End every process: SIGINT (a clean rclpy shutdown), then SIGTERM, then SIGKILL."""
         for sig in (signal.SIGINT, signal.SIGTERM, signal.SIGKILL):

@@ -29,14 +29,9 @@ def test_lockstep_publishes_every_step_once_in_order_and_trips_on_a_dead_control
         )
         controller = graph.start("controller", "inverter_plant.proportional_controller", {"i_ref_amplitude": 30.0})
 
-        def died() -> str | None:
-            dead = graph.dead()
-            return f"{dead[0].name} died:\n{dead[0].log_tail()}" if dead else None
-
-        with GraphClient(graph.domain_id, collect_measurements=True) as client:
-            client.spin_until(lambda: client.held_at(0), 30.0, "the plant to hold at step 0", died)
-            client.set_parameters("inverter_plant", {"run_until_step": N_STEPS})
-            client.spin_until(lambda: client.held_at(N_STEPS), 60.0, f"the plant to reach step {N_STEPS}", died)
+        with GraphClient(graph.domain_id, collect=True) as client:
+            client.spin_until(lambda: client.held_at(0), 30.0, "the plant to hold at step 0", graph.first_death)
+            client.run_to(N_STEPS, 60.0, graph.first_death)
             client.spin_until(lambda: len(client.measurements) >= N_STEPS, 10.0, "every measurement")
 
             steps = [int(m[0]) for m in client.measurements]

@@ -32,30 +32,26 @@ def test_refgen_answers_every_measurement_with_the_step_ahead_reference(tmp_path
         graph.start("controller", "inverter_plant.proportional_controller", {"i_ref_amplitude": 30.0})
         graph.start("refgen", "pll_refgen.refgen_node", {"min_readers": 1})
 
-        def died() -> str | None:
-            dead = graph.dead()
-            return f"{dead[0].name} died:\n{dead[0].log_tail()}" if dead else None
-
         with GraphClient(graph.domain_id) as client:
             references: list[tuple[float, ...]] = []
             subscription = client.node.create_subscription(
                 Float64MultiArray, io.REFERENCE_TOPIC, lambda m: references.append(io.REFERENCE.decode(m)),
                 io.STEP_QOS,
             )
-            client.spin_until(lambda: client.held_at(0), 30.0, "the plant to hold at step 0", died)
+            client.spin_until(lambda: client.held_at(0), 30.0, "the plant to hold at step 0", graph.first_death)
             # Volatile QoS: both ends of the reference path must be matched before the plant releases step 0.
             client.spin_until(
                 lambda: subscription.get_publisher_count() >= 1
                 and client.node.count_subscribers(io.MEASUREMENT_TOPIC) >= 2,
-                30.0, "the reference node to match the measurement and reference topics", died,
+                30.0, "the reference node to match the measurement and reference topics", graph.first_death,
             )
             # 20 kW needs 118 A peak at 240 V, beyond 1.5 x 64.8 A.
             with pytest.raises(GraphError, match="beyond the limit"):
                 client.set_parameters("pll_refgen", {"p_ref": 2e4})
             client.set_parameters("pll_refgen", {"p_ref": p_ref, "q_ref": q_ref})
-            client.set_parameters("inverter_plant", {"run_until_step": N_STEPS})
-            client.spin_until(lambda: client.held_at(N_STEPS), 60.0, f"the plant to reach step {N_STEPS}", died)
-            client.spin_until(lambda: len(references) >= N_STEPS, 10.0, "a reference per measurement", died)
+            client.run_to(N_STEPS, 60.0, graph.first_death)
+            client.spin_until(lambda: len(references) >= N_STEPS, 10.0, "a reference per measurement",
+                              graph.first_death)
             client.executor.spin_once(timeout_sec=0.2)  # anything beyond one per measurement would show up here
     assert not any(node.alive() for node in graph.processes)
 

@@ -1,0 +1,112 @@
+"""Each controller node over DDS with the plant and pll_refgen as real processes: one command per measurement, in
+order, the same numbers as the loop computed in process, and the current tracks."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from hinf_controller.design_file import load_design
+from hinf_controller.hinf_node import default_design_path
+from hinf_controller.runtime import StateSpaceController
+from inverter_plant import interfaces as io
+from inverter_plant import load_parameters
+from inverter_plant.graph_client import GraphClient
+from inverter_plant.processes import Graph
+from inverter_plant.simulator import InverterPlant, Measurement
+from pll_refgen import ReferenceGenerator, SogiPll, load_config
+from pr_baseline import PRController, load_gains
+
+pytestmark = pytest.mark.graph
+
+PARAMS = load_parameters()
+N_STEPS = 2000  # 0.1 s
+P_REF, Q_REF = 10450.0, 3430.0  # 11 kVA at pf 0.95
+
+
+def hinf_law() -> Callable[[float, Measurement], float]:
+    controller = StateSpaceController(load_design(default_design_path(), PARAMS.ts), v_limit=PARAMS.v_dc)
+    return lambda i_ref, sample: controller.step(i_ref, sample.i_inv)
+
+
+def pr_law() -> Callable[[float, Measurement], float]:
+    controller = PRController(load_gains(), PARAMS.omega0, PARAMS.ts, PARAMS.v_dc)
+    return lambda i_ref, sample: controller.step(i_ref, sample.i_inv, sample.v_pcc, sample.i_l)
+
+
+CONTROLLERS = {
+    "hinf": ("hinf_controller.hinf_node", hinf_law),
+    "pr": ("pr_baseline.pr_node", pr_law),
+}
+
+
+def in_process(law: Callable[[float, Measurement], float], steps: int) -> tuple[np.ndarray, ...]:
+    """The same loop without ROS: plant, PLL + reference generator one step ahead, the controller.
+
+    Returns i_inv, i_ref (0 at step 0) and v_inv per step.
+    """
+    plant = InverterPlant(PARAMS)
+    config = load_config()
+    pll = SogiPll.from_settings(config.pll, PARAMS.ts, PARAMS.f0, PARAMS.v_rms)
+    generator = ReferenceGenerator(PARAMS, config.reference)
+    generator.set_power(P_REF, Q_REF)
+    i_inv, i_ref, v_inv = np.zeros(steps), np.zeros(steps), np.zeros(steps)
+    reference_next, held = 0.0, 0.0
+    for k in range(steps):
+        sample = plant.measure()
+        i_inv[k], i_ref[k] = sample.i_inv, reference_next
+        v_inv[k] = law(i_ref[k], sample)
+        theta, v_rms, freq = pll.step(sample.v_pcc)
+        reference_next = generator.i_ref_next(theta, v_rms, freq)
+        plant.advance(held)
+        held = v_inv[k]
+    return i_inv, i_ref, v_inv
+
+
+@pytest.mark.parametrize("name", sorted(CONTROLLERS))
+def test_controller_node_closes_the_loop_over_dds(tmp_path: Path, name: str) -> None:
+    module, law = CONTROLLERS[name]
+    with Graph(tmp_path, udp_only=True) as graph:
+        # Every writer waits for its readers (volatile QoS): measurement -> refgen, controller, this client;
+        # reference -> controller, client; command -> plant, the controller itself, client.
+        graph.start("plant", "inverter_plant.plant_node", {"run_until_step": 0, "min_readers": 3})
+        graph.start("refgen", "pll_refgen.refgen_node", {"p_ref": P_REF, "q_ref": Q_REF, "min_readers": 2})
+        graph.start(name, module, {"min_readers": 3})
+        with GraphClient(graph.domain_id, collect=True) as client:
+            client.spin_until(lambda: client.held_at(0), 30.0, "the plant to hold at step 0", graph.first_death)
+            client.run_to(N_STEPS, 60.0, graph.first_death)
+            # The plant holds before step N having used command N - 2; command N - 1 answers measurement N - 1.
+            client.spin_until(lambda: len(client.commands) >= N_STEPS and len(client.references) >= N_STEPS, 10.0,
+                              "a command and a reference per measurement", graph.first_death)
+            client.executor.spin_once(timeout_sec=0.2)  # a command beyond one per measurement would show up here
+            measurements, references, commands = client.measurements, client.references, client.commands
+
+    assert [int(c[0]) for c in commands] == list(range(N_STEPS))  # one per measurement, in order
+    assert all(c[1] == pytest.approx(c[0] * PARAMS.ts, rel=1e-12) and c[3] == io.CONTROLLER_IDS[name]
+               for c in commands)
+    assert [int(m[0]) for m in measurements] == list(range(N_STEPS))
+
+    i_inv = np.array([m[2] for m in measurements])
+    i_ref = np.zeros(N_STEPS)
+    for r in references[: N_STEPS - 1]:
+        i_ref[int(r[0])] = r[2]  # labelled k + 1 from measurement k; step 0 has none
+    v_inv = np.array([c[2] for c in commands])
+    # Lockstep is deterministic: DDS carries float64 exactly and every node does the in-process arithmetic in the
+    # same order, so only a pairing mistake (a reference or command one step off) can make these differ.
+    expected_i_inv, expected_i_ref, expected_v_inv = in_process(law(), N_STEPS)
+    np.testing.assert_allclose(i_ref, expected_i_ref, rtol=0.0, atol=1e-9)
+    np.testing.assert_allclose(v_inv, expected_v_inv, rtol=0.0, atol=1e-9)
+    np.testing.assert_allclose(i_inv, expected_i_inv, rtol=0.0, atol=1e-9)
+
+    # The loop tracks over the last 3 cycles (1000 steps, whole 60 Hz periods) within issue 5's 1 % of rated RMS
+    # current (H-infinity ~0.8 %, PR ~0.7 % here, the start-up transient still decaying); an untracked or
+    # one-step-off loop gives tens of %.
+    window = slice(-1000, None)
+    error = 100.0 * math.sqrt(float(np.mean((i_ref[window] - i_inv[window]) ** 2))) / PARAMS.i_rated_rms
+    print(f"{name} over DDS, L_Th = 0: tracking error RMS {error:.3f} % of rated RMS current")
+    assert error < 1.0
+    assert np.max(np.abs(i_ref[window])) == pytest.approx(PARAMS.i_rated_peak, rel=0.01)
