@@ -99,7 +99,8 @@ def _children(pid: int) -> list[int]:
     return [int(child) for child in text.split()]
 
 
-def test_a_killed_controller_stops_the_run_names_the_node_and_leaves_a_readable_bag(tmp_path: Path) -> None:
+def _start_long_run(tmp_path: Path) -> tuple[subprocess.Popen[str], Path]:
+    """``run_scenario`` of a 2 s scenario as a process, returned once simulated time runs."""
     scenario = tmp_path / "long.yaml"
     scenario.write_text(SHORT.replace("duration: 0.05", "duration: 2.0").replace("warmup: 0.01", "warmup: 0.0"))
     out = tmp_path / "run"
@@ -108,11 +109,22 @@ def test_a_killed_controller_stops_the_run_names_the_node_and_leaves_a_readable_
         [sys.executable, "-m", "gfvsi_tools.runner", str(scenario), "--out", str(out)],
         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env,
     )
+    assert runner.stdout is not None
+    for line in runner.stdout:
+        if "step " in line and "/ 40000" in line:
+            break
+    return runner, out
+
+
+def _recorded_steps(out: Path) -> list[int]:
+    steps = [int(m[0]) for m in read_topics(out / "bag")[io.MEASUREMENT_TOPIC]]
+    assert steps and steps == list(range(len(steps)))  # what was recorded up to then, in order, readable
+    return steps
+
+
+def test_a_killed_controller_stops_the_run_names_the_node_and_leaves_a_readable_bag(tmp_path: Path) -> None:
+    runner, out = _start_long_run(tmp_path)
     try:
-        assert runner.stdout is not None
-        for line in runner.stdout:  # wait until simulated time runs
-            if "step " in line and "/ 40000" in line:
-                break
         controller = next(
             pid for pid in _children(runner.pid) if "hinf_node" in Path(f"/proc/{pid}/cmdline").read_text()
         )
@@ -126,6 +138,35 @@ def test_a_killed_controller_stops_the_run_names_the_node_and_leaves_a_readable_
             runner.wait()
     assert runner.returncode == 1
     assert "node 'hinf_controller' died" in stderr
-    topics = read_topics(out / "bag")
-    steps = [int(m[0]) for m in topics[io.MEASUREMENT_TOPIC]]
-    assert steps and steps == list(range(len(steps)))  # what was recorded up to then, in order, readable
+    _recorded_steps(out)
+
+
+def test_ctrl_c_ends_every_node_and_leaves_a_readable_bag(tmp_path: Path) -> None:
+    runner, out = _start_long_run(tmp_path)
+    try:
+        children = _children(runner.pid)
+        runner.send_signal(signal.SIGINT)
+        _, stderr = runner.communicate(timeout=30)
+    finally:
+        if runner.poll() is None:
+            runner.kill()
+            runner.wait()
+    assert runner.returncode == 1 and "interrupted (Ctrl-C)" in stderr
+    assert len(children) == 4 and not any(Path(f"/proc/{pid}").exists() for pid in children)
+    _recorded_steps(out)
+
+
+def test_a_killed_runner_takes_its_nodes_along_and_the_bag_is_closed(tmp_path: Path) -> None:
+    runner, out = _start_long_run(tmp_path)
+    children = _children(runner.pid)
+    runner.kill()  # SIGKILL: no clean-up in the runner; the children get SIGTERM from the kernel (PDEATHSIG)
+    runner.wait()
+    deadline = time.monotonic() + 20.0
+    while any(Path(f"/proc/{pid}").exists() for pid in children) and time.monotonic() < deadline:
+        time.sleep(0.05)  # polling for process exit: there is nothing to wait on for non-children
+    leftover = [pid for pid in children if Path(f"/proc/{pid}").exists()]
+    for pid in leftover:
+        os.kill(pid, signal.SIGKILL)
+    assert not leftover, "nodes outlived their runner"
+    assert (out / "bag" / "metadata.yaml").is_file()  # the recorder closed the bag on SIGTERM
+    _recorded_steps(out)
