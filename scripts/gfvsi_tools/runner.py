@@ -146,13 +146,11 @@ def run_scenario(
          f"{scenario.warmup} s warm-up + {scenario.duration} s = {n_steps} steps -> {run_dir}")
 
     with Graph(run_dir / "logs", udp_only=udp_only) as graph:
-        processes = {
-            RECORDER: graph.start(RECORDER, NODE_MODULES[RECORDER], {"output": str(bag)}),
-            PLANT: graph.start(PLANT, NODE_MODULES[PLANT], plant_start),
-            REFGEN: graph.start(REFGEN, NODE_MODULES[REFGEN], {**initial.get(REFGEN, {}), "min_readers": 2}),
-            controller_node: graph.start(controller_node, NODE_MODULES[controller_node],
-                                         {**initial.get(controller_node, {}), "min_readers": 3}),
-        }
+        recorder_process = graph.start(RECORDER, NODE_MODULES[RECORDER], {"output": str(bag)})
+        graph.start(PLANT, NODE_MODULES[PLANT], plant_start)
+        graph.start(REFGEN, NODE_MODULES[REFGEN], {**initial.get(REFGEN, {}), "min_readers": 2})
+        graph.start(controller_node, NODE_MODULES[controller_node],
+                    {**initial.get(controller_node, {}), "min_readers": 3})
         try:
             with GraphClient(graph.domain_id, name="scenario_runner") as client:
                 result = _drive(client, graph, scenario, params.ts, controller_node, run_dir, show)
@@ -162,9 +160,9 @@ def run_scenario(
             raise RunError("interrupted (Ctrl-C); the bag holds what was recorded so far") from None
         finally:
             graph.stop()
-        code = processes[RECORDER].process.returncode
+        code = recorder_process.process.returncode
         if code != 0:
-            raise RunError(f"the recorder ended with exit code {code}:\n{processes[RECORDER].log_tail()}")
+            raise RunError(f"the recorder ended with exit code {code}:\n{recorder_process.log_tail()}")
     return result
 
 
