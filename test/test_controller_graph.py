@@ -30,7 +30,7 @@ P_REF, Q_REF = 10450.0, 3430.0  # 11 kVA at pf 0.95
 
 def hinf_law() -> Callable[[float, Measurement], float]:
     controller = StateSpaceController(load_design(default_design_path(), PARAMS.ts), v_limit=PARAMS.v_dc)
-    return lambda i_ref, sample: controller.step(i_ref, sample.i_inv)
+    return lambda i_ref, sample: controller.step(i_ref, sample.i_inv, sample.v_pcc)
 
 
 def pr_law() -> Callable[[float, Measurement], float]:

@@ -47,11 +47,11 @@ def in_process(steps: int, swap_step: int | None) -> tuple[np.ndarray, np.ndarra
         m = plant.measure()
         i_inv[k] = m.i_inv
         if swap_step is None or k < swap_step:
-            v_inv[k] = hinf.step(i_ref, m.i_inv)
+            v_inv[k] = hinf.step(i_ref, m.i_inv, m.v_pcc)
             pr.track(v_inv[k], i_ref, m.i_inv, m.v_pcc, m.i_l)
         else:
             v_inv[k] = pr.step(i_ref, m.i_inv, m.v_pcc, m.i_l)
-            hinf.track(v_inv[k], i_ref, m.i_inv)
+            hinf.track(v_inv[k], i_ref, m.i_inv, m.v_pcc)
         theta, v_rms, freq = pll.step(m.v_pcc)
         i_ref = generator.i_ref_next(theta, v_rms, freq)
         plant.advance(held)

@@ -43,6 +43,9 @@ def build_parser() -> argparse.ArgumentParser:
                         help="output directory (default: <run>/analysis for one bag, ./analysis for several)")
     parser.add_argument("--config", type=Path, default=None, metavar="YAML",
                         help="analysis settings (default: the shipped gfvsi_tools/analysis/config/analysis.yaml)")
+    parser.add_argument("--limit", action="store_true",
+                        help="also compute each segment's physical tracking limit (the least error any controller "
+                             "could reach with the +-V_dc bridge; seconds per segment)")
     parser.add_argument("--quiet", action="store_true", help="print only the summary table")
     return parser
 
@@ -71,7 +74,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         analyses = []
         for i, bag in enumerate(args.bags, start=1):
             say(f"[{i}/{len(args.bags)}] reading and analysing {bag}")
-            analyses.append(analyse_bag(bag, config=config))
+            analyses.append(analyse_bag(bag, config=config, limit=args.limit))
         out = args.out or default_out_dir(args.bags)
         files = build_report(analyses, out, progress=lambda m: say(f"  {m}"))
     except (BagFormatError, ScenarioError, ConfigError) as err:

@@ -1,8 +1,9 @@
 """``make run``: the main job on the built-in defaults.
 
-Runs the paper's CASE-3 with both controllers and CASE-1 and CASE-2 with H-infinity through the real node graph,
-records each to ``runs/<timestamp>/<case>-<controller>/bag``, analyses every bag (report.md, summary.json, figures in
-its ``analysis/``) and writes the H-infinity-against-PR comparison of CASE-3 to ``runs/<timestamp>/case3-comparison``.
+Runs the paper's CASE-3 and the weak-grid case4 (L_Th to 4.6 mH, SCR 3) with both controllers, and CASE-1 and CASE-2
+with H-infinity, through the real node graph, records each to ``runs/<timestamp>/<case>-<controller>/bag``, analyses
+every bag (report.md, summary.json, figures in its ``analysis/``) and writes the H-infinity-against-PR comparison of
+each two-controller case to ``runs/<timestamp>/<case>-comparison``.
 """
 
 from __future__ import annotations
@@ -19,7 +20,9 @@ from gfvsi_tools.analysis.report import build_report
 from .runner import RunError, run_scenario
 
 SCENARIOS = Path(__file__).resolve().parents[1] / "scenarios"
-JOBS = (("case3", "hinf"), ("case3", "pr"), ("case1", "hinf"), ("case2", "hinf"))
+JOBS = (("case3", "hinf"), ("case3", "pr"), ("case4_weak_grid", "hinf"), ("case4_weak_grid", "pr"),
+        ("case1", "hinf"), ("case2", "hinf"))
+COMPARED = ("case3", "case4_weak_grid")
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -44,9 +47,12 @@ def main(argv: list[str] | None = None) -> int:
             print(f"make run: the bag of {name} could not be analysed: {error}", file=sys.stderr)
             return 1
         print(files.console)
-    comparison = build_report([analyses["case3-hinf"], analyses["case3-pr"]], out / "case3-comparison")
-    print(comparison.console)
-    print(f"make run: runs, bags and reports are in {out}/ (comparison: {comparison.report_md})")
+    reports = []
+    for case in COMPARED:
+        comparison = build_report([analyses[f"{case}-hinf"], analyses[f"{case}-pr"]], out / f"{case}-comparison")
+        print(comparison.console)
+        reports.append(str(comparison.report_md))
+    print(f"make run: runs, bags and reports are in {out}/ (comparisons: {', '.join(reports)})")
     return 0
 
 

@@ -1,6 +1,6 @@
 """``run_scenario``: run a scenario file through the real node graph and record it to a rosbag2 bag.
 
-Starts the plant, pll_refgen, the controller and the recorder as separate processes on a fresh ROS domain, waits
+Starts the plant, pll_refgen, the controller(s) and the recorder as separate processes on a fresh ROS domain, waits
 until every topic is matched, then gates simulated time: the plant runs to the step of the next event and holds;
 once the recorder holds every message of the steps before it, the runner sets the event's parameters through the
 nodes' SetParameters services and releases the plant. The data recorded therefore depend only on the scenario,
@@ -29,7 +29,7 @@ from inverter_plant.processes import Graph
 
 from . import recorder
 from .analysis.scenario import Scenario, ScenarioError
-from .scenario import CONTROLLER_NODES, REFGEN, event_step, load_scenario_file
+from .scenario import CONTROLLER_NODES, REFGEN, event_step, load_scenario_file, total_steps
 
 PLANT = "inverter_plant"
 RECORDER = recorder.NODE_NAME
@@ -73,12 +73,6 @@ def _plan(scenario: Scenario, ts: float) -> list[tuple[int, dict[str, dict[str, 
     return [(step, changes.get(step, {})) for step in gates]
 
 
-def total_steps(scenario: Scenario, ts: float) -> int:
-    """Steps of a run: the warm-up and the duration."""
-    assert scenario.duration is not None
-    return round((scenario.warmup + scenario.duration) / ts)
-
-
 class _Progress:
     def __init__(self, n_steps: int, ts: float, warmup: float, show: Callable[[str], None]) -> None:
         self.n_steps, self.ts, self.warmup, self.show = n_steps, ts, warmup, show
@@ -109,8 +103,8 @@ def run_scenario(
     scenario_file : path
     out : path
         Run directory: ``bag/``, ``scenario.yaml``, ``parameters.yaml``, ``logs/``.
-    controller : {'hinf', 'pr'}, optional
-        Overrides the scenario's controller.
+    controller : str, optional
+        A preset (``gfvsi_tools.presets``) that replaces the scenario's controller(s).
     bridge : {'averaged', 'switched'}
     show : callable
         Receives progress lines.
@@ -129,7 +123,8 @@ def run_scenario(
     if bridge not in ("averaged", "switched"):
         raise ScenarioError(f"--bridge must be 'averaged' or 'switched', got {bridge!r}")
     assert scenario.controller is not None and scenario.duration is not None
-    controller_node = CONTROLLER_NODES[scenario.controller]
+    controller_nodes = [CONTROLLER_NODES[preset] for preset in scenario.controllers]
+    extra = len(controller_nodes) - 1  # every further controller reads measurement, reference and command too
     run_dir = Path(out)
     bag = run_dir / "bag"
     if bag.exists():
@@ -139,21 +134,22 @@ def run_scenario(
     initial = {node: dict(values) for node, values in scenario.initial.items()}
     # Volatile per-step topics: each publisher starts only once all its readers have matched (its own
     # subscriptions count: a controller reads the command topic too).
-    plant_start = {**initial.get(PLANT, {}), "bridge_model": bridge, "run_until_step": 0, "min_readers": 3,
+    plant_start = {**initial.get(PLANT, {}), "bridge_model": bridge, "run_until_step": 0, "min_readers": 3 + extra,
                    "time_origin": scenario.warmup}
     _write_scenario(run_dir / "scenario.yaml", scenario, Path(scenario_file))
-    show(f"run_scenario: {Path(scenario_file).name} with {scenario.controller}, {bridge} bridge, "
+    show(f"run_scenario: {Path(scenario_file).name} with {' + '.join(scenario.controllers)}, {bridge} bridge, "
          f"{scenario.warmup} s warm-up + {scenario.duration} s = {n_steps} steps -> {run_dir}")
 
     with Graph(run_dir / "logs", udp_only=udp_only) as graph:
         recorder_process = graph.start(RECORDER, NODE_MODULES[RECORDER], {"output": str(bag)})
         graph.start(PLANT, NODE_MODULES[PLANT], plant_start)
-        graph.start(REFGEN, NODE_MODULES[REFGEN], {**initial.get(REFGEN, {}), "min_readers": 2})
-        graph.start(controller_node, NODE_MODULES[controller_node],
-                    {**initial.get(controller_node, {}), "min_readers": 3})
+        graph.start(REFGEN, NODE_MODULES[REFGEN], {**initial.get(REFGEN, {}), "min_readers": 2 + extra})
+        for i, (preset, node) in enumerate(zip(scenario.controllers, controller_nodes, strict=True)):
+            graph.start(node, NODE_MODULES[node], {"active": i == 0, **initial.get(node, {}), "preset": preset,
+                                                   "min_readers": 3 + extra})
         try:
             with GraphClient(graph.domain_id, name="scenario_runner") as client:
-                result = _drive(client, graph, scenario, params.ts, controller_node, run_dir, show)
+                result = _drive(client, graph, scenario, params.ts, controller_nodes, run_dir, show)
         except GraphError as error:
             raise RunError(str(error)) from error
         except KeyboardInterrupt:
@@ -171,7 +167,7 @@ def _drive(
     graph: Graph,
     scenario: Scenario,
     ts: float,
-    controller_node: str,
+    controller_nodes: list[str],
     run_dir: Path,
     show: Callable[[str], None],
 ) -> RunResult:
@@ -199,10 +195,11 @@ def _drive(
         return None
 
     client.spin_until(lambda: client.held_at(0), 60.0, "the plant to start (hold at step 0)", died)
+    extra = len(controller_nodes) - 1
     matched = {
-        io.MEASUREMENT_TOPIC: (1, 3),  # plant -> pll_refgen, controller, recorder
-        io.REFERENCE_TOPIC: (1, 2),  # pll_refgen -> controller, recorder
-        io.COMMAND_TOPIC: (1, 2),  # controller -> plant, recorder
+        io.MEASUREMENT_TOPIC: (1, 3 + extra),  # plant -> pll_refgen, controller(s), recorder
+        io.REFERENCE_TOPIC: (1, 2 + extra),  # pll_refgen -> controller(s), recorder
+        io.COMMAND_TOPIC: (1 + extra, 2 + extra),  # controller(s) -> plant, recorder, the other controllers
     }
     client.spin_until(
         lambda: all(client.node.count_publishers(topic) >= pubs and client.node.count_subscribers(topic) >= subs
@@ -210,7 +207,7 @@ def _drive(
         and all(counts.get(f"{name}_publishers", 0) >= 1 for name in ("measurement", "reference", "command")),
         60.0, "every node to be discovered and every topic matched", died,
     )
-    parameters = {name: client.get_parameters(name) for name in (PLANT, REFGEN, controller_node)}
+    parameters = {name: client.get_parameters(name) for name in (PLANT, REFGEN, *controller_nodes)}
     (run_dir / "parameters.yaml").write_text(
         yaml.safe_dump(parameters, sort_keys=True)
     )
@@ -240,6 +237,7 @@ def _write_scenario(file: Path, scenario: Scenario, source: Path) -> None:
     data = {
         "duration": scenario.duration,
         "controller": scenario.controller,
+        "controllers": list(scenario.controllers),
         "warmup": scenario.warmup,
         "initial": scenario.initial,
         "events": [{"t": e.t, "node": e.node, "parameter": e.parameter, "value": e.value} for e in scenario.events],

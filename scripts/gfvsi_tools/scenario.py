@@ -1,10 +1,11 @@
 """Scenario files (``scripts/scenarios/*.yaml``): strict validation before anything starts.
 
-A scenario has ``duration`` (s), ``controller`` (``hinf`` | ``pr``), ``warmup`` (s simulated before t = 0 with the
-initial parameters, so that t = 0 finds the loop in steady state; default 0), ``initial`` (node -> {parameter:
-value}) and ``events`` (a list of ``{t, node, parameter, value}`` in time order). Every error names the file, the
-line and the key. Values are checked by the same code the nodes use (the plant model's setters, the reference
-generator's limit), so a file that validates here is not rejected by a node later.
+A scenario has ``duration`` (s), ``controller`` (a preset: ``hinf`` | ``hinf_paper`` | ``pr`` | ``pr_paper``) or
+``controllers`` (several presets on different nodes, the first active; events swap them with ``active``), ``warmup``
+(s simulated before t = 0 with the initial parameters, so that t = 0 finds the loop in steady state; default 0),
+``initial`` (node -> {parameter: value}) and ``events`` (a list of ``{t, node, parameter, value}`` in time order).
+Every error names the file, the line and the key. Values are checked by the same code the nodes use (the plant
+model's setters, the reference generator's limit), so a file that validates here is not rejected by a node later.
 
 When an event at time t lands (step ``k = (t + warmup) / ts``): the plant's parameters are in force from sample k (its
 measurement k shows them), a controller's from its command of step k, and pll_refgen's from the reference of step
@@ -28,12 +29,12 @@ from inverter_plant.simulator import InverterPlant
 from pll_refgen.reference import ReferenceGenerator, SetpointError
 
 from .analysis.scenario import Scenario, ScenarioError, parse_scenario
+from .presets import CONTROLLER_NODES
 
 REFGEN = "pll_refgen"
-CONTROLLER_NODES = {"hinf": "hinf_controller", "pr": "pr_baseline"}
 # Parameters the runner owns (the gate) or that only make sense at start-up.
 _RESERVED = {"run_until_step", "system_file", "watchdog_timeout", "clock_period_steps"}
-_TOP_KEYS = ("duration", "controller", "warmup", "initial", "events")
+_TOP_KEYS = ("duration", "controller", "controllers", "warmup", "initial", "events")
 _EVENT_KEYS = ("t", "node", "parameter", "value")
 
 
@@ -67,6 +68,14 @@ class _Checker:
         self.reference = ReferenceGenerator(params)
         self.p_ref, self.q_ref = 0.0, 0.0
         self.setpoint_path: tuple[str | int, ...] = ()
+        self.active: dict[str, bool] = {}
+
+    def check_active(self, *path: str | int) -> None:
+        """Exactly one controller publishes commands once a group of changes is applied."""
+        on = [node for node, value in self.active.items() if value]
+        if len(on) != 1:
+            raise self.fail(f"after this change {len(on)} controllers are active ({on}); exactly one must be "
+                            "(swap by setting 'active' on both at the same t)", *path)
 
     def check_setpoint(self) -> None:
         """The P/Q pair in force after a group of changes (the runner sets them together) must be allowed."""
@@ -80,7 +89,7 @@ class _Checker:
         where = f"{self.path}:{line}" if line else str(self.path)
         return ScenarioError(f"{where}: {message}")
 
-    def apply(self, node: str, parameter: str, value: Any, controller_node: str, *path: str | int) -> None:
+    def apply(self, node: str, parameter: str, value: Any, controller_nodes: list[str], *path: str | int) -> None:
         """Check one parameter change against the node's own validation, keeping the state it leads to."""
         key = f"{node}.{parameter}"
         if parameter in _RESERVED:
@@ -108,13 +117,16 @@ class _Checker:
             else:
                 self.q_ref = number
             self.setpoint_path = path
-        elif node == controller_node:
+        elif node in controller_nodes:
             if parameter != "active" or not isinstance(value, bool):
                 raise self.fail(f"'{key}': a controller takes only 'active' (true/false)", *path)
+            self.active[node] = value
+            self.setpoint_path = path
         elif node in CONTROLLER_NODES.values():
-            raise self.fail(f"node '{node}' does not run in this scenario (controller node: {controller_node})", *path)
+            raise self.fail(f"node '{node}' does not run in this scenario (controller nodes: {controller_nodes})",
+                            *path)
         else:
-            known = sorted([PLANT, REFGEN, controller_node])
+            known = sorted([PLANT, REFGEN, *controller_nodes])
             raise self.fail(f"unknown node '{node}'; nodes are {known}", *path)
 
 
@@ -132,8 +144,8 @@ def load_scenario_file(
     Parameters
     ----------
     path : str or Path
-    controller : {'hinf', 'pr'}, optional
-        Overrides the file's ``controller`` (the runner's ``--controller``).
+    controller : str, optional
+        A preset that replaces the file's ``controller``/``controllers`` (the runner's ``--controller``).
     params : SystemParameters, optional
         The plant's parameters (the shipped Table I if omitted): Ts, limits.
 
@@ -158,9 +170,10 @@ def load_scenario_file(
     unknown = [key for key in data if key not in _TOP_KEYS]
     if unknown:
         raise check.fail(f"unknown key '{unknown[0]}'; keys are {list(_TOP_KEYS)}", unknown[0])
-    for key in ("duration", "controller"):
-        if key not in data:
-            raise check.fail(f"missing key '{key}'")
+    if "duration" not in data:
+        raise check.fail("missing key 'duration'")
+    if ("controller" in data) == ("controllers" in data):
+        raise check.fail("give exactly one of 'controller' (a preset) or 'controllers' (a list, the first active)")
     duration = data["duration"]
     if isinstance(duration, bool) or not isinstance(duration, (int, float)) or not 0 < duration <= 3600:
         raise check.fail(f"'duration' must be a number of seconds in (0, 3600], got {duration!r}", "duration")
@@ -169,10 +182,18 @@ def load_scenario_file(
         raise check.fail(f"'warmup' must be a number of seconds in [0, 60], got {warmup!r}", "warmup")
     if abs(warmup / params.ts - round(warmup / params.ts)) > 1e-6:
         raise check.fail(f"'warmup' = {warmup} s is not a whole number of control steps", "warmup")
-    chosen = controller or data["controller"]
-    if chosen not in CONTROLLER_NODES:
-        raise check.fail(f"'controller' must be one of {sorted(CONTROLLER_NODES)}, got {chosen!r}", "controller")
-    controller_node = CONTROLLER_NODES[chosen]
+    listed = [controller] if controller else data.get("controllers", [data.get("controller")])
+    key = "controllers" if "controllers" in data and not controller else "controller"
+    if not isinstance(listed, list) or not listed:
+        raise check.fail(f"'controllers' must be a non-empty list of presets from {list(CONTROLLER_NODES)}", key)
+    bad = [c for c in listed if not isinstance(c, str) or c not in CONTROLLER_NODES]
+    if bad:
+        raise check.fail(f"'{key}' must be one of {list(CONTROLLER_NODES)}, got {bad[0]!r}", key)
+    controller_nodes = [CONTROLLER_NODES[c] for c in listed]
+    if len(set(controller_nodes)) != len(controller_nodes):
+        raise check.fail(f"'{key}': {listed} need the same node twice; run at most one preset per node "
+                         f"({CONTROLLER_NODES})", key)
+    check.active = {node: i == 0 for i, node in enumerate(controller_nodes)}
 
     initial = data.get("initial") or {}
     if not isinstance(initial, dict):
@@ -181,8 +202,9 @@ def load_scenario_file(
         if not isinstance(values, dict):
             raise check.fail(f"'initial.{node}' must be a mapping of parameter: value", "initial", node)
         for parameter, value in values.items():
-            check.apply(node, parameter, value, controller_node, "initial", node, parameter)
+            check.apply(node, parameter, value, controller_nodes, "initial", node, parameter)
     check.check_setpoint()
+    check.check_active("initial")
 
     events = data.get("events") or []
     if not isinstance(events, list):
@@ -206,13 +228,22 @@ def load_scenario_file(
         if abs(t / params.ts - round(t / params.ts)) > 1e-6:
             raise check.fail(f"events[{i}].t = {t} s is not on a control step (Ts = {params.ts} s)", "events", i, "t")
         previous = t
-        check.apply(str(event["node"]), str(event["parameter"]), event["value"], controller_node, "events", i)
+        check.apply(str(event["node"]), str(event["parameter"]), event["value"], controller_nodes, "events", i)
         if i + 1 == len(events) or not isinstance(events[i + 1], dict) or events[i + 1].get("t") != t:
             check.check_setpoint()
-    data = dict(data, controller=chosen)
+            check.check_active("events", i)
+    data = {key: value for key, value in data.items() if key != "controllers"} | {
+        "controller": listed[0], "controllers": listed}
     return parse_scenario(data, file)
 
 
 def event_step(t: float, ts: float) -> int:
     """The control step an event time lands on."""
     return round(t / ts)
+
+
+def total_steps(scenario: Scenario, ts: float, duration: float | None = None) -> int:
+    """Steps of a run: the warm-up and the duration (the scenario's unless given), s."""
+    length = scenario.duration if duration is None else duration
+    assert length is not None
+    return round((scenario.warmup + length) / ts)

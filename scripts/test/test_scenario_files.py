@@ -56,7 +56,8 @@ events:
     ("old", "new", "line", "message"),
     [
         ("duration: 0.1", "duraton: 0.1", 1, "unknown key 'duraton'"),
-        ("controller: hinf", "controller: lqr", 2, "'controller' must be one of ['hinf', 'pr']"),
+        ("controller: hinf", "controller: lqr", 2,
+         "'controller' must be one of ['hinf', 'hinf_paper', 'pr', 'pr_paper'], got 'lqr'"),
         ("controller: hinf", "controller: hinf\nwarmup: -0.5", 3, "'warmup' must be a number of seconds in [0, 60]"),
         ("node: pll_refgen, parameter: p_ref", "node: pll, parameter: p_ref", 8, "unknown node 'pll'"),
         ("parameter: l_th, value: 5.3e-4", "parameter: l_grid, value: 5.3e-4", 7,

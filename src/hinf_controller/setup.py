@@ -23,6 +23,7 @@ setup(
         'console_scripts': [
             'hinf_design = hinf_controller.design.cli:main',
             'hinf_node = hinf_controller.hinf_node:main',
+            'hinf_tune = hinf_controller.design.tune_cli:main',
         ],
     },
 )

@@ -33,7 +33,7 @@ NEEDED_FIELDS: dict[str, tuple[str, ...]] = {
     COMMAND: ("step", "t", "v_inv", "controller"),
 }
 REQUIRED_TOPICS = (MEASUREMENT, REFERENCE)
-CONTROLLER_NAMES = {0: "hinf", 1: "pr"}
+CONTROLLER_NAMES = {0: "hinf", 1: "pr", 2: "hinf_paper", 3: "pr_paper"}
 
 
 class BagFormatError(ValueError):

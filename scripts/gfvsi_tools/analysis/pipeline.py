@@ -12,6 +12,7 @@ from inverter_plant import SystemParameters, load_parameters
 from .bag_reader import RunData, read_run
 from .config import AnalysisConfig, load_analysis_config
 from .harmonics import HarmonicSummary, HarmonicWindow, analyse_windows, summarise_windows
+from .limit import segment_limit_pct
 from .power import CyclePower, per_cycle_power
 from .scenario import Scenario, SegmentPlan, find_scenario, load_scenario, plan_segments
 from .stability import Oscillation, Trip, detect_growing_oscillation, find_trips
@@ -55,6 +56,10 @@ class SegmentResult:
         Protection was tripped at any sample of the segment.
     v_inv_saturated_pct : float or None
         Share of steps with |v_inv| at the dc-bus limit, %.
+    tracking_limit_pct : float or None
+        The least RMS error any controller could reach over the segment from the run's state at its start, % of
+        rated RMS (:mod:`gfvsi_tools.analysis.limit`); None unless asked for, for the warm-up, or when the grid
+        impedance is unknown.
     """
 
     plan: SegmentPlan
@@ -76,6 +81,7 @@ class SegmentResult:
     oscillation: Oscillation
     tripped: bool
     v_inv_saturated_pct: float | None
+    tracking_limit_pct: float | None = None
 
 
 @dataclass
@@ -191,6 +197,7 @@ def analyse_run(
     params: SystemParameters | None = None,
     config: AnalysisConfig | None = None,
     label: str | None = None,
+    limit: bool = False,
 ) -> RunAnalysis:
     """Segment a run at its scenario events and compute every metric.
 
@@ -206,6 +213,8 @@ def analyse_run(
         Defaults to the shipped ``config/analysis.yaml``.
     label : str, optional
         Run name; defaults to the run directory name.
+    limit : bool
+        Also compute each segment's tracking limit (seconds per segment).
 
     Returns
     -------
@@ -231,6 +240,9 @@ def analyse_run(
             notes.append(f"segment {plan.index} ({plan.label}) has no samples and is skipped")
             continue
         segment = _segment(run, plan, slice(start, stop), prev_peak, params, config, trip_index)
+        if limit and not plan.warmup and not segment.tripped:
+            segment.tracking_limit_pct = segment_limit_pct(params, run.t, run.i_ref, run.i_inv, run.v_inv,
+                                                           plan.t_start, plan.t_end, plan.l_th_h, plan.r_th_ohm)
         segments.append(segment)
         if segment.response.peak_ss_a is not None:
             prev_peak = segment.response.peak_ss_a
@@ -252,6 +264,7 @@ def analyse_bag(
     scenario_path: str | Path | None = None,
     params: SystemParameters | None = None,
     config: AnalysisConfig | None = None,
+    limit: bool = False,
 ) -> RunAnalysis:
     """Read a bag and its scenario file (``scenario.yaml`` beside the bag unless given) and analyse it.
 
@@ -266,4 +279,4 @@ def analyse_bag(
     run = read_run(path, default_ts=params.ts)
     found = Path(scenario_path) if scenario_path is not None else find_scenario(run.bag)
     scenario = load_scenario(found) if found is not None else None
-    return analyse_run(run, scenario, params=params, config=config)
+    return analyse_run(run, scenario, params=params, config=config, limit=limit)

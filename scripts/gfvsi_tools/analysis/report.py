@@ -47,6 +47,8 @@ SEGMENT_KEYS: dict[str, str] = {
     "tracking_rms_a": "RMS of e = i_ref - i_inv over the segment (matched by step), A",
     "tracking_peak_a": "max |e| over the segment, A",
     "tracking_rms_pct": "tracking_rms_a in % of rated RMS current",
+    "tracking_limit_pct": "least RMS error any controller could reach from the segment's starting state, % of "
+                          "rated RMS current (analyze_bag --limit), else null",
     "tracking_peak_pct": "tracking_peak_a in % of rated RMS current",
     "thd_pct": "THD of i_inv, harmonic groups 2..50 (IEC 61000-4-7) over the fundamental, RMS-aggregated over "
     "the windows, %, or null (no full window, or fundamental < 0.5 % of rated)",
@@ -102,6 +104,7 @@ def segment_dict(analysis: RunAnalysis, segment: SegmentResult) -> dict[str, Any
         "tracking_rms_a": _num(segment.tracking_rms_a),
         "tracking_peak_a": _num(segment.tracking_peak_a),
         "tracking_rms_pct": _num(segment.tracking_rms_pct),
+        "tracking_limit_pct": _num(segment.tracking_limit_pct),
         "tracking_peak_pct": _num(segment.tracking_peak_pct),
         "thd_pct": _num(h.thd_pct) if h else None,
         "tdd_pct": _num(h.tdd_pct) if h else None,
@@ -216,13 +219,13 @@ def _markdown_run(run: dict[str, Any]) -> list[str]:
         lines.append("- **Unstable**: " + "; ".join(
             f"segment {s['index']}: {s['oscillation']['description']}" for s in run["segments"]
             if s["growing_oscillation"]))
-    lines += ["", "| seg | event | t (s) | e RMS (A / %) | e peak (A / %) | THD % | TDD % | IEEE 519 | "
+    lines += ["", "| seg | event | t (s) | e RMS (A / %) | limit % | e peak (A / %) | THD % | TDD % | IEEE 519 | "
               "P (W) / ref | Q (var) / ref | settle 5 % / 2 % (ms) | overshoot % | trip |",
-              "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
+              "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
     for s in run["segments"]:
         lines.append(
             f"| {s['index']} | {s['event']} | {s['t_start']:.4f}-{s['t_end']:.4f} | "
-            f"{_fmt(s['tracking_rms_a'])} / {_fmt(s['tracking_rms_pct'], 1)} | "
+            f"{_fmt(s['tracking_rms_a'])} / {_fmt(s['tracking_rms_pct'], 1)} | {_fmt(s['tracking_limit_pct'], 2)} | "
             f"{_fmt(s['tracking_peak_a'])} / {_fmt(s['tracking_peak_pct'], 1)} | {_fmt(s['thd_pct'])} | "
             f"{_fmt(s['tdd_pct'])} | {_fmt(s['ieee519_pass'])} | {_fmt(s['p_w'], 0)} / {_fmt(s['p_ref_w'], 0)} | "
             f"{_fmt(s['q_var'], 0)} / {_fmt(s['q_ref_var'], 0)} | {_fmt(s.get('settling_5pct_s'), 1, 1e3)} / "

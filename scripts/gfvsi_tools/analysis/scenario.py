@@ -1,8 +1,8 @@
 """The scenario file saved beside a bag, and the run's segmentation at its event times.
 
 The runner writes ``<run>/scenario.yaml`` next to ``<run>/bag/`` with keys ``duration`` (s), ``controller``
-(``hinf``/``pr``), ``initial`` (node -> {parameter: value}) and ``events`` (list of {t, node, parameter, value}).
-Other keys are allowed and ignored.
+(the preset active at the start), ``controllers`` (every preset running, the first active), ``initial``
+(node -> {parameter: value}) and ``events`` (list of {t, node, parameter, value}). Other keys are allowed and ignored.
 """
 
 from __future__ import annotations
@@ -15,6 +15,9 @@ from typing import Any
 import yaml
 
 REFGEN_NODE = "pll_refgen"
+PLANT_NODE = "inverter_plant"
+#: Controller presets a scenario may name (gfvsi_tools.presets lists what each is).
+PRESETS = ("hinf", "hinf_paper", "pr", "pr_paper")
 
 
 class ScenarioError(ValueError):
@@ -46,7 +49,7 @@ class Scenario:
     duration : float or None
         Planned run length, s.
     controller : str or None
-        ``hinf`` or ``pr``.
+        The preset active at the start (``hinf``, ``hinf_paper``, ``pr``, ``pr_paper``).
     initial : dict
         node -> {parameter: value} at t = 0.
     events : tuple of Event
@@ -61,6 +64,7 @@ class Scenario:
     initial: dict[str, dict[str, Any]] = field(default_factory=dict)
     events: tuple[Event, ...] = ()
     warmup: float = 0.0
+    controllers: tuple[str, ...] = ()
 
 
 @dataclass(frozen=True)
@@ -79,6 +83,8 @@ class SegmentPlan:
         Events applied at ``t_start`` (empty for the first segment).
     p_ref_w, q_ref_var : float or None
         Active (W) and reactive (var) power set-points, None when the scenario does not say.
+    l_th_h, r_th_ohm : float or None
+        Grid impedance in force (H, Ohm), None when the scenario does not say.
     """
 
     index: int
@@ -88,6 +94,8 @@ class SegmentPlan:
     p_ref_w: float | None
     q_ref_var: float | None
     warmup: bool = False
+    l_th_h: float | None = None
+    r_th_ohm: float | None = None
 
     @property
     def label(self) -> str:
@@ -113,9 +121,14 @@ def parse_scenario(data: Any, path: Path | None = None) -> Scenario:
         duration = _number(data["duration"], "duration")
         if duration <= 0:
             raise ScenarioError(f"{where}'duration' must be > 0 s, got {duration}")
-    controller = data.get("controller")
-    if controller is not None and controller not in ("hinf", "pr"):
-        raise ScenarioError(f"{where}'controller' must be 'hinf' or 'pr', got {controller!r}")
+    controllers = data.get("controllers")
+    if controllers is not None and (not isinstance(controllers, list) or not controllers
+                                    or any(c not in PRESETS for c in controllers)):
+        raise ScenarioError(f"{where}'controllers' must be a list of presets from {list(PRESETS)}, got {controllers!r}")
+    controller = data.get("controller", controllers[0] if controllers else None)
+    if controller is not None and controller not in PRESETS:
+        raise ScenarioError(f"{where}'controller' must be one of {list(PRESETS)}, got {controller!r}")
+    controllers = tuple(controllers or ([controller] if controller else []))
     initial = data.get("initial") or {}
     if not isinstance(initial, dict) or not all(isinstance(v, dict) for v in initial.values()):
         raise ScenarioError(f"{where}'initial' must map node names to {{parameter: value}} mappings")
@@ -137,7 +150,8 @@ def parse_scenario(data: Any, path: Path | None = None) -> Scenario:
     warmup = _number(data.get("warmup", 0.0), "warmup")
     if warmup < 0:
         raise ScenarioError(f"{where}'warmup' must be >= 0 s, got {warmup}")
-    return Scenario(path, duration, controller, {str(k): dict(v) for k, v in initial.items()}, tuple(events), warmup)
+    return Scenario(path, duration, controller, {str(k): dict(v) for k, v in initial.items()}, tuple(events), warmup,
+                    controllers)
 
 
 def load_scenario(path: str | Path) -> Scenario:
@@ -160,7 +174,7 @@ def find_scenario(bag: Path) -> Path | None:
 
 def _setpoint(params: dict[str, Any], key: str) -> float | None:
     value = params.get(key)
-    return None if value is None else _number(value, f"{REFGEN_NODE}.{key}")
+    return None if value is None else _number(value, f"initial.{key}")
 
 
 def plan_segments(scenario: Scenario | None, t_start: float, t_end: float) -> list[SegmentPlan]:
@@ -182,9 +196,12 @@ def plan_segments(scenario: Scenario | None, t_start: float, t_end: float) -> li
         return [SegmentPlan(0, t_start, t_end, (), None, None)]
     refgen = dict(scenario.initial.get(REFGEN_NODE, {}))
     p_ref, q_ref = _setpoint(refgen, "p_ref"), _setpoint(refgen, "q_ref")
+    plant = dict(scenario.initial.get(PLANT_NODE, {}))
+    grid = {"l_th": _setpoint(plant, "l_th"), "r_th": _setpoint(plant, "r_th")}
     plans: list[SegmentPlan] = []
     if t_start < 0.0 < t_end:
-        plans.append(SegmentPlan(0, t_start, 0.0, (), p_ref, q_ref, warmup=True))
+        plans.append(SegmentPlan(0, t_start, 0.0, (), p_ref, q_ref, warmup=True, l_th_h=grid["l_th"],
+                                 r_th_ohm=grid["r_th"]))
         t_start = 0.0
     seg_start: float = t_start
     seg_events: tuple[Event, ...] = ()
@@ -194,7 +211,8 @@ def plan_segments(scenario: Scenario | None, t_start: float, t_end: float) -> li
         if t_event <= t_start:
             seg_events = seg_events + group
         elif t_event < t_end:
-            plans.append(SegmentPlan(len(plans), seg_start, t_event, seg_events, p_ref, q_ref))
+            plans.append(SegmentPlan(len(plans), seg_start, t_event, seg_events, p_ref, q_ref,
+                                     l_th_h=grid["l_th"], r_th_ohm=grid["r_th"]))
             seg_start, seg_events = t_event, group
         else:
             break
@@ -203,5 +221,8 @@ def plan_segments(scenario: Scenario | None, t_start: float, t_end: float) -> li
                 p_ref = _number(e.value, "events[].value (p_ref)")
             elif e.node == REFGEN_NODE and e.parameter == "q_ref":
                 q_ref = _number(e.value, "events[].value (q_ref)")
-    plans.append(SegmentPlan(len(plans), seg_start, t_end, seg_events, p_ref, q_ref))
+            elif e.node == PLANT_NODE and e.parameter in grid:
+                grid[e.parameter] = _number(e.value, f"events[].value ({e.parameter})")
+    plans.append(SegmentPlan(len(plans), seg_start, t_end, seg_events, p_ref, q_ref, l_th_h=grid["l_th"],
+                             r_th_ohm=grid["r_th"]))
     return plans

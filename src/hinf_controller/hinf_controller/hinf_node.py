@@ -1,7 +1,9 @@
 """The H-infinity controller node: the design file's discrete controller on the lockstep loop.
 
-``v_inv = K(z) (i_ref - i_inv)`` with :class:`StateSpaceController` (saturated to +-V_dc, anti-windup); the
-buffering, the ``active`` swap and the loop are :class:`inverter_plant.controller_node.ControllerNode`'s.
+``v_inv = K(z) u`` with ``u`` the design's inputs (``e``, ``i_ref``, ``i_inv``, ``v_pcc``) and
+:class:`StateSpaceController` (saturated to +-V_dc, anti-windup); the buffering, the ``active`` swap and the loop
+are :class:`inverter_plant.controller_node.ControllerNode`'s. Parameter ``preset`` picks a shipped design
+(:data:`PRESETS`): ``hinf`` the robust two-degree-of-freedom default, ``hinf_paper`` the paper's 1-DOF design.
 """
 
 from __future__ import annotations
@@ -22,40 +24,44 @@ from .design_file import load_design
 from .runtime import StateSpaceController
 
 NODE_NAME = "hinf_controller"
-CONTROLLER_ID = io.CONTROLLER_IDS["hinf"]
+#: preset -> shipped design file (config/)
+PRESETS = {"hinf": "hinf_design.yaml", "hinf_paper": "hinf_paper_design.yaml"}
 _STRING = ParameterType.PARAMETER_STRING
-_I_INV = MEASUREMENT_FIELDS.index("i_inv")
+_I_INV, _V_PCC = MEASUREMENT_FIELDS.index("i_inv"), MEASUREMENT_FIELDS.index("v_pcc")
 
 
-def default_design_path() -> str:
-    return str(shipped_config("hinf_controller", "hinf_design.yaml"))
+def default_design_path(preset: str = "hinf") -> str:
+    """The shipped design file of ``preset`` (a key of :data:`PRESETS`)."""
+    return str(shipped_config("hinf_controller", PRESETS[preset]))
 
 
 class HinfNode(ControllerNode):
     """rclpy wrapper of :class:`StateSpaceController`; see the module docstring."""
 
     def __init__(self, **kwargs: Any) -> None:
-        super().__init__(NODE_NAME, CONTROLLER_ID, **kwargs)
+        super().__init__(NODE_NAME, io.CONTROLLER_IDS["hinf"], **kwargs)
+        preset = self.declare_preset(PRESETS, "hinf")
         system_file = self.declare_parameter("system_file", "", ParameterDescriptor(
             type=_STRING, read_only=True, description="YAML with the Table I parameters; empty: the shipped file")
         ).value
         design_file = self.declare_parameter("design_file", "", ParameterDescriptor(
             type=_STRING, read_only=True,
-            description="design file written by hinf_design; empty: the shipped config/hinf_design.yaml")
+            description="design file written by hinf_design / hinf_tune; empty: the preset's shipped file")
         ).value
         params = load_parameters(system_file or None)
-        design = load_design(design_file or default_design_path(), expected_ts=params.ts)
+        design_file = design_file or default_design_path(preset)
+        design = load_design(design_file, expected_ts=params.ts)
         self.controller = StateSpaceController(design, v_limit=params.v_dc)
         self.get_logger().info(
-            f"design {design_file or default_design_path()}: order {design.order}, backend "
+            f"{preset}: design {design_file}, inputs {list(design.inputs)}, order {design.order}, backend "
             f"{self.controller.backend}; {'active' if self.active else 'inactive (tracking)'}"
         )
 
     def compute(self, i_ref: float, sample: tuple[float, ...]) -> float:
-        return self.controller.step(i_ref, sample[_I_INV])
+        return self.controller.step(i_ref, sample[_I_INV], sample[_V_PCC])
 
     def follow(self, v_applied: float, i_ref: float, sample: tuple[float, ...]) -> None:
-        self.controller.track(v_applied, i_ref, sample[_I_INV])
+        self.controller.track(v_applied, i_ref, sample[_I_INV], sample[_V_PCC])
 
 
 def main(args: list[str] | None = None) -> int:

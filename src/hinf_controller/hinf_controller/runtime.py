@@ -1,19 +1,21 @@
 """Runtime discrete state-space current controller (the H-infinity design), with anti-windup and bumpless tracking.
 
-Per step, from the samples of step k::
+Per step, from the samples of step k, with ``u`` the design's named inputs (``e = i_ref - i_inv``, ``i_ref``,
+``i_inv``, ``v_pcc``; a 1-DOF design reads ``e`` alone)::
 
-    e     = i_ref - i_inv
-    v     = C x + D e
+    v     = C x + D u
     v_inv = clip(v, -v_limit, v_limit)
-    x    <- A x + B e + L (v_inv - v)
+    x    <- A x + B u + L (v_inv - v)
 
 Anti-windup is the observer form of back-calculation (Astrom & Rundqwist; Hanus' conditioning technique is the case
 ``L = B / D``): the saturated output is fed back into the state update, so while saturated the state follows the
 stable dynamics ``A - L C`` driven by the realised output instead of integrating an error the actuator cannot remove.
-``L`` defaults to :func:`antiwindup_gain`. :meth:`StateSpaceController.track` uses the same update with another
-controller's command in place of the clipped output, so an inactive controller stays ready for a bumpless swap.
+``L`` is the design file's ``antiwindup`` when it has one (a design whose state holds the applied command, e.g.
+an observer, needs exactly that column), else :func:`antiwindup_gain`. :meth:`StateSpaceController.track` uses
+the same update with another controller's command in place of the clipped output, so an inactive controller
+stays ready for a bumpless swap.
 
-Two interchangeable back-ends compute the step without allocating arrays: plain Python floats (lists of rows) and
+Two interchangeable back-ends compute the step without allocating numpy arrays: plain Python floats (lists of rows) and
 numpy with preallocated buffers and ``out=``; ``backend="auto"`` picks floats for small orders and numpy above
 :data:`NUMPY_FROM_ORDER`, the break-even measured by :func:`hinf_controller.bench.bench_runtime`.
 """
@@ -25,7 +27,7 @@ import math
 import numpy as np
 import scipy.linalg
 
-from .design_file import Design
+from .design_file import INPUT_SIGNALS, Design
 
 NUMPY_FROM_ORDER = 2  # bench_runtime(): numpy out= is as fast at order 2 and ~4x faster at order 11
 BACKENDS = ("auto", "python", "numpy")
@@ -34,15 +36,16 @@ BACKENDS = ("auto", "python", "numpy")
 def antiwindup_gain(design: Design, hanus_radius: float = 0.999) -> np.ndarray:
     """Anti-windup gain ``L`` (n x 1) such that ``A - L C`` is stable.
 
-    Hanus conditioning ``L = B / D`` when ``D != 0`` and the controller's zeros (``eig(A - B C / D)``) lie within
-    ``hanus_radius``; otherwise the steady-state Kalman predictor gain for ``(A, C)`` with process noise ``B B^T + I``
-    and unit output noise (a discrete Riccati solution, stable whenever ``(C, A)`` is detectable).
+    Hanus conditioning ``L = B / D`` for a 1-DOF design when ``D != 0`` and the controller's zeros
+    (``eig(A - B C / D)``) lie within ``hanus_radius``; otherwise the steady-state Kalman predictor gain for
+    ``(A, C)`` with process noise ``B B^T + I`` and unit output noise (a discrete Riccati solution, stable whenever
+    ``(C, A)`` is detectable).
     """
-    a, b, c, d = design.a, design.b, design.c, float(design.d[0, 0])
+    a, b, c = design.a, design.b, design.c
     if design.order == 0:
         return np.zeros((0, 1))
-    if d != 0.0:
-        gain = b / d
+    if design.inputs == ("e",) and float(design.d[0, 0]) != 0.0:
+        gain = b / float(design.d[0, 0])
         if np.max(np.abs(np.linalg.eigvals(a - gain @ c))) < hanus_radius:
             return gain
     process = b @ b.T + np.eye(design.order)
@@ -51,16 +54,17 @@ def antiwindup_gain(design: Design, hanus_radius: float = 0.999) -> np.ndarray:
 
 
 class StateSpaceController:
-    """Discrete SISO controller ``e -> v_inv`` with output saturation and anti-windup.
+    """Discrete controller ``u -> v_inv`` with output saturation and anti-windup.
 
     Parameters
     ----------
     design : Design
-        The controller (``ts`` in s, arrays (n, n), (n, 1), (1, n), (1, 1)).
+        The controller (``ts`` in s, arrays (n, n), (n, m), (1, n), (1, m), inputs named by ``design.inputs``).
     v_limit : float
         Output saturation in V (the dc-bus voltage).
     antiwindup : numpy.ndarray, optional
-        Gain ``L`` of shape (n, 1) or (n,); :func:`antiwindup_gain` if omitted; zeros turn anti-windup off.
+        Gain ``L`` of shape (n, 1) or (n,); the design's own, else :func:`antiwindup_gain`, if omitted; zeros turn
+        anti-windup off.
     backend : {"auto", "python", "numpy"}
     """
 
@@ -70,8 +74,10 @@ class StateSpaceController:
             raise ValueError(f"v_limit must be a positive number of volts, got {v_limit!r}")
         if backend not in BACKENDS:
             raise ValueError(f"backend must be one of {BACKENDS}, got {backend!r}")
-        n = design.order
-        gain = antiwindup_gain(design) if antiwindup is None else np.asarray(antiwindup, dtype=float).reshape(n, 1)
+        n, m = design.order, len(design.inputs)
+        if antiwindup is None:
+            antiwindup = design.antiwindup if design.antiwindup is not None else antiwindup_gain(design)
+        gain = np.asarray(antiwindup, dtype=float).reshape(n, 1)
         if n and np.max(np.abs(np.linalg.eigvals(design.a - gain @ design.c))) >= 1.0:
             raise ValueError("the anti-windup gain leaves A - L C unstable; the state would diverge when saturated")
         self.design = design
@@ -79,18 +85,20 @@ class StateSpaceController:
         self.antiwindup = gain
         self.backend = ("numpy" if n >= NUMPY_FROM_ORDER else "python") if backend == "auto" else backend
         self.saturated = False
-        self._n = n
-        self._d = float(design.d[0, 0])
-        # python back-end: rows of [A | B | L] acting on [x, e, dv]
+        self._n, self._m_in = n, m
+        self._select = tuple(INPUT_SIGNALS.index(name) for name in design.inputs)
+        self._d = [float(v) for v in design.d[0]]
+        # python back-end: rows of [A | B | L] acting on [x, u, dv]
         self._rows = [list(map(float, row)) for row in np.hstack([design.a, design.b, gain])]
         self._c = [float(v) for v in design.c[0]]
         self._x = [0.0] * n
         self._x_next = [0.0] * n
-        # numpy back-end: z = [x, e, dv]; x_next = M z, v = c . x + d e
+        # numpy back-end: z = [x, u, dv]; x_next = M z, v = [C D 0] . z
         self._m = np.ascontiguousarray(np.hstack([design.a, design.b, gain]))
-        self._c_row = np.ascontiguousarray(design.c[0])
-        self._z = np.zeros(n + 2)
+        self._out_row = np.ascontiguousarray(np.concatenate([design.c[0], design.d[0], [0.0]]))
+        self._z = np.zeros(n + m + 1)
         self._zx = self._z[:n]
+        self._zu = self._z[n : n + m]
         self._next = np.zeros(n)
         self._step = self._step_numpy if self.backend == "numpy" else self._step_python
 
@@ -115,40 +123,49 @@ class StateSpaceController:
         self.saturated = out != v
         return out
 
-    def _step_python(self, e: float, forced: float | None) -> float:
-        x, c, n = self._x, self._c, self._n
-        v = self._d * e
+    def _inputs(self, i_ref: float, i_inv: float, v_pcc: float) -> list[float]:
+        signals = (i_ref - i_inv, i_ref, i_inv, v_pcc)  # INPUT_SIGNALS order
+        return [signals[j] for j in self._select]
+
+    def _step_python(self, u: list[float], forced: float | None) -> float:
+        x, c, n, m, d = self._x, self._c, self._n, self._m_in, self._d
+        v = 0.0
+        for j in range(m):
+            v += d[j] * u[j]
         for j in range(n):
             v += c[j] * x[j]
         out = self._applied(v, forced)
         dv = out - v
         x_next = self._x_next
         for i, row in enumerate(self._rows):
-            s = row[n] * e + row[n + 1] * dv
+            s = row[n + m] * dv
+            for j in range(m):
+                s += row[n + j] * u[j]
             for j in range(n):
                 s += row[j] * x[j]
             x_next[i] = s
         self._x, self._x_next = x_next, x
         return out if forced is None else v
 
-    def _step_numpy(self, e: float, forced: float | None) -> float:
+    def _step_numpy(self, u: list[float], forced: float | None) -> float:
         z = self._z
-        v = self._d * e + float(self._c_row.dot(self._zx))
+        self._zu[:] = u
+        z[-1] = 0.0
+        v = float(self._out_row.dot(z))
         out = self._applied(v, forced)
-        n = self._n
-        z[n] = e
-        z[n + 1] = out - v
+        z[-1] = out - v
         np.dot(self._m, z, out=self._next)
         self._zx[:] = self._next
         return out if forced is None else v
 
-    def step(self, i_ref: float, i_inv: float) -> float:
-        """One control period: the saturated command ``v_inv`` in V from reference and grid current in A."""
-        return self._step(i_ref - i_inv, None)
+    def step(self, i_ref: float, i_inv: float, v_pcc: float = 0.0) -> float:
+        """One control period: the saturated command ``v_inv`` in V from reference and grid current (A) and the PCC
+        voltage (V; read only by designs with a ``v_pcc`` input)."""
+        return self._step(self._inputs(i_ref, i_inv, v_pcc), None)
 
-    def track(self, v_applied: float, i_ref: float, i_inv: float) -> float:
+    def track(self, v_applied: float, i_ref: float, i_inv: float, v_pcc: float = 0.0) -> float:
         """Follow the command ``v_applied`` (V) that another controller put on the bridge (bumpless transfer).
 
         Returns this controller's own unconstrained command for the step, in V.
         """
-        return self._step(i_ref - i_inv, float(v_applied))
+        return self._step(self._inputs(i_ref, i_inv, v_pcc), float(v_applied))

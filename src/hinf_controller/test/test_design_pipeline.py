@@ -23,7 +23,7 @@ from inverter_plant import load_parameters
 
 PARAMS = load_parameters()
 REPORT_KEYS = {"gamma", "gamma_unscaled", "order_full", "order", "robust_stable", "max_pole_radius",
-               "mu_upper_bound", "g_w0_mag", "g_w0_deg", "y_mag", "l_th_max_stable", "macs_per_sample", "seconds"}
+               "mu_upper_bound", "g_w0_mag", "g_w0_deg", "y_mag", "margins", "macs_per_sample", "seconds"}
 
 
 @pytest.fixture(scope="module")
@@ -44,7 +44,9 @@ def test_shipped_design_passes_every_check(shipped) -> None:
     assert report["gamma_unscaled"] >= np.sqrt(2.0) * report["g_w0_mag"] * 0.99
     assert abs(report["g_w0_mag"] - 1.0) <= 0.02 and abs(report["g_w0_deg"]) <= 2.0
     assert set(report["y_mag"]) == {"1", "3", "5", "7"} and max(report["y_mag"].values()) < 0.2
-    assert report["l_th_max_stable"] > 5.3e-4
+    # stable beyond the paper's box at both R_Th ends (None: stable up to the search limit)
+    for boundaries in report["margins"].values():
+        assert boundaries["l_th_unstable_h"] is None or boundaries["l_th_unstable_h"] > 5.3e-4
     assert report["order"] <= report["order_full"]
     assert run.radius[2].shape[0] >= 41
     for name in ("weights.png", "g_y_bode.png", "robustness_map.png"):

@@ -18,7 +18,7 @@ from inverter_plant.closed_loop import simulate
 from inverter_plant.simulator import InverterPlant, Measurement
 
 PARAMS = load_parameters()
-DESIGN = load_design(default_design_path(), expected_ts=PARAMS.ts)
+DESIGN = load_design(default_design_path("hinf_paper"), expected_ts=PARAMS.ts)  # the 1-DOF design
 PHI = math.acos(PARAMS.pf)  # the current lags the grid emf at rated pf
 SETTLE_STEPS = 6000  # 0.3 s: the slowest closed-loop mode at w0 has decayed (the error changes < 0.01 % after)
 WINDOW_STEPS = 2000  # 0.1 s = exactly 6 cycles of 60 Hz at 20 kHz

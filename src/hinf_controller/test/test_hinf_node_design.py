@@ -1,5 +1,5 @@
-"""The shipped design file config/hinf_design.yaml is what the synthesis pipeline makes from config/design.yaml
-today. The pipeline runs once for this module (~7 s; figures off)."""
+"""The paper preset's design file config/hinf_paper_design.yaml is what the synthesis pipeline makes from
+config/design.yaml today. The pipeline runs once for this module (~7 s; figures off)."""
 
 from __future__ import annotations
 
@@ -35,13 +35,13 @@ def response(design: Design, f_hz: float) -> complex:
 
 
 def test_the_node_loads_the_shipped_file() -> None:
-    path = Path(default_design_path())
-    assert path.name == "hinf_design.yaml" and path.parent.name == "config"
+    path = Path(default_design_path("hinf_paper"))
+    assert path.name == "hinf_paper_design.yaml" and path.parent.name == "config"
     assert load_design(path, expected_ts=PARAMS.ts).ts == PARAMS.ts
 
 
 def test_shipped_design_is_the_pipelines_output(fresh: Design) -> None:
-    shipped = load_design(default_design_path(), expected_ts=PARAMS.ts)
+    shipped = load_design(default_design_path("hinf_paper"), expected_ts=PARAMS.ts)
     config = load_design_config()
     assert shipped.provenance["design_yaml_sha256"] == hashlib.sha256(config.text.encode()).hexdigest()
     assert shipped.order == fresh.order

@@ -80,6 +80,17 @@ class ControllerNode(Node):
             self.create_subscription(Float64MultiArray, io.COMMAND_TOPIC, self._on_command, io.STEP_QOS),
         ]
 
+    def declare_preset(self, presets: dict[str, str], default: str) -> str:
+        """Declare the read-only ``preset`` parameter (a key of ``presets``, its shipped file) and take the command's
+        controller id from it (``interfaces.CONTROLLER_IDS``); returns the preset."""
+        preset = self.declare_parameter("preset", default, ParameterDescriptor(
+            type=ParameterType.PARAMETER_STRING, read_only=True,
+            description=f"shipped configuration {sorted(presets)}; also the command's controller id")).value
+        if preset not in presets:
+            raise ValueError(f"parameter 'preset' must be one of {sorted(presets)}, got {preset!r}")
+        self.controller_id = io.CONTROLLER_IDS[preset]
+        return preset
+
     def compute(self, i_ref: float, sample: tuple[float, ...]) -> float:
         """The command (V) for the measurement ``sample`` (MEASUREMENT field order) and reference ``i_ref`` (A)."""
         raise NotImplementedError

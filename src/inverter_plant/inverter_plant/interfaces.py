@@ -24,7 +24,8 @@ REFERENCE_FIELDS = ("step", "t", "i_ref", "theta", "v_rms", "freq")
 COMMAND_FIELDS = ("step", "t", "v_inv", "controller")
 STATUS_FIELDS = ("step", "t", "held", "tripped", "steps_per_s")
 
-CONTROLLER_IDS = {"hinf": 0.0, "pr": 1.0}
+# The ``controller`` field of a command: which preset computed it (hinf_controller / pr_baseline presets).
+CONTROLLER_IDS = {"hinf": 0.0, "pr": 1.0, "hinf_paper": 2.0, "pr_paper": 3.0}
 
 # Per-step topics: nothing may be dropped (the recorder counts them against the plant's steps).
 STEP_QOS = QoSProfile(

@@ -101,9 +101,13 @@ def gains_from_dict(data: Any, where: str = "<dict>") -> PRGains:
     )
 
 
-def default_gains_path() -> Path:
-    """The shipped ``pr.yaml``."""
-    return shipped_config("pr_baseline", "pr.yaml")
+#: preset -> shipped gains file (config/): ``pr`` PR with active damping, ``pr_paper`` the paper's recipe
+PRESETS = {"pr": "pr.yaml", "pr_paper": "pr_paper.yaml"}
+
+
+def default_gains_path(preset: str = "pr") -> Path:
+    """The shipped gains file of ``preset`` (a key of :data:`PRESETS`)."""
+    return shipped_config("pr_baseline", PRESETS[preset])
 
 
 def load_gains(path: str | Path | None = None) -> PRGains:

@@ -2,7 +2,8 @@
 
 ``v_inv = C(z) (i_ref - i_inv) + v_pcc - k_ad (i_l - i_inv)`` (PCC voltage feed-forward and capacitor-current active
 damping from the same measurement; saturated to +-V_dc, anti-windup); the buffering, the ``active`` swap and the
-loop are :class:`inverter_plant.controller_node.ControllerNode`'s.
+loop are :class:`inverter_plant.controller_node.ControllerNode`'s. Parameter ``preset`` picks shipped gains
+(:data:`pr_baseline.gains.PRESETS`): ``pr`` with active damping, ``pr_paper`` the paper's recipe without it.
 """
 
 from __future__ import annotations
@@ -19,10 +20,9 @@ from inverter_plant.lockstep import run_node
 from inverter_plant.simulator import MEASUREMENT_FIELDS
 
 from .controller import PRController
-from .gains import default_gains_path, load_gains
+from .gains import PRESETS, default_gains_path, load_gains
 
 NODE_NAME = "pr_baseline"
-CONTROLLER_ID = io.CONTROLLER_IDS["pr"]
 _STRING = ParameterType.PARAMETER_STRING
 _I_INV, _V_PCC, _I_L = (MEASUREMENT_FIELDS.index(name) for name in ("i_inv", "v_pcc", "i_l"))
 
@@ -31,17 +31,19 @@ class PrNode(ControllerNode):
     """rclpy wrapper of :class:`PRController`; see the module docstring."""
 
     def __init__(self, **kwargs: Any) -> None:
-        super().__init__(NODE_NAME, CONTROLLER_ID, **kwargs)
+        super().__init__(NODE_NAME, io.CONTROLLER_IDS["pr"], **kwargs)
+        preset = self.declare_preset(PRESETS, "pr")
         system_file = self.declare_parameter("system_file", "", ParameterDescriptor(
             type=_STRING, read_only=True, description="YAML with the Table I parameters; empty: the shipped file")
         ).value
         gains_file = self.declare_parameter("gains_file", "", ParameterDescriptor(
-            type=_STRING, read_only=True, description="YAML with the PR gains; empty: the shipped config/pr.yaml")
+            type=_STRING, read_only=True, description="YAML with the PR gains; empty: the preset's shipped file")
         ).value
         params = load_parameters(system_file or None)
-        self.controller = PRController(load_gains(gains_file or None), params.omega0, params.ts, params.v_dc)
+        gains_file = gains_file or str(default_gains_path(preset))
+        self.controller = PRController(load_gains(gains_file), params.omega0, params.ts, params.v_dc)
         self.get_logger().info(
-            f"gains {gains_file or default_gains_path()}: kp {self.controller.gains.kp:g} Ohm, active damping "
+            f"{preset}: gains {gains_file}: kp {self.controller.gains.kp:g} Ohm, active damping "
             f"{self.controller.gains.active_damping:g} Ohm; {'active' if self.active else 'inactive (tracking)'}"
         )
 

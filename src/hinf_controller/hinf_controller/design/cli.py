@@ -30,6 +30,10 @@ def _parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _mh(l_th: float | None) -> str:
+    return "never (search limit)" if l_th is None else f"L_Th = {l_th * 1e3:.3f} mH"
+
+
 def _table(report: dict) -> str:
     rows = [
         ("gamma (D-scaled, reduced)", f"{report['gamma']:.4f}"),
@@ -40,8 +44,8 @@ def _table(report: dict) -> str:
         ("mixed-mu upper bound", f"{report['mu_upper_bound']:.4f}"),
         ("|G(j w0)|, angle", f"{report['g_w0_mag']:.4f}, {report['g_w0_deg']:.3f} deg"),
         ("|Y(j h w0)| h=1,3,5,7", ", ".join(f"{v:.4f}" for v in report["y_mag"].values())),
-        ("l_th max stable", f"{'>= ' if report['l_th_max_is_search_limit'] else ''}"
-                            f"{report['l_th_max_stable'] * 1e3:.3f} mH"),
+        *((f"R_Th = {r_th} Ohm: unstable / |S_i| > 2 from",
+           f"{_mh(m['l_th_unstable_h'])} / {_mh(m['l_th_si_above_2_h'])}") for r_th, m in report["margins"].items()),
         ("MACs per sample", f"{report['macs_per_sample']} ({100 * report['cpu_share_50us_200MHz']:.2f} % of 50 us)"),
         ("total time", f"{report['seconds']['total']:.1f} s"),
     ]

@@ -18,6 +18,7 @@ import scipy
 import slycot
 
 from inverter_plant import SystemParameters, load_parameters, resonance_frequency
+from inverter_plant.margin_sweep import l_th_axis, margin_sweep
 
 from ..design_file import Design, save_design
 from .config import DesignConfig
@@ -27,7 +28,7 @@ from .generalized_plant import generalized_plant, pade_delay
 from .reduction import Reduction, hankel_values, reduce_controller
 from .synthesis import SynthesisResult, closed_loop_norm, optimize_d_scales, synthesize
 from .uncertainty import GridBox
-from .verification import Tracking, edge_theorem, l_th_max_stable, mu_upper_bound, pole_radius, radius_map, tracking
+from .verification import Tracking, edge_theorem, mu_upper_bound, pole_radius, radius_map, tracking
 
 HARMONICS = (1, 3, 5, 7)
 
@@ -150,7 +151,7 @@ def run_design(config: DesignConfig, out: str | Path | None = None,
     omegas = np.geomspace(1.0, math.pi / params.ts, 400)
     mu = mu_upper_bound(params, reduction.controller, box, delay_s, config.edge_pade_order, omegas,
                         config.time_limit_s)
-    l_max = l_th_max_stable(params, discrete, config.l_th_limit_h)
+    sweep = margin_sweep(params, discrete, l_th_axis(config.l_th_limit_h), params.r_th_range)["boundaries"]
     max_radius = float(np.max(radius[2]))
     robust = bool(max_radius < 1.0 and all(edge.stable for edge in edges))
 
@@ -192,8 +193,9 @@ def run_design(config: DesignConfig, out: str | Path | None = None,
         "corners": [{"l_th": t.l_th, "r_th": t.r_th, "g_w0_mag": t.g_mag, "g_w0_deg": t.g_deg,
                      "y_mag": {str(h): v for h, v in t.y_mag.items()}, "pole_radius": t.pole_radius}
                     for t in tracks],
-        "l_th_max_stable": l_max,
-        "l_th_max_is_search_limit": bool(l_max >= config.l_th_limit_h),
+        # per R_Th end of the box: where |S_i| first exceeds 2 and where stability is lost (None: not up to
+        # l_th_limit_h), from inverter_plant.margin_sweep, the same code as `loop_margins`
+        "margins": sweep,
         "macs_per_sample": footprint.macs_per_sample,
         "memory_bytes": footprint.memory_bytes,
         "cpu_share_50us_200MHz": footprint.cpu_share,

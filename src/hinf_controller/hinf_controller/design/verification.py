@@ -103,32 +103,6 @@ def radius_map(params: SystemParameters, controller: control.StateSpace, box: Gr
     return d, d, radius
 
 
-def l_th_max_stable(params: SystemParameters, controller: control.StateSpace, l_th_limit: float,
-                    points: int = 200) -> float:
-    """Largest ``l_th`` (H) up to ``l_th_limit`` below which the loop is stable for both ends of the ``r_th``
-    range (scanned geometrically from the top of the Table I range, then bisected to 0.1 %).
-
-    Returns ``l_th_limit`` if no instability is found on the scan.
-    """
-    r_values = [params.r_g + r for r in params.r_th_range]
-
-    def stable(l_th: float) -> bool:
-        return all(pole_radius(params, controller, params.l_g + l_th, r_t) < 1.0 for r_t in r_values)
-
-    start = max(params.l_th_range[1], 1e-6)
-    scan = np.geomspace(start, l_th_limit, points)
-    previous = start
-    for l_th in scan:
-        if not stable(float(l_th)):
-            lo, hi = previous, float(l_th)
-            while hi - lo > 1e-3 * hi:
-                mid = 0.5 * (lo + hi)
-                lo, hi = (mid, hi) if stable(mid) else (lo, mid)
-            return lo
-        previous = float(l_th)
-    return l_th_limit
-
-
 @dataclass(frozen=True)
 class EdgeResult:
     """Guardian-map test of one edge of the box (continuous loop with a Pade model of the delay)."""

@@ -1,0 +1,138 @@
+"""A scenario on the in-process loop: the nodes' own algorithms (plant, PLL, reference, controllers), no ROS.
+
+Per step k, exactly as over DDS (see :mod:`gfvsi_tools.scenario` for when an event lands)::
+
+    events of step k applied (plant, reference set-point, controller swap)
+    sample_k = plant.measure()
+    v_k      = controller(i_ref_k, sample_k)          # i_ref_0 = 0: step 0 has no reference
+    i_ref_k+1 from the PLL stepped on sample_k.v_pcc
+    plant.advance(v_k-1)                              # one-sample computation delay
+
+so a run here equals the graph's bag step for step. Controllers are the :class:`gfvsi_tools.presets.Preset`
+back-ends: ``step(i_ref, sample) -> v_inv`` and ``track(v_applied, i_ref, sample)``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from inverter_plant import SystemParameters, load_parameters
+from inverter_plant.plant_node import NODE_NAME as PLANT
+from inverter_plant.plant_node import apply_plant_parameter
+from inverter_plant.simulator import InverterPlant
+from pll_refgen.config import load_config
+from pll_refgen.reference import ReferenceGenerator
+from pll_refgen.sogi_pll import SogiPll
+
+from .analysis.bag_reader import RunData
+from .analysis.scenario import Scenario
+from .presets import ACTIVE_PARAMETER, CONTROLLER_NODES, build_controller
+from .scenario import REFGEN, event_step, total_steps
+
+__all__ = ["InProcessRun", "simulate_scenario"]
+
+
+@dataclass
+class InProcessRun:
+    """Signals of one in-process run, shape (n_steps,), and the controller that was active at each step."""
+
+    data: RunData
+    active: list[str]
+    trip_reason: str
+
+
+def _plan(scenario: Scenario, ts: float) -> dict[int, list[tuple[str, str, object]]]:
+    plan: dict[int, list[tuple[str, str, object]]] = {}
+    for event in scenario.events:
+        plan.setdefault(event_step(event.t + scenario.warmup, ts), []).append(
+            (event.node, event.parameter, event.value))
+    return plan
+
+
+def simulate_scenario(
+    scenario: Scenario,
+    controllers: list[str] | None = None,
+    *,
+    params: SystemParameters | None = None,
+    bridge: str = "averaged",
+    duration: float | None = None,
+) -> InProcessRun:
+    """Run ``scenario`` on the in-process loop.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        A validated scenario (:func:`gfvsi_tools.scenario.load_scenario_file`).
+    controllers : list of str, optional
+        Presets to run, the first active (default: the scenario's ``controllers``).
+    params : SystemParameters, optional
+        The plant (the shipped Table I if omitted).
+    bridge : {'averaged', 'switched'}
+    duration : float, optional
+        Simulated time after t = 0 in s (the scenario's duration if omitted).
+
+    Returns
+    -------
+    InProcessRun
+    """
+    params = params or load_parameters()
+    names = list(controllers or scenario.controllers)
+    ts = params.ts
+    plant = InverterPlant(params, bridge_model=bridge)
+    plant.time_origin = scenario.warmup
+    pll_settings = load_config()
+    pll = SogiPll.from_settings(pll_settings.pll, ts, params.f0, params.v_rms)
+    reference = ReferenceGenerator(params, pll_settings.reference)
+    backends = {name: build_controller(name, params) for name in names}
+    active = {name: i == 0 for i, name in enumerate(names)}
+    node_of = {CONTROLLER_NODES[name]: name for name in names}
+
+    def apply(node: str, parameter: str, value: object) -> None:
+        if node == PLANT:
+            apply_plant_parameter(plant, parameter, value)
+        elif node == REFGEN:
+            p, q = reference.p_ref, reference.q_ref
+            reference.set_power(float(value) if parameter == "p_ref" else p,
+                                float(value) if parameter == "q_ref" else q)
+        elif node in node_of and parameter == ACTIVE_PARAMETER:
+            active[node_of[node]] = bool(value)
+        else:
+            raise ValueError(f"the in-process loop cannot apply {node}.{parameter}")
+
+    for node, values in scenario.initial.items():
+        for parameter, value in values.items():
+            if node in (PLANT, REFGEN) or parameter == ACTIVE_PARAMETER:
+                apply(node, parameter, value)
+    events = _plan(scenario, ts)
+    n_steps = total_steps(scenario, ts, duration)
+    out = {key: np.empty(n_steps) for key in ("t", "i_inv", "v_pcc", "i_ref", "v_inv", "i_l")}
+    tripped = np.zeros(n_steps, dtype=bool)
+    running: list[str] = []
+    i_ref, held = 0.0, 0.0
+    for k in range(n_steps):
+        for node, parameter, value in events.get(k, ()):
+            apply(node, parameter, value)
+        sample = plant.measure()
+        chosen = [name for name in names if active[name]]
+        if len(chosen) != 1:
+            raise ValueError(f"step {k}: {len(chosen)} active controllers ({chosen}); exactly one must be active")
+        v = backends[chosen[0]].step(i_ref, sample)
+        for name in names:
+            if name != chosen[0]:
+                backends[name].track(v, i_ref, sample)
+        running.append(chosen[0])
+        out["t"][k], out["i_inv"][k], out["v_pcc"][k], out["i_l"][k] = sample.t, sample.i_inv, sample.v_pcc, sample.i_l
+        out["i_ref"][k], out["v_inv"][k], tripped[k] = i_ref, v, sample.tripped
+        theta, v_rms, freq = pll.step(sample.v_pcc)
+        i_ref = reference.i_ref_next(theta, v_rms, freq)
+        plant.advance(held)
+        held = v
+    data = RunData(
+        bag=Path(scenario.path or "in-process"), storage="in-process", step=np.arange(n_steps), t=out["t"], ts=ts,
+        i_inv=out["i_inv"], v_pcc=out["v_pcc"], i_ref=out["i_ref"], v_inv=out["v_inv"], i_l=out["i_l"],
+        tripped=tripped, controller=names[0],
+    )
+    return InProcessRun(data, running, plant.trip_reason)

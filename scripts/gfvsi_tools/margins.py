@@ -1,0 +1,103 @@
+"""``loop_margins``: what every controller preset's loop margins do as the grid weakens.
+
+For each preset (:mod:`gfvsi_tools.presets`), :func:`inverter_plant.margin_sweep.margin_sweep` over L_Th from 0 to
+10 mH (log-spaced) at R_Th = 0 and 0.05 Ohm: sampled-data stability of the discrete controller with the one-sample
+delay and the ZOH, peak input sensitivity |S_i| (1 / modulus margin), gain and phase margin, the damping of the
+slowest loop mode, and the L_Th where |S_i| first exceeds 2 and where stability is lost. Writes ``margins.json`` and
+``margins.png`` (margins against SCR, every preset on one plot).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+from collections.abc import Sequence
+from pathlib import Path
+
+import numpy as np
+
+from inverter_plant import SystemParameters, load_parameters
+from inverter_plant.margin_sweep import SI_LIMIT, l_th_axis, margin_sweep, scr
+
+from .presets import PRESETS, controller_system
+
+__all__ = ["main"]
+
+def _where(params: SystemParameters, l_th: float | None) -> str:
+    if l_th is None:
+        return "nowhere up to 10 mH"
+    if l_th == 0.0:
+        return "already at L_Th = 0"
+    return f"from L_Th = {l_th * 1e3:.3f} mH (SCR {scr(params, l_th):.2f})"
+
+
+def _figure(params: SystemParameters, results: dict, path: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(2, 2, figsize=(12, 8), sharex=True)
+    panels = (("si_peak", "peak |S_i| (1 / modulus margin)"), ("pm_deg", "phase margin (deg)"),
+              ("gm_db", "gain margin (dB)"), ("slowest_damping", "slowest loop-mode damping"))
+    for (key, label), axis in zip(panels, axes.flat, strict=True):
+        for name, data in results.items():
+            points = [p for p in data["points"] if p["r_th"] == 0.0 and p["l_th"] > 0.0]
+            x = [p["scr"] for p in points]
+            y = [p[key] if p["stable"] and math.isfinite(p[key]) else np.nan for p in points]
+            axis.semilogx(x, y, label=name)
+        if key == "si_peak":
+            axis.axhline(SI_LIMIT, color="k", linestyle=":", linewidth=1)
+            axis.set_ylim(0.9, 6.0)
+        axis.set_ylabel(label)
+        axis.grid(True, which="both", alpha=0.3)
+    axes[0, 0].invert_xaxis()  # shared: once for all panels
+    for axis in axes[1]:
+        axis.set_xlabel("short-circuit ratio SCR (weaker grid to the right), R_Th = 0")
+    axes[0, 1].legend(loc="center left", bbox_to_anchor=(1.02, 0.5), title="preset (gaps: unstable)")
+    fig.suptitle("Sampled-data loop margins against grid strength "
+                 f"(L_Th 10 uH .. 10 mH, {params.s_rated / 1e3:g} kVA)")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(
+        prog="loop_margins",
+        description="Stability, peak input sensitivity |S_i|, gain/phase margins and slowest loop-mode damping of "
+                    "every controller preset over L_Th from 0 to 10 mH (log-spaced, with the SCR) at R_Th = 0 and "
+                    "0.05 Ohm; the L_Th where |S_i| first exceeds 2 and where stability is lost. Writes "
+                    "margins.json and margins.png to --out.")
+    parser.add_argument("--out", type=Path, required=True, help="output directory")
+    parser.add_argument("--presets", nargs="+", choices=PRESETS, default=list(PRESETS),
+                        help="presets to analyse (default: all)")
+    parser.add_argument("--points", type=int, default=41, help="L_Th grid points (default 41)")
+    args = parser.parse_args(argv)
+    if args.points < 3:
+        parser.error("--points must be at least 3")
+    params = load_parameters()
+    l_th = l_th_axis(points=args.points)
+    results = {}
+    for name in args.presets:
+        print(f"loop_margins: {name} ...", flush=True)
+        results[name] = margin_sweep(params, controller_system(name, params), l_th)
+        for r_th, figures in results[name]["boundaries"].items():
+            lost, fragile = figures["l_th_unstable_h"], figures["l_th_si_above_2_h"]
+            print(f"  R_Th = {r_th} Ohm: unstable {_where(params, lost)}; "
+                  f"|S_i| > {SI_LIMIT:g} {_where(params, fragile)}; max |S_i| {figures['si_peak_max']:.2f}")
+    try:
+        args.out.mkdir(parents=True, exist_ok=True)
+        (args.out / "margins.json").write_text(json.dumps(results, indent=1, allow_nan=True))
+        _figure(params, results, args.out / "margins.png")
+    except OSError as error:
+        print(f"loop_margins: cannot write to {args.out}: {error.strerror}", file=sys.stderr)
+        return 2
+    print(f"loop_margins: {args.out / 'margins.json'}, {args.out / 'margins.png'}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

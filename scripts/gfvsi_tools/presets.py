@@ -1,0 +1,88 @@
+"""Controller presets: the names a scenario or ``--controller`` uses, the node that runs each, and the same
+controller as a ROS-free back-end (for the in-process loop) and as an LTI system (for loop analysis).
+
+| preset       | node              | what                                                                       |
+| ------------ | ----------------- | -------------------------------------------------------------------------- |
+| ``hinf``       | hinf_controller   | robust default: observer-based, internal model, band-pass v_pcc feed-forward |
+| ``hinf_paper`` | hinf_controller   | the paper's 1-DOF H-infinity design (LFT box L_Th <= 0.53 mH)               |
+| ``pr``         | pr_baseline       | PR with capacitor-current active damping and unit v_pcc feed-forward        |
+| ``pr_paper``   | pr_baseline       | the paper's PR recipe: no active damping, PM >= 45 deg on the stiff grid     |
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import control
+import numpy as np
+
+from hinf_controller.design_file import load_design
+from hinf_controller.hinf_node import NODE_NAME as HINF_NODE
+from hinf_controller.hinf_node import PRESETS as HINF_PRESETS
+from hinf_controller.hinf_node import default_design_path
+from hinf_controller.runtime import StateSpaceController
+from inverter_plant import SystemParameters
+from inverter_plant.simulator import Measurement
+from pr_baseline.controller import PRController, feedback_controller
+from pr_baseline.gains import PRESETS as PR_PRESETS
+from pr_baseline.gains import default_gains_path, load_gains
+from pr_baseline.pr_node import NODE_NAME as PR_NODE
+
+__all__ = ["ACTIVE_PARAMETER", "CONTROLLER_NODES", "PRESETS", "build_controller", "controller_system"]
+
+PRESETS = (*HINF_PRESETS, *PR_PRESETS)
+#: preset -> node name
+CONTROLLER_NODES = {name: HINF_NODE for name in HINF_PRESETS} | {name: PR_NODE for name in PR_PRESETS}
+ACTIVE_PARAMETER = "active"
+
+
+def _check(preset: str) -> None:
+    if preset not in CONTROLLER_NODES:
+        raise ValueError(f"unknown controller preset {preset!r}; presets are {list(PRESETS)}")
+
+
+@dataclass
+class _Hinf:
+    controller: StateSpaceController
+
+    def step(self, i_ref: float, sample: Measurement) -> float:
+        return self.controller.step(i_ref, sample.i_inv, sample.v_pcc)
+
+    def track(self, v_applied: float, i_ref: float, sample: Measurement) -> None:
+        self.controller.track(v_applied, i_ref, sample.i_inv, sample.v_pcc)
+
+
+@dataclass
+class _Pr:
+    controller: PRController
+
+    def step(self, i_ref: float, sample: Measurement) -> float:
+        return self.controller.step(i_ref, sample.i_inv, sample.v_pcc, sample.i_l)
+
+    def track(self, v_applied: float, i_ref: float, sample: Measurement) -> None:
+        self.controller.track(v_applied, i_ref, sample.i_inv, sample.v_pcc, sample.i_l)
+
+
+def build_controller(preset: str, params: SystemParameters) -> _Hinf | _Pr:
+    """The preset's runtime controller, exactly as its node builds it (shipped files, saturation at V_dc)."""
+    _check(preset)
+    if preset in HINF_PRESETS:
+        design = load_design(default_design_path(preset), expected_ts=params.ts)
+        return _Hinf(StateSpaceController(design, v_limit=params.v_dc))
+    return _Pr(PRController(load_gains(default_gains_path(preset)), params.omega0, params.ts, params.v_dc))
+
+
+def controller_system(preset: str, params: SystemParameters) -> control.StateSpace:
+    """The preset as a discrete LTI system (no saturation), output ``v_inv``, inputs named for
+    :func:`inverter_plant.sampled_loop.closed_loop_matrix` (``e``, ``i_ref``, ``i_inv``, ``v_pcc``, ``i_l``)."""
+    _check(preset)
+    if preset in HINF_PRESETS:
+        return load_design(default_design_path(preset), expected_ts=params.ts).to_statespace()
+    gains = load_gains(default_gains_path(preset))
+    c_fb = feedback_controller(gains, params.omega0, params.ts)
+    ff = 1.0 if gains.feedforward else 0.0
+    k = gains.active_damping
+    # v = C(z) e + ff v_pcc - k (i_l - i_inv)
+    b = np.hstack([np.asarray(c_fb.B), np.zeros((c_fb.nstates, 3))])
+    d = np.array([[float(c_fb.D[0, 0]), ff, -k, k]])
+    return control.ss(c_fb.A, b, c_fb.C, d, params.ts, inputs=["e", "v_pcc", "i_l", "i_inv"], outputs="v_inv")

@@ -1,0 +1,89 @@
+"""The default H-infinity design against PR with active damping on the in-process loop (no ROS; the same plant, PLL,
+reference and controller code as the nodes), per scenario segment, with the physical limit of each segment.
+
+Targets (the H-infinity issue): CASE-3 and case4 ``hinf`` <= ``pr`` in every segment; CASE-1 <= 1.5 x ``pr``;
+case4 no trip and its tails <= 0.2 %; the tracking limit of every segment (the least error reachable from the run's
+own state at the segment's start) below each controller's figure.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+from gfvsi_tools.analysis.limit import segment_limit_pct
+from gfvsi_tools.analysis.pipeline import analyse_run
+from gfvsi_tools.in_process import simulate_scenario
+from gfvsi_tools.scenario import load_scenario_file
+from inverter_plant import load_parameters
+
+PARAMS = load_parameters()
+SCENARIOS = Path(__file__).resolve().parents[1] / "scenarios"
+TAIL_S = 2.0 / 60.0  # the last two cycles of a segment
+
+
+def segments(case: str, preset: str) -> list[dict]:
+    """Per segment after t = 0: RMS error %, tail RMS error % (last two cycles), tripped."""
+    scenario = load_scenario_file(SCENARIOS / f"{case}.yaml", preset)
+    run = simulate_scenario(scenario).data
+    analysis = analyse_run(run, scenario, params=PARAMS)
+    rows = []
+    for segment in analysis.segments:
+        if segment.plan.warmup:
+            continue
+        tail = (run.t >= segment.t_end - TAIL_S - 1e-9) & (run.t < segment.t_end - 1e-9)
+        error = run.i_ref[tail] - run.i_inv[tail]
+        rows.append({"t": segment.t_start, "rms": segment.tracking_rms_pct, "tripped": segment.tripped,
+                     "tail": 100.0 * float((error**2).mean() ** 0.5) / PARAMS.i_rated_rms,
+                     "plan": segment.plan, "run": run})
+    return rows
+
+
+@pytest.fixture(scope="module")
+def results() -> dict[tuple[str, str], list[dict]]:
+    return {(case, preset): segments(case, preset) for case in ("case1", "case3", "case4_weak_grid")
+            for preset in ("hinf", "pr")}
+
+
+def _table(results: dict, case: str) -> str:
+    hinf, pr = results[(case, "hinf")], results[(case, "pr")]
+    return "\n".join(f"  {case} t = {h['t']:.2f} s: hinf {h['rms']:.2f} % (tail {h['tail']:.3f}), "
+                     f"pr {p['rms']:.2f} % (tail {p['tail']:.3f})" for h, p in zip(hinf, pr, strict=True))
+
+
+@pytest.mark.parametrize("case", ["case3", "case4_weak_grid"])
+def test_hinf_beats_pr_in_every_segment(results: dict, case: str) -> None:
+    print("\n" + _table(results, case))
+    for h, p in zip(results[(case, "hinf")], results[(case, "pr")], strict=True):
+        assert h["rms"] <= p["rms"], f"{case} segment at {h['t']} s"
+
+
+def test_case1_hinf_within_one_and_a_half_pr(results: dict) -> None:
+    print("\n" + _table(results, "case1"))
+    for h, p in zip(results[("case1", "hinf")], results[("case1", "pr")], strict=True):
+        assert h["rms"] <= 1.5 * p["rms"], f"case1 segment at {h['t']} s"
+
+
+def test_case4_hinf_rides_through_the_weak_grid(results: dict) -> None:
+    rows = results[("case4_weak_grid", "hinf")]
+    assert not any(row["tripped"] for row in rows)
+    assert max(row["tail"] for row in rows) <= 0.2
+
+
+def test_steady_tails_of_case3(results: dict) -> None:
+    """The internal model at w0: the last two cycles of every CASE-3 segment within 0.1 % of rated RMS."""
+    assert max(row["tail"] for row in results[("case3", "hinf")]) <= 0.1
+
+
+@pytest.mark.parametrize("case", ["case3", "case4_weak_grid"])
+def test_the_limit_is_below_every_controller(results: dict, case: str) -> None:
+    """The solver's optimum is never above what the run itself did (dv = 0 is feasible; the barrier starts
+    elsewhere, so a wrong solver fails here)."""
+    for preset in ("hinf", "pr"):
+        for row in results[(case, preset)]:
+            run, plan = row["run"], row["plan"]
+            limit = segment_limit_pct(PARAMS, run.t, run.i_ref, run.i_inv, run.v_inv, plan.t_start, plan.t_end,
+                                      plan.l_th_h, plan.r_th_ohm)
+            print(f"  {case} {preset} t = {row['t']:.2f} s: limit {limit:.4f} %, run {row['rms']:.4f} %")
+            assert limit is not None and limit <= row["rms"] * (1.0 + 1e-9)

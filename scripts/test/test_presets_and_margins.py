@@ -1,0 +1,58 @@
+"""Controller presets as LTI systems (what ``loop_margins`` analyses) equal the runtime controllers the nodes run,
+and the margins of the PR baseline lose stability where the issue measured (2.59 mH)."""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+import control
+import numpy as np
+import pytest
+
+from gfvsi_tools import margins
+from gfvsi_tools.presets import PRESETS, build_controller, controller_system
+from inverter_plant import load_parameters
+from inverter_plant.margin_sweep import l_th_axis, margin_sweep
+from inverter_plant.simulator import Measurement
+
+PARAMS = load_parameters()
+
+
+@pytest.mark.parametrize("preset", PRESETS)
+def test_lti_model_equals_the_runtime_controller(preset: str) -> None:
+    """Small random inputs (no saturation): the runtime's commands equal the LTI system's response to 1e-9 V."""
+    rng = np.random.default_rng(3)
+    n = 400
+    signals = {"i_ref": rng.normal(0, 2, n), "i_inv": rng.normal(0, 2, n), "v_pcc": rng.normal(0, 5, n),
+               "i_l": rng.normal(0, 2, n)}
+    signals["e"] = signals["i_ref"] - signals["i_inv"]
+    runtime = build_controller(preset, PARAMS)
+    got = []
+    for k in range(n):
+        sample = Measurement(k, k * PARAMS.ts, signals["i_inv"][k], signals["v_pcc"][k], signals["i_l"][k], 0.0,
+                             0.0, 0.0, 0.0, False)
+        got.append(runtime.step(signals["i_ref"][k], sample))
+    system = controller_system(preset, PARAMS)
+    u = np.array([signals[name] for name in system.input_labels])
+    expected = control.forced_response(system, U=u).outputs
+    assert np.max(np.abs(np.array(got) - expected)) <= 1e-9 * max(1.0, float(np.max(np.abs(expected))))
+
+
+def test_pr_loses_stability_between_2_4_and_2_8_mh() -> None:
+    sweep = margin_sweep(PARAMS, controller_system("pr", PARAMS), l_th_axis(points=31))
+    for r_th, boundaries in sweep["boundaries"].items():
+        print(f"pr, R_Th = {r_th}: unstable from {boundaries['l_th_unstable_h'] * 1e3:.3f} mH")
+        assert 2.4e-3 < boundaries["l_th_unstable_h"] < 2.8e-3
+        assert boundaries["scr_unstable"] == pytest.approx(
+            PARAMS.v_rms**2 / (PARAMS.omega0 * boundaries["l_th_unstable_h"]) / PARAMS.s_rated)
+
+
+def test_loop_margins_cli_writes_json_and_figure(tmp_path: Path) -> None:
+    assert margins.main(["--out", str(tmp_path), "--presets", "pr", "hinf", "--points", "9"]) == 0
+    data = json.loads((tmp_path / "margins.json").read_text())
+    assert set(data) == {"pr", "hinf"}
+    assert (tmp_path / "margins.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    stiff = next(p for p in data["hinf"]["points"] if p["l_th"] == 0.0 and p["r_th"] == 0.0)
+    assert stiff["stable"] and math.isinf(stiff["scr"])

@@ -1,0 +1,359 @@
+"""The robust default controller: an observer-based current controller with an internal model, tuned for the
+whole grid box (structured, fixed-order robust design).
+
+Structure (inputs ``i_ref``, ``i_inv`` (A), ``v_pcc`` (V); output ``v_inv`` (V)):
+
+- a one-step **predictor** of the LCL filter's own states ``[i_l, v_c, i_inv]``. Its model has ``v_inv`` and the
+  *measured* ``v_pcc`` as inputs and ``i_inv`` as output, so it holds no grid impedance at all: it is exact for
+  every ``L_Th``, ``R_Th`` (up to holding ``v_pcc`` over a period). It predicts the state at ``t_{k+1}``, when the
+  command computed now takes effect, which removes the computation delay from the damping path;
+- **virtual active damping** from the predicted capacitor current ``i_C = i_l - i_inv`` (no capacitor sensor),
+  plus feedback of the predicted ``v_c`` and ``i_inv``;
+- an undamped **internal model** of the fundamental (resonator with infinite gain at w0: zero steady-state error
+  and zero emf leak at w0), damped resonators at 3, 5, 7 w0 with phase lead, a proportional error gain;
+- a **band-pass PCC feed-forward** (zero phase at w0 and at 3, 5, 7 w0, second-order sections): it rejects sags
+  and grid-voltage harmonics without the broadband positive feedback through the grid impedance that makes a
+  plain v_pcc feed-forward unstable on weak grids.
+
+The gains are tuned by :func:`tune` (Nelder-Mead on a smooth cost): linear time-domain tracking error after a
+reference step and after a grid-voltage step at the box's stiff and weak ends, subject to the worst-case peak input
+sensitivity ``max_{L_Th, R_Th} ||S_i||_inf`` staying below a bound over the box (a penalty), i.e. a
+fixed-structure robust design in the sense of structured H-infinity (Apkarian & Noll), with the H-infinity
+constraint on ``S_i`` over the box. The design file records the gains, so :func:`build_design` rebuilds it.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Sequence
+from dataclasses import asdict, dataclass, fields, replace
+
+import control
+import numpy as np
+import scipy.linalg
+import scipy.optimize
+
+from inverter_plant import SystemParameters
+from inverter_plant.sampled_loop import closed_loop_matrix, discrete_plant, input_sensitivity
+
+from ..design_file import Design
+
+__all__ = ["HARMONICS", "ObserverGains", "box_si_peak", "build_design", "design_figures", "harmonic_error",
+           "step_errors", "tune"]
+
+HARMONICS = (1, 3, 5, 7)
+INPUTS = ("i_ref", "i_inv", "v_pcc")
+
+
+@dataclass(frozen=True)
+class ObserverGains:
+    """Gains of the observer-based controller, SI units.
+
+    Attributes
+    ----------
+    kp : float
+        Proportional gain on the error, Ohm.
+    k_ad : float
+        Virtual active damping on the predicted capacitor current, Ohm.
+    k_vc : float
+        Feedback of the predicted capacitor voltage, V/V.
+    k_ig : float
+        Feedback of the predicted grid current, Ohm.
+    g_ff : float
+        Direct PCC voltage feed-forward, V/V.
+    g_bp : float
+        Band-pass PCC feed-forward gain at w0, V/V.
+    zeta_bp : float
+        Damping of the band-pass (its half-power bandwidth is 2 zeta_bp w0).
+    g_bp3, g_bp5, g_bp7 : float
+        Band-pass PCC feed-forward gains at 3, 5, 7 w0, V/V (zero phase there, damping ``zeta_bph``).
+    zeta_bph : float
+        Damping of the harmonic band-pass sections.
+    k_r1 : float
+        Gain of the undamped fundamental resonator ``k_r1 s / (s^2 + w0^2)``, Ohm rad/s.
+    k_r3, k_r5, k_r7 : float
+        Peak gains (Ohm) of the damped harmonic resonators.
+    phi_r3, phi_r5, phi_r7 : float
+        Phase lead of the harmonic resonators, rad.
+    zeta_h : float
+        Damping of the harmonic resonators.
+    observer_q : float
+        Process-to-measurement noise ratio of the predictor's Kalman gain (A^2 / A^2 per state).
+    """
+
+    kp: float
+    k_ad: float
+    k_vc: float
+    k_ig: float
+    g_ff: float
+    g_bp: float
+    zeta_bp: float
+    g_bp3: float
+    g_bp5: float
+    g_bp7: float
+    zeta_bph: float
+    k_r1: float
+    k_r3: float
+    k_r5: float
+    k_r7: float
+    phi_r3: float
+    phi_r5: float
+    phi_r7: float
+    zeta_h: float
+    observer_q: float
+
+
+def _zoh(a: np.ndarray, b: np.ndarray, ts: float) -> tuple[np.ndarray, np.ndarray]:
+    n, m = b.shape
+    block = np.zeros((n + m, n + m))
+    block[:n, :n], block[:n, n:] = a * ts, b * ts
+    expm = scipy.linalg.expm(block)
+    return expm[:n, :n], expm[:n, n:]
+
+
+def filter_model(params: SystemParameters) -> tuple[np.ndarray, np.ndarray]:
+    """ZOH model of the LCL filter alone at ``params.ts``: states ``[i_l, v_c, i_inv]``, inputs ``[v_inv, v_pcc]``.
+
+    ``L_g di_inv/dt = v_c - v_pcc - R_g i_inv``: with the PCC voltage as an input, no grid impedance appears.
+    """
+    a = np.array([[-params.r_f / params.l_f, -1.0 / params.l_f, 0.0],
+                  [1.0 / params.c_f, 0.0, -1.0 / params.c_f],
+                  [0.0, 1.0 / params.l_g, -params.r_g / params.l_g]])
+    b = np.array([[1.0 / params.l_f, 0.0], [0.0, 0.0], [0.0, -1.0 / params.l_g]])
+    return _zoh(a, b, params.ts)
+
+
+def _resonator(omega: float, gain: float, zeta: float, phase: float, ts: float) -> control.StateSpace:
+    """``g (s cos phase - omega sin phase) / (s^2 + 2 zeta omega s + omega^2)``, prewarped Tustin at ``omega``.
+
+    ``g = gain`` when ``zeta = 0`` (undamped, Ohm rad/s), else ``2 zeta omega gain`` (peak ``gain`` Ohm).
+    """
+    g = gain if zeta == 0.0 else 2.0 * zeta * omega * gain
+    return _second_order(g * math.cos(phase), -g * omega * math.sin(phase), zeta, omega, ts)
+
+
+def _second_order(b1: float, b0: float, zeta: float, omega: float, ts: float) -> control.StateSpace:
+    """``(b1 s + b0) / (s^2 + 2 zeta omega s + omega^2)`` in controllable form, prewarped Tustin at ``omega``.
+
+    Built as a state-space system so that a zero gain keeps its two (then unused) states: the layout of the design
+    does not depend on the gains' values.
+    """
+    continuous = control.ss([[0.0, 1.0], [-omega**2, -2.0 * zeta * omega]], [[0.0], [1.0]], [[b0, b1]], [[0.0]])
+    return control.sample_system(continuous, ts, method="tustin", prewarp_frequency=omega)
+
+
+def _band_pass(omega: float, gain: float, zeta: float, ts: float) -> control.StateSpace:
+    """``gain 2 zeta omega s / (s^2 + 2 zeta omega s + omega^2)`` (gain ``gain``, zero phase at ``omega``),
+    prewarped Tustin at ``omega``."""
+    return _second_order(2.0 * zeta * omega * gain, 0.0, zeta, omega, ts)
+
+
+def build_design(params: SystemParameters, gains: ObserverGains, provenance: dict | None = None) -> Design:
+    """The discrete controller of ``gains`` as a :class:`Design` with inputs ``[i_ref, i_inv, v_pcc]``.
+
+    States ``[x_hat (i_l, v_c, i_inv), v_applied, resonators (2 each), band-passes (2 each)]``. The design's
+    ``antiwindup`` column feeds the applied (saturated) command to the predictor, and conditions the resonators
+    with the realisable error (Hanus) so that saturation winds nothing up.
+    """
+    ts, w0 = params.ts, params.omega0
+    phi, gam = filter_model(params)
+    c_obs = np.array([[0.0, 0.0, 1.0]])
+    q = gains.observer_q * np.eye(3)
+    p = scipy.linalg.solve_discrete_are(phi.T, c_obs.T, q, np.eye(1))
+    l_obs = phi @ p @ c_obs.T @ np.linalg.inv(c_obs @ p @ c_obs.T + np.eye(1))  # predictor gain
+    sections = [_resonator(w0, gains.k_r1, 0.0, 0.0, ts)] + [
+        _resonator(h * w0, getattr(gains, f"k_r{h}"), gains.zeta_h, getattr(gains, f"phi_r{h}"), ts)
+        for h in HARMONICS[1:]
+    ]
+    band_passes = [_band_pass(h * w0, gain, zeta, ts) for h, gain, zeta in (
+        (1, gains.g_bp, gains.zeta_bp), (3, gains.g_bp3, gains.zeta_bph), (5, gains.g_bp5, gains.zeta_bph),
+        (7, gains.g_bp7, gains.zeta_bph))]
+    n = 4 + 2 * len(sections) + 2 * len(band_passes)
+    a, b, c, d = np.zeros((n, n)), np.zeros((n, 3)), np.zeros((1, n)), np.zeros((1, 3))
+    # predictor: x_hat+ = phi x_hat + gam_v v_applied + gam_p v_pcc + L (i_inv - c x_hat)
+    a[:3, :3], a[:3, 3] = phi - l_obs @ c_obs, gam[:, 0]
+    b[:3, 1], b[:3, 2] = l_obs[:, 0], gam[:, 1]
+    # state feedback on the prediction x_hat+ (an affine function of the state and inputs of this step)
+    k_state = np.array([-gains.k_ad, -gains.k_vc, gains.k_ad - gains.k_ig])
+    c[0, :4] = k_state @ a[:3, :4]
+    d[0] = k_state @ b[:3]
+    d[0, :2] += (gains.kp, -gains.kp)
+    d[0, 2] += gains.g_ff
+    i = 4
+    feedthrough_e = gains.kp
+    antiwindup = np.zeros((n, 1))
+    for section in sections:
+        s_a, s_b, s_c, s_d = (np.asarray(m, dtype=float) for m in (section.A, section.B, section.C, section.D))
+        a[i:i + 2, i:i + 2] = s_a
+        b[i:i + 2, 0], b[i:i + 2, 1] = s_b[:, 0], -s_b[:, 0]
+        c[0, i:i + 2] = s_c[0]
+        d[0, :2] += (s_d[0, 0], -s_d[0, 0])
+        feedthrough_e += s_d[0, 0]
+        i += 2
+    for section in band_passes:
+        a[i:i + 2, i:i + 2] = section.A
+        b[i:i + 2, 2] = np.asarray(section.B)[:, 0]
+        c[0, i:i + 2] = np.asarray(section.C)[0]
+        d[0, 2] += float(section.D[0, 0])
+        i += 2
+    # the applied command of this step is the next state of "v_applied"
+    a[3], b[3] = c[0], d[0]
+    antiwindup[3, 0] = 1.0
+    for j in range(len(sections)):
+        rows = slice(4 + 2 * j, 6 + 2 * j)
+        antiwindup[rows, 0] = b[rows, 0] / feedthrough_e
+    system = control.ss(a, b, c, d, ts, inputs=list(INPUTS), outputs="v_inv")
+    record = {"structure": "observer_internal_model", "gains": asdict(gains)} | dict(provenance or {})
+    return Design.from_statespace(system, record, inputs=INPUTS, antiwindup=antiwindup)
+
+
+def tuning_grid(params: SystemParameters) -> np.ndarray:
+    """A coarse S_i grid for the search (Hz): 300 log-spaced points and 41 around each harmonic up to the 7th.
+
+    The shipped design is verified on the full :func:`inverter_plant.sampled_loop.frequency_grid`.
+    """
+    bands = [np.linspace(0.8 * h * params.f0, 1.2 * h * params.f0, 41) for h in range(1, 8)]
+    return np.unique(np.concatenate([np.logspace(0.0, math.log10(0.4999 / params.ts), 300), *bands]))
+
+
+def box_si_peak(params: SystemParameters, design: Design, l_th: Sequence[float],
+                r_th: Sequence[float], f_hz: np.ndarray | None = None) -> tuple[float, float]:
+    """``(worst peak |S_i|, worst pole radius)`` over the grid ``l_th x r_th``; the peak is inf if any is unstable.
+
+    ``f_hz``: the frequency grid (default :func:`inverter_plant.sampled_loop.frequency_grid`).
+    """
+    system = design.to_statespace()
+    worst, radius = 0.0, 0.0
+    for l_value in l_th:
+        for r_value in r_th:
+            a_cl, _ = closed_loop_matrix(params, system, l_value, r_value)
+            radius = max(radius, float(np.max(np.abs(np.linalg.eigvals(a_cl)))))
+            if radius >= 1.0:
+                return math.inf, radius
+            worst = max(worst, float(np.max(np.abs(input_sensitivity(params, system, l_value, r_value, f_hz)[1]))))
+    return worst, radius
+
+
+def _loop_columns(params: SystemParameters, design: Design, l_th: float,
+                  r_th: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """``(A_cl, b_ref, b_th, c_e)`` of the sampled loop: reference and grid-emf columns, error row ``i_ref - i_inv``
+    (without the reference's direct term). The emf enters through the plant and, where the controller reads
+    v_pcc, through v_pcc's direct share of it."""
+    system = design.to_statespace()
+    a_cl, b_ref = closed_loop_matrix(params, system, l_th, r_th)
+    plant = discrete_plant(params, l_th, r_th)
+    pcc_gain = float(plant.D[list(plant.output_labels).index("v_pcc"), 1])
+    u_v = np.array([pcc_gain if name == "v_pcc" else 0.0 for name in system.input_labels])
+    b_th = np.concatenate([plant.B[:, 1], [system.D[0] @ u_v], np.asarray(system.B) @ u_v])
+    c_e = np.zeros(a_cl.shape[0])
+    c_e[2] = -1.0
+    return a_cl, b_ref, b_th, c_e
+
+
+def step_errors(params: SystemParameters, design: Design, l_th: float, r_th: float = 0.0,
+                duration_s: float = 0.09, ref_step_pu: float = 0.5, sag_pu: float = 0.2) -> tuple[float, float]:
+    """RMS tracking error (% of rated RMS) of the linear loop after a reference and a grid-voltage step.
+
+    From steady state: ``i_ref`` gains ``ref_step_pu`` of the rated peak (a sinusoid at w0), or the grid emf loses
+    ``sag_pu`` of its nominal peak; the error over ``duration_s``. Computed in closed form: the steady-state
+    sinusoid plus the transient ``A_cl^k (x_0 - x_ss)`` by one eigendecomposition.
+    """
+    a_cl, b_ref, b_th, out = _loop_columns(params, design, l_th, r_th)
+    n_steps = round(duration_s / params.ts)
+    k = np.arange(n_steps)
+    z = np.exp(1j * params.omega0 * params.ts)
+    lam, vec = np.linalg.eig(a_cl)
+    results = []
+    for column, amplitude, direct in ((b_ref, ref_step_pu * params.i_rated_peak, 1.0),
+                                      (b_th, -sag_pu * params.v_rms * math.sqrt(2.0), 0.0)):
+        phasor = amplitude * np.exp(0.3j) / 1j  # u_k = amplitude sin(w0 k ts + 0.3)
+        x_ss = np.linalg.solve(z * np.eye(a_cl.shape[0]) - a_cl, column) * phasor
+        steady = (out @ x_ss + direct * phasor) * z**k
+        coefficients = np.linalg.solve(vec, -x_ss)
+        transient = ((out @ vec) * coefficients) @ (lam[:, None] ** k[None, :])
+        error = np.real(steady + transient)
+        results.append(100.0 * float(np.sqrt(np.mean(error**2))) / params.i_rated_rms)
+    return results[0], results[1]
+
+
+def harmonic_error(params: SystemParameters, design: Design, l_th: float, harmonics_pu: dict[int, float],
+                   r_th: float = 0.0) -> float:
+    """Steady RMS grid-current distortion (% of rated RMS) from grid-emf harmonics ``{h: amplitude / fundamental}``:
+    ``sqrt(sum_h |Y(j h w0)|^2 (a_h V_peak)^2 / 2)`` with ``Y`` the loop's emf-to-current admittance."""
+    a_cl, _, b_th, out = _loop_columns(params, design, l_th, r_th)
+    v_peak = params.v_rms * math.sqrt(2.0)
+    total = 0.0
+    for h, amplitude in harmonics_pu.items():
+        z = np.exp(1j * h * params.omega0 * params.ts)
+        admittance = out @ np.linalg.solve(z * np.eye(a_cl.shape[0]) - a_cl, b_th)
+        total += (abs(admittance) * amplitude * v_peak) ** 2 / 2.0
+    return 100.0 * math.sqrt(total) / params.i_rated_rms
+
+
+def tune(params: SystemParameters, start: ObserverGains, *, si_bound: float, l_th_box: Sequence[float],
+         r_th_box: Sequence[float], l_th_perf: Sequence[float], harmonics_pu: dict[int, float] | None = None,
+         restarts: int = 3, evaluations: int = 1500, seed: int = 1,
+         progress: Callable[[str], None] = print) -> tuple[ObserverGains, dict]:
+    """Minimise the summed step errors and harmonic distortion (:func:`harmonic_error` for ``harmonics_pu``) at
+    ``l_th_perf`` subject to worst |S_i| <= ``si_bound`` on the box.
+
+    The bound is a penalty ``30 (max|S_i| - si_bound)_+`` (an unstable point costs 100 + 1000 (radius - 1)).
+    Nelder-Mead in log coordinates for positive gains; ``restarts`` perturbed restarts from the best point.
+
+    Returns
+    -------
+    gains : ObserverGains
+    figures : dict
+        ``si_peak``, ``pole_radius`` and the step errors at each ``l_th_perf``.
+    """
+    names = [f.name for f in fields(ObserverGains)]
+    positive = {"kp", "zeta_bp", "zeta_bph", "k_r1", "k_r3", "k_r5", "k_r7", "observer_q", "zeta_h"}
+    fixed = {"zeta_h"}
+    free = [name for name in names if name not in fixed]
+    grid = tuning_grid(params)
+
+    def gains_of(x: np.ndarray) -> ObserverGains:
+        values = {name: float(10.0**v if name in positive else v) for name, v in zip(free, x, strict=True)}
+        return replace(start, **values)
+
+    def cost(x: np.ndarray) -> float:
+        try:
+            design = build_design(params, gains_of(x))
+        except (ValueError, np.linalg.LinAlgError):
+            return 1e3
+        peak, radius = box_si_peak(params, design, l_th_box, r_th_box, grid)
+        if not math.isfinite(peak):
+            return 100.0 + 1000.0 * (radius - 1.0)
+        errors = [e for l_value in l_th_perf for e in step_errors(params, design, l_value)]
+        distortion = [harmonic_error(params, design, l_value, harmonics) for l_value in l_th_perf]
+        return sum(errors) + sum(distortion) + 30.0 * max(0.0, peak - si_bound)
+
+    harmonics = dict(harmonics_pu or {})
+    x0 = np.array([math.log10(getattr(start, n)) if n in positive else getattr(start, n) for n in free])
+    rng = np.random.default_rng(seed)
+    best = scipy.optimize.minimize(cost, x0, method="Nelder-Mead",
+                                   options={"maxfev": evaluations, "xatol": 1e-4, "fatol": 1e-4, "adaptive": True})
+    progress(f"tune: start {cost(x0):.3f} -> {best.fun:.3f}; gains {asdict(gains_of(best.x))}")
+    for attempt in range(restarts):
+        trial = scipy.optimize.minimize(cost, best.x + rng.normal(0.0, 0.1, best.x.size), method="Nelder-Mead",
+                                        options={"maxfev": evaluations, "xatol": 1e-4, "fatol": 1e-4,
+                                                 "adaptive": True})
+        progress(f"tune: restart {attempt + 1}/{restarts}: {trial.fun:.3f} (best {min(best.fun, trial.fun):.3f})")
+        if trial.fun < best.fun:
+            best = trial
+        progress(f"tune: best gains so far {asdict(gains_of(best.x))}")
+    gains = gains_of(best.x)
+    figures = design_figures(params, build_design(params, gains), l_th_box, r_th_box, l_th_perf, harmonics)
+    return gains, figures | {"cost": float(best.fun)}
+
+
+def design_figures(params: SystemParameters, design: Design, l_th_box: Sequence[float], r_th_box: Sequence[float],
+                   l_th_perf: Sequence[float], harmonics_pu: dict[int, float]) -> dict:
+    """What the tuning weighs, on the full S_i grid: worst peak |S_i| and pole radius over the box, step errors
+    (reference, sag) and harmonic distortion (% of rated RMS) at each ``l_th_perf``."""
+    peak, radius = box_si_peak(params, design, l_th_box, r_th_box)
+    return {"si_peak": float(peak), "pole_radius": float(radius),
+            "step_errors_pct": {f"{l_value:g}": [float(e) for e in step_errors(params, design, l_value)]
+                                for l_value in l_th_perf},
+            "harmonic_error_pct": {f"{l_value:g}": harmonic_error(params, design, l_value, harmonics_pu)
+                                   for l_value in l_th_perf}}
