@@ -16,10 +16,9 @@ from dataclasses import dataclass
 import control
 import numpy as np
 
-from hinf_controller.design_file import load_design
+from hinf_controller.design_file import PRESETS as HINF_PRESETS
+from hinf_controller.design_file import default_design_path, load_design
 from hinf_controller.hinf_node import NODE_NAME as HINF_NODE
-from hinf_controller.hinf_node import PRESETS as HINF_PRESETS
-from hinf_controller.hinf_node import default_design_path
 from hinf_controller.runtime import StateSpaceController
 from inverter_plant import SystemParameters
 from inverter_plant.simulator import Measurement

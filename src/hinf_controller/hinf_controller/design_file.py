@@ -28,10 +28,19 @@ import control
 import numpy as np
 import yaml
 
-from inverter_plant.parameters import read_yaml
+from inverter_plant.parameters import read_yaml, shipped_config
 
 #: Signals a design may read, SI units: tracking error, reference and grid current (A), PCC voltage (V).
 INPUT_SIGNALS = ("e", "i_ref", "i_inv", "v_pcc")
+
+
+#: preset -> shipped design file (config/): ``hinf`` the robust default, ``hinf_paper`` the paper's 1-DOF design
+PRESETS = {"hinf": "hinf_design.yaml", "hinf_paper": "hinf_paper_design.yaml"}
+
+
+def default_design_path(preset: str = "hinf") -> str:
+    """The shipped design file of ``preset`` (a key of :data:`PRESETS`)."""
+    return str(shipped_config("hinf_controller", PRESETS[preset]))
 
 
 class DesignFileError(ValueError):

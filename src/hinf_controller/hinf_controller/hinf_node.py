@@ -17,22 +17,14 @@ from inverter_plant import interfaces as io
 from inverter_plant import load_parameters
 from inverter_plant.controller_node import ControllerNode
 from inverter_plant.lockstep import run_node
-from inverter_plant.parameters import shipped_config
 from inverter_plant.simulator import MEASUREMENT_FIELDS
 
-from .design_file import load_design
+from .design_file import PRESETS, default_design_path, load_design
 from .runtime import StateSpaceController
 
 NODE_NAME = "hinf_controller"
-#: preset -> shipped design file (config/)
-PRESETS = {"hinf": "hinf_design.yaml", "hinf_paper": "hinf_paper_design.yaml"}
 _STRING = ParameterType.PARAMETER_STRING
 _I_INV, _V_PCC = MEASUREMENT_FIELDS.index("i_inv"), MEASUREMENT_FIELDS.index("v_pcc")
-
-
-def default_design_path(preset: str = "hinf") -> str:
-    """The shipped design file of ``preset`` (a key of :data:`PRESETS`)."""
-    return str(shipped_config("hinf_controller", PRESETS[preset]))
 
 
 class HinfNode(ControllerNode):
