@@ -71,6 +71,12 @@ def test_swap_from_hinf_to_pr_at_rated_power_is_bumpless(tmp_path: Path) -> None
         with GraphClient(graph.domain_id, collect=True) as client:
             references, commands = client.references, client.commands
             client.spin_until(lambda: client.held_at(0), 30.0, "the plant to hold at step 0", graph.first_death)
+            # Release the plant only once every endpoint is discovered: the active controller publishes its first
+            # command only when its 4 readers have matched, and discovery (0-3 s) can outlast the 2 s watchdog.
+            client.spin_until(lambda: client.node.count_subscribers(io.COMMAND_TOPIC) >= 4
+                              and client.node.count_subscribers(io.MEASUREMENT_TOPIC) >= 4
+                              and client.node.count_subscribers(io.REFERENCE_TOPIC) >= 3, 30.0,
+                              "every endpoint to be discovered", graph.first_death)
             client.run_to(SWAP_STEP, 60.0, graph.first_death)
             # Both nodes take the change once they have handled every measurement (steps < SWAP_STEP), so the
             # swap lands exactly at the gate whichever node is behind.

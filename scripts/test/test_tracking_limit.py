@@ -23,7 +23,9 @@ def toeplitz(n: int, l_th: float) -> np.ndarray:
 
 
 def test_pulse_response_is_the_sampled_plant() -> None:
-    """One volt over one period: the grid current after it is ~Ts^3 / (6 L_f C_f L_T) (three integrations)."""
+    """One volt over one period: the grid current after it is ~Ts^3 / (6 L_f C_f L_T) (three integrations).
+
+    5 %: the next term of the series is of relative order (w_res Ts)^2 / 20 ~ 2 % (w_res ~ 12 000 rad/s)."""
     h = pulse_response(PARAMS, 1e-4, 0.0, 3)
     expected = PARAMS.ts**3 / (6.0 * PARAMS.l_f * PARAMS.c_f * (PARAMS.l_g + 1e-4))
     assert h[0] == pytest.approx(expected, rel=0.05)

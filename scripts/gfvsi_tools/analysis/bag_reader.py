@@ -1,6 +1,6 @@
 """Read a gfvsi rosbag2 bag (MCAP or sqlite3) into step-aligned numpy arrays.
 
-Fields are found by the comma-separated labels in ``layout.dim[0].label`` (DESIGN.md, "Signals and topics"), never by
+Fields are found by the comma-separated labels in ``layout.dim[0].label`` (``inverter_plant.interfaces``), never by
 position. A bag whose required topics or labels are missing, whose labels are unknown, or that holds no messages is
 refused with a :class:`BagFormatError` that says which.
 """
@@ -20,7 +20,7 @@ COMMAND = "/inverter/voltage_command"
 ROSOUT = "/rosout"
 ARRAY_TYPE = "std_msgs/msg/Float64MultiArray"
 
-#: Every label each per-step topic may carry (DESIGN.md); a label outside this set is refused.
+#: Every label each per-step topic may carry (``inverter_plant.interfaces``); a label outside this set is refused.
 KNOWN_FIELDS: dict[str, tuple[str, ...]] = {
     MEASUREMENT: ("step", "t", "i_inv", "v_pcc", "i_l", "v_c", "v_th", "l_th", "r_th", "tripped"),
     REFERENCE: ("step", "t", "i_ref", "theta", "v_rms", "freq"),

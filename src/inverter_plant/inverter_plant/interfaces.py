@@ -1,4 +1,4 @@
-"""Topics, field labels and QoS of the gfvsi graph (DESIGN.md, "Signals and topics"), and the labelled-array codec.
+"""Topics, field labels and QoS of the gfvsi graph, and the labelled-array codec.
 
 Every per-step message is a ``std_msgs/Float64MultiArray`` whose ``layout.dim[0].label`` lists its field names,
 comma-separated, the first two always ``step`` and ``t``. Readers find fields by label and refuse unknown labels.

@@ -8,9 +8,9 @@ is evaluated with ``atan2(Q_ref, P_ref)``, which is the same for ``P_ref > 0`` a
 (``P_ref = 0``, absorbing power).  A positive ``Q_ref`` makes the current lag the voltage (reactive power
 supplied).  ``P_ref = Q_ref = 0`` gives ``i_ref = 0``.
 
-Step-ahead convention (DESIGN.md, "Timing"): the reference for step ``k + 1`` is made from the PLL outputs of
-step ``k``, with the phase advanced by one sample, ``theta_k + 2 pi f_k Ts``.  :meth:`ReferenceGenerator.i_ref_next`
-does exactly this, so the controller never waits for the PLL.
+Step-ahead convention (the graph's timing, README "The plant node"): the reference for step ``k + 1`` is made from
+the PLL outputs of step ``k``, with the phase advanced by one sample, ``theta_k + 2 pi f_k Ts``.
+:meth:`ReferenceGenerator.i_ref_next` does exactly this, so the controller never waits for the PLL.
 """
 
 from __future__ import annotations

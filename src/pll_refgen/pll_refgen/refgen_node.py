@@ -1,9 +1,9 @@
 """The reference node: SOGI-SRF-PLL on ``v_pcc`` and the current reference from the P/Q set-point.
 
 For every ``/inverter/measurement`` of step k it steps :class:`SogiPll` with that sample's ``v_pcc`` and publishes
-one ``/inverter/current_reference`` labelled step k + 1 (DESIGN.md, "Timing": the reference for step k + 1 is made
-from the samples of step k, the phase advanced by ``2 pi f Ts``), so a controller working on step k + 1 never
-waits for it. Step 0 has no reference; controllers treat it as zero.
+one ``/inverter/current_reference`` labelled step k + 1 (the graph's timing: the reference for step k + 1 is made
+from the samples of step k, the phase advanced by ``2 pi f Ts``), so a controller working on step k + 1 never waits
+for it. Step 0 has no reference; controllers treat it as zero.
 
 Fields: ``step`` = k + 1, ``t`` = t_k + Ts in s, ``i_ref`` in A, ``theta`` = the PLL phase predicted for step
 k + 1 in rad [0, 2 pi), ``v_rms`` in V and ``freq`` in Hz (the PLL estimates from the sample of step k).
