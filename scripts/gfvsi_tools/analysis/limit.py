@@ -12,8 +12,8 @@ period was computed before it and cannot change. The limit is the bounded least-
     min || i_ref - i_inv - H dv ||   subject to  -V_dc <= v + dv <= V_dc,
 
 a convex box-constrained quadratic programme, solved by a log-barrier interior-point method with Newton steps on
-the dense normal equations (seconds for a 2 000-sample segment); scipy's ``lsq_linear`` and L-BFGS-B solve the same
-problem but take minutes on these ill-conditioned matrices (the sampled LCL has a sampling zero outside the unit
+the dense normal equations (30-100 s for a 2 000-sample segment here); scipy's ``lsq_linear`` and L-BFGS-B solve
+the same problem but take longer on these ill-conditioned matrices (the sampled LCL has a sampling zero outside the unit
 circle, so ``H`` is nearly singular and no deadbeat shortcut exists). The solver may look ahead (it knows the whole
 reference and grid voltage), so the result is a lower bound for every controller, causal or not, that starts the
 segment from the same state; it never exceeds the run's own error (``dv = 0`` is feasible).
