@@ -151,7 +151,8 @@ def _band_pass(omega: float, gain: float, zeta: float, ts: float) -> control.Sta
 def build_design(params: SystemParameters, gains: ObserverGains, provenance: dict | None = None) -> Design:
     """The discrete controller of ``gains`` as a :class:`Design` with inputs ``[i_ref, i_inv, v_pcc]``.
 
-    States ``[x_hat (i_l, v_c, i_inv), v_applied, resonators (2 each), band-passes (2 each)]``. The design's
+    States ``[x_hat (i_l, v_c, i_inv), v_applied, resonators (2 each), band-passes (2 each; a harmonic one with
+    gain 0 is left out)]``. The design's
     ``antiwindup`` column feeds the applied (saturated) command to the predictor, and conditions the resonators
     with the realisable error (Hanus) so that saturation winds nothing up.
     """
@@ -165,9 +166,10 @@ def build_design(params: SystemParameters, gains: ObserverGains, provenance: dic
         _resonator(h * w0, getattr(gains, f"k_r{h}"), gains.zeta_h, getattr(gains, f"phi_r{h}"), ts)
         for h in HARMONICS[1:]
     ]
+    # a harmonic band-pass with a gain of exactly 0 is left out (two states less per section on every step)
     band_passes = [_band_pass(h * w0, gain, zeta, ts) for h, gain, zeta in (
         (1, gains.g_bp, gains.zeta_bp), (3, gains.g_bp3, gains.zeta_bph), (5, gains.g_bp5, gains.zeta_bph),
-        (7, gains.g_bp7, gains.zeta_bph))]
+        (7, gains.g_bp7, gains.zeta_bph)) if h == 1 or gain != 0.0]
     n = 4 + 2 * len(sections) + 2 * len(band_passes)
     a, b, c, d = np.zeros((n, n)), np.zeros((n, 3)), np.zeros((1, n)), np.zeros((1, 3))
     # predictor: x_hat+ = phi x_hat + gam_v v_applied + gam_p v_pcc + L (i_inv - c x_hat)
