@@ -27,9 +27,10 @@ from pr_baseline.gains import PRESETS as PR_PRESETS
 from pr_baseline.gains import default_gains_path, load_gains
 from pr_baseline.pr_node import NODE_NAME as PR_NODE
 
+from .analysis.scenario import PRESETS
+
 __all__ = ["ACTIVE_PARAMETER", "CONTROLLER_NODES", "PRESETS", "build_controller", "controller_system"]
 
-PRESETS = (*HINF_PRESETS, *PR_PRESETS)
 #: preset -> node name
 CONTROLLER_NODES = {name: HINF_NODE for name in HINF_PRESETS} | {name: PR_NODE for name in PR_PRESETS}
 ACTIVE_PARAMETER = "active"

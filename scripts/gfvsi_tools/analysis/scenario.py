@@ -14,10 +14,13 @@ from typing import Any
 
 import yaml
 
+from hinf_controller.design_file import PRESETS as HINF_PRESETS
+from pr_baseline.gains import PRESETS as PR_PRESETS
+
 REFGEN_NODE = "pll_refgen"
 PLANT_NODE = "inverter_plant"
-#: Controller presets a scenario may name (gfvsi_tools.presets lists what each is).
-PRESETS = ("hinf", "hinf_paper", "pr", "pr_paper")
+#: Controller presets a scenario may name (gfvsi_tools.presets lists what each is): the packages' shipped files.
+PRESETS = (*HINF_PRESETS, *PR_PRESETS)
 
 
 class ScenarioError(ValueError):

@@ -30,6 +30,7 @@ __all__ = [
     "discrete_plant",
     "frequency_grid",
     "input_sensitivity",
+    "zoh",
 ]
 
 #: Controller inputs a loop can feed: the reference, the error and the measured plant outputs.
@@ -47,6 +48,15 @@ def frequency_grid(params: SystemParameters) -> np.ndarray:
     return np.unique(np.concatenate([np.logspace(0.0, math.log10(0.4999 / params.ts), _N_FREQ), *bands]))
 
 
+def zoh(a: np.ndarray, b: np.ndarray, ts: float) -> tuple[np.ndarray, np.ndarray]:
+    """Exact zero-order-hold ``(Phi, Gamma)`` of ``dx/dt = A x + B u`` over ``ts`` (one matrix exponential)."""
+    n, m = b.shape
+    block = np.zeros((n + m, n + m))
+    block[:n, :n], block[:n, n:] = a * ts, b * ts
+    expm = scipy.linalg.expm(block)
+    return expm[:n, :n], expm[:n, n:]
+
+
 def discrete_plant(params: SystemParameters, l_th: float = 0.0, r_th: float = 0.0) -> control.StateSpace:
     """Exact ZOH discretisation at ``params.ts`` of eqs. (1)-(3), inputs ``v_inv, v_th``.
 
@@ -54,12 +64,8 @@ def discrete_plant(params: SystemParameters, l_th: float = 0.0, r_th: float = 0.
     outputs ``i_inv, v_pcc, i_l, v_c`` sampled at the period's start.
     """
     continuous = state_space(params, l_th, r_th)
-    n, m = continuous.B.shape
-    block = np.zeros((n + m, n + m))
-    block[:n, :n] = continuous.A * params.ts
-    block[:n, n:] = continuous.B * params.ts
-    expm = scipy.linalg.expm(block)
-    return control.ss(expm[:n, :n], expm[:n, n:], continuous.C, continuous.D, params.ts,
+    phi, gamma = zoh(continuous.A, continuous.B, params.ts)
+    return control.ss(phi, gamma, continuous.C, continuous.D, params.ts,
                       inputs=list(continuous.input_labels), outputs=list(OUTPUTS))
 
 

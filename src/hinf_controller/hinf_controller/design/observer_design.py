@@ -34,7 +34,7 @@ import scipy.linalg
 import scipy.optimize
 
 from inverter_plant import SystemParameters
-from inverter_plant.sampled_loop import closed_loop_matrix, discrete_plant, input_sensitivity
+from inverter_plant.sampled_loop import closed_loop_matrix, discrete_plant, input_sensitivity, zoh
 
 from ..design_file import Design
 
@@ -103,14 +103,6 @@ class ObserverGains:
     observer_q: float
 
 
-def _zoh(a: np.ndarray, b: np.ndarray, ts: float) -> tuple[np.ndarray, np.ndarray]:
-    n, m = b.shape
-    block = np.zeros((n + m, n + m))
-    block[:n, :n], block[:n, n:] = a * ts, b * ts
-    expm = scipy.linalg.expm(block)
-    return expm[:n, :n], expm[:n, n:]
-
-
 def filter_model(params: SystemParameters) -> tuple[np.ndarray, np.ndarray]:
     """ZOH model of the LCL filter alone at ``params.ts``: states ``[i_l, v_c, i_inv]``, inputs ``[v_inv, v_pcc]``.
 
@@ -120,7 +112,7 @@ def filter_model(params: SystemParameters) -> tuple[np.ndarray, np.ndarray]:
                   [1.0 / params.c_f, 0.0, -1.0 / params.c_f],
                   [0.0, 1.0 / params.l_g, -params.r_g / params.l_g]])
     b = np.array([[1.0 / params.l_f, 0.0], [0.0, 0.0], [0.0, -1.0 / params.l_g]])
-    return _zoh(a, b, params.ts)
+    return zoh(a, b, params.ts)
 
 
 def _resonator(omega: float, gain: float, zeta: float, phase: float, ts: float) -> control.StateSpace:
