@@ -1,15 +1,31 @@
-"""``colcon build`` of the workspace installs every node executable where ``ros2 run`` looks for it."""
+"""``colcon build`` of the workspace installs every node executable where ``ros2 run`` looks for it, and the
+processes of the installed scenario launch description run a scenario with recording."""
 
 from __future__ import annotations
 
+import json
 import os
 import subprocess
 import sys
 from importlib.metadata import distribution
 from pathlib import Path
 
+import pytest
+
+from gfvsi_tools.analysis.bag_reader import read_run
+
+pytestmark = pytest.mark.graph
+
 WORKSPACE = Path(__file__).resolve().parents[1]
-PACKAGES = ("inverter_plant", "pll_refgen", "hinf_controller", "pr_baseline")
+PACKAGES = ("gfvsi_interfaces", "gfvsi_common", "inverter_plant", "pll_refgen", "hinf_controller", "pr_baseline",
+            "gfvsi_bringup", "gfvsi_testing")
+SHORT = """duration: 0.02
+controller: pr
+initial:
+  pll_refgen: {p_ref: 10450.0, q_ref: 0.0}
+events:
+  - {t: 0.01, node: inverter_plant, parameter: l_th, value: 1.0e-3}
+"""
 
 
 def console_scripts(package: str) -> list[str]:
@@ -52,3 +68,26 @@ def test_colcon_build_installs_the_executables_and_one_runs(tmp_path: Path) -> N
     )
     assert run.returncode == 0, run.stdout + run.stderr
     assert "i_inv amplitude, A" in run.stdout and "tripped: False" in run.stdout
+
+    # The scenario launch description's processes, as launch_ros would start them: ``lib/<package>/<executable>``
+    # of the install with the arguments. A shipped scenario name resolves to the installed share directory.
+    scenario = tmp_path / "short.yaml"
+    scenario.write_text(SHORT)
+    out = str(tmp_path / "run")
+    query = ("import json; from gfvsi_bringup.launch_graph import scenario_processes as s; "
+             "print(json.dumps([[p.package, p.executable, p.arguments] "
+             f"for p in s('case3.yaml') + s({str(scenario)!r}, out={out!r})]))")
+    listed = subprocess.run([sys.executable, "-c", query], cwd=tmp_path, env=env, capture_output=True, text=True,
+                            timeout=60)
+    assert listed.returncode == 0, listed.stderr
+    shipped, *processes = json.loads(listed.stdout)
+    assert shipped[2][0] == str(install / "gfvsi_bringup" / "share" / "gfvsi_bringup" / "scenarios" / "case3.yaml")
+    for package, executable, arguments in processes:
+        launched = subprocess.run([str(install / package / "lib" / package / executable), *arguments], cwd=tmp_path,
+                                  env={**env, "FASTDDS_BUILTIN_TRANSPORTS": "UDPv4"}, capture_output=True, text=True,
+                                  timeout=300)
+        assert launched.returncode == 0, launched.stdout + launched.stderr
+    run_data = read_run(tmp_path / "run")
+    assert run_data.step.size == round(0.02 / run_data.ts)  # every step recorded, no warm-up
+    assert run_data.controller == "pr"
+    assert (tmp_path / "run" / "scenario.yaml").is_file() and (tmp_path / "run" / "parameters.yaml").is_file()

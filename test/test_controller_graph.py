@@ -10,14 +10,15 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from gfvsi_bringup.graph_client import GraphClient
+from gfvsi_bringup.processes import Graph
+from gfvsi_interfaces import schema as io
+from gfvsi_interfaces.schema import Measurement
 from hinf_controller.design_file import load_design
 from hinf_controller.hinf_node import default_design_path
 from hinf_controller.runtime import StateSpaceController
-from inverter_plant import interfaces as io
 from inverter_plant import load_parameters
-from inverter_plant.graph_client import GraphClient
-from inverter_plant.processes import Graph
-from inverter_plant.simulator import InverterPlant, Measurement
+from inverter_plant.simulator import InverterPlant
 from pll_refgen import ReferenceGenerator, SogiPll, load_config
 from pr_baseline import PRController, load_gains
 
@@ -85,16 +86,16 @@ def test_controller_node_closes_the_loop_over_dds(tmp_path: Path, name: str) -> 
             client.executor.spin_once(timeout_sec=0.2)  # a command beyond one per measurement would show up here
             measurements, references, commands = client.measurements, client.references, client.commands
 
-    assert [int(c[0]) for c in commands] == list(range(N_STEPS))  # one per measurement, in order
-    assert all(c[1] == pytest.approx(c[0] * PARAMS.ts, rel=1e-12) and c[3] == io.CONTROLLER_IDS[name]
+    assert [c.step for c in commands] == list(range(N_STEPS))  # one per measurement, in order
+    assert all(c.t == pytest.approx(c.step * PARAMS.ts, rel=1e-12) and c.controller == io.CONTROLLER_IDS[name]
                for c in commands)
-    assert [int(m[0]) for m in measurements] == list(range(N_STEPS))
+    assert [m.step for m in measurements] == list(range(N_STEPS))
 
-    i_inv = np.array([m[2] for m in measurements])
+    i_inv = np.array([m.i_inv for m in measurements])
     i_ref = np.zeros(N_STEPS)
     for r in references[: N_STEPS - 1]:
-        i_ref[int(r[0])] = r[2]  # labelled k + 1 from measurement k; step 0 has none
-    v_inv = np.array([c[2] for c in commands])
+        i_ref[r.step] = r.i_ref  # labelled k + 1 from measurement k; step 0 has none
+    v_inv = np.array([c.v_inv for c in commands])
     # Lockstep is deterministic: DDS carries float64 exactly and every node does the in-process arithmetic in the
     # same order, so only a pairing mistake (a reference or command one step off) can make these differ.
     expected_i_inv, expected_i_ref, expected_v_inv = in_process(law(), N_STEPS)

@@ -8,13 +8,13 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from gfvsi_bringup.graph_client import GraphClient
+from gfvsi_bringup.processes import Graph
+from gfvsi_interfaces import schema as io
 from hinf_controller.design_file import load_design
 from hinf_controller.hinf_node import default_design_path
 from hinf_controller.runtime import StateSpaceController
-from inverter_plant import interfaces as io
 from inverter_plant import load_parameters
-from inverter_plant.graph_client import GraphClient
-from inverter_plant.processes import Graph
 from inverter_plant.simulator import InverterPlant
 from pll_refgen import ReferenceGenerator, SogiPll, load_config
 from pr_baseline import PRController, load_gains
@@ -88,16 +88,16 @@ def test_swap_from_hinf_to_pr_at_rated_power_is_bumpless(tmp_path: Path) -> None
             client.executor.spin_once(timeout_sec=0.2)  # a second command for any step would show up here
 
     # One command per step, from H-infinity before the gate and from PR after it.
-    assert [int(c[0]) for c in commands] == list(range(END_STEP))
-    assert [c[3] for c in commands] == [HINF_ID] * SWAP_STEP + [PR_ID] * (END_STEP - SWAP_STEP)
-    i_inv = np.array([m[2] for m in client.measurements])
+    assert [c.step for c in commands] == list(range(END_STEP))
+    assert [c.controller for c in commands] == [HINF_ID] * SWAP_STEP + [PR_ID] * (END_STEP - SWAP_STEP)
+    i_inv = np.array([m.i_inv for m in client.measurements])
     i_ref = np.zeros(END_STEP)
     for r in references[: END_STEP - 1]:
-        i_ref[int(r[0])] = r[2]
+        i_ref[r.step] = r.i_ref
     # Deterministic lockstep (float64 over DDS, the same arithmetic in the same order): bit-for-bit the loop in
     # process, so the tracking PR saw exactly the H-infinity commands up to the gate.
     expected_i_inv, expected_v_inv = in_process(END_STEP, SWAP_STEP)
-    np.testing.assert_allclose(np.array([c[2] for c in commands]), expected_v_inv, rtol=0.0, atol=1e-9)
+    np.testing.assert_allclose(np.array([c.v_inv for c in commands]), expected_v_inv, rtol=0.0, atol=1e-9)
     np.testing.assert_allclose(i_inv, expected_i_inv, rtol=0.0, atol=1e-9)
 
     before = slice(SWAP_STEP - TWO_CYCLES, SWAP_STEP)

@@ -1,32 +1,43 @@
-"""The ROS 2 launch files (they cannot run here: launch_ros is not on PyPI) parse and name real executables."""
+"""What the launch description runs: the installed ``run_scenario`` with the launch arguments, scenario names
+resolved to the shipped files. (``launch_ros`` is not on PyPI; ``test_colcon_build`` executes these processes from
+a colcon install.)"""
 
 from __future__ import annotations
 
-import ast
 from importlib.metadata import distribution
-from pathlib import Path
 
 import pytest
 
-from inverter_plant.launch_graph import NODES, initial_parameters
-
-WORKSPACE = Path(__file__).resolve().parents[1]
-LAUNCH = WORKSPACE / "src" / "inverter_plant" / "launch"
-
-
-@pytest.mark.parametrize("controller", ["hinf", "pr"])
-def test_launch_file_parses_and_asks_for_its_controller(controller: str) -> None:
-    tree = ast.parse((LAUNCH / f"gfvsi_{controller}.launch.py").read_text())
-    functions = {node.name for node in tree.body if isinstance(node, ast.FunctionDef)}
-    assert "generate_launch_description" in functions
-    calls = [n for n in ast.walk(tree) if isinstance(n, ast.Call) and getattr(n.func, "id", "") == "generate"]
-    assert [ast.literal_eval(call.args[0]) for call in calls] == [controller]
+from gfvsi_bringup.launch_graph import ARGUMENTS, scenario_processes
+from gfvsi_bringup.nodes import NODES
+from gfvsi_bringup.scenario import shipped_scenario
 
 
-def test_launched_executables_exist_and_initial_parameters_come_from_the_scenario() -> None:
-    for package, executable, _ in NODES.values():
-        scripts = {ep.name for ep in distribution(package).entry_points if ep.group == "console_scripts"}
-        assert executable in scripts, f"{package} has no executable {executable}"
-    initial = initial_parameters(WORKSPACE / "scripts" / "scenarios" / "case3.yaml")
-    assert initial["inverter_plant"]["l_th"] == 1.0e-4
-    assert initial["pll_refgen"]["p_ref"] == 10450.0
+def console_scripts(package: str) -> set[str]:
+    return {ep.name for ep in distribution(package).entry_points if ep.group == "console_scripts"}
+
+
+def test_every_node_and_the_launched_runner_are_executables_of_their_packages() -> None:
+    for spec in NODES.values():
+        assert spec.executable in console_scripts(spec.package), f"{spec.package} has no executable {spec.executable}"
+    for process in scenario_processes(ARGUMENTS["scenario"][0]):
+        assert process.executable in console_scripts(process.package)
+
+
+def test_a_shipped_scenario_name_resolves_and_arguments_pass_through() -> None:
+    [process] = scenario_processes("case4_weak_grid.yaml", controller="pr", out="runs/x", namespace="/inv1")
+    assert process.arguments[0] == str(shipped_scenario("case4_weak_grid.yaml"))
+    assert shipped_scenario("case4_weak_grid.yaml").is_file()
+    assert process.arguments[1:] == ("--bridge", "averaged", "--controller", "pr", "--out", "runs/x",
+                                     "--namespace", "/inv1")
+
+
+def test_empty_arguments_leave_the_runner_defaults() -> None:
+    [process] = scenario_processes("case3.yaml")
+    assert "--controller" not in process.arguments and "--out" not in process.arguments
+
+
+@pytest.mark.parametrize("name", ["case1.yaml", "case6_swap.yaml"])
+def test_a_path_is_taken_as_given(name: str) -> None:
+    path = shipped_scenario(name)
+    assert scenario_processes(str(path))[0].arguments[0] == str(path)

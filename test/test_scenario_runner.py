@@ -15,10 +15,10 @@ import pytest
 from rosbags.highlevel import AnyReader
 from rosbags.typesys import Stores, get_typestore
 
+from gfvsi_bringup.runner import run_scenario
+from gfvsi_interfaces import schema as io
 from gfvsi_tools.analysis.pipeline import analyse_bag
 from gfvsi_tools.analysis.report import build_report
-from gfvsi_tools.runner import run_scenario
-from inverter_plant import interfaces as io
 from inverter_plant import load_parameters
 
 pytestmark = pytest.mark.graph
@@ -35,19 +35,27 @@ events:
 """
 
 
-def read_topics(bag: Path) -> dict[str, list[tuple[float, ...]]]:
-    """Decoded per-step topics of a bag, in bag order."""
-    layouts = {io.MEASUREMENT_TOPIC: io.MEASUREMENT, io.REFERENCE_TOPIC: io.REFERENCE, io.COMMAND_TOPIC: io.COMMAND}
-    topics: dict[str, list[tuple[float, ...]]] = {topic: [] for topic in layouts}
+RECORDS = {io.MEASUREMENT_TOPIC: io.Measurement, io.REFERENCE_TOPIC: io.Reference, io.COMMAND_TOPIC: io.Command}
+
+
+def read_topics(bag: Path, namespace: str = "") -> dict[str, list[tuple[float, ...]]]:
+    """Decoded per-step topics of a bag (the graph in ``namespace``), as records in bag order."""
+    names = {f"{namespace}/{topic}": topic for topic in RECORDS}
+    topics: dict[str, list[tuple[float, ...]]] = {topic: [] for topic in RECORDS}
     with AnyReader([bag], default_typestore=get_typestore(Stores.ROS2_JAZZY)) as reader:
-        connections = [c for c in reader.connections if c.topic in layouts]
+        connections = [c for c in reader.connections if c.topic in names]
         for connection, _, raw in reader.messages(connections=connections):
             message = reader.deserialize(raw, connection.msgtype)
-            label = message.layout.dim[0].label.split(",")
-            fields = layouts[connection.topic].fields
-            assert label == list(fields)
-            topics[connection.topic].append(tuple(message.data))
+            topic = names[connection.topic]
+            record = RECORDS[topic]
+            assert message.layout.dim[0].label.split(",") == list(record._fields)
+            topics[topic].append(record._make(message.data))
     return topics
+
+
+def column(records: list[tuple[float, ...]], field: str) -> np.ndarray:
+    """One field of decoded records."""
+    return np.array([getattr(record, field) for record in records])
 
 
 def test_short_scenario_lands_every_event_on_its_step_and_repeats_bit_for_bit(tmp_path: Path) -> None:
@@ -59,23 +67,22 @@ def test_short_scenario_lands_every_event_on_its_step_and_repeats_bit_for_bit(tm
         result = run_scenario(scenario, tmp_path / name, show=lambda _line: None, udp_only=True)
         assert result.steps == n_steps
         topics = read_topics(result.bag)
-        measurements = np.array(topics[io.MEASUREMENT_TOPIC])
+        measurements = topics[io.MEASUREMENT_TOPIC]
         # Exactly one measurement, one reference and one command per step, in order.
-        assert measurements[:, 0].tolist() == list(range(n_steps))
-        assert [int(r[0]) for r in topics[io.REFERENCE_TOPIC]] == list(range(1, n_steps + 1))
-        assert [int(c[0]) for c in topics[io.COMMAND_TOPIC]] == list(range(n_steps))
+        assert column(measurements, "step").tolist() == list(range(n_steps))
+        assert column(topics[io.REFERENCE_TOPIC], "step").tolist() == list(range(1, n_steps + 1))
+        assert column(topics[io.COMMAND_TOPIC], "step").tolist() == list(range(n_steps))
         # Sample k is at t = k ts - warmup; the plant's l_th field changes exactly at the event's step
         # (t = 0.02 s: step 600).
-        t = measurements[:, io.MEASUREMENT.fields.index("t")]
+        t = column(measurements, "t")
         assert t[0] == pytest.approx(-0.01, abs=1e-12) and t[600] == pytest.approx(0.02, abs=1e-12)
-        l_th = measurements[:, io.MEASUREMENT.fields.index("l_th")]
+        l_th = column(measurements, "l_th")
         assert np.flatnonzero(np.diff(l_th)).tolist() == [599]
         assert l_th[599] == 1.0e-4 and l_th[600] == 5.3e-4
         # The p_ref change at 0.03 s (step 800) first shows in the reference of step 801 (made from sample 800):
         # each reference is the paper's i_ref of its own theta and v_rms fields with the set-point then in force.
-        references = np.array(topics[io.REFERENCE_TOPIC])
-        step, i_ref, theta, v_rms = (references[:, io.REFERENCE.fields.index(f)] for f in ("step", "i_ref", "theta",
-                                                                                          "v_rms"))
+        references = topics[io.REFERENCE_TOPIC]
+        step, i_ref, theta, v_rms = (column(references, f) for f in ("step", "i_ref", "theta", "v_rms"))
         locked = step >= 300  # v_rms above the reference generator's 0.5 pu floor from here on
         step, i_ref, theta, v_rms = step[locked], i_ref[locked], theta[locked], v_rms[locked]
         assert v_rms.min() > 0.5 * 240.0
@@ -106,7 +113,7 @@ def _start_long_run(tmp_path: Path) -> tuple[subprocess.Popen[str], Path]:
     out = tmp_path / "run"
     env = dict(os.environ, FASTDDS_BUILTIN_TRANSPORTS="UDPv4", PYTHONUNBUFFERED="1")
     runner = subprocess.Popen(
-        [sys.executable, "-m", "gfvsi_tools.runner", str(scenario), "--out", str(out)],
+        [sys.executable, "-m", "gfvsi_bringup.runner", str(scenario), "--out", str(out)],
         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env,
     )
     assert runner.stdout is not None
@@ -117,7 +124,7 @@ def _start_long_run(tmp_path: Path) -> tuple[subprocess.Popen[str], Path]:
 
 
 def _recorded_steps(out: Path) -> list[int]:
-    steps = [int(m[0]) for m in read_topics(out / "bag")[io.MEASUREMENT_TOPIC]]
+    steps = [int(m.step) for m in read_topics(out / "bag")[io.MEASUREMENT_TOPIC]]
     assert steps and steps == list(range(len(steps)))  # what was recorded up to then, in order, readable
     return steps
 

@@ -8,16 +8,17 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from gfvsi_bringup.runner import run_scenario
+from gfvsi_bringup.scenario import shipped_scenario
+from gfvsi_bringup.scenario_file import load_scenario_file
 from gfvsi_tools.analysis.bag_reader import read_run
 from gfvsi_tools.analysis.pipeline import analyse_bag
 from gfvsi_tools.in_process import simulate_scenario
-from gfvsi_tools.runner import run_scenario
-from gfvsi_tools.scenario import load_scenario_file
 from inverter_plant import load_parameters
 
 pytestmark = pytest.mark.graph
 PARAMS = load_parameters()
-SCENARIOS = Path(__file__).resolve().parents[1] / "scripts" / "scenarios"
+SCENARIOS = shipped_scenario("case1.yaml").parent
 # Both sides run the same float64 code on the same inputs; only the DDS round trip of float64 values lies between.
 EXACT_A = 1e-9
 

@@ -7,11 +7,11 @@ import sys
 from collections.abc import Sequence
 from pathlib import Path
 
+from gfvsi_bringup.scenario import ScenarioError
 from gfvsi_tools.analysis.bag_reader import BagFormatError, resolve_bag_path
 from gfvsi_tools.analysis.config import ConfigError, load_analysis_config
 from gfvsi_tools.analysis.pipeline import analyse_bag
 from gfvsi_tools.analysis.report import build_report
-from gfvsi_tools.analysis.scenario import ScenarioError
 
 DESCRIPTION = """\
 Analyse one or more recorded gfvsi bags (rosbag2, MCAP or sqlite3) and write report.md, summary.json and PNG figures.

@@ -12,20 +12,20 @@ import tempfile
 import time
 from pathlib import Path
 
+from gfvsi_bringup.graph_client import GraphClient
+from gfvsi_bringup.processes import Graph
+from gfvsi_bringup.recorder import bench_recorder
+from gfvsi_bringup.runner import run_scenario
+from gfvsi_testing import pingpong
 from hinf_controller.bench import bench_runtime
 from hinf_controller.design.bench import bench_pipeline
 from inverter_plant import load_parameters
-from inverter_plant.graph_client import GraphClient
-from inverter_plant.processes import Graph
 from inverter_plant.simulator import InverterPlant
 from pll_refgen.bench import bench_pll
 from pr_baseline.bench import bench_controller
 
-from . import pingpong
 from .analysis.bench import bench_analysis
 from .main_job import SCENARIOS
-from .recorder import bench_recorder
-from .runner import run_scenario
 
 
 def plant_in_process(bridge: str, n_steps: int) -> dict[str, float]:
@@ -44,7 +44,7 @@ def lockstep_over_dds(n_steps: int, log_dir: Path) -> dict[str, float]:
     """Plant node + proportional controller (two processes), and the ping-pong between two processes."""
     with Graph(log_dir / "lockstep") as graph:
         graph.start("plant", "inverter_plant.plant_node", {"run_until_step": 0})
-        graph.start("controller", "inverter_plant.proportional_controller")
+        graph.start("controller", "gfvsi_testing.proportional_controller")
         with GraphClient(graph.domain_id) as client:
             client.spin_until(lambda: client.held_at(0), 30.0, "the plant to hold at step 0")
             start = time.perf_counter()
@@ -52,7 +52,7 @@ def lockstep_over_dds(n_steps: int, log_dir: Path) -> dict[str, float]:
             client.spin_until(lambda: client.held_at(n_steps), 300.0, f"the plant to reach step {n_steps}")
             lockstep = n_steps / (time.perf_counter() - start)
     with Graph(log_dir / "pingpong") as graph:
-        graph.start("echo", "gfvsi_tools.pingpong")
+        graph.start("echo", "gfvsi_testing.pingpong")
         bare = pingpong.ping(graph.domain_id, n_steps)
     return {"lockstep_steps_per_s": lockstep, "pingpong_round_trips_per_s": bare, "ratio": lockstep / bare}
 

@@ -1,6 +1,6 @@
 """A scenario on the in-process loop: the nodes' own algorithms (plant, PLL, reference, controllers), no ROS.
 
-Per step k, exactly as over DDS (see :mod:`gfvsi_tools.scenario` for when an event lands)::
+Per step k, exactly as over DDS (see :mod:`gfvsi_bringup.scenario_file` for when an event lands)::
 
     events of step k applied (plant, reference set-point, controller swap)
     sample_k = plant.measure()
@@ -19,8 +19,11 @@ from pathlib import Path
 
 import numpy as np
 
+from gfvsi_bringup.scenario import Scenario
+from gfvsi_bringup.scenario_file import event_step, total_steps
+from gfvsi_interfaces.schema import PLANT_NODE as PLANT
+from gfvsi_interfaces.schema import REFGEN_NODE as REFGEN
 from inverter_plant import SystemParameters, load_parameters
-from inverter_plant.plant_node import NODE_NAME as PLANT
 from inverter_plant.plant_node import apply_plant_parameter
 from inverter_plant.simulator import InverterPlant
 from pll_refgen.config import load_config
@@ -28,9 +31,7 @@ from pll_refgen.reference import ReferenceGenerator
 from pll_refgen.sogi_pll import SogiPll
 
 from .analysis.bag_reader import RunData
-from .analysis.scenario import Scenario
 from .presets import ACTIVE_PARAMETER, CONTROLLER_NODES, build_controller
-from .scenario import REFGEN, event_step, total_steps
 
 __all__ = ["InProcessRun", "simulate_scenario"]
 
@@ -65,7 +66,7 @@ def simulate_scenario(
     Parameters
     ----------
     scenario : Scenario
-        A validated scenario (:func:`gfvsi_tools.scenario.load_scenario_file`).
+        A validated scenario (:func:`gfvsi_bringup.scenario_file.load_scenario_file`).
     controllers : list of str, optional
         Presets to run, the first active (default: the scenario's ``controllers``).
     params : SystemParameters, optional

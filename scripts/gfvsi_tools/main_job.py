@@ -13,13 +13,13 @@ import datetime
 import sys
 from pathlib import Path
 
+from gfvsi_bringup.runner import RunError, run_scenario
+from gfvsi_bringup.scenario import shipped_scenario
 from gfvsi_tools.analysis.bag_reader import BagFormatError
 from gfvsi_tools.analysis.pipeline import analyse_bag
 from gfvsi_tools.analysis.report import build_report
 
-from .runner import RunError, run_scenario
-
-SCENARIOS = Path(__file__).resolve().parents[1] / "scenarios"
+SCENARIOS = shipped_scenario("case1.yaml").parent
 JOBS = (("case3", "hinf"), ("case3", "pr"), ("case4_weak_grid", "hinf"), ("case4_weak_grid", "pr"),
         ("case1", "hinf"), ("case2", "hinf"))
 COMPARED = ("case3", "case4_weak_grid")

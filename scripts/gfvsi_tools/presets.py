@@ -16,23 +16,17 @@ from dataclasses import dataclass
 import control
 import numpy as np
 
+from gfvsi_bringup.nodes import CONTROLLER_NODES, PRESETS
+from gfvsi_interfaces.schema import Measurement
 from hinf_controller.design_file import PRESETS as HINF_PRESETS
 from hinf_controller.design_file import default_design_path, load_design
-from hinf_controller.hinf_node import NODE_NAME as HINF_NODE
 from hinf_controller.runtime import StateSpaceController
 from inverter_plant import SystemParameters
-from inverter_plant.simulator import Measurement
 from pr_baseline.controller import PRController, feedback_controller
-from pr_baseline.gains import PRESETS as PR_PRESETS
 from pr_baseline.gains import default_gains_path, load_gains
-from pr_baseline.pr_node import NODE_NAME as PR_NODE
-
-from .analysis.scenario import PRESETS
 
 __all__ = ["ACTIVE_PARAMETER", "CONTROLLER_NODES", "PRESETS", "build_controller", "controller_system"]
 
-#: preset -> node name
-CONTROLLER_NODES = {name: HINF_NODE for name in HINF_PRESETS} | {name: PR_NODE for name in PR_PRESETS}
 ACTIVE_PARAMETER = "active"
 
 

@@ -8,18 +8,17 @@ own state at the segment's start) below each controller's figure.
 
 from __future__ import annotations
 
-from pathlib import Path
-
 import pytest
 
+from gfvsi_bringup.scenario import shipped_scenario
+from gfvsi_bringup.scenario_file import load_scenario_file
 from gfvsi_tools.analysis.limit import segment_limit_pct
 from gfvsi_tools.analysis.pipeline import analyse_run
 from gfvsi_tools.in_process import simulate_scenario
-from gfvsi_tools.scenario import load_scenario_file
 from inverter_plant import load_parameters
 
 PARAMS = load_parameters()
-SCENARIOS = Path(__file__).resolve().parents[1] / "scenarios"
+SCENARIOS = shipped_scenario("case1.yaml").parent
 TAIL_S = 2.0 / 60.0  # the last two cycles of a segment
 
 

@@ -14,36 +14,40 @@ from rclpy.parameter import Parameter
 from rosbags.highlevel import AnyReader
 from std_msgs.msg import Float64MultiArray
 
-from gfvsi_tools.recorder import RECORDER_STATUS_TOPIC, STATUS, TOPICS, BagRecorder
-from inverter_plant import interfaces as io
-from inverter_plant.graph_client import GraphClient
-from inverter_plant.processes import Graph, NodeProcess
+from gfvsi_bringup.graph_client import GraphClient
+from gfvsi_bringup.processes import Graph, NodeProcess
+from gfvsi_bringup.recorder import TOPICS, BagRecorder
+from gfvsi_interfaces import schema as io
+from gfvsi_interfaces import wire
 
 pytestmark = pytest.mark.graph
 
 N_STEPS = 2000
-FIELD = {name: i for i, name in enumerate(STATUS.fields)}
+# The bag's names of the graph topics (root namespace).
+MEASUREMENT, COMMAND, REFERENCE = "/" + io.MEASUREMENT_TOPIC, "/" + io.COMMAND_TOPIC, "/" + io.REFERENCE_TOPIC
+STATUS, TRIP = "/" + io.STATUS_TOPIC, "/" + io.TRIP_TOPIC
 
 
 class RecorderWatch:
-    """Follows ``/recorder/status`` on a :class:`GraphClient`'s node."""
+    """Follows ``recorder/status`` on a :class:`GraphClient`'s node."""
 
     def __init__(self, client: GraphClient) -> None:
-        self.status: tuple[float, ...] | None = None
-        client.node.create_subscription(Float64MultiArray, RECORDER_STATUS_TOPIC, self._on_status, io.LATCHED_QOS)
+        self.status: io.RecorderStatus | None = None
+        client.node.create_subscription(Float64MultiArray, io.RECORDER_STATUS_TOPIC, self._on_status,
+                                        wire.LATCHED_QOS)
 
     def _on_status(self, message: Float64MultiArray) -> None:
-        self.status = STATUS.decode(message)
+        self.status = wire.RECORDER_STATUS.decode(message)
 
     def __getitem__(self, field: str) -> float:
-        return -1.0 if self.status is None else self.status[FIELD[field]]
+        return -1.0 if self.status is None else getattr(self.status, field)
 
 
 def _start(graph: Graph, bag: Path, watchdog_s: float = 2.0) -> tuple[NodeProcess, NodeProcess, NodeProcess]:
-    recorder = graph.start("recorder", "gfvsi_tools.recorder", {"output": str(bag)})
+    recorder = graph.start("recorder", "gfvsi_bringup.recorder", {"output": str(bag)})
     plant = graph.start("plant", "inverter_plant.plant_node",
                         {"run_until_step": 0, "watchdog_timeout": watchdog_s, "min_readers": 2})
-    controller = graph.start("controller", "inverter_plant.proportional_controller",
+    controller = graph.start("controller", "gfvsi_testing.proportional_controller",
                              {"i_ref_amplitude": 30.0, "min_readers": 2})
     return recorder, plant, controller
 
@@ -66,11 +70,11 @@ def _read(bag: Path) -> dict[str, list]:
     return messages
 
 
-def _decode(layout: io.Layout, message: object) -> tuple[float, ...]:
-    """Decode a rosbags Float64MultiArray by its label, as the analysis does."""
+def _decode(record: type, message: object) -> tuple[float, ...]:
+    """A rosbags Float64MultiArray as the schema record its label names."""
     label = message.layout.dim[0].label  # type: ignore[attr-defined]
-    assert label == layout.label
-    return tuple(float(v) for v in message.data)  # type: ignore[attr-defined]
+    assert label == ",".join(record._fields)  # type: ignore[attr-defined]
+    return record._make(float(v) for v in message.data)  # type: ignore[attr-defined]
 
 
 def test_bag_holds_every_step_once_in_order_and_reads_after_sigterm(tmp_path: Path) -> None:
@@ -95,17 +99,17 @@ def test_bag_holds_every_step_once_in_order_and_reads_after_sigterm(tmp_path: Pa
     assert (bag / "metadata.yaml").is_file()
 
     messages = _read(bag)
-    assert set(messages) == {topic.name for topic in TOPICS}
-    measurements = [_decode(io.MEASUREMENT, m) for m in messages[io.MEASUREMENT_TOPIC]]
-    commands = [_decode(io.COMMAND, m) for m in messages[io.COMMAND_TOPIC]]
+    assert set(messages) == {"/" + topic.name.lstrip("/") for topic in TOPICS}
+    measurements = [_decode(io.Measurement, m) for m in messages[MEASUREMENT]]
+    commands = [_decode(io.Command, m) for m in messages[COMMAND]]
     # Exactly one of each per step, in step order: reliable keep-all lost nothing, and the bag keeps arrival order.
-    assert [int(m[0]) for m in measurements] == list(range(N_STEPS))
-    assert [int(c[0]) for c in commands] == list(range(N_STEPS))
-    assert not any(m[io.MEASUREMENT.fields.index("tripped")] for m in measurements)
-    assert messages[io.REFERENCE_TOPIC] == []  # no pll_refgen in this graph
-    assert messages[io.TRIP_TOPIC] == []
-    statuses = [_decode(io.STATUS, s) for s in messages[io.STATUS_TOPIC]]
-    assert statuses and all(0 <= s[0] <= N_STEPS for s in statuses)
+    assert [int(m.step) for m in measurements] == list(range(N_STEPS))
+    assert [int(c.step) for c in commands] == list(range(N_STEPS))
+    assert not any(m.tripped for m in measurements)
+    assert messages[REFERENCE] == []  # no pll_refgen in this graph
+    assert messages[TRIP] == []
+    statuses = [_decode(io.Status, s) for s in messages[STATUS]]
+    assert statuses and all(0 <= s.step <= N_STEPS for s in statuses)
     # /clock comes every 20 steps (1 ms) and at each hold; the hold at 0 and steps 20..N-20 precede the last
     # measurement, so at least N / 20 of them are in the bag whatever the race with SIGTERM.
     assert len(messages["/clock"]) >= N_STEPS // 20
@@ -124,9 +128,9 @@ def test_bag_reads_after_a_watchdog_trip_and_sigint(tmp_path: Path) -> None:
             client.spin_until(lambda: watch["measurement"] >= 500, 30.0, "500 recorded measurements", died)
             os.killpg(controller.process.pid, signal.SIGKILL)
             controller.process.wait(10.0)
-            client.spin_until(lambda: client.status is not None and client.status[3] == 1.0, 15.0, "the trip")
+            client.spin_until(lambda: client.status is not None and client.status.tripped == 1.0, 15.0, "the trip")
             assert client.status is not None
-            stopped_at = int(client.status[0])
+            stopped_at = client.status.step
             # The plant publishes the sample of the step it stopped at, with tripped = 1, after the trip reason.
             client.spin_until(
                 lambda: watch["step"] == stopped_at and watch["trip_reason"] >= 1, 10.0,
@@ -137,11 +141,11 @@ def test_bag_reads_after_a_watchdog_trip_and_sigint(tmp_path: Path) -> None:
             assert recorder.process.wait(10.0) == 0
 
     messages = _read(bag)
-    [reason] = messages[io.TRIP_TOPIC]
+    [reason] = messages[TRIP]
     assert "watchdog: no voltage command for step" in reason.data
-    measurements = [_decode(io.MEASUREMENT, m) for m in messages[io.MEASUREMENT_TOPIC]]
-    assert [int(m[0]) for m in measurements] == list(range(stopped_at + 1))
-    tripped = [m[io.MEASUREMENT.fields.index("tripped")] for m in measurements]
+    measurements = [_decode(io.Measurement, m) for m in messages[MEASUREMENT]]
+    assert [int(m.step) for m in measurements] == list(range(stopped_at + 1))
+    tripped = [m.tripped for m in measurements]
     assert tripped[-1] == 1.0 and not any(tripped[:-1])
     assert any("watchdog" in log.msg for log in messages["/rosout"])
 

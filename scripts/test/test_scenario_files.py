@@ -7,10 +7,10 @@ from pathlib import Path
 
 import pytest
 
-from gfvsi_tools.analysis.scenario import ScenarioError
-from gfvsi_tools.scenario import load_scenario_file
+from gfvsi_bringup.scenario import ScenarioError, shipped_scenario
+from gfvsi_bringup.scenario_file import load_scenario_file
 
-SCENARIOS = Path(__file__).resolve().parents[1] / "scenarios"
+SCENARIOS = shipped_scenario("case1.yaml").parent
 RATED_P, RATED_Q = 11000.0 * 0.95, 11000.0 * math.sin(math.acos(0.95))
 
 

@@ -12,7 +12,6 @@ setup(
         ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
         ('share/' + package_name, ['package.xml']),
         ('share/' + package_name + '/config', glob('config/*.yaml')),
-        ('share/' + package_name + '/launch', glob('launch/*.launch.py')),
     ],
     install_requires=['setuptools'],
     zip_safe=True,
@@ -27,7 +26,6 @@ setup(
         'console_scripts': [
             'plant_node = inverter_plant.plant_node:main',
             'plant_open_loop = inverter_plant.open_loop:main',
-            'proportional_controller = inverter_plant.proportional_controller:main',
         ],
     },
 )

@@ -7,11 +7,12 @@ Typical use::
     report = build_report([analyse_bag("runs/case3_hinf/bag")], "out")
 """
 
+from gfvsi_bringup.scenario import Scenario, ScenarioError, load_scenario
+
 from .bag_reader import BagFormatError, RunData, read_run
 from .config import AnalysisConfig, ConfigError, load_analysis_config
 from .pipeline import RunAnalysis, SegmentResult, analyse_bag, analyse_run
 from .report import SEGMENT_KEYS, ReportFiles, build_report
-from .scenario import Scenario, ScenarioError, load_scenario
 
 __all__ = [
     "SEGMENT_KEYS",

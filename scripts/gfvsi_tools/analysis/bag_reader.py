@@ -1,8 +1,9 @@
 """Read a gfvsi rosbag2 bag (MCAP or sqlite3) into step-aligned numpy arrays.
 
-Fields are found by the comma-separated labels in ``layout.dim[0].label`` (``inverter_plant.interfaces``), never by
-position. A bag whose required topics or labels are missing, whose labels are unknown, or that holds no messages is
-refused with a :class:`BagFormatError` that says which.
+Fields are found by the comma-separated labels in ``layout.dim[0].label`` (:mod:`gfvsi_interfaces.schema`), never by
+position. A graph run in a namespace (``/inv1/inverter/measurement``) is read the same way; a bag holding several
+namespaces needs ``namespace``. A bag whose required topics or labels are missing, whose labels are unknown, or
+that holds no messages is refused with a :class:`BagFormatError` that says which.
 """
 
 from __future__ import annotations
@@ -14,17 +15,20 @@ import numpy as np
 from rosbags.highlevel import AnyReader, AnyReaderError
 from rosbags.typesys import Stores, get_typestore
 
-MEASUREMENT = "/inverter/measurement"
-REFERENCE = "/inverter/current_reference"
-COMMAND = "/inverter/voltage_command"
+from gfvsi_interfaces import schema
+
+# Topics in the root namespace; a namespaced graph's are these with its namespace in front.
+MEASUREMENT = "/" + schema.MEASUREMENT_TOPIC
+REFERENCE = "/" + schema.REFERENCE_TOPIC
+COMMAND = "/" + schema.COMMAND_TOPIC
 ROSOUT = "/rosout"
 ARRAY_TYPE = "std_msgs/msg/Float64MultiArray"
 
-#: Every label each per-step topic may carry (``inverter_plant.interfaces``); a label outside this set is refused.
+#: Every label each per-step topic may carry; a label outside this set is refused.
 KNOWN_FIELDS: dict[str, tuple[str, ...]] = {
-    MEASUREMENT: ("step", "t", "i_inv", "v_pcc", "i_l", "v_c", "v_th", "l_th", "r_th", "tripped"),
-    REFERENCE: ("step", "t", "i_ref", "theta", "v_rms", "freq"),
-    COMMAND: ("step", "t", "v_inv", "controller"),
+    MEASUREMENT: schema.Measurement._fields,
+    REFERENCE: schema.Reference._fields,
+    COMMAND: schema.Command._fields,
 }
 #: Labels the analysis needs, per topic; the first two topics must be present, the command topic is optional.
 NEEDED_FIELDS: dict[str, tuple[str, ...]] = {
@@ -33,7 +37,7 @@ NEEDED_FIELDS: dict[str, tuple[str, ...]] = {
     COMMAND: ("step", "t", "v_inv", "controller"),
 }
 REQUIRED_TOPICS = (MEASUREMENT, REFERENCE)
-CONTROLLER_NAMES = {0: "hinf", 1: "pr", 2: "hinf_paper", 3: "pr_paper"}
+CONTROLLER_NAMES = schema.CONTROLLER_NAMES
 
 
 class BagFormatError(ValueError):
@@ -152,8 +156,10 @@ def _parse_labels(label: str, topic: str, bag: Path, index: int) -> tuple[str, .
     return names
 
 
-def _read_tables(reader: AnyReader, bag: Path, topics: list[str]) -> dict[str, TopicTable]:
-    connections = [c for c in reader.connections if c.topic in topics]
+def _read_tables(reader: AnyReader, bag: Path, names: dict[str, str]) -> dict[str, TopicTable]:
+    """The per-step topics ``names`` (name in the bag -> root-namespace name) as tables keyed by the latter."""
+    topics = list(names.values())
+    connections = [c for c in reader.connections if c.topic in names]
     for con in connections:
         if con.msgtype != ARRAY_TYPE:
             raise BagFormatError(f"{bag}: topic {con.topic} has type {con.msgtype}, expected {ARRAY_TYPE}")
@@ -162,7 +168,7 @@ def _read_tables(reader: AnyReader, bag: Path, topics: list[str]) -> dict[str, T
     raw_labels: dict[str, str] = {}
     for con, _stamp, raw in reader.messages(connections=connections):
         msg = reader.deserialize(raw, con.msgtype)
-        topic = con.topic
+        topic = names[con.topic]
         index = len(rows[topic])
         dims = msg.layout.dim  # type: ignore[attr-defined]
         if not dims:
@@ -228,7 +234,7 @@ def _align(table: TopicTable | None, name: str, step: np.ndarray) -> np.ndarray:
     return out
 
 
-def read_run(path: str | Path, *, default_ts: float | None = None) -> RunData:
+def read_run(path: str | Path, *, default_ts: float | None = None, namespace: str | None = None) -> RunData:
     """Read a gfvsi bag into a :class:`RunData`.
 
     Parameters
@@ -238,6 +244,8 @@ def read_run(path: str | Path, *, default_ts: float | None = None) -> RunData:
         holding ``bag/``.
     default_ts : float, optional
         Control period (s) to assume when the bag holds a single step; defaults to Table I's 1/f_sw.
+    namespace : str, optional
+        The graph's namespace (e.g. ``/inv1``); found from the topics when the bag holds one graph.
 
     Returns
     -------
@@ -252,17 +260,20 @@ def read_run(path: str | Path, *, default_ts: float | None = None) -> RunData:
     typestore = get_typestore(Stores.ROS2_JAZZY)
     try:
         with AnyReader([bag], default_typestore=typestore) as reader:
-            present = {c.topic for c in reader.connections}
+            recorded = {c.topic for c in reader.connections}
             storage = _storage_name(bag)
-            if not present:
+            if not recorded:
                 raise BagFormatError(f"{bag}: the bag is empty (no topics); was the recorder started?")
+            prefix = _namespace(bag, recorded, namespace)
+            names = {prefix + topic: topic for topic in KNOWN_FIELDS if prefix + topic in recorded}
+            present = set(names.values()) | recorded
             missing = [t for t in REQUIRED_TOPICS if t not in present]
             if missing:
                 raise BagFormatError(
                     f"{bag}: missing topic(s) {', '.join(missing)} (found: {', '.join(sorted(present))}); "
                     "record every graph topic with the gfvsi recorder"
                 )
-            tables = _read_tables(reader, bag, [t for t in KNOWN_FIELDS if t in present])
+            tables = _read_tables(reader, bag, names)
             trip_log = _read_trip_log(reader) if ROSOUT in present else []
     except (AnyReaderError, FileNotFoundError) as err:
         raise BagFormatError(f"{bag}: not a readable rosbag2 bag: {err}") from err
@@ -271,6 +282,17 @@ def read_run(path: str | Path, *, default_ts: float | None = None) -> RunData:
     if empty:
         raise BagFormatError(f"{bag}: the bag is empty: no messages on {', '.join(empty)}")
     return _assemble(bag, storage, tables, trip_log, default_ts)
+
+
+def _namespace(bag: Path, recorded: set[str], namespace: str | None) -> str:
+    """The namespace prefix of the graph in the bag (``""`` for the root namespace)."""
+    if namespace is not None:
+        return namespace.rstrip("/")
+    found = sorted(topic[: -len(MEASUREMENT)] for topic in recorded if topic.endswith(MEASUREMENT))
+    if len(found) > 1:
+        raise BagFormatError(f"{bag}: the bag holds the graphs of several namespaces {found}; say which one "
+                             "(namespace=..., analyze_bag --namespace)")
+    return found[0] if found else ""
 
 
 def _storage_name(bag: Path) -> str:

@@ -8,12 +8,12 @@ from pathlib import Path
 
 import numpy as np
 
+from gfvsi_bringup.scenario import load_scenario
 from inverter_plant import load_parameters
 
 from .bag_reader import read_run
 from .pipeline import analyse_run
 from .report import build_report
-from .scenario import load_scenario
 from .synthetic import write_run_bag, write_scenario
 
 

@@ -7,6 +7,7 @@ from pathlib import Path
 
 import numpy as np
 
+from gfvsi_bringup.scenario import Scenario, SegmentPlan, find_scenario, load_scenario, plan_segments
 from inverter_plant import SystemParameters, load_parameters
 
 from .bag_reader import RunData, read_run
@@ -14,7 +15,6 @@ from .config import AnalysisConfig, load_analysis_config
 from .harmonics import HarmonicSummary, HarmonicWindow, analyse_windows, summarise_windows
 from .limit import segment_limit_pct
 from .power import CyclePower, per_cycle_power
-from .scenario import Scenario, SegmentPlan, find_scenario, load_scenario, plan_segments
 from .stability import Oscillation, Trip, detect_growing_oscillation, find_trips
 from .transient import StepResponse, step_response
 

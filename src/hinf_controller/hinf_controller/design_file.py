@@ -28,7 +28,7 @@ import control
 import numpy as np
 import yaml
 
-from inverter_plant.parameters import read_yaml, shipped_config
+from gfvsi_common.config import read_yaml, shipped_config
 
 #: Signals a design may read, SI units: tracking error, reference and grid current (A), PCC voltage (V).
 INPUT_SIGNALS = ("e", "i_ref", "i_inv", "v_pcc")

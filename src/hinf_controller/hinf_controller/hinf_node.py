@@ -2,7 +2,7 @@
 
 ``v_inv = K(z) u`` with ``u`` the design's inputs (``e``, ``i_ref``, ``i_inv``, ``v_pcc``) and
 :class:`StateSpaceController` (saturated to +-V_dc, anti-windup); the buffering, the ``active`` swap and the loop
-are :class:`inverter_plant.controller_node.ControllerNode`'s. Parameter ``preset`` picks a shipped design
+are :class:`gfvsi_common.controller_node.ControllerNode`'s. Parameter ``preset`` picks a shipped design
 (:data:`PRESETS`): ``hinf`` the robust two-degree-of-freedom default, ``hinf_paper`` the paper's 1-DOF design.
 """
 
@@ -13,18 +13,16 @@ from typing import Any
 
 from rcl_interfaces.msg import ParameterDescriptor, ParameterType
 
-from inverter_plant import interfaces as io
+from gfvsi_common.controller_node import ControllerNode
+from gfvsi_common.lockstep import run_node
+from gfvsi_interfaces import schema as io
 from inverter_plant import load_parameters
-from inverter_plant.controller_node import ControllerNode
-from inverter_plant.lockstep import run_node
-from inverter_plant.simulator import MEASUREMENT_FIELDS
 
 from .design_file import PRESETS, default_design_path, load_design
 from .runtime import StateSpaceController
 
-NODE_NAME = "hinf_controller"
+NODE_NAME = io.HINF_NODE
 _STRING = ParameterType.PARAMETER_STRING
-_I_INV, _V_PCC = MEASUREMENT_FIELDS.index("i_inv"), MEASUREMENT_FIELDS.index("v_pcc")
 
 
 class HinfNode(ControllerNode):
@@ -49,11 +47,11 @@ class HinfNode(ControllerNode):
             f"{self.controller.backend}; {'active' if self.active else 'inactive (tracking)'}"
         )
 
-    def compute(self, i_ref: float, sample: tuple[float, ...]) -> float:
-        return self.controller.step(i_ref, sample[_I_INV], sample[_V_PCC])
+    def compute(self, i_ref: float, sample: io.Measurement) -> float:
+        return self.controller.step(i_ref, sample.i_inv, sample.v_pcc)
 
-    def follow(self, v_applied: float, i_ref: float, sample: tuple[float, ...]) -> None:
-        self.controller.track(v_applied, i_ref, sample[_I_INV], sample[_V_PCC])
+    def follow(self, v_applied: float, i_ref: float, sample: io.Measurement) -> None:
+        self.controller.track(v_applied, i_ref, sample.i_inv, sample.v_pcc)
 
 
 def main(args: list[str] | None = None) -> int:

@@ -7,8 +7,8 @@ from pathlib import Path
 import pytest
 import yaml
 
+from gfvsi_bringup.processes import Graph
 from hinf_controller.hinf_node import default_design_path
-from inverter_plant.processes import Graph
 
 pytestmark = pytest.mark.graph
 

@@ -2,19 +2,14 @@
 
 from __future__ import annotations
 
-import importlib.util
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-import yaml
+from gfvsi_common.config import ParameterError, read_yaml, shipped_config
 
 HARMONIC_ORDERS = (3, 5, 7)
-
-
-class ParameterError(ValueError):
-    """A parameter file or value is invalid; the message names the parameter and the problem."""
 
 
 @dataclass(frozen=True)
@@ -150,34 +145,6 @@ def parameters_from_dict(data: Any, where: str = "<dict>") -> SystemParameters:
         harmonics=_harmonics(where, data.get("grid")),
         **values,
     )
-
-
-def read_yaml(file: Path, what: str, error: type[ValueError] = ParameterError) -> Any:
-    """The content of a YAML file; ``error`` (naming the file and ``what`` it is) if unreadable or not YAML."""
-    try:
-        text = file.read_text()
-    except OSError as failure:
-        raise error(f"{file}: cannot read the {what} ({failure.strerror})") from failure
-    try:
-        return yaml.safe_load(text)
-    except yaml.YAMLError as failure:
-        raise error(f"{file}: not valid YAML: {failure}") from failure
-
-
-def shipped_config(package: str, filename: str) -> Path:
-    """Path of ``config/<filename>`` of a workspace package.
-
-    The source tree comes first (``src/<pkg>/config``, what an editable pip install runs from); a colcon install
-    has it in the package's ament share directory instead.
-    """
-    spec = importlib.util.find_spec(package)
-    if spec is not None and spec.origin is not None:
-        source = Path(spec.origin).resolve().parent.parent / "config" / filename
-        if source.is_file():
-            return source
-    from ament_index_python.packages import get_package_share_directory
-
-    return Path(get_package_share_directory(package)) / "config" / filename
 
 
 def default_parameters_path() -> Path:

@@ -29,12 +29,14 @@ from rosgraph_msgs.msg import Clock
 from std_msgs.msg import Float64MultiArray, String
 from std_srvs.srv import Trigger
 
-from . import interfaces as io
-from .lockstep import FastTake, run_node, wait_for_readers
+from gfvsi_common.lockstep import FastTake, run_node, wait_for_readers
+from gfvsi_interfaces import schema as io
+from gfvsi_interfaces import wire
+
 from .parameters import HARMONIC_ORDERS, ParameterError, load_parameters
 from .simulator import InverterPlant
 
-NODE_NAME = "inverter_plant"
+NODE_NAME = io.PLANT_NODE
 
 _DOUBLE, _INT, _STRING = ParameterType.PARAMETER_DOUBLE, ParameterType.PARAMETER_INTEGER, ParameterType.PARAMETER_STRING
 
@@ -119,13 +121,13 @@ class PlantNode(Node):
         self.add_on_set_parameters_callback(self._validate_parameters)
         self.add_post_set_parameters_callback(self._apply_parameters)
 
-        self._measurement_pub = self.create_publisher(Float64MultiArray, io.MEASUREMENT_TOPIC, io.STEP_QOS)
+        self._measurement_pub = self.create_publisher(Float64MultiArray, io.MEASUREMENT_TOPIC, wire.STEP_QOS)
         self._clock_pub = self.create_publisher(Clock, "/clock", 10)
-        self._status_pub = self.create_publisher(Float64MultiArray, io.STATUS_TOPIC, io.LATCHED_QOS)
-        self._trip_pub = self.create_publisher(String, io.TRIP_TOPIC, io.LATCHED_QOS)
+        self._status_pub = self.create_publisher(Float64MultiArray, io.STATUS_TOPIC, wire.LATCHED_QOS)
+        self._trip_pub = self.create_publisher(String, io.TRIP_TOPIC, wire.LATCHED_QOS)
         self._commands: dict[int, float] = {}
         self._command_sub = self.create_subscription(
-            Float64MultiArray, io.COMMAND_TOPIC, self._on_command, io.STEP_QOS
+            Float64MultiArray, io.COMMAND_TOPIC, self._on_command, wire.STEP_QOS
         )
         self.create_service(Trigger, "~/reset_trip", self._on_reset_trip)
         self._stopped = False  # a watchdog trip ends the simulation: the controller is gone
@@ -189,11 +191,11 @@ class PlantNode(Node):
     # -- callbacks -----------------------------------------------------------------------------------------
     def _on_command(self, message: Float64MultiArray) -> None:
         try:
-            values = io.COMMAND.decode(message)
+            command = wire.COMMAND.decode(message)
         except io.LabelError as error:
             self.get_logger().error(f"ignored a voltage command: {error}")
             return
-        self._commands[int(values[0])] = values[2]
+        self._commands[command.step] = command.v_inv
 
     def _on_reset_trip(self, _request: Trigger.Request, response: Trigger.Response) -> Trigger.Response:
         if self._stopped:
@@ -208,8 +210,9 @@ class PlantNode(Node):
 
     # -- publishing ----------------------------------------------------------------------------------------
     def _publish_status(self, held: bool) -> None:
-        values = (self.plant.step_index, self.plant.time, float(held), float(self.plant.tripped), self._steps_per_s)
-        self._status_pub.publish(io.STATUS.encode(values))
+        status = io.Status(self.plant.step_index, self.plant.time, float(held), float(self.plant.tripped),
+                           self._steps_per_s)
+        self._status_pub.publish(wire.STATUS.encode(status))
 
     def _publish_clock(self) -> None:
         nanoseconds = round(self.plant.step_index * self.ts * 1e9)  # the ROS clock counts from step 0
@@ -270,7 +273,7 @@ class PlantNode(Node):
         plant = self.plant
         step = plant.step_index
         was_tripped = plant.tripped
-        self._measurement_pub.publish(io.MEASUREMENT.encode(plant.measure()))
+        self._measurement_pub.publish(wire.MEASUREMENT.encode(plant.measure()))
         command = 0.0
         if step > 0:
             wanted = step - 1
@@ -295,7 +298,7 @@ class PlantNode(Node):
             self._report_trip()
         if self._stopped:
             # One more sample so subscribers see tripped = 1, then hold for good.
-            self._measurement_pub.publish(io.MEASUREMENT.encode(plant.measure()))
+            self._measurement_pub.publish(wire.MEASUREMENT.encode(plant.measure()))
         if plant.step_index % self.clock_period_steps == 0:
             self._publish_clock()
 

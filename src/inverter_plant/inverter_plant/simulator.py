@@ -10,34 +10,17 @@ from __future__ import annotations
 
 import cmath
 import math
-from typing import NamedTuple
 
 import numpy as np
 import scipy.linalg
 import scipy.optimize
 
+from gfvsi_interfaces.schema import Measurement
+
 from .bridge import BRIDGE_MODELS, INTERVALS
 from .grid import GridSource
 from .model import check_grid_impedance, state_space
 from .parameters import ParameterError, SystemParameters
-
-
-class Measurement(NamedTuple):
-    """The samples of one control step (the fields of ``/inverter/measurement``), SI units."""
-
-    step: int
-    t: float
-    i_inv: float
-    v_pcc: float
-    i_l: float
-    v_c: float
-    v_th: float
-    l_th: float
-    r_th: float
-    tripped: bool
-
-
-MEASUREMENT_FIELDS = Measurement._fields
 
 
 def van_loan(a: np.ndarray, b: np.ndarray, duration: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

@@ -9,9 +9,9 @@ from pathlib import Path
 
 import pytest
 
+from gfvsi_bringup.graph_client import GraphClient
+from gfvsi_bringup.processes import Graph
 from inverter_plant import load_parameters
-from inverter_plant.graph_client import GraphClient
-from inverter_plant.processes import Graph
 
 pytestmark = pytest.mark.graph
 
@@ -27,39 +27,39 @@ def test_lockstep_publishes_every_step_once_in_order_and_trips_on_a_dead_control
             "plant", "inverter_plant.plant_node",
             {"run_until_step": 0, "watchdog_timeout": WATCHDOG_S, "min_readers": 2},  # controller, this client
         )
-        controller = graph.start("controller", "inverter_plant.proportional_controller", {"i_ref_amplitude": 30.0})
+        controller = graph.start("controller", "gfvsi_testing.proportional_controller", {"i_ref_amplitude": 30.0})
 
         with GraphClient(graph.domain_id, collect=True) as client:
             client.spin_until(lambda: client.held_at(0), 30.0, "the plant to hold at step 0", graph.first_death)
             client.run_to(N_STEPS, 60.0, graph.first_death)
             client.spin_until(lambda: len(client.measurements) >= N_STEPS, 10.0, "every measurement")
 
-            steps = [int(m[0]) for m in client.measurements]
+            steps = [m.step for m in client.measurements]
             assert steps == list(range(N_STEPS))  # each step once, in order, none lost
-            times = [m[1] for m in client.measurements]
+            times = [m.t for m in client.measurements]
             assert times[-1] == pytest.approx((N_STEPS - 1) * params.ts, rel=1e-12)
-            assert not any(m[9] for m in client.measurements)
+            assert not any(m.tripped for m in client.measurements)
             # The loop did something physical: i_l tracks the 30 A reference (k_p = 10 V/A, 0.1 s).
             last_cycle = client.measurements[-round(1 / 60 / params.ts):]
-            assert max(abs(m[4]) for m in last_cycle) == pytest.approx(30.0, rel=0.25)
+            assert max(abs(m.i_l) for m in last_cycle) == pytest.approx(30.0, rel=0.25)
             assert all(math.isfinite(v) for m in client.measurements for v in m)
 
             os.killpg(controller.process.pid, signal.SIGKILL)
             controller.process.wait(10.0)
             client.set_parameters("inverter_plant", {"run_until_step": N_STEPS + 1000})
             client.spin_until(
-                lambda: client.status is not None and client.status[3] == 1.0, 10.0 + WATCHDOG_S,
+                lambda: client.status is not None and client.status.tripped == 1.0, 10.0 + WATCHDOG_S,
                 "the watchdog trip in the plant's status",
             )
             client.spin_until(lambda: "watchdog" in client.trip_reason, 5.0, "the trip reason")
-            client.spin_until(lambda: client.measurements[-1][9] == 1.0, 5.0, "a measurement with tripped = 1")
-            assert client.status is not None and client.status[2] == 1.0  # it holds for good
+            client.spin_until(lambda: client.measurements[-1].tripped == 1.0, 5.0, "a measurement with tripped = 1")
+            assert client.status is not None and client.status.held == 1.0  # it holds for good
             # Commands already in flight when the controller died still count; the plant stops at the first
             # missing one and publishes that step's sample with tripped = 1.
             assert "no voltage command for step" in client.trip_reason
             assert plant.alive()
-            stopped_at = int(client.status[0])
+            stopped_at = client.status.step
             assert N_STEPS <= stopped_at <= N_STEPS + 3
-            assert [int(m[0]) for m in client.measurements] == list(range(stopped_at + 1))
+            assert [m.step for m in client.measurements] == list(range(stopped_at + 1))
         assert "watchdog" in plant.log_path.read_text()
     assert not graph.processes[0].alive() and not graph.processes[1].alive()

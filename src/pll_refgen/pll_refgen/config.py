@@ -11,8 +11,7 @@ from dataclasses import dataclass, field, fields
 from pathlib import Path
 from typing import Any
 
-from inverter_plant import ParameterError
-from inverter_plant.parameters import read_yaml, shipped_config
+from gfvsi_common.config import ParameterError, read_yaml, shipped_config
 
 
 @dataclass(frozen=True)
@@ -119,7 +118,7 @@ def config_from_dict(data: Any, where: str = "<dict>") -> RefgenConfig:
 
     Raises
     ------
-    inverter_plant.ParameterError
+    gfvsi_common.config.ParameterError
         Naming the first missing, unknown or out-of-range key, e.g. ``'pll.damping' must be in (0, inf)``.
     """
     if not isinstance(data, dict):

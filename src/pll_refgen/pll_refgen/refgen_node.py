@@ -22,19 +22,18 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 from std_msgs.msg import Float64MultiArray
 
-from inverter_plant import interfaces as io
+from gfvsi_common.lockstep import FastTake, run_node, wait_for_readers
+from gfvsi_interfaces import schema as io
+from gfvsi_interfaces import wire
 from inverter_plant import load_parameters
-from inverter_plant.lockstep import FastTake, run_node, wait_for_readers
-from inverter_plant.simulator import MEASUREMENT_FIELDS
 
 from .config import config_from_dict, load_config
 from .reference import ReferenceGenerator, SetpointError
 from .sogi_pll import SogiPll
 
-NODE_NAME = "pll_refgen"
+NODE_NAME = io.REFGEN_NODE
 
 _DOUBLE, _STRING = ParameterType.PARAMETER_DOUBLE, ParameterType.PARAMETER_STRING
-_STEP, _T, _V_PCC = (MEASUREMENT_FIELDS.index(name) for name in ("step", "t", "v_pcc"))
 # Serve the parameter services at least every this many references while the plant runs.
 _SPIN_EVERY = 100
 
@@ -90,10 +89,10 @@ class RefgenNode(Node):
         self.add_on_set_parameters_callback(self._validate_parameters)
         self.add_post_set_parameters_callback(self._apply_parameters)
 
-        self._publisher = self.create_publisher(Float64MultiArray, io.REFERENCE_TOPIC, io.STEP_QOS)
-        self._pending: list[tuple[float, ...]] = []
+        self._publisher = self.create_publisher(Float64MultiArray, io.REFERENCE_TOPIC, wire.STEP_QOS)
+        self._pending: list[io.Measurement] = []
         self._subscription = self.create_subscription(
-            Float64MultiArray, io.MEASUREMENT_TOPIC, self._on_measurement, io.STEP_QOS
+            Float64MultiArray, io.MEASUREMENT_TOPIC, self._on_measurement, wire.STEP_QOS
         )
 
     # -- parameters ----------------------------------------------------------------------------------------
@@ -118,7 +117,7 @@ class RefgenNode(Node):
     # -- the per-step path ---------------------------------------------------------------------------------
     def _on_measurement(self, message: Float64MultiArray) -> None:
         try:
-            self._pending.append(io.MEASUREMENT.decode(message))
+            self._pending.append(wire.MEASUREMENT.decode(message))
         except io.LabelError as error:
             self.get_logger().error(f"ignored a measurement: {error}")
 
@@ -127,11 +126,10 @@ class RefgenNode(Node):
         step_pll = self.pll.step
         reference = self.reference
         for sample in self._pending:
-            theta, v_rms, freq = step_pll(sample[_V_PCC])
-            step = int(sample[_STEP]) + 1
-            values = (step, sample[_T] + self.ts, reference.i_ref_next(theta, v_rms, freq),
-                      reference.theta_next(theta, freq), v_rms, freq)
-            self._publisher.publish(io.REFERENCE.encode(values))
+            theta, v_rms, freq = step_pll(sample.v_pcc)
+            record = io.Reference(sample.step + 1, sample.t + self.ts, reference.i_ref_next(theta, v_rms, freq),
+                                  reference.theta_next(theta, freq), v_rms, freq)
+            self._publisher.publish(wire.REFERENCE.encode(record))
         answered = len(self._pending)
         self._pending.clear()
         return answered

@@ -9,10 +9,11 @@ from pathlib import Path
 import pytest
 from std_msgs.msg import Float64MultiArray
 
-from inverter_plant import interfaces as io
+from gfvsi_bringup.graph_client import GraphClient, GraphError
+from gfvsi_bringup.processes import Graph
+from gfvsi_interfaces import schema as io
+from gfvsi_interfaces import wire
 from inverter_plant import load_parameters
-from inverter_plant.graph_client import GraphClient, GraphError
-from inverter_plant.processes import Graph
 from pll_refgen import ReferenceGenerator, load_config
 
 pytestmark = pytest.mark.graph
@@ -29,14 +30,14 @@ def test_refgen_answers_every_measurement_with_the_step_ahead_reference(tmp_path
     generator.set_power(p_ref, q_ref)
     with Graph(tmp_path, udp_only=True) as graph:
         graph.start("plant", "inverter_plant.plant_node", {"run_until_step": 0, "min_readers": 2})
-        graph.start("controller", "inverter_plant.proportional_controller", {"i_ref_amplitude": 30.0})
+        graph.start("controller", "gfvsi_testing.proportional_controller", {"i_ref_amplitude": 30.0})
         graph.start("refgen", "pll_refgen.refgen_node", {"min_readers": 1})
 
         with GraphClient(graph.domain_id) as client:
-            references: list[tuple[float, ...]] = []
+            references: list[io.Reference] = []
             subscription = client.node.create_subscription(
-                Float64MultiArray, io.REFERENCE_TOPIC, lambda m: references.append(io.REFERENCE.decode(m)),
-                io.STEP_QOS,
+                Float64MultiArray, io.REFERENCE_TOPIC, lambda m: references.append(wire.REFERENCE.decode(m)),
+                wire.STEP_QOS,
             )
             client.spin_until(lambda: client.held_at(0), 30.0, "the plant to hold at step 0", graph.first_death)
             # Volatile QoS: both ends of the reference path must be matched before the plant releases step 0.
@@ -56,12 +57,12 @@ def test_refgen_answers_every_measurement_with_the_step_ahead_reference(tmp_path
     assert not any(node.alive() for node in graph.processes)
 
     # Measurements 0..N-1 were published; the reference for step 0 does not exist.
-    assert [int(r[0]) for r in references] == list(range(1, N_STEPS + 1))
+    assert [r.step for r in references] == list(range(1, N_STEPS + 1))
     for step, t, i_ref, theta, v_rms, _freq in references:
         assert t == pytest.approx(step * params.ts, rel=1e-12)
         # i_ref is the accepted set-point's current at the published (predicted) phase; only rounding differs.
         assert i_ref == pytest.approx(generator.i_ref(theta, v_rms), abs=1e-9)
-    locked = [r for r in references if r[1] >= 5.0 / F_GRID]  # the PLL settles in ~3 cycles (pll.yaml)
+    locked = [r for r in references if r.t >= 5.0 / F_GRID]  # the PLL settles in ~3 cycles (pll.yaml)
     assert len(locked) > 300
     for _step, t, _i_ref, theta, v_rms, _freq in locked:
         # L_Th = 0: v_pcc is the grid emf sqrt(2) 240 sin(2 pi 60 t). 0.5 deg, not the lock test's 2 deg: a phase

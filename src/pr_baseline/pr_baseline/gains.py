@@ -7,7 +7,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from inverter_plant.parameters import read_yaml, shipped_config
+from gfvsi_common.config import read_yaml, shipped_config
 
 from .resonator import METHODS
 

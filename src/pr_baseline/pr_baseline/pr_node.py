@@ -2,7 +2,7 @@
 
 ``v_inv = C(z) (i_ref - i_inv) + v_pcc - k_ad (i_l - i_inv)`` (PCC voltage feed-forward and capacitor-current active
 damping from the same measurement; saturated to +-V_dc, anti-windup); the buffering, the ``active`` swap and the
-loop are :class:`inverter_plant.controller_node.ControllerNode`'s. Parameter ``preset`` picks shipped gains
+loop are :class:`gfvsi_common.controller_node.ControllerNode`'s. Parameter ``preset`` picks shipped gains
 (:data:`pr_baseline.gains.PRESETS`): ``pr`` with active damping, ``pr_paper`` the paper's recipe without it.
 """
 
@@ -13,18 +13,16 @@ from typing import Any
 
 from rcl_interfaces.msg import ParameterDescriptor, ParameterType
 
-from inverter_plant import interfaces as io
+from gfvsi_common.controller_node import ControllerNode
+from gfvsi_common.lockstep import run_node
+from gfvsi_interfaces import schema as io
 from inverter_plant import load_parameters
-from inverter_plant.controller_node import ControllerNode
-from inverter_plant.lockstep import run_node
-from inverter_plant.simulator import MEASUREMENT_FIELDS
 
 from .controller import PRController
 from .gains import PRESETS, default_gains_path, load_gains
 
-NODE_NAME = "pr_baseline"
+NODE_NAME = io.PR_NODE
 _STRING = ParameterType.PARAMETER_STRING
-_I_INV, _V_PCC, _I_L = (MEASUREMENT_FIELDS.index(name) for name in ("i_inv", "v_pcc", "i_l"))
 
 
 class PrNode(ControllerNode):
@@ -47,11 +45,11 @@ class PrNode(ControllerNode):
             f"{self.controller.gains.active_damping:g} Ohm; {'active' if self.active else 'inactive (tracking)'}"
         )
 
-    def compute(self, i_ref: float, sample: tuple[float, ...]) -> float:
-        return self.controller.step(i_ref, sample[_I_INV], sample[_V_PCC], sample[_I_L])
+    def compute(self, i_ref: float, sample: io.Measurement) -> float:
+        return self.controller.step(i_ref, sample.i_inv, sample.v_pcc, sample.i_l)
 
-    def follow(self, v_applied: float, i_ref: float, sample: tuple[float, ...]) -> None:
-        self.controller.track(v_applied, i_ref, sample[_I_INV], sample[_V_PCC], sample[_I_L])
+    def follow(self, v_applied: float, i_ref: float, sample: io.Measurement) -> None:
+        self.controller.track(v_applied, i_ref, sample.i_inv, sample.v_pcc, sample.i_l)
 
 
 def main(args: list[str] | None = None) -> int:

@@ -9,7 +9,7 @@ from typing import Any
 
 import yaml
 
-from inverter_plant.parameters import shipped_config
+from gfvsi_common.config import shipped_config
 
 from .weights import ControlWeight, DisturbanceWeight, SensitivityWeight
 

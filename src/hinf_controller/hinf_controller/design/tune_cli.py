@@ -10,8 +10,8 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
+from gfvsi_common.config import read_yaml, shipped_config
 from inverter_plant import load_parameters
-from inverter_plant.parameters import read_yaml, shipped_config
 
 from ..design_file import save_design
 from .config import DesignConfigError

@@ -14,13 +14,15 @@ from typing import Any
 
 import yaml
 
-from hinf_controller.design_file import PRESETS as HINF_PRESETS
-from pr_baseline.gains import PRESETS as PR_PRESETS
+from gfvsi_common.config import shipped_config
+from gfvsi_interfaces.schema import PLANT_NODE, REFGEN_NODE
 
-REFGEN_NODE = "pll_refgen"
-PLANT_NODE = "inverter_plant"
-#: Controller presets a scenario may name (gfvsi_tools.presets lists what each is): the packages' shipped files.
-PRESETS = (*HINF_PRESETS, *PR_PRESETS)
+from .nodes import PRESETS
+
+
+def shipped_scenario(name: str) -> Path:
+    """Path of a scenario shipped in gfvsi_bringup's ``scenarios/`` (e.g. ``"case3.yaml"``)."""
+    return shipped_config("gfvsi_bringup", name, folder="scenarios")
 
 
 class ScenarioError(ValueError):

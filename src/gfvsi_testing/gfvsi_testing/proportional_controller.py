@@ -20,11 +20,14 @@ from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from std_msgs.msg import Float64MultiArray
 
-from . import interfaces as io
-from .lockstep import FastTake, run_node, wait_for_readers
+from gfvsi_common.lockstep import FastTake, run_node, wait_for_readers
+from gfvsi_interfaces import schema as io
+from gfvsi_interfaces import wire
 
 
 class ProportionalController(Node):
+    """Test controller ``v_inv = v_pcc + k_p (i_ref - i_l)``; see the module docstring."""
+
     def __init__(self, **kwargs: Any) -> None:
         super().__init__("proportional_controller", **kwargs)
         double = ParameterType.PARAMETER_DOUBLE
@@ -41,19 +44,18 @@ class ProportionalController(Node):
             "min_readers", 1, ParameterDescriptor(type=ParameterType.PARAMETER_INTEGER, read_only=True,
                                                   description="publish only once this many readers have matched")
         ).value
-        self._publisher = self.create_publisher(Float64MultiArray, io.COMMAND_TOPIC, io.STEP_QOS)
-        self._pending: list[tuple[float, ...]] = []
+        self._publisher = self.create_publisher(Float64MultiArray, io.COMMAND_TOPIC, wire.STEP_QOS)
+        self._pending: list[io.Measurement] = []
         self._subscription = self.create_subscription(
-            Float64MultiArray, io.MEASUREMENT_TOPIC, self._on_measurement, io.STEP_QOS
+            Float64MultiArray, io.MEASUREMENT_TOPIC, self._on_measurement, wire.STEP_QOS
         )
 
     def _on_measurement(self, message: Float64MultiArray) -> None:
-        self._pending.append(io.MEASUREMENT.decode(message))
+        self._pending.append(wire.MEASUREMENT.decode(message))
 
-    def command(self, sample: tuple[float, ...]) -> float:
-        t, v_pcc, i_l = sample[1], sample[3], sample[4]
-        i_ref = self.i_ref_amplitude * math.sin(2.0 * math.pi * self.frequency * t)
-        return v_pcc + self.k_p * (i_ref - i_l)
+    def command(self, sample: io.Measurement) -> float:
+        i_ref = self.i_ref_amplitude * math.sin(2.0 * math.pi * self.frequency * sample.t)
+        return sample.v_pcc + self.k_p * (i_ref - sample.i_l)
 
     def run(self, executor: SingleThreadedExecutor) -> None:
         """Answer measurements until shutdown; parameters are served whenever no measurement is waiting."""
@@ -64,8 +66,8 @@ class ProportionalController(Node):
                 if not fast.wait(0.05):
                     executor.spin_once(timeout_sec=0.0)
                 for sample in self._pending:
-                    values = (sample[0], sample[1], self.command(sample), -1.0)
-                    self._publisher.publish(io.COMMAND.encode(values))
+                    command = io.Command(sample.step, sample.t, self.command(sample), -1.0)
+                    self._publisher.publish(wire.COMMAND.encode(command))
                 self._pending.clear()
         finally:
             fast.close()

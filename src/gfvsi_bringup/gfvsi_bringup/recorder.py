@@ -1,6 +1,6 @@
 """The bag recorder: every graph topic, raw, into an MCAP rosbag2 bag with the Jazzy message definitions.
 
-``python -m gfvsi_tools.recorder --ros-args -p output:=runs/x/bag`` (or ``record_bag``) records until SIGINT,
+``python -m gfvsi_bringup.recorder --ros-args -p output:=runs/x/bag`` (or ``record_bag``) records until SIGINT,
 SIGTERM or an rclpy shutdown, then closes the bag (MCAP summary and ``metadata.yaml``) so it reads.
 
 Messages are taken raw (CDR with its encapsulation header, exactly what a rosbag2 bag stores) through the lean
@@ -8,7 +8,9 @@ wait-set path of the lockstep nodes, so the recorder keeps up with thousands of 
 topics use the reliable keep-all QoS of their publishers, so none is dropped. Each message is stamped with its
 receive time (wall clock, ns, made strictly increasing so the bag's time order is the order of reception).
 
-The recorder publishes its counts on ``/recorder/status`` (latched, :data:`STATUS` layout) at least every
+Topics are resolved in the recorder's namespace (``-r __ns:=/inv1`` records ``/inv1/inverter/...``); ``/clock`` and
+``/rosout`` are global. The recorder publishes its counts on ``recorder/status`` (latched,
+:class:`gfvsi_interfaces.schema.RecorderStatus`) at least every
 :data:`STATUS_PERIOD_S` while messages arrive and as soon as it is idle after a change, so a runner can wait until
 the bag holds exactly N messages of each per-step topic, and how many publishers each per-step topic has matched.
 
@@ -47,11 +49,11 @@ from rosbags.typesys import Stores, get_typestore
 from rosgraph_msgs.msg import Clock
 from std_msgs.msg import Float64MultiArray, String
 
-from inverter_plant import interfaces as io
-from inverter_plant.lockstep import FastTake, run_node
+from gfvsi_common.lockstep import FastTake, run_node
+from gfvsi_interfaces import schema as io
+from gfvsi_interfaces import wire
 
-NODE_NAME = "bag_recorder"
-RECORDER_STATUS_TOPIC = "/recorder/status"
+NODE_NAME = io.RECORDER_NODE
 STATUS_PERIOD_S = 0.2
 BAG_VERSION: Literal[9] = 9  # rosbag2 metadata version of Jazzy
 
@@ -68,7 +70,7 @@ ROSOUT_QOS = QoSProfile(
 
 @dataclass(frozen=True)
 class RecordedTopic:
-    """One recorded topic: its name, message class, subscription QoS and its count's field in :data:`STATUS`."""
+    """One recorded topic: its name, message class, subscription QoS and its count's field in ``RecorderStatus``."""
 
     name: str
     message_type: type
@@ -82,21 +84,20 @@ class RecordedTopic:
 
 
 TOPICS = (
-    RecordedTopic(io.MEASUREMENT_TOPIC, Float64MultiArray, io.STEP_QOS, "measurement"),
-    RecordedTopic(io.REFERENCE_TOPIC, Float64MultiArray, io.STEP_QOS, "reference"),
-    RecordedTopic(io.COMMAND_TOPIC, Float64MultiArray, io.STEP_QOS, "command"),
-    RecordedTopic(io.STATUS_TOPIC, Float64MultiArray, io.LATCHED_QOS, "sim_status"),
-    RecordedTopic(io.TRIP_TOPIC, String, io.LATCHED_QOS, "trip_reason"),
+    RecordedTopic(io.MEASUREMENT_TOPIC, Float64MultiArray, wire.STEP_QOS, "measurement"),
+    RecordedTopic(io.REFERENCE_TOPIC, Float64MultiArray, wire.STEP_QOS, "reference"),
+    RecordedTopic(io.COMMAND_TOPIC, Float64MultiArray, wire.STEP_QOS, "command"),
+    RecordedTopic(io.STATUS_TOPIC, Float64MultiArray, wire.LATCHED_QOS, "sim_status"),
+    RecordedTopic(io.TRIP_TOPIC, String, wire.LATCHED_QOS, "trip_reason"),
     RecordedTopic("/clock", Clock, CLOCK_QOS, "clock"),
     RecordedTopic("/rosout", Log, ROSOUT_QOS, "rosout"),
 )
 STEP_TOPICS = TOPICS[:3]
 
-# step, t: of the last measurement recorded (-1, NaN before the first); then the message count of every recorded
-# topic; then how many publishers each per-step topic has matched (a runner waits for these before releasing time).
-STATUS = io.Layout(
-    ("step", "t", *(topic.field for topic in TOPICS), *(f"{topic.field}_publishers" for topic in STEP_TOPICS))
-)
+# The status record has a count per recorded topic and a publisher count per per-step topic, in this order.
+assert io.RecorderStatus._fields == (
+    "step", "t", *(topic.field for topic in TOPICS), *(f"{topic.field}_publishers" for topic in STEP_TOPICS)
+), "gfvsi_interfaces.schema.RecorderStatus must follow recorder.TOPICS"
 
 
 def _bag_qos(qos: QoSProfile) -> Qos:
@@ -138,7 +139,7 @@ class BagRecorder(Node):
         self._last_measurement: bytes | None = None
         self._last_stamp = 0
         self._stop_requested = False
-        self._status_pub = self.create_publisher(Float64MultiArray, RECORDER_STATUS_TOPIC, io.LATCHED_QOS)
+        self._status_pub = self.create_publisher(Float64MultiArray, io.RECORDER_STATUS_TOPIC, wire.LATCHED_QOS)
 
         self.output.parent.mkdir(parents=True, exist_ok=True)
         typestore = get_typestore(Stores.ROS2_JAZZY)
@@ -147,7 +148,8 @@ class BagRecorder(Node):
         self._subscriptions_recorded: list[Subscription] = []
         for index, topic in enumerate(TOPICS):
             connection = self._writer.add_connection(
-                topic.name, topic.type_name, typestore=typestore, offered_qos_profiles=[_bag_qos(topic.qos)]
+                self.resolve_topic_name(topic.name), topic.type_name, typestore=typestore,
+                offered_qos_profiles=[_bag_qos(topic.qos)],
             )
             self._subscriptions_recorded.append(self.create_subscription(
                 topic.message_type, topic.name, self._recorder_for(index, connection), topic.qos, raw=True
@@ -174,18 +176,19 @@ class BagRecorder(Node):
         """End :meth:`run` after the messages in hand (safe to call from a signal handler)."""
         self._stop_requested = True
 
-    def status(self) -> tuple[float, ...]:
-        """The values of :data:`STATUS` now."""
-        step, t = -1.0, float("nan")
+    def status(self) -> io.RecorderStatus:
+        """What the recorder holds now."""
+        step, t = -1, float("nan")
         if self._last_measurement is not None:
             message = deserialize_message(self._last_measurement, Float64MultiArray)
             with contextlib.suppress(io.LabelError):  # a foreign layout is recorded all the same
-                step, t = io.MEASUREMENT.decode(message)[:2]
+                last = wire.MEASUREMENT.decode(message)
+                step, t = last.step, last.t
         publishers = [self._subscriptions_recorded[i].get_publisher_count() for i in range(len(STEP_TOPICS))]
-        return (step, t, *map(float, self.counts), *map(float, publishers))
+        return io.RecorderStatus(step, t, *map(float, self.counts), *map(float, publishers))
 
     def _publish_status(self) -> None:
-        self._status_pub.publish(STATUS.encode(self.status()))
+        self._status_pub.publish(wire.RECORDER_STATUS.encode(self.status()))
 
     def run(self, executor: SingleThreadedExecutor) -> None:
         """Record until shutdown or :meth:`request_stop`, then close the bag."""
@@ -245,7 +248,7 @@ def main(args: list[str] | None = None) -> int:
         description="Record the gfvsi graph topics into an MCAP rosbag2 bag until SIGINT/SIGTERM.",
         epilog="ROS parameters (after --ros-args): -p output:=DIR (required, must not exist: the bag directory); "
         f"read-only 'topics' lists what is recorded: {', '.join(topic.name for topic in TOPICS)}. "
-        f"Counts are published on {RECORDER_STATUS_TOPIC} (labels {STATUS.label}).",
+        f"Counts are published on {io.RECORDER_STATUS_TOPIC} (labels {wire.RECORDER_STATUS.label}).",
     )
     parser.parse_args(remove_ros_args(argv)[1:])
     return run_node(_make_recorder, NODE_NAME, argv)
@@ -257,21 +260,21 @@ def bench_recorder(n_messages: int = 20_000) -> dict[str, float]:
     Returns the publisher's rate and the recorder's (first publish until ``/recorder/status`` counts them all); when
     the two are close, the publisher was the limit and the recorder keeps up with at least that rate.
     """
-    from inverter_plant.processes import Graph  # only the benchmark starts processes
+    from gfvsi_bringup.processes import Graph  # only the benchmark starts processes
 
-    status: list[tuple[float, ...]] = []
+    status: list[io.RecorderStatus] = []
     with tempfile.TemporaryDirectory(prefix="gfvsi-bench-recorder-") as tmp, Graph(Path(tmp)) as graph:
-        graph.start("recorder", "gfvsi_tools.recorder", {"output": str(Path(tmp) / "bag")})
+        graph.start("recorder", "gfvsi_bringup.recorder", {"output": str(Path(tmp) / "bag")})
         context = Context()
         rclpy.init(context=context, domain_id=graph.domain_id)
         node = rclpy.create_node("bench_recorder", context=context)
         executor = SingleThreadedExecutor(context=context)
         executor.add_node(node)
         try:
-            publisher = node.create_publisher(Float64MultiArray, io.MEASUREMENT_TOPIC, io.STEP_QOS)
-            node.create_subscription(Float64MultiArray, RECORDER_STATUS_TOPIC,
-                                     lambda message: status.append(STATUS.decode(message)), io.LATCHED_QOS)
-            measurement = STATUS.fields.index("measurement")
+            publisher = node.create_publisher(Float64MultiArray, io.MEASUREMENT_TOPIC, wire.STEP_QOS)
+            node.create_subscription(Float64MultiArray, io.RECORDER_STATUS_TOPIC,
+                                     lambda message: status.append(wire.RECORDER_STATUS.decode(message)),
+                                     wire.LATCHED_QOS)
 
             def spin_until(condition: Callable[[], bool], what: str) -> None:
                 deadline = time.monotonic() + 60.0
@@ -280,14 +283,13 @@ def bench_recorder(n_messages: int = 20_000) -> dict[str, float]:
                         raise RuntimeError(f"bench_recorder: no {what}; see the log in {tmp}")
                     executor.spin_once(timeout_sec=0.01)
 
-            spin_until(lambda: bool(status) and status[-1][-len(STEP_TOPICS)] >= 1.0, "matched recorder")
-            values = [0.0] * len(io.MEASUREMENT.fields)
+            spin_until(lambda: bool(status) and status[-1].measurement_publishers >= 1.0, "matched recorder")
+            blank = io.Measurement(0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, False)
             start = time.perf_counter()
             for k in range(n_messages):
-                values[0] = float(k)
-                publisher.publish(io.MEASUREMENT.encode(values))
+                publisher.publish(wire.MEASUREMENT.encode(blank._replace(step=k)))
             published = time.perf_counter()
-            spin_until(lambda: status[-1][measurement] >= n_messages, f"{n_messages} recorded measurements")
+            spin_until(lambda: status[-1].measurement >= n_messages, f"{n_messages} recorded measurements")
             recorded = time.perf_counter()
         finally:
             executor.shutdown()

@@ -1,12 +1,12 @@
 """The lockstep controller node shared by the H-infinity and PR nodes: buffering, the swap, the per-step loop.
 
-For every ``/inverter/measurement`` of step k the node takes the ``/inverter/current_reference`` labelled k (step 0
+For every ``inverter/measurement`` of step k the node takes the ``inverter/current_reference`` labelled k (step 0
 has none: ``i_ref`` = 0), buffering both by step since they may arrive in either order, and asks its subclass for
 the voltage command.
 
 Parameter ``active`` (default true) makes controllers swappable at run time:
 
-- active: publishes one ``/inverter/voltage_command`` per measurement, labelled step k, ``t`` = t_k,
+- active: publishes one ``inverter/voltage_command`` per measurement, labelled step k, ``t`` = t_k,
   ``controller`` = its id;
 - inactive: publishes nothing; for step k it waits for the command of step k from the active controller (a
   command whose ``controller`` id is not its own) and tracks it, so that taking over later is bumpless.
@@ -30,14 +30,12 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 from std_msgs.msg import Float64MultiArray
 
-from . import interfaces as io
+from gfvsi_interfaces import schema as io
+from gfvsi_interfaces import wire
+
 from .lockstep import FastTake, wait_for_readers
-from .simulator import MEASUREMENT_FIELDS
 
 _BOOL, _INT = ParameterType.PARAMETER_BOOL, ParameterType.PARAMETER_INTEGER
-_STEP, _T = MEASUREMENT_FIELDS.index("step"), MEASUREMENT_FIELDS.index("t")
-_REF_STEP, _I_REF = io.REFERENCE_FIELDS.index("step"), io.REFERENCE_FIELDS.index("i_ref")
-_CMD_STEP, _V_INV, _ID = (io.COMMAND_FIELDS.index(name) for name in ("step", "v_inv", "controller"))
 # Serve the parameter services at least every this many steps while the plant runs.
 _SPIN_EVERY = 100
 # s (wall clock) without a message after which the node counts as idle: parameters are served, a swap applies.
@@ -51,7 +49,7 @@ class ControllerNode(Node):
     ----------
     node_name : str
     controller_id : float
-        The ``controller`` field of its commands (``interfaces.CONTROLLER_IDS``).
+        The ``controller`` field of its commands (``gfvsi_interfaces.schema.CONTROLLER_IDS``).
     """
 
     def __init__(self, node_name: str, controller_id: float, **kwargs: Any) -> None:
@@ -70,19 +68,19 @@ class ControllerNode(Node):
         self.add_on_set_parameters_callback(self._validate_parameters)
         self.add_post_set_parameters_callback(self._apply_parameters)
 
-        self._publisher = self.create_publisher(Float64MultiArray, io.COMMAND_TOPIC, io.STEP_QOS)
-        self._measurements: deque[tuple[float, ...]] = deque()
+        self._publisher = self.create_publisher(Float64MultiArray, io.COMMAND_TOPIC, wire.STEP_QOS)
+        self._measurements: deque[io.Measurement] = deque()
         self._references: dict[int, float] = {}
         self._commands: dict[int, float] = {}
         self._subscriptions_per_step = [
-            self.create_subscription(Float64MultiArray, io.MEASUREMENT_TOPIC, self._on_measurement, io.STEP_QOS),
-            self.create_subscription(Float64MultiArray, io.REFERENCE_TOPIC, self._on_reference, io.STEP_QOS),
-            self.create_subscription(Float64MultiArray, io.COMMAND_TOPIC, self._on_command, io.STEP_QOS),
+            self.create_subscription(Float64MultiArray, io.MEASUREMENT_TOPIC, self._on_measurement, wire.STEP_QOS),
+            self.create_subscription(Float64MultiArray, io.REFERENCE_TOPIC, self._on_reference, wire.STEP_QOS),
+            self.create_subscription(Float64MultiArray, io.COMMAND_TOPIC, self._on_command, wire.STEP_QOS),
         ]
 
     def declare_preset(self, presets: dict[str, str], default: str) -> str:
         """Declare the read-only ``preset`` parameter (a key of ``presets``, its shipped file) and take the command's
-        controller id from it (``interfaces.CONTROLLER_IDS``); returns the preset."""
+        controller id from it (``gfvsi_interfaces.schema.CONTROLLER_IDS``); returns the preset."""
         preset = self.declare_parameter("preset", default, ParameterDescriptor(
             type=ParameterType.PARAMETER_STRING, read_only=True,
             description=f"shipped configuration {sorted(presets)}; also the command's controller id")).value
@@ -91,11 +89,11 @@ class ControllerNode(Node):
         self.controller_id = io.CONTROLLER_IDS[preset]
         return preset
 
-    def compute(self, i_ref: float, sample: tuple[float, ...]) -> float:
-        """The command (V) for the measurement ``sample`` (MEASUREMENT field order) and reference ``i_ref`` (A)."""
+    def compute(self, i_ref: float, sample: io.Measurement) -> float:
+        """The command (V) for the measurement ``sample`` and reference ``i_ref`` (A)."""
         raise NotImplementedError
 
-    def follow(self, v_applied: float, i_ref: float, sample: tuple[float, ...]) -> None:
+    def follow(self, v_applied: float, i_ref: float, sample: io.Measurement) -> None:
         """Track the command ``v_applied`` (V) that the active controller computed for ``sample``."""
         raise NotImplementedError
 
@@ -116,33 +114,33 @@ class ControllerNode(Node):
         """Make the requested ``active`` the current one (between steps)."""
         self.active = self._requested_active
         self._commands.clear()  # tracking starts afresh from the step the node is at
-        at = f"step {int(self._measurements[0][_STEP])}" if self._measurements else "the next measurement"
+        at = f"step {self._measurements[0].step}" if self._measurements else "the next measurement"
         self.get_logger().info(f"{'active: publishing' if self.active else 'inactive: tracking'} from {at}")
 
     # -- the per-step path ---------------------------------------------------------------------------------
     def _on_measurement(self, message: Float64MultiArray) -> None:
         try:
-            self._measurements.append(io.MEASUREMENT.decode(message))
+            self._measurements.append(wire.MEASUREMENT.decode(message))
         except io.LabelError as error:
             self.get_logger().error(f"ignored a measurement: {error}")
 
     def _on_reference(self, message: Float64MultiArray) -> None:
         try:
-            values = io.REFERENCE.decode(message)
+            reference = wire.REFERENCE.decode(message)
         except io.LabelError as error:
             self.get_logger().error(f"ignored a current reference: {error}")
             return
-        self._references[int(values[_REF_STEP])] = values[_I_REF]
+        self._references[reference.step] = reference.i_ref
 
     def _on_command(self, message: Float64MultiArray) -> None:
         try:
-            values = io.COMMAND.decode(message)
+            command = wire.COMMAND.decode(message)
         except io.LabelError as error:
             self.get_logger().error(f"ignored a voltage command: {error}")
             return
         # Only an inactive node uses commands, and only the active controller's (its own are echoes).
-        if not self.active and values[_ID] != self.controller_id:
-            self._commands[int(values[_CMD_STEP])] = values[_V_INV]
+        if not self.active and command.controller != self.controller_id:
+            self._commands[command.step] = command.v_inv
 
     @staticmethod
     def _drop_before(table: dict[int, float], step: int) -> None:
@@ -157,7 +155,7 @@ class ControllerNode(Node):
         measurements, references, commands = self._measurements, self._references, self._commands
         while measurements:
             sample = measurements[0]
-            step = int(sample[_STEP])
+            step = sample.step
             if step == 0:
                 i_ref = 0.0  # there is no reference for step 0
             elif step in references:
@@ -166,7 +164,7 @@ class ControllerNode(Node):
                 break
             if self.active:
                 v_inv = self.compute(i_ref, sample)
-                self._publisher.publish(io.COMMAND.encode((step, sample[_T], v_inv, self.controller_id)))
+                self._publisher.publish(wire.COMMAND.encode(io.Command(step, sample.t, v_inv, self.controller_id)))
             elif step in commands:
                 self.follow(commands.pop(step), i_ref, sample)
                 self._drop_before(commands, step)

@@ -1,4 +1,4 @@
-"""Scenario files (``scripts/scenarios/*.yaml``): strict validation before anything starts.
+"""Scenario files (``src/gfvsi_bringup/scenarios/*.yaml``): strict validation before anything starts.
 
 A scenario has ``duration`` (s), ``controller`` (a preset: ``hinf`` | ``hinf_paper`` | ``pr`` | ``pr_paper``) or
 ``controllers`` (several presets on different nodes, the first active; events swap them with ``active``), ``warmup``
@@ -22,16 +22,17 @@ from typing import Any
 
 import yaml
 
-from inverter_plant import ParameterError, SystemParameters, load_parameters
-from inverter_plant.plant_node import NODE_NAME as PLANT
+from gfvsi_common.config import ParameterError
+from gfvsi_interfaces.schema import PLANT_NODE as PLANT
+from gfvsi_interfaces.schema import REFGEN_NODE as REFGEN
+from inverter_plant import SystemParameters, load_parameters
 from inverter_plant.plant_node import apply_plant_parameter
 from inverter_plant.simulator import InverterPlant
 from pll_refgen.reference import ReferenceGenerator, SetpointError
 
-from .analysis.scenario import Scenario, ScenarioError, parse_scenario
-from .presets import CONTROLLER_NODES
+from .nodes import CONTROLLER_NODES
+from .scenario import Scenario, ScenarioError, parse_scenario
 
-REFGEN = "pll_refgen"
 # Parameters the runner owns (the gate) or that only make sense at start-up.
 _RESERVED = {"run_until_step", "system_file", "watchdog_timeout", "clock_period_steps"}
 _TOP_KEYS = ("duration", "controller", "controllers", "warmup", "initial", "events")

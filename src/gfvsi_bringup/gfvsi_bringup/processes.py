@@ -106,10 +106,13 @@ class Graph:
         Where each process's log goes (``<name>.log``).
     udp_only : bool
         See :func:`graph_environment`.
+    namespace : str
+        Every node is started in it (``-r __ns:=``); ``""`` for the root namespace.
     """
 
     log_dir: Path
     udp_only: bool = False
+    namespace: str = ""
     processes: list[NodeProcess] = field(default_factory=list)
     lease: DomainLease | None = None
 
@@ -135,8 +138,10 @@ class Graph:
         return graph_environment(self.domain_id, self.udp_only)
 
     def start(self, name: str, module: str, parameters: dict[str, object] | None = None) -> NodeProcess:
-        """Start ``python -m module`` with ``--ros-args -p key:=value ...``."""
+        """Start ``python -m module`` with ``--ros-args [-r __ns:=<namespace>] -p key:=value ...``."""
         command = [sys.executable, "-m", module, "--ros-args"]
+        if self.namespace:
+            command += ["-r", f"__ns:={self.namespace}"]
         for key, value in (parameters or {}).items():
             command += ["-p", f"{key}:={_ros_value(value)}"]
         log_path = self.log_dir / f"{name}.log"

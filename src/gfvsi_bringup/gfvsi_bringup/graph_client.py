@@ -1,7 +1,7 @@
 """A node in its own rclpy context that watches and drives a graph: the scenario runner's and the tests' handle.
 
-It follows ``/inverter/sim_status`` and ``/inverter/trip_reason``, sets parameters of any node through its
-standard SetParameters service, and can collect the per-step measurements.
+It follows ``inverter/sim_status`` and ``inverter/trip_reason`` of the graph's namespace, sets parameters of any node
+through its standard SetParameters service, and can collect the per-step measurements as typed records.
 """
 
 from __future__ import annotations
@@ -18,7 +18,8 @@ from rclpy.executors import SingleThreadedExecutor
 from rclpy.parameter import Parameter
 from std_msgs.msg import Float64MultiArray, String
 
-from . import interfaces as io
+from gfvsi_interfaces import schema as io
+from gfvsi_interfaces import wire
 
 
 class GraphError(RuntimeError):
@@ -26,39 +27,45 @@ class GraphError(RuntimeError):
 
 
 class GraphClient:
-    """Parameters
+    """A handle on one graph.
+
+    Parameters
     ----------
     domain_id : int
         The graph's ROS domain.
+    namespace : str
+        The graph's namespace (``""`` or e.g. ``"/inv1"``): topics and node names are resolved in it.
     collect : bool
         Keep every measurement, reference and command (decoded, in arrival order) in :attr:`measurements`,
         :attr:`references` and :attr:`commands`.
     """
 
-    def __init__(self, domain_id: int, collect: bool = False, name: str = "graph_client") -> None:
+    def __init__(self, domain_id: int, collect: bool = False, name: str = "graph_client",
+                 namespace: str = "") -> None:
         self.context = Context()
         rclpy.init(context=self.context, domain_id=domain_id)
-        self.node = rclpy.create_node(name, context=self.context)
+        self.node = rclpy.create_node(name, namespace=namespace, context=self.context)
         self.executor = SingleThreadedExecutor(context=self.context)
         self.executor.add_node(self.node)
-        self.status: tuple[float, ...] | None = None
+        self.status: io.Status | None = None
         self.trip_reason = ""
-        self.measurements: list[tuple[float, ...]] = []
-        self.node.create_subscription(Float64MultiArray, io.STATUS_TOPIC, self._on_status, io.LATCHED_QOS)
-        self.node.create_subscription(String, io.TRIP_TOPIC, self._on_trip, io.LATCHED_QOS)
-        self.references: list[tuple[float, ...]] = []
-        self.commands: list[tuple[float, ...]] = []
+        self.measurements: list[io.Measurement] = []
+        self.node.create_subscription(Float64MultiArray, io.STATUS_TOPIC, self._on_status, wire.LATCHED_QOS)
+        self.node.create_subscription(String, io.TRIP_TOPIC, self._on_trip, wire.LATCHED_QOS)
+        self.references: list[io.Reference] = []
+        self.commands: list[io.Command] = []
         if collect:
-            for topic, layout, store in ((io.MEASUREMENT_TOPIC, io.MEASUREMENT, self.measurements),
-                                         (io.REFERENCE_TOPIC, io.REFERENCE, self.references),
-                                         (io.COMMAND_TOPIC, io.COMMAND, self.commands)):
+            for topic, layout, store in ((io.MEASUREMENT_TOPIC, wire.MEASUREMENT, self.measurements),
+                                         (io.REFERENCE_TOPIC, wire.REFERENCE, self.references),
+                                         (io.COMMAND_TOPIC, wire.COMMAND, self.commands)):
                 self.node.create_subscription(
                     Float64MultiArray, topic, lambda m, layout=layout, store=store: store.append(layout.decode(m)),
-                    io.STEP_QOS,
+                    wire.STEP_QOS,
                 )
         self._parameter_clients: dict[str, Any] = {}
 
     def close(self) -> None:
+        """End the client's node and context."""
         self.executor.shutdown()
         self.node.destroy_node()
         rclpy.try_shutdown(context=self.context)
@@ -70,7 +77,7 @@ class GraphClient:
         self.close()
 
     def _on_status(self, message: Float64MultiArray) -> None:
-        self.status = io.STATUS.decode(message)
+        self.status = wire.STATUS.decode(message)
 
     def _on_trip(self, message: String) -> None:
         self.trip_reason = message.data
@@ -89,18 +96,18 @@ class GraphClient:
 
     def run_to(self, step: int, timeout: float, abort: Callable[[], str | None] | None = None) -> None:
         """Release the plant to hold again before ``step``; returns once it holds there."""
-        self.set_parameters("inverter_plant", {"run_until_step": step})
+        self.set_parameters(io.PLANT_NODE, {"run_until_step": step})
         self.spin_until(lambda: self.held_at(step), timeout, f"the plant to reach step {step}", abort)
 
     def held_at(self, step: int) -> bool:
         """True once the plant reports that it holds before ``step``."""
-        return self.status is not None and int(self.status[0]) == step and self.status[2] == 1.0
+        return self.status is not None and self.status.step == step and self.status.held == 1.0
 
     def set_parameters(self, node_name: str, values: dict[str, Any], timeout: float = 10.0) -> None:
         """Set parameters of ``node_name`` atomically in order; raise :class:`GraphError` with the node's reason."""
         client = self._parameter_clients.get(node_name)
         if client is None:
-            client = self.node.create_client(SetParameters, f"/{node_name}/set_parameters")
+            client = self.node.create_client(SetParameters, f"{node_name}/set_parameters")
             self._parameter_clients[node_name] = client
         self.spin_until(client.service_is_ready, timeout, f"the parameter service of {node_name}")
         request = SetParameters.Request()
@@ -114,8 +121,8 @@ class GraphClient:
 
     def get_parameters(self, node_name: str, timeout: float = 10.0) -> dict[str, Any]:
         """Every parameter of ``node_name`` with its current value."""
-        lister = self.node.create_client(ListParameters, f"/{node_name}/list_parameters")
-        getter = self.node.create_client(GetParameters, f"/{node_name}/get_parameters")
+        lister = self.node.create_client(ListParameters, f"{node_name}/list_parameters")
+        getter = self.node.create_client(GetParameters, f"{node_name}/get_parameters")
         try:
             self.spin_until(lambda: lister.service_is_ready() and getter.service_is_ready(), timeout,
                             f"the parameter services of {node_name}")

@@ -22,24 +22,18 @@ from typing import Any
 import yaml
 from std_msgs.msg import Float64MultiArray
 
-from inverter_plant import ParameterError, load_parameters
-from inverter_plant import interfaces as io
-from inverter_plant.graph_client import GraphClient, GraphError
-from inverter_plant.processes import Graph
+from gfvsi_common.config import ParameterError
+from gfvsi_interfaces import schema as io
+from gfvsi_interfaces import wire
+from inverter_plant import load_parameters
 
-from . import recorder
-from .analysis.scenario import Scenario, ScenarioError
-from .scenario import CONTROLLER_NODES, REFGEN, event_step, load_scenario_file, total_steps
+from .graph_client import GraphClient, GraphError
+from .nodes import CONTROLLER_NODES, NODES
+from .processes import Graph
+from .scenario import Scenario, ScenarioError
+from .scenario_file import event_step, load_scenario_file, total_steps
 
-PLANT = "inverter_plant"
-RECORDER = recorder.NODE_NAME
-NODE_MODULES = {
-    PLANT: "inverter_plant.plant_node",
-    REFGEN: "pll_refgen.refgen_node",
-    "hinf_controller": "hinf_controller.hinf_node",
-    "pr_baseline": "pr_baseline.pr_node",
-    RECORDER: "gfvsi_tools.recorder",
-}
+PLANT, REFGEN, RECORDER = io.PLANT_NODE, io.REFGEN_NODE, io.RECORDER_NODE
 PROGRESS_STEPS = 2000  # gate at least this often to report progress (0.1 s of simulated time)
 
 
@@ -95,6 +89,7 @@ def run_scenario(
     bridge: str = "averaged",
     show: Callable[[str], None] = print,
     udp_only: bool = False,
+    namespace: str = "",
 ) -> RunResult:
     """Run one scenario; see the module docstring.
 
@@ -104,12 +99,14 @@ def run_scenario(
     out : path
         Run directory: ``bag/``, ``scenario.yaml``, ``parameters.yaml``, ``logs/``.
     controller : str, optional
-        A preset (``gfvsi_tools.presets``) that replaces the scenario's controller(s).
+        A preset (``gfvsi_bringup.nodes.CONTROLLER_NODES``) that replaces the scenario's controller(s).
     bridge : {'averaged', 'switched'}
     show : callable
         Receives progress lines.
     udp_only : bool
-        Fast DDS without shared memory (see :func:`inverter_plant.processes.graph_environment`).
+        Fast DDS without shared memory (see :func:`gfvsi_bringup.processes.graph_environment`).
+    namespace : str
+        Run the whole graph in this namespace (e.g. ``/inv1``); several graphs then share a domain.
 
     Raises
     ------
@@ -140,15 +137,15 @@ def run_scenario(
     show(f"run_scenario: {Path(scenario_file).name} with {' + '.join(scenario.controllers)}, {bridge} bridge, "
          f"{scenario.warmup} s warm-up + {scenario.duration} s = {n_steps} steps -> {run_dir}")
 
-    with Graph(run_dir / "logs", udp_only=udp_only) as graph:
-        recorder_process = graph.start(RECORDER, NODE_MODULES[RECORDER], {"output": str(bag)})
-        graph.start(PLANT, NODE_MODULES[PLANT], plant_start)
-        graph.start(REFGEN, NODE_MODULES[REFGEN], {**initial.get(REFGEN, {}), "min_readers": 2 + extra})
+    with Graph(run_dir / "logs", udp_only=udp_only, namespace=namespace) as graph:
+        recorder_process = graph.start(RECORDER, NODES[RECORDER].module, {"output": str(bag)})
+        graph.start(PLANT, NODES[PLANT].module, plant_start)
+        graph.start(REFGEN, NODES[REFGEN].module, {**initial.get(REFGEN, {}), "min_readers": 2 + extra})
         for i, (preset, node) in enumerate(zip(scenario.controllers, controller_nodes, strict=True)):
-            graph.start(node, NODE_MODULES[node], {"active": i == 0, **initial.get(node, {}), "preset": preset,
+            graph.start(node, NODES[node].module, {"active": i == 0, **initial.get(node, {}), "preset": preset,
                                                    "min_readers": 3 + extra})
         try:
-            with GraphClient(graph.domain_id, name="scenario_runner") as client:
+            with GraphClient(graph.domain_id, name="scenario_runner", namespace=namespace) as client:
                 result = _drive(client, graph, scenario, params.ts, controller_nodes, run_dir, show)
         except GraphError as error:
             raise RunError(str(error)) from error
@@ -176,11 +173,11 @@ def _drive(
     reported_trip = False
 
     def on_recorder_status(message: Float64MultiArray) -> None:
-        values = dict(zip(recorder.STATUS.fields, recorder.STATUS.decode(message), strict=True))
-        counts.update({name: int(values[name]) for name in recorder.STATUS.fields[2:]})
+        status = wire.RECORDER_STATUS.decode(message)
+        counts.update({name: int(value) for name, value in status._asdict().items() if name not in ("step", "t")})
 
     client.node.create_subscription(
-        Float64MultiArray, recorder.RECORDER_STATUS_TOPIC, on_recorder_status, io.LATCHED_QOS
+        Float64MultiArray, io.RECORDER_STATUS_TOPIC, on_recorder_status, wire.LATCHED_QOS
     )
 
     def died() -> str | None:
@@ -197,9 +194,9 @@ def _drive(
     client.spin_until(lambda: client.held_at(0), 60.0, "the plant to start (hold at step 0)", died)
     extra = len(controller_nodes) - 1
     matched = {
-        io.MEASUREMENT_TOPIC: (1, 3 + extra),  # plant -> pll_refgen, controller(s), recorder
-        io.REFERENCE_TOPIC: (1, 2 + extra),  # pll_refgen -> controller(s), recorder
-        io.COMMAND_TOPIC: (1 + extra, 2 + extra),  # controller(s) -> plant, recorder, the other controllers
+        client.node.resolve_topic_name(io.MEASUREMENT_TOPIC): (1, 3 + extra),  # -> pll_refgen, controller(s), recorder
+        client.node.resolve_topic_name(io.REFERENCE_TOPIC): (1, 2 + extra),  # -> controller(s), recorder
+        client.node.resolve_topic_name(io.COMMAND_TOPIC): (1 + extra, 2 + extra),  # -> plant, recorder, the others
     }
     client.spin_until(
         lambda: all(client.node.count_publishers(topic) >= pubs and client.node.count_subscribers(topic) >= subs
@@ -254,7 +251,8 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(
         prog="run_scenario",
         description=__doc__.split("\n\n")[1].replace("\n", " "),
-        epilog="Scenario files: scripts/scenarios/case1.yaml, case2.yaml, case3.yaml (the paper's CASE-1..3). "
+        epilog="Scenario files: src/gfvsi_bringup/scenarios/case1.yaml .. case3.yaml (the paper's CASE-1..3), "
+        "case4_weak_grid.yaml, case5_distorted_grid.yaml, case6_swap.yaml. "
         "Exit status: 0 done, 1 the run failed (the reason is printed), 2 invalid scenario or arguments.",
     )
     parser.add_argument("scenario", type=Path, help="scenario YAML (duration, controller, initial, events)")
@@ -262,10 +260,12 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--bridge", choices=("averaged", "switched"), default="averaged",
                         help="bridge model (default: averaged)")
     parser.add_argument("--out", type=Path, help="run directory (default: runs/<timestamp>-<scenario>-<controller>)")
+    parser.add_argument("--namespace", default="", help="run the graph in this ROS namespace, e.g. /inv1 "
+                        "(default: the root namespace)")
     args = parser.parse_args(argv)
     out = args.out or default_out(args.scenario, args.controller)
     try:
-        result = run_scenario(args.scenario, out, args.controller, args.bridge)
+        result = run_scenario(args.scenario, out, args.controller, args.bridge, namespace=args.namespace)
     except (ScenarioError, ParameterError) as error:
         print(f"run_scenario: invalid scenario: {error}", file=sys.stderr)
         return 2

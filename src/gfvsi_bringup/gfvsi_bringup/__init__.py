@@ -1,0 +1,2 @@
+"""Runs the gfvsi graph: the scenario runner, the recorder, the launch description, the scenario files and their
+validation, and the table of which node runs which code."""

@@ -1,0 +1,40 @@
+"""Which node runs which code: one table for the runner, the launch files and the tests.
+
+Node names come from :mod:`gfvsi_interfaces.schema` (scenario events and parameters address nodes by them); each
+preset of a controller package runs on its package's node.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from gfvsi_interfaces import schema as io
+from hinf_controller.design_file import PRESETS as HINF_PRESETS
+from pr_baseline.gains import PRESETS as PR_PRESETS
+
+__all__ = ["CONTROLLER_NODES", "NODES", "PRESETS", "NodeSpec"]
+
+
+@dataclass(frozen=True)
+class NodeSpec:
+    """A node of the graph: its name, the package and executable that run it, and that executable's module."""
+
+    name: str
+    package: str
+    executable: str
+    module: str
+
+
+NODES = {
+    spec.name: spec
+    for spec in (
+        NodeSpec(io.PLANT_NODE, "inverter_plant", "plant_node", "inverter_plant.plant_node"),
+        NodeSpec(io.REFGEN_NODE, "pll_refgen", "refgen_node", "pll_refgen.refgen_node"),
+        NodeSpec(io.HINF_NODE, "hinf_controller", "hinf_node", "hinf_controller.hinf_node"),
+        NodeSpec(io.PR_NODE, "pr_baseline", "pr_node", "pr_baseline.pr_node"),
+        NodeSpec(io.RECORDER_NODE, "gfvsi_bringup", "recorder", "gfvsi_bringup.recorder"),
+    )
+}
+#: controller preset -> the name of the node that runs it
+CONTROLLER_NODES = {preset: io.HINF_NODE for preset in HINF_PRESETS} | {preset: io.PR_NODE for preset in PR_PRESETS}
+PRESETS = tuple(CONTROLLER_NODES)

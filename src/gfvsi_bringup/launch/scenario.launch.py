@@ -1,0 +1,11 @@
+"""Run a scenario through the node graph and record it (MCAP bag, scenario.yaml, parameters).
+
+``ros2 launch gfvsi_bringup scenario.launch.py scenario:=case4_weak_grid.yaml controller:=hinf out:=runs/x``
+"""
+
+from gfvsi_bringup.launch_graph import generate
+
+
+def generate_launch_description():
+    """The scenario runner with the launch arguments."""
+    return generate()

@@ -1,0 +1,30 @@
+from glob import glob
+
+from setuptools import find_packages, setup
+
+package_name = 'gfvsi_bringup'
+
+setup(
+    name=package_name,
+    version='0.1.0',
+    packages=find_packages(exclude=['test']),
+    data_files=[
+        ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
+        ('share/' + package_name, ['package.xml']),
+        ('share/' + package_name + '/launch', glob('launch/*.launch.py')),
+        ('share/' + package_name + '/scenarios', glob('scenarios/*.yaml')),
+    ],
+    install_requires=['setuptools'],
+    zip_safe=True,
+    maintainer='gfvsi maintainers',
+    maintainer_email='maintainers@gfvsi.dev',
+    description='Runs the gfvsi graph: launch files, scenario files, the scenario runner and the MCAP recorder.',
+    license='Apache-2.0',
+    entry_points={
+        'console_scripts': [
+            'run_scenario = gfvsi_bringup.runner:main',
+            'recorder = gfvsi_bringup.recorder:main',
+            'record_bag = gfvsi_bringup.recorder:main',
+        ],
+    },
+)

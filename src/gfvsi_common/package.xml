@@ -1,0 +1,21 @@
+<?xml version="1.0"?>
+<?xml-model href="http://download.ros.org/schema/package_format3.xsd" schematypens="http://www.w3.org/2001/XMLSchema"?>
+<package format="3">
+  <name>gfvsi_common</name>
+  <version>0.1.0</version>
+  <description>Shared node infrastructure of the gfvsi graph: the lean lockstep loop, the controller-node base, config helpers and errors.</description>
+  <maintainer email="maintainers@gfvsi.dev">gfvsi maintainers</maintainer>
+  <license>Apache-2.0</license>
+
+  <exec_depend>gfvsi_interfaces</exec_depend>
+  <exec_depend>rclpy</exec_depend>
+  <exec_depend>std_msgs</exec_depend>
+  <exec_depend>rcl_interfaces</exec_depend>
+  <exec_depend>python3-yaml</exec_depend>
+
+  <test_depend>python3-pytest</test_depend>
+
+  <export>
+    <build_type>ament_python</build_type>
+  </export>
+</package>

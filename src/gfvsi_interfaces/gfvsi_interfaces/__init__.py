@@ -1,0 +1,2 @@
+"""The gfvsi graph's interface: names, labels and typed records (:mod:`.schema`, ROS-free) and their codec and QoS
+(:mod:`.wire`, rclpy)."""

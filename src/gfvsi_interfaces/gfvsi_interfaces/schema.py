@@ -1,0 +1,162 @@
+"""The wire schema of the gfvsi graph, ROS-free: node and topic names, field labels and the typed records.
+
+Every per-step message is a ``std_msgs/Float64MultiArray`` whose ``layout.dim[0].label`` lists its field names,
+comma-separated, the first two always ``step`` and ``t``. Readers find fields by label (:func:`reorder`) and refuse
+unknown labels. :mod:`gfvsi_interfaces.wire` puts these records on the wire with rclpy; the bag analysis reads the
+same labels with rosbags, without rclpy.
+
+Topic names are relative: ``--ros-args -r __ns:=/inv1`` moves a whole graph, so several inverters share a domain.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import NamedTuple
+
+__all__ = [
+    "COMMAND_TOPIC",
+    "CONTROLLER_IDS",
+    "CONTROLLER_NAMES",
+    "HINF_NODE",
+    "MEASUREMENT_TOPIC",
+    "PLANT_NODE",
+    "PR_NODE",
+    "RECORDER_NODE",
+    "RECORDER_STATUS_TOPIC",
+    "REFERENCE_TOPIC",
+    "REFGEN_NODE",
+    "STATUS_TOPIC",
+    "TRIP_TOPIC",
+    "Command",
+    "LabelError",
+    "Measurement",
+    "RecorderStatus",
+    "Reference",
+    "Status",
+    "reorder",
+]
+
+# Node names: parameters are set through them (scenario events, the runner), so they are part of the interface.
+PLANT_NODE = "inverter_plant"
+REFGEN_NODE = "pll_refgen"
+HINF_NODE = "hinf_controller"
+PR_NODE = "pr_baseline"
+RECORDER_NODE = "bag_recorder"
+
+MEASUREMENT_TOPIC = "inverter/measurement"
+REFERENCE_TOPIC = "inverter/current_reference"
+COMMAND_TOPIC = "inverter/voltage_command"
+STATUS_TOPIC = "inverter/sim_status"
+TRIP_TOPIC = "inverter/trip_reason"
+RECORDER_STATUS_TOPIC = "recorder/status"
+
+
+class Measurement(NamedTuple):
+    """The samples of one control step (``inverter/measurement``), SI units.
+
+    Attributes: ``step`` (control step k), ``t`` (s, t_k), ``i_inv`` (A, injected current, grid-side inductor),
+    ``v_pcc`` (V, point of common coupling), ``i_l`` (A, bridge-side inductor), ``v_c`` (V, filter capacitor), ``v_th``
+    (V, Thevenin emf), ``l_th`` (H) and ``r_th`` (ohm) in force, ``tripped`` (the bridge is off).
+    """
+
+    step: int
+    t: float
+    i_inv: float
+    v_pcc: float
+    i_l: float
+    v_c: float
+    v_th: float
+    l_th: float
+    r_th: float
+    tripped: bool
+
+
+class Reference(NamedTuple):
+    """The current reference for a step (``inverter/current_reference``).
+
+    Attributes: ``step``, ``t`` (s), ``i_ref`` (A, instantaneous), ``theta`` (rad, PLL phase), ``v_rms`` (V, PLL
+    amplitude estimate / sqrt 2), ``freq`` (Hz, PLL frequency).
+    """
+
+    step: int
+    t: float
+    i_ref: float
+    theta: float
+    v_rms: float
+    freq: float
+
+
+class Command(NamedTuple):
+    """The bridge voltage command computed from the samples of ``step`` (``inverter/voltage_command``).
+
+    Attributes: ``step``, ``t`` (s), ``v_inv`` (V), ``controller`` (the preset's id, :data:`CONTROLLER_IDS`).
+    """
+
+    step: int
+    t: float
+    v_inv: float
+    controller: float
+
+
+class Status(NamedTuple):
+    """Where the plant is (``inverter/sim_status``, latched).
+
+    Attributes: ``step`` (next step to integrate), ``t`` (s), ``held`` (1 while the gate holds it), ``tripped``
+    (1 after a trip), ``steps_per_s`` (wall-clock rate).
+    """
+
+    step: int
+    t: float
+    held: float
+    tripped: float
+    steps_per_s: float
+
+
+class RecorderStatus(NamedTuple):
+    """What the bag recorder holds (``recorder/status``, latched).
+
+    Attributes: ``step``, ``t`` (s) of the last measurement recorded (-1, NaN before the first); the message count
+    of every recorded topic; then how many publishers each per-step topic has matched (a runner waits for these
+    before it releases the plant).
+    """
+
+    step: int
+    t: float
+    measurement: float
+    reference: float
+    command: float
+    sim_status: float
+    trip_reason: float
+    clock: float
+    rosout: float
+    measurement_publishers: float
+    reference_publishers: float
+    command_publishers: float
+
+
+# The ``controller`` field of a command: which preset computed it.
+CONTROLLER_IDS = {"hinf": 0.0, "pr": 1.0, "hinf_paper": 2.0, "pr_paper": 3.0}
+CONTROLLER_NAMES = {int(value): name for name, value in CONTROLLER_IDS.items()}
+
+
+class LabelError(ValueError):
+    """A labelled array does not carry the expected fields."""
+
+
+def reorder(label: str, data: Sequence[float], fields: Sequence[str]) -> list[float]:
+    """The values of ``data`` (labelled ``label``, comma-separated names) in the order of ``fields``.
+
+    Raises
+    ------
+    LabelError
+        If a field is missing, the label names a field ``fields`` does not have, or the sizes disagree.
+    """
+    names = label.split(",") if label else []
+    unknown = sorted(set(names) - set(fields))
+    missing = [name for name in fields if name not in names]
+    if unknown or missing:
+        raise LabelError(f"message labelled {label!r}: unknown fields {unknown}, missing fields {missing}")
+    if len(data) != len(names):
+        raise LabelError(f"message labelled {label!r} holds {len(data)} values")
+    position = {name: i for i, name in enumerate(names)}
+    return [data[position[name]] for name in fields]

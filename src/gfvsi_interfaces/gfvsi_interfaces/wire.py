@@ -1,0 +1,79 @@
+"""The records of :mod:`gfvsi_interfaces.schema` on the wire: QoS profiles and the labelled-array codec (rclpy)."""
+
+from __future__ import annotations
+
+from array import array
+from typing import Generic, TypeVar
+
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from std_msgs.msg import Float64MultiArray, MultiArrayDimension
+
+from .schema import Command, LabelError, Measurement, RecorderStatus, Reference, Status, reorder
+
+__all__ = ["COMMAND", "LATCHED_QOS", "MEASUREMENT", "RECORDER_STATUS", "REFERENCE", "STATUS", "STEP_QOS", "Layout"]
+
+# Per-step topics: nothing may be dropped (the recorder counts them against the plant's steps).
+STEP_QOS = QoSProfile(
+    history=HistoryPolicy.KEEP_ALL, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.VOLATILE
+)
+# Status and trip reason: the latest value reaches a late joiner.
+LATCHED_QOS = QoSProfile(
+    history=HistoryPolicy.KEEP_LAST,
+    depth=1,
+    reliability=ReliabilityPolicy.RELIABLE,
+    durability=DurabilityPolicy.TRANSIENT_LOCAL,
+)
+
+R = TypeVar("R", Measurement, Reference, Command, Status, RecorderStatus)
+
+
+class Layout(Generic[R]):
+    """One record type on a labelled ``Float64MultiArray``: encodes into a reusable message, decodes by label.
+
+    Parameters
+    ----------
+    record : type
+        A record of :mod:`gfvsi_interfaces.schema`; its fields are the label, ``step`` is decoded as int.
+    """
+
+    def __init__(self, record: type[R]) -> None:
+        self.record = record
+        self.fields: tuple[str, ...] = record._fields
+        self.label = ",".join(self.fields)
+        self._message = Float64MultiArray()
+        self._message.layout.dim = [
+            MultiArrayDimension(label=self.label, size=len(self.fields), stride=len(self.fields))
+        ]
+
+    def encode(self, record: R) -> Float64MultiArray:
+        """The message holding ``record``. The same object is reused: publish it before the next call."""
+        if len(record) != len(self.fields):
+            raise LabelError(f"{len(record)} values for the {len(self.fields)} fields {self.label}")
+        self._message.data = array("d", record)
+        return self._message
+
+    def decode(self, message: Float64MultiArray) -> R:
+        """The record a message holds, its fields found by label.
+
+        Raises
+        ------
+        LabelError
+            If the message has no label, a field is missing, or it carries a field this layout does not know.
+        """
+        dims = message.layout.dim
+        if not dims:
+            raise LabelError(f"message has no layout label; expected fields {self.label}")
+        label, data = dims[0].label, message.data
+        if label == self.label and len(data) == len(self.fields):
+            values = list(data)
+        else:
+            values = reorder(label, data, self.fields)
+        values[0] = int(values[0])
+        return self.record._make(values)
+
+
+MEASUREMENT = Layout(Measurement)
+REFERENCE = Layout(Reference)
+COMMAND = Layout(Command)
+STATUS = Layout(Status)
+RECORDER_STATUS = Layout(RecorderStatus)

@@ -1,0 +1,62 @@
+"""The wire codec: records round-trip exactly, fields are found by label in any order, bad labels are refused; and
+the layering: the schema loads no ROS, the PLL node loads no python-control."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+
+import pytest
+from std_msgs.msg import Float64MultiArray, MultiArrayDimension
+
+from gfvsi_interfaces import schema as io
+from gfvsi_interfaces import wire
+
+SAMPLE = io.Measurement(7, 3.5e-4, 12.5, 339.4, 13.0, 338.0, 339.0, 1e-4, 0.0, False)
+
+
+def _message(label: str, data: list[float]) -> Float64MultiArray:
+    message = Float64MultiArray()
+    message.layout.dim = [MultiArrayDimension(label=label, size=len(data), stride=len(data))]
+    message.data = data
+    return message
+
+
+def test_a_record_round_trips_bit_for_bit_with_an_int_step() -> None:
+    decoded = wire.MEASUREMENT.decode(wire.MEASUREMENT.encode(SAMPLE))
+    assert decoded == SAMPLE and type(decoded) is io.Measurement and type(decoded.step) is int
+
+
+def test_fields_are_found_by_label_whatever_their_order() -> None:
+    order = list(reversed(io.Command._fields))
+    values = {"step": 4.0, "t": 2e-4, "v_inv": -12.0, "controller": 1.0}
+    decoded = wire.COMMAND.decode(_message(",".join(order), [values[name] for name in order]))
+    assert decoded == io.Command(4, 2e-4, -12.0, 1.0)
+
+
+@pytest.mark.parametrize(("label", "data", "problem"), [
+    ("step,t,v_inv", [0.0, 0.0, 0.0], "missing fields \\['controller'\\]"),
+    ("step,t,v_inv,controller,extra", [0.0] * 5, "unknown fields \\['extra'\\]"),
+    ("step,t,v_inv,controller", [0.0] * 3, "holds 3 values"),
+])
+def test_a_wrong_label_is_refused_and_named(label: str, data: list[float], problem: str) -> None:
+    with pytest.raises(io.LabelError, match=problem):
+        wire.COMMAND.decode(_message(label, data))
+
+
+def test_topic_names_are_relative_so_a_namespace_moves_the_graph() -> None:
+    topics = [io.MEASUREMENT_TOPIC, io.REFERENCE_TOPIC, io.COMMAND_TOPIC, io.STATUS_TOPIC, io.TRIP_TOPIC,
+              io.RECORDER_STATUS_TOPIC]
+    assert all(not topic.startswith("/") for topic in topics)
+
+
+@pytest.mark.parametrize(("module", "absent"), [
+    ("gfvsi_interfaces.schema", "rclpy"),
+    ("pll_refgen.refgen_node", "control"),
+    ("gfvsi_common.config", "rclpy"),
+])
+def test_importing_a_module_does_not_load_what_it_does_not_need(module: str, absent: str) -> None:
+    code = f"import sys, {module}; print({absent!r} in sys.modules)"
+    result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
+    assert result.returncode == 0, result.stderr
+    assert result.stdout.strip() == "False"

@@ -1,7 +1,0 @@
-"""The gfvsi graph with the PR controller: `ros2 launch inverter_plant gfvsi_pr.launch.py scenario:=<yaml>`."""
-
-from inverter_plant.launch_graph import generate
-
-
-def generate_launch_description():
-    return generate("pr")
