@@ -9,12 +9,11 @@ from pathlib import Path
 import numpy as np
 
 from gfvsi_bringup.scenario import load_scenario
+from gfvsi_tools.analysis.bag_reader import read_run
+from gfvsi_tools.analysis.pipeline import analyse_run
+from gfvsi_tools.analysis.report import build_report
+from gfvsi_tools.analysis.synthetic import write_run_bag, write_scenario
 from inverter_plant import load_parameters
-
-from .bag_reader import read_run
-from .pipeline import analyse_run
-from .report import build_report
-from .synthetic import write_run_bag, write_scenario
 
 
 def bench_analysis(steps: int = 20_000) -> dict[str, float]:

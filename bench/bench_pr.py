@@ -5,9 +5,8 @@ from __future__ import annotations
 import time
 
 from inverter_plant import load_parameters
-
-from .controller import PRController
-from .gains import load_gains
+from pr_baseline.controller import PRController
+from pr_baseline.gains import load_gains
 
 
 def bench_controller(steps: int = 20000, repeats: int = 3) -> dict:

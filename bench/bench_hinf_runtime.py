@@ -6,8 +6,8 @@ import time
 
 import numpy as np
 
-from .design_file import Design
-from .runtime import StateSpaceController
+from hinf_controller.design_file import Design
+from hinf_controller.runtime import StateSpaceController
 
 
 def _design(order: int, ts: float = 5e-5) -> Design:

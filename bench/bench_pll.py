@@ -10,9 +10,8 @@ import math
 import time
 
 from inverter_plant import load_parameters
-
-from .reference import ReferenceGenerator
-from .sogi_pll import SogiPll
+from pll_refgen.reference import ReferenceGenerator
+from pll_refgen.sogi_pll import SogiPll
 
 
 def bench_pll(n_steps: int = 200_000) -> dict[str, float]:

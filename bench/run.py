@@ -1,4 +1,4 @@
-"""``make bench``: speed figures of the models in process and of the lockstep graph over DDS.
+"""``make bench`` (``python bench/run.py``): speed figures of the models in process and of the lockstep graph over DDS.
 
 Each DDS figure is printed beside the bare two-process rclpy ping-pong measured in the same run, since absolute
 rates depend on how loaded the machine is.
@@ -12,20 +12,20 @@ import tempfile
 import time
 from pathlib import Path
 
+from bench_analysis import bench_analysis
+from bench_hinf_design import bench_pipeline
+from bench_hinf_runtime import bench_runtime
+from bench_pll import bench_pll
+from bench_pr import bench_controller
+from bench_recorder import bench_recorder
+
 from gfvsi_bringup.graph_client import GraphClient
 from gfvsi_bringup.processes import Graph
-from gfvsi_bringup.recorder import bench_recorder
 from gfvsi_bringup.runner import run_scenario
+from gfvsi_bringup.scenario import shipped_scenario
 from gfvsi_testing import pingpong
-from hinf_controller.bench import bench_runtime
-from hinf_controller.design.bench import bench_pipeline
 from inverter_plant import load_parameters
 from inverter_plant.simulator import InverterPlant
-from pll_refgen.bench import bench_pll
-from pr_baseline.bench import bench_controller
-
-from .analysis.bench import bench_analysis
-from .main_job import SCENARIOS
 
 
 def plant_in_process(bridge: str, n_steps: int) -> dict[str, float]:
@@ -76,7 +76,7 @@ def main(argv: list[str] | None = None) -> int:
     with tempfile.TemporaryDirectory(prefix="gfvsi-bench-") as tmp:
         print("CASE-3 through the full graph (plant, pll_refgen, H-infinity controller, recorder):")
         for bridge in ("averaged", "switched"):
-            run = run_scenario(SCENARIOS / "case3.yaml", Path(tmp) / bridge, "hinf", bridge, show=lambda _: None)
+            run = run_scenario(shipped_scenario("case3.yaml"), Path(tmp) / bridge, "hinf", bridge, show=lambda _: None)
             print(f"  {bridge:<9} {run.steps_per_s:>10,.0f} steps/s  ({run.steps_per_s / 20000:.3f}x real time), "
                   f"{run.steps} steps; ping-pong above: {dds['pingpong_round_trips_per_s']:,.0f} round trips/s")
     for name, bench in (
@@ -90,3 +90,7 @@ def main(argv: list[str] | None = None) -> int:
         print(f"{name}: " + ", ".join(f"{k} = {v:,.4g}" if isinstance(v, float) else f"{k} = {v}"
                                      for k, v in bench().items()))
     return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import tempfile
 
-from .config import load_design_config
-from .pipeline import run_design
+from hinf_controller.design.config import load_design_config
+from hinf_controller.design.pipeline import run_design
 
 
 def bench_pipeline() -> dict[str, float]:
