@@ -15,9 +15,9 @@ an observer, needs exactly that column), else :func:`antiwindup_gain`. :meth:`St
 the same update with another controller's command in place of the clipped output, so an inactive controller
 stays ready for a bumpless swap.
 
-Two interchangeable back-ends compute the step without allocating numpy arrays: plain Python floats (lists of rows) and
-numpy with preallocated buffers and ``out=``; ``backend="auto"`` picks floats for small orders and numpy above
-:data:`NUMPY_FROM_ORDER`, the break-even measured by :func:`hinf_controller.bench.bench_runtime`.
+Two interchangeable back-ends compute the step: plain Python floats (lists of rows) and numpy on buffers made once
+(``out=``); ``backend="auto"`` picks floats for small orders and numpy above :data:`NUMPY_FROM_ORDER`, the
+break-even measured by ``bench/bench_hinf_runtime.py``.
 """
 
 from __future__ import annotations
@@ -29,7 +29,7 @@ import scipy.linalg
 
 from .design_file import INPUT_SIGNALS, Design
 
-NUMPY_FROM_ORDER = 2  # bench_runtime(): numpy out= is as fast at order 2 and ~4x faster at order 11
+NUMPY_FROM_ORDER = 2  # bench/bench_hinf_runtime.py: numpy out= is as fast at order 2 and ~4x faster at order 11
 BACKENDS = ("auto", "python", "numpy")
 
 

@@ -1,4 +1,4 @@
-"""The runtime state-space controller: linear behaviour, anti-windup recovery, bumpless tracking, no allocation."""
+"""The runtime state-space controller: linear behaviour, anti-windup recovery, bumpless tracking, validation."""
 
 from __future__ import annotations
 

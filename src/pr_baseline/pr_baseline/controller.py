@@ -44,7 +44,7 @@ def feedback_controller(gains: PRGains, omega0: float, ts: float) -> control.Sta
 
 
 class PRController:
-    """PR current controller, allocation-free per step (plain Python floats).
+    """PR current controller, computed per step in plain Python floats (no numpy on the per-step path).
 
     Parameters
     ----------
