@@ -1,1 +1,1 @@
-"""gfvsi tools: scenario runner, bag recorder, bag analysis and benchmarks."""
+"""gfvsi tools: bag analysis, controller presets and the in-process loop, loop margins, the main job."""
