@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -15,7 +16,7 @@ import pytest
 from rosbags.highlevel import AnyReader
 from rosbags.typesys import Stores, get_typestore
 
-from gfvsi_bringup.runner import run_scenario
+from gfvsi_bringup.runner import PROGRESS_STEPS, run_scenario
 from gfvsi_interfaces import schema as io
 from gfvsi_tools.analysis.pipeline import analyse_bag
 from gfvsi_tools.analysis.report import build_report
@@ -146,6 +147,27 @@ def test_a_killed_controller_stops_the_run_names_the_node_and_leaves_a_readable_
     assert runner.returncode == 1
     assert "node 'hinf_controller' died" in stderr
     _recorded_steps(out)
+
+
+def test_a_killed_recorder_stops_the_run_and_its_bag_is_recovered_with_a_count(tmp_path: Path) -> None:
+    runner, out = _start_long_run(tmp_path)
+    try:
+        recorder = next(
+            pid for pid in _children(runner.pid) if "gfvsi_bringup.recorder" in Path(f"/proc/{pid}/cmdline").read_text()
+        )
+        os.kill(recorder, signal.SIGKILL)
+        _, stderr = runner.communicate(timeout=30)
+    finally:
+        if runner.poll() is None:
+            runner.kill()
+            runner.wait()
+    assert runner.returncode == 1
+    assert "node 'bag_recorder' died" in stderr and "recover_bag rebuilt" in stderr
+    held, reached = (int(n) for n in re.search(r"it holds (\d+) of the (\d+) steps", stderr).groups())
+    assert _recorded_steps(out) == list(range(held))
+    # The runner gates every PROGRESS_STEPS, waiting for the recorder; a kill loses at most the open 0.25 s chunk.
+    assert reached - held <= PROGRESS_STEPS + round(0.25 / TS)
+    assert (out / "bag.damaged").is_dir()
 
 
 def test_ctrl_c_ends_every_node_and_leaves_a_readable_bag(tmp_path: Path) -> None:

@@ -16,13 +16,16 @@ from std_msgs.msg import Float64MultiArray
 
 from gfvsi_bringup.graph_client import GraphClient
 from gfvsi_bringup.processes import Graph, NodeProcess
-from gfvsi_bringup.recorder import TOPICS, BagRecorder
+from gfvsi_bringup.recorder import CHUNK_SPAN_S, TOPICS, BagRecorder
+from gfvsi_bringup.recover import recover_bag
 from gfvsi_interfaces import schema as io
 from gfvsi_interfaces import wire
+from inverter_plant import load_parameters
 
 pytestmark = pytest.mark.graph
 
 N_STEPS = 2000
+TS = load_parameters().ts
 # The bag's names of the graph topics (root namespace).
 MEASUREMENT, COMMAND, REFERENCE = "/" + io.MEASUREMENT_TOPIC, "/" + io.COMMAND_TOPIC, "/" + io.REFERENCE_TOPIC
 STATUS, TRIP = "/" + io.STATUS_TOPIC, "/" + io.TRIP_TOPIC
@@ -75,6 +78,11 @@ def _decode(record: type, message: object) -> tuple[float, ...]:
     label = message.layout.dim[0].label  # type: ignore[attr-defined]
     assert label == ",".join(record._fields)  # type: ignore[attr-defined]
     return record._make(float(v) for v in message.data)  # type: ignore[attr-defined]
+
+
+def _steps(bag: Path) -> list[int]:
+    """The steps of the measurements in a bag, in bag order."""
+    return [int(_decode(io.Measurement, m).step) for m in _read(bag)[MEASUREMENT]]
 
 
 def test_bag_holds_every_step_once_in_order_and_reads_after_sigterm(tmp_path: Path) -> None:
@@ -161,3 +169,45 @@ def test_bad_output_is_refused_before_anything_is_written(tmp_path: Path, output
     finally:
         rclpy.try_shutdown(context=context)
     assert list(tmp_path.iterdir()) == []
+
+
+def test_a_sigkilled_recorder_loses_at_most_the_open_chunk_and_recover_bag_rebuilds_the_rest(tmp_path: Path) -> None:
+    bag = tmp_path / "run" / "bag"
+    with Graph(tmp_path / "logs", udp_only=True) as graph:
+        recorder, _plant, _controller = _start(graph, bag)
+        died = graph.first_death
+        with GraphClient(graph.domain_id) as client:
+            watch = RecorderWatch(client)
+            _wait_matched(client, watch, died)
+            # Held at a gate with everything recorded, the recorder is idle and seals its chunk: nothing in memory.
+            client.run_to(N_STEPS, 60.0, died)
+            client.spin_until(lambda: watch["measurement"] == N_STEPS, 10.0, "every measurement recorded", died)
+            client.executor.spin_once(timeout_sec=0.3)
+            os.killpg(recorder.process.pid, signal.SIGKILL)
+            recorder.process.wait(10.0)
+    assert not (bag / "metadata.yaml").exists()
+    result = recover_bag(bag)
+    assert result.damaged == bag.with_name("bag.damaged") and result.damaged.is_dir()
+    assert _steps(bag) == list(range(N_STEPS))
+
+
+def test_a_recorder_killed_while_the_plant_runs_keeps_every_step_but_the_last_quarter_second(tmp_path: Path) -> None:
+    bag = tmp_path / "run" / "bag"
+    with Graph(tmp_path / "logs", udp_only=True) as graph:
+        recorder, _plant, _controller = _start(graph, bag)
+        died = graph.first_death
+        with GraphClient(graph.domain_id) as client:
+            watch = RecorderWatch(client)
+            _wait_matched(client, watch, died)
+            client.set_parameters("inverter_plant", {"run_until_step": 1_000_000})
+            target = 3 * round(CHUNK_SPAN_S / TS)  # three chunk spans: at least two sealed by time
+            client.spin_until(lambda: watch["measurement"] >= target, 120.0, f"{target} recorded measurements", died)
+            seen = int(watch["measurement"])  # the recorder holds at least this many when killed
+            os.killpg(recorder.process.pid, signal.SIGKILL)
+            recorder.process.wait(10.0)
+    recover_bag(bag)
+    steps = _steps(bag)
+    assert steps == list(range(len(steps)))  # a gap-free prefix of the run
+    print(f"recorder killed holding >= {seen} measurements; recovered {len(steps)}")
+    # Lost: at most the open chunk, which spans < 0.25 s of simulated time (CHUNK_SPAN_S + one check interval).
+    assert len(steps) >= seen - round(0.25 / TS)

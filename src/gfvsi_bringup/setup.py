@@ -25,6 +25,7 @@ setup(
             'run_scenario = gfvsi_bringup.runner:main',
             'recorder = gfvsi_bringup.recorder:main',
             'record_bag = gfvsi_bringup.recorder:main',
+            'recover_bag = gfvsi_bringup.recover:main',
         ],
     },
 )

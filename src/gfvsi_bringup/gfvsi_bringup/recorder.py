@@ -14,9 +14,11 @@ Topics are resolved in the recorder's namespace (``-r __ns:=/inv1`` records ``/i
 :data:`STATUS_PERIOD_S` while messages arrive and as soon as it is idle after a change, so a runner can wait until
 the bag holds exactly N messages of each per-step topic, and how many publishers each per-step topic has matched.
 
-A SIGKILLed recorder cannot finalise its bag: ``metadata.yaml`` is missing and the ``.mcap`` file holds only the
-chunks already flushed (about 1 MiB each, the last possibly cut short), without summary or footer, so rosbags
-readers refuse it; the MCAP tools' ``mcap recover`` can salvage the complete chunks.
+Crash safety: the MCAP file is written in chunks, and the recorder seals the open chunk (writes it and flushes it to
+the operating system) once it spans :data:`CHUNK_SPAN_S` of simulated time, and whenever no message has come for
+50 ms (the runner's gates), besides rosbags' own 1 MiB limit. A SIGKILLed recorder cannot finalise its bag
+(``metadata.yaml``, MCAP summary and footer are missing, so readers refuse it) but loses at most the open chunk:
+:func:`gfvsi_bringup.recover.recover_bag` (``recover_bag``) rebuilds a readable bag from the sealed chunks.
 """
 
 from __future__ import annotations
@@ -53,6 +55,10 @@ from gfvsi_interfaces import wire
 
 NODE_NAME = io.RECORDER_NODE
 STATUS_PERIOD_S = 0.2
+# Seal the open MCAP chunk once it spans this much simulated time (a SIGKILL loses at most 0.25 s of simulation);
+# the span is checked every CHUNK_CHECK_STEPS measurements (5 ms at Ts = 50 us), so a chunk never exceeds 0.25 s.
+CHUNK_SPAN_S = 0.24
+CHUNK_CHECK_STEPS = 100
 BAG_VERSION: Literal[9] = 9  # rosbag2 metadata version of Jazzy
 
 CLOCK_QOS = QoSProfile(
@@ -134,6 +140,8 @@ class BagRecorder(Node):
         if self.output.exists():
             raise ValueError(f"output {self.output} exists already; give a new directory (bags are never overwritten)")
         self.counts = [0] * len(TOPICS)
+        self._chunk_start_t: float | None = None  # simulated time of the first measurement in the open chunk
+        self._unchecked = 0  # measurements since the chunk span was last checked
         self._last_measurement: bytes | None = None
         self._last_stamp = 0
         self._stop_requested = False
@@ -167,8 +175,44 @@ class BagRecorder(Node):
             counts[index] += 1
             if is_measurement:
                 self._last_measurement = data
+                self._unchecked += 1
+                if self._unchecked >= CHUNK_CHECK_STEPS:
+                    self._check_chunk_span()
 
         return record
+
+    def _last_t(self) -> float | None:
+        """Simulated time of the last measurement recorded (None before the first or for a foreign layout)."""
+        if self._last_measurement is None:
+            return None
+        try:
+            return wire.MEASUREMENT.decode(deserialize_message(self._last_measurement, Float64MultiArray)).t
+        except io.LabelError:
+            return None
+
+    def _check_chunk_span(self) -> None:
+        self._unchecked = 0
+        t = self._last_t()
+        if t is None:
+            return
+        if self._chunk_start_t is None:
+            self._chunk_start_t = t
+        elif t - self._chunk_start_t >= CHUNK_SPAN_S:
+            self.seal_chunk()
+
+    def seal_chunk(self) -> None:
+        """Write the open MCAP chunk and flush the file, so a SIGKILL cannot lose what it holds.
+
+        Uses the chunking of rosbags' MCAP writer (``Writer.storage``: ``close_chunk``, ``bio``), pinned in
+        requirements.txt; ``test_recorder`` kills a recorder and recovers every sealed chunk.
+        """
+        storage = self._writer.storage if self._writer is not None else None
+        if storage is None:
+            return
+        if storage.chunk.bio.tell():
+            storage.close_chunk()
+        storage.bio.flush()
+        self._chunk_start_t = None
 
     def request_stop(self) -> None:
         """End :meth:`run` after the messages in hand (safe to call from a signal handler)."""
@@ -201,6 +245,8 @@ class BagRecorder(Node):
                 if due or (not taken and self.counts != published_counts):
                     self._publish_status()
                     published_counts, last_status = list(self.counts), now
+                if not taken:
+                    self.seal_chunk()  # idle (e.g. the plant holds at a gate): nothing in memory only
                 if due or not taken:
                     executor.spin_once(timeout_sec=0.0)  # parameter services: when idle, else every 0.2 s
         finally:

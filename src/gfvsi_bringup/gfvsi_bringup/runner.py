@@ -5,7 +5,8 @@ until every topic is matched, then gates simulated time: the plant runs to the s
 once the recorder holds every message of the steps before it, the runner sets the event's parameters through the
 nodes' SetParameters services and releases the plant. The data recorded therefore depend only on the scenario,
 never on timing, and a rejected value stops the run with the node's reason. Every process is ended on completion,
-on Ctrl-C and when any of them dies.
+on Ctrl-C and when any of them dies; if the recorder died, its bag is rebuilt from the complete chunks
+(``recover_bag``) and the runner says how many steps it holds.
 """
 
 from __future__ import annotations
@@ -30,6 +31,7 @@ from inverter_plant import load_parameters
 from .graph_client import GraphClient, GraphError
 from .nodes import CONTROLLER_NODES, NODES
 from .processes import Graph
+from .recover import RecoveryError, recover_bag
 from .scenario import Scenario, ScenarioError
 from .scenario_file import event_step, load_scenario_file, total_steps
 
@@ -144,19 +146,38 @@ def run_scenario(
         for i, (preset, node) in enumerate(zip(scenario.controllers, controller_nodes, strict=True)):
             graph.start(node, NODES[node].module, {"active": i == 0, **initial.get(node, {}), "preset": preset,
                                                    "min_readers": 3 + extra})
+        failure, reached = None, 0
         try:
             with GraphClient(graph.domain_id, name="scenario_runner", namespace=namespace) as client:
-                result = _drive(client, graph, scenario, params.ts, controller_nodes, run_dir, show)
+                try:
+                    result = _drive(client, graph, scenario, params.ts, controller_nodes, run_dir, show)
+                finally:
+                    reached = client.status.step if client.status is not None else 0
         except GraphError as error:
-            raise RunError(str(error)) from error
+            failure = str(error)
         except KeyboardInterrupt:
-            raise RunError("interrupted (Ctrl-C); the bag holds what was recorded so far") from None
+            failure = "interrupted (Ctrl-C); the bag holds what was recorded so far"
         finally:
             graph.stop()
         code = recorder_process.process.returncode
         if code != 0:
-            raise RunError(f"the recorder ended with exit code {code}:\n{recorder_process.log_tail()}")
+            raise RunError(f"{failure or 'the recorder failed'}\n{_recover(bag, code, reached, namespace)}")
+        if failure is not None:
+            raise RunError(failure)
     return result
+
+
+def _recover(bag: Path, code: int | None, reached: int, namespace: str) -> str:
+    """Rebuild the bag of a recorder that died; what it holds against the ``reached`` steps, in one sentence."""
+    try:
+        recovered = recover_bag(bag)
+    except RecoveryError as error:
+        return f"the recorder ended with exit code {code} and its bag cannot be recovered: {error}"
+    steps = recovered.counts.get(f"{namespace.rstrip('/')}/{io.MEASUREMENT_TOPIC}", 0)
+    how = ("its bag was complete" if recovered.damaged is None else
+           f"recover_bag rebuilt {bag} from its complete chunks (the original is in {recovered.damaged})")
+    return (f"the recorder ended with exit code {code}; {how}: it holds {steps} of the {reached} steps the plant "
+            "reached")
 
 
 def _drive(
