@@ -16,6 +16,7 @@ import pytest
 from rosbags.highlevel import AnyReader
 from rosbags.typesys import Stores, get_typestore
 
+from gfvsi_bringup.graph_client import NOTICE_AFTER_S
 from gfvsi_bringup.runner import PROGRESS_STEPS, run_scenario
 from gfvsi_interfaces import schema as io
 from gfvsi_tools.analysis.pipeline import analyse_bag
@@ -170,18 +171,43 @@ def test_a_killed_recorder_stops_the_run_and_its_bag_is_recovered_with_a_count(t
     assert (out / "bag.damaged").is_dir()
 
 
-def test_ctrl_c_ends_every_node_and_leaves_a_readable_bag(tmp_path: Path) -> None:
+@pytest.mark.parametrize(("sig", "said"), [(signal.SIGINT, "Ctrl-C"), (signal.SIGTERM, "SIGTERM")])
+def test_ctrl_c_or_sigterm_ends_every_node_and_leaves_a_readable_bag(tmp_path: Path, sig: int, said: str) -> None:
     runner, out = _start_long_run(tmp_path)
     try:
         children = _children(runner.pid)
-        runner.send_signal(signal.SIGINT)
+        runner.send_signal(sig)
         _, stderr = runner.communicate(timeout=30)
     finally:
         if runner.poll() is None:
             runner.kill()
             runner.wait()
-    assert runner.returncode == 1 and "interrupted (Ctrl-C)" in stderr
+    assert runner.returncode == 1 and f"interrupted ({said})" in stderr
     assert len(children) == 4 and not any(Path(f"/proc/{pid}").exists() for pid in children)
+    _recorded_steps(out)
+
+
+def test_a_stalled_plant_is_reported_while_the_runner_waits(tmp_path: Path) -> None:
+    runner, out = _start_long_run(tmp_path)
+    plant = next(pid for pid in _children(runner.pid) if "plant_node" in Path(f"/proc/{pid}/cmdline").read_text())
+    try:
+        os.kill(plant, signal.SIGSTOP)
+        stopped = time.monotonic()
+        assert runner.stdout is not None
+        line = next((line for line in runner.stdout if "still waiting" in line), "")
+        # Said after NOTICE_AFTER_S (5 s), naming what is awaited (the plant's step or its parameter service,
+        # whichever the runner was at), while the runner keeps waiting.
+        assert "inverter_plant to answer" in line or "the plant to reach step" in line, runner.communicate(timeout=30)
+        assert time.monotonic() - stopped < NOTICE_AFTER_S + 10.0
+        assert runner.poll() is None
+    finally:
+        if Path(f"/proc/{plant}").exists():
+            os.kill(plant, signal.SIGCONT)
+        runner.send_signal(signal.SIGINT)
+        runner.communicate(timeout=30)
+        if runner.poll() is None:
+            runner.kill()
+            runner.wait()
     _recorded_steps(out)
 
 

@@ -12,7 +12,7 @@ from typing import Any
 
 import rclpy
 from rcl_interfaces.msg import Parameter as ParameterMsg
-from rcl_interfaces.srv import GetParameters, ListParameters, SetParameters
+from rcl_interfaces.srv import GetParameters, ListParameters, SetParametersAtomically
 from rclpy.context import Context
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.parameter import Parameter
@@ -20,6 +20,10 @@ from std_msgs.msg import Float64MultiArray, String
 
 from gfvsi_interfaces import schema as io
 from gfvsi_interfaces import wire
+
+# s (wall clock) of waiting after which spin_until says what it waits for, and how often it says so again.
+NOTICE_AFTER_S = 5.0
+NOTICE_EVERY_S = 30.0
 
 
 class GraphError(RuntimeError):
@@ -83,15 +87,25 @@ class GraphClient:
         self.trip_reason = message.data
 
     def spin_until(self, condition: Callable[[], bool], timeout: float, what: str,
-                   abort: Callable[[], str | None] | None = None) -> None:
-        """Serve callbacks until ``condition()`` holds; raise :class:`GraphError` naming ``what`` on time-out,
-        or with ``abort()``'s message as soon as it returns one (e.g. a node process died)."""
-        deadline = time.monotonic() + timeout
+                   abort: Callable[[], str | None] | None = None,
+                   notice: Callable[[str], None] | None = None) -> None:
+        """Serve callbacks until ``condition()`` holds.
+
+        Raises :class:`GraphError` naming ``what`` on time-out, or with ``abort()``'s message as soon as it returns
+        one (e.g. a node process died). ``notice`` hears what is awaited after :data:`NOTICE_AFTER_S` and then every
+        :data:`NOTICE_EVERY_S` (a stalled node says nothing itself).
+        """
+        start = time.monotonic()
+        deadline, next_notice = start + timeout, start + NOTICE_AFTER_S
         while not condition():
             if abort is not None and (reason := abort()):
                 raise GraphError(reason)
-            if time.monotonic() > deadline:
+            now = time.monotonic()
+            if now > deadline:
                 raise GraphError(f"timed out after {timeout:g} s waiting for {what}")
+            if notice is not None and now > next_notice:
+                notice(f"  still waiting for {what} after {now - start:.0f} s (gives up after {timeout:g} s)")
+                next_notice = now + NOTICE_EVERY_S
             self.executor.spin_once(timeout_sec=0.02)
 
     def run_to(self, step: int, timeout: float, abort: Callable[[], str | None] | None = None) -> None:
@@ -103,21 +117,36 @@ class GraphClient:
         """True once the plant reports that it holds before ``step``."""
         return self.status is not None and self.status.step == step and self.status.held == 1.0
 
-    def set_parameters(self, node_name: str, values: dict[str, Any], timeout: float = 10.0) -> None:
-        """Set parameters of ``node_name`` atomically in order; raise :class:`GraphError` with the node's reason."""
+    def set_parameters(self, node_name: str, values: dict[str, Any], timeout: float = 10.0,
+                       notice: Callable[[str], None] | None = None) -> None:
+        """Set parameters of ``node_name`` atomically: all of them or, with the node's reason, none.
+
+        ``notice`` hears what is awaited while the node takes long to answer (see :meth:`spin_until`).
+
+        Raises
+        ------
+        GraphError
+            If the node rejects the set (naming the values and the reason, or the parameters it does not have) or
+            does not answer within ``timeout`` s.
+        """
         client = self._parameter_clients.get(node_name)
         if client is None:
-            client = self.node.create_client(SetParameters, f"{node_name}/set_parameters")
+            client = self.node.create_client(SetParametersAtomically, f"{node_name}/set_parameters_atomically")
             self._parameter_clients[node_name] = client
-        self.spin_until(client.service_is_ready, timeout, f"the parameter service of {node_name}")
-        request = SetParameters.Request()
+        self.spin_until(client.service_is_ready, timeout, f"the parameter service of {node_name}", notice=notice)
+        request = SetParametersAtomically.Request()
         request.parameters = [Parameter(name, value=value).to_parameter_msg() for name, value in values.items()]
         future = client.call_async(request)
-        self.spin_until(future.done, timeout, f"{node_name} to answer set_parameters")
-        for message, result in zip(request.parameters, future.result().results, strict=True):
-            if not result.successful:
-                raise GraphError(f"{node_name} rejected {_show(message)}: {result.reason}")
-
+        self.spin_until(future.done, timeout, f"{node_name} to answer set_parameters_atomically", notice=notice)
+        result = future.result().result
+        if result.successful:
+            return
+        reason = result.reason
+        if reason.startswith("Invalid access to undeclared parameter"):  # rclpy's message names none of them
+            known = set(self.get_parameters(node_name, timeout))
+            reason = f"it has no parameter(s) {sorted(set(values) - known)}; it has {sorted(known)}"
+        shown = ", ".join(_show(message) for message in request.parameters)
+        raise GraphError(f"{node_name} rejected {shown} (none was applied): {reason}")
 
     def get_parameters(self, node_name: str, timeout: float = 10.0) -> dict[str, Any]:
         """Every parameter of ``node_name`` with its current value."""

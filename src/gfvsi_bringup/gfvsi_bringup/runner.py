@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import argparse
 import datetime
+import signal
 import sys
 import time
 from collections.abc import Callable
@@ -37,6 +38,15 @@ from .scenario_file import event_step, load_scenario_file, total_steps
 
 PLANT, REFGEN, RECORDER = io.PLANT_NODE, io.REFGEN_NODE, io.RECORDER_NODE
 PROGRESS_STEPS = 2000  # gate at least this often to report progress (0.1 s of simulated time)
+GATE_TIMEOUT_S = 600.0  # wall clock s a node may take to answer at a gate, the plant to reach the next gate
+
+
+class Terminated(KeyboardInterrupt):
+    """SIGTERM, handled like Ctrl-C: every node is ended and the bag closed."""
+
+
+def _terminate(_signum: int, _frame: object) -> None:
+    raise Terminated
 
 
 class RunError(RuntimeError):
@@ -155,8 +165,9 @@ def run_scenario(
                     reached = client.status.step if client.status is not None else 0
         except GraphError as error:
             failure = str(error)
-        except KeyboardInterrupt:
-            failure = "interrupted (Ctrl-C); the bag holds what was recorded so far"
+        except KeyboardInterrupt as interrupt:
+            how = "SIGTERM" if isinstance(interrupt, Terminated) else "Ctrl-C"
+            failure = f"interrupted ({how}); the bag holds what was recorded so far"
         finally:
             graph.stop()
         code = recorder_process.process.returncode
@@ -232,15 +243,16 @@ def _drive(
     progress = _Progress(n_steps, ts, scenario.warmup, show)
     start = time.monotonic()
     for step, changes in _plan(scenario, ts):
-        client.set_parameters(PLANT, {"run_until_step": step})
-        client.spin_until(lambda step=step: client.held_at(step), 600.0, f"the plant to reach step {step}", died)
+        client.set_parameters(PLANT, {"run_until_step": step}, GATE_TIMEOUT_S, show)
+        client.spin_until(lambda step=step: client.held_at(step), GATE_TIMEOUT_S, f"the plant to reach step {step}",
+                          died, show)
         # Every message of the steps before the gate is in the bag before anything changes.
         client.spin_until(
             lambda step=step: all(counts.get(name, -1) >= step for name in ("measurement", "reference", "command")),
-            60.0, f"the recorder to hold every message up to step {step}", died,
+            60.0, f"the recorder to hold every message up to step {step}", died, show,
         )
         for node, values in changes.items():
-            client.set_parameters(node, values)
+            client.set_parameters(node, values, GATE_TIMEOUT_S, show)
             show(f"  t = {step * ts - scenario.warmup:.4f} s (step {step}): {node} " +
                  ", ".join(f"{key} = {value}" for key, value in values.items()))
         progress(step)
@@ -284,6 +296,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--namespace", default="", help="run the graph in this ROS namespace, e.g. /inv1 "
                         "(default: the root namespace)")
     args = parser.parse_args(argv)
+    signal.signal(signal.SIGTERM, _terminate)
     out = args.out or default_out(args.scenario, args.controller)
     try:
         result = run_scenario(args.scenario, out, args.controller, args.bridge, namespace=args.namespace)
