@@ -125,6 +125,12 @@ def _start_long_run(tmp_path: Path) -> tuple[subprocess.Popen[str], Path]:
     return runner, out
 
 
+def _assert_quiet_shutdown(out: Path) -> None:
+    """A node ended by a signal logs no traceback: the end was asked for."""
+    noisy = [log.name for log in (out / "logs").glob("*.log") if "Traceback" in log.read_text(errors="replace")]
+    assert not noisy, f"tracebacks in {noisy}"
+
+
 def _recorded_steps(out: Path) -> list[int]:
     steps = [int(m.step) for m in read_topics(out / "bag")[io.MEASUREMENT_TOPIC]]
     assert steps and steps == list(range(len(steps)))  # what was recorded up to then, in order, readable
@@ -185,6 +191,7 @@ def test_ctrl_c_or_sigterm_ends_every_node_and_leaves_a_readable_bag(tmp_path: P
     assert runner.returncode == 1 and f"interrupted ({said})" in stderr
     assert len(children) == 4 and not any(Path(f"/proc/{pid}").exists() for pid in children)
     _recorded_steps(out)
+    _assert_quiet_shutdown(out)
 
 
 def test_a_stalled_plant_is_reported_while_the_runner_waits(tmp_path: Path) -> None:
@@ -225,3 +232,4 @@ def test_a_killed_runner_takes_its_nodes_along_and_the_bag_is_closed(tmp_path: P
     assert not leftover, "nodes outlived their runner"
     assert (out / "bag" / "metadata.yaml").is_file()  # the recorder closed the bag on SIGTERM
     _recorded_steps(out)
+    _assert_quiet_shutdown(out)

@@ -121,6 +121,10 @@ def run_node(make_node: Callable[[], LockstepNode], name: str, args: list[str] |
         node.run(executor)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
+    except _rclpy.RCLError:
+        # SIGTERM/SIGINT shut the context down under a running wait set: the end asked for, not a fault.
+        if rclpy.ok():
+            raise
     finally:
         executor.shutdown()
         node.destroy_node()
