@@ -108,12 +108,17 @@ def _children(pid: int) -> list[int]:
     return [int(child) for child in text.split()]
 
 
-def _start_long_run(tmp_path: Path) -> tuple[subprocess.Popen[str], Path]:
-    """``run_scenario`` of a 2 s scenario as a process, returned once simulated time runs."""
+def _start_long_run(tmp_path: Path, shared_memory: bool = False) -> tuple[subprocess.Popen[str], Path]:
+    """``run_scenario`` of a 2 s scenario as a process, returned once simulated time runs.
+
+    UDP only unless ``shared_memory``: a killed process would leave Fast DDS shared-memory files behind.
+    """
     scenario = tmp_path / "long.yaml"
     scenario.write_text(SHORT.replace("duration: 0.05", "duration: 2.0").replace("warmup: 0.01", "warmup: 0.0"))
     out = tmp_path / "run"
-    env = dict(os.environ, FASTDDS_BUILTIN_TRANSPORTS="UDPv4", PYTHONUNBUFFERED="1")
+    env = dict(os.environ, PYTHONUNBUFFERED="1")
+    if not shared_memory:
+        env["FASTDDS_BUILTIN_TRANSPORTS"] = "UDPv4"
     runner = subprocess.Popen(
         [sys.executable, "-m", "gfvsi_bringup.runner", str(scenario), "--out", str(out)],
         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env,
@@ -153,6 +158,24 @@ def test_a_killed_controller_stops_the_run_names_the_node_and_leaves_a_readable_
             runner.wait()
     assert runner.returncode == 1
     assert "node 'hinf_controller' died" in stderr
+    _recorded_steps(out)
+
+
+def test_a_run_on_shared_memory_leaves_dev_shm_as_it_found_it_even_when_a_node_is_killed(tmp_path: Path) -> None:
+    before = set(os.listdir("/dev/shm"))
+    runner, out = _start_long_run(tmp_path, shared_memory=True)
+    try:
+        controller = next(
+            pid for pid in _children(runner.pid) if "hinf_node" in Path(f"/proc/{pid}/cmdline").read_text()
+        )
+        os.kill(controller, signal.SIGKILL)  # its segments stay: nobody is left to remove them
+        _, stderr = runner.communicate(timeout=30)
+    finally:
+        if runner.poll() is None:
+            runner.kill()
+            runner.wait()
+    assert runner.returncode == 1 and "node 'hinf_controller' died" in stderr
+    assert set(os.listdir("/dev/shm")) - before == set()
     _recorded_steps(out)
 
 

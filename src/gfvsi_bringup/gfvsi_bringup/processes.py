@@ -11,6 +11,7 @@ import contextlib
 import ctypes
 import fcntl
 import os
+import shutil
 import signal
 import subprocess
 import sys
@@ -19,6 +20,8 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import IO
+
+SHM_DIR = Path("/dev/shm")
 
 
 def _lock_dir() -> Path:
@@ -166,11 +169,15 @@ class Graph:
         return None
 
     def stop(self, timeout: float = 5.0) -> None:
-        """End every process: SIGINT (a clean rclpy shutdown), then SIGTERM, then SIGKILL."""
+        """End every process: SIGINT (a clean rclpy shutdown), then SIGTERM, then SIGKILL.
+
+        A process that was killed cannot remove its Fast DDS shared-memory files; with shared memory in use, the
+        segments whose owners are gone are removed afterwards (:func:`clean_shared_memory`).
+        """
         for sig in (signal.SIGINT, signal.SIGTERM, signal.SIGKILL):
             running = [node for node in self.processes if node.alive()]
             if not running:
-                return
+                break
             for node in running:
                 with contextlib.suppress(ProcessLookupError):
                     os.killpg(node.process.pid, sig)
@@ -178,6 +185,49 @@ class Graph:
             for node in running:
                 with contextlib.suppress(subprocess.TimeoutExpired):
                     node.process.wait(max(0.0, deadline - time.monotonic()))
+        killed = any(node.process.returncode is not None and node.process.returncode < 0 for node in self.processes)
+        if killed and not self.udp_only:
+            clean_shared_memory()
+
+
+def clean_shared_memory() -> list[str]:
+    """Remove the Fast DDS shared-memory files whose owners are gone (after a process was killed).
+
+    Segments: ``fastdds shm clean`` (the tool ships with Fast DDS: ``fastdds`` on a ROS install's PATH,
+    ``tools/fastdds`` in the venv of the PyPI wheels) removes every segment and port whose lock file no live
+    process holds. A port whose listener was killed can also be left as its file and mutex with no lock file at
+    all, which the tool does not recognise: such a port is removed when no live process maps it
+    (``/proc/<pid>/maps``). Returns the names of the port files removed that way.
+    """
+    tool = Path(sys.prefix) / "tools" / "fastdds" / "fastdds.py"
+    command = ([sys.executable, str(tool), "shm", "clean"] if tool.is_file()
+               else [found, "shm", "clean"] if (found := shutil.which("fastdds")) else None)
+    if command is not None:
+        subprocess.run(command, capture_output=True, text=True, timeout=60, check=False)
+    mapped = _mapped_shm_files()
+    removed = []
+    for port in SHM_DIR.glob("fastrtps_port*"):
+        if not port.name[len("fastrtps_port"):].isdigit():
+            continue  # a lock file: the tool's business
+        files = [port, SHM_DIR / f"sem.{port.name}_mutex"]
+        locks = [SHM_DIR / f"{port.name}_el", SHM_DIR / f"{port.name}_sl"]
+        if any(lock.exists() for lock in locks) or any(file.name in mapped for file in files):
+            continue
+        for file in files:
+            with contextlib.suppress(FileNotFoundError):
+                file.unlink()
+                removed.append(file.name)
+    return removed
+
+
+def _mapped_shm_files() -> set[str]:
+    """Names of the /dev/shm files that some live process has mapped."""
+    names = set()
+    for maps in Path("/proc").glob("[0-9]*/maps"):
+        with contextlib.suppress(OSError):
+            names.update(line.rsplit("/", 1)[1].strip() for line in maps.read_text().splitlines()
+                         if str(SHM_DIR) + "/" in line)
+    return names
 
 
 def _terminate_with_parent() -> None:
