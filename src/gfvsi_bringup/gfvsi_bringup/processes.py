@@ -24,9 +24,20 @@ from typing import IO
 SHM_DIR = Path("/dev/shm")
 
 
+class DomainError(RuntimeError):
+    """No ROS domain can be claimed: the lock directory is unusable or every id is held."""
+
+
 def _lock_dir() -> Path:
     path = Path(tempfile.gettempdir()) / "gfvsi-domains"
-    path.mkdir(exist_ok=True)
+    try:
+        path.mkdir(exist_ok=True)
+    except OSError as error:
+        raise DomainError(f"cannot use {path} for the ROS domain locks ({error.strerror or error}); remove or "
+                           "rename what is there, or set TMPDIR to another directory") from error
+    if not path.is_dir():
+        raise DomainError(f"{path} is not a directory, so no ROS domain can be claimed; remove it, or set TMPDIR "
+                           "to another directory")
     return path
 
 
@@ -47,8 +58,8 @@ def claim_domain_id() -> DomainLease:
 
     Raises
     ------
-    RuntimeError
-        If all 232 ids are held.
+    DomainError
+        If all 232 ids are held or the lock directory cannot be used.
     """
     start = os.getpid() % 232
     for offset in range(232):
@@ -60,7 +71,7 @@ def claim_domain_id() -> DomainLease:
             handle.close()
             continue
         return DomainLease(domain_id, handle)
-    raise RuntimeError("no free ROS domain id: 232 graphs are running on this machine")
+    raise DomainError("no free ROS domain id: 232 graphs are running on this machine")
 
 
 def graph_environment(domain_id: int, udp_only: bool = False) -> dict[str, str]:
@@ -119,10 +130,15 @@ class Graph:
     processes: list[NodeProcess] = field(default_factory=list)
     lease: DomainLease | None = None
 
-    def __enter__(self) -> Graph:
-        self.lease = claim_domain_id()
-        self.log_dir.mkdir(parents=True, exist_ok=True)
+    def claim(self) -> Graph:
+        """Claim the graph's domain (idempotent); :class:`DomainError` if none can be had."""
+        if self.lease is None:
+            self.lease = claim_domain_id()
+            self.log_dir.mkdir(parents=True, exist_ok=True)
         return self
+
+    def __enter__(self) -> Graph:
+        return self.claim()
 
     def __exit__(self, *exc: object) -> None:
         self.stop()

@@ -31,7 +31,7 @@ from inverter_plant import load_parameters
 
 from .graph_client import GraphClient, GraphError
 from .nodes import CONTROLLER_NODES, NODES
-from .processes import Graph
+from .processes import DomainError, Graph
 from .recover import RecoveryError, recover_bag
 from .scenario import Scenario, ScenarioError
 from .scenario_file import event_step, load_scenario_file, total_steps
@@ -51,6 +51,10 @@ def _terminate(_signum: int, _frame: object) -> None:
 
 class RunError(RuntimeError):
     """The run could not complete; the message says which node or request failed and why."""
+
+
+class OutputError(ValueError):
+    """The run directory cannot be used (it holds a bag already, or cannot be created or written)."""
 
 
 @dataclass
@@ -137,19 +141,29 @@ def run_scenario(
     run_dir = Path(out)
     bag = run_dir / "bag"
     if bag.exists():
-        raise RunError(f"{bag} exists already; choose another --out")
-    run_dir.mkdir(parents=True, exist_ok=True)
+        raise OutputError(f"{bag} exists already; choose another --out")
+    try:
+        run_dir.mkdir(parents=True, exist_ok=True)
+        (run_dir / ".write-test").touch()
+        (run_dir / ".write-test").unlink()
+    except OSError as error:
+        raise OutputError(f"cannot write the run directory {run_dir}: {error.strerror or error}; choose another "
+                          "--out") from error
     n_steps = total_steps(scenario, params.ts)
     initial = {node: dict(values) for node, values in scenario.initial.items()}
     # Volatile per-step topics: each publisher starts only once all its readers have matched (its own
     # subscriptions count: a controller reads the command topic too).
     plant_start = {**initial.get(PLANT, {}), "bridge_model": bridge, "run_until_step": 0, "min_readers": 3 + extra,
                    "time_origin": scenario.warmup}
-    _write_scenario(run_dir / "scenario.yaml", scenario, Path(scenario_file))
     show(f"run_scenario: {Path(scenario_file).name} with {' + '.join(scenario.controllers)}, {bridge} bridge, "
          f"{scenario.warmup} s warm-up + {scenario.duration} s = {n_steps} steps -> {run_dir}")
 
-    with Graph(run_dir / "logs", udp_only=udp_only, namespace=namespace) as graph:
+    try:
+        graph = Graph(run_dir / "logs", udp_only=udp_only, namespace=namespace).claim()
+    except DomainError as error:
+        raise RunError(str(error)) from error
+    with graph:
+        _write_scenario(run_dir / "scenario.yaml", scenario, Path(scenario_file))
         recorder_process = graph.start(RECORDER, NODES[RECORDER].module, {"output": str(bag)})
         graph.start(PLANT, NODES[PLANT].module, plant_start)
         graph.start(REFGEN, NODES[REFGEN].module, {**initial.get(REFGEN, {}), "min_readers": 2 + extra})
@@ -302,6 +316,9 @@ def main(argv: list[str] | None = None) -> int:
         result = run_scenario(args.scenario, out, args.controller, args.bridge, namespace=args.namespace)
     except (ScenarioError, ParameterError) as error:
         print(f"run_scenario: invalid scenario: {error}", file=sys.stderr)
+        return 2
+    except OutputError as error:
+        print(f"run_scenario: {error}", file=sys.stderr)
         return 2
     except RunError as error:
         print(f"run_scenario: the run failed: {error}", file=sys.stderr)

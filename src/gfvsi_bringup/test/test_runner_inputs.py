@@ -1,0 +1,41 @@
+"""The runner refuses an unusable run directory or domain-lock directory with one line and an exit code, before
+any node starts, and never with a traceback."""
+
+from __future__ import annotations
+
+import tempfile
+from pathlib import Path
+
+import pytest
+
+from gfvsi_bringup.runner import main
+from gfvsi_bringup.scenario import shipped_scenario
+
+CASE3 = str(shipped_scenario("case3.yaml"))
+
+
+@pytest.mark.parametrize("where", ["under_a_file", "in_proc"])
+def test_an_unwritable_out_is_refused_with_exit_2(
+    tmp_path: Path, where: str, capsys: pytest.CaptureFixture[str]
+) -> None:
+    (tmp_path / "file").write_text("not a directory")
+    out = tmp_path / "file" / "run" if where == "under_a_file" else Path("/proc/gfvsi-run")
+    assert main([CASE3, "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert f"cannot write the run directory {out}" in err and "Traceback" not in err
+
+
+def test_a_run_directory_with_a_bag_is_refused(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    (tmp_path / "run" / "bag").mkdir(parents=True)
+    assert main([CASE3, "--out", str(tmp_path / "run")]) == 2
+    assert "exists already; choose another --out" in capsys.readouterr().err
+
+
+def test_a_file_where_the_domain_locks_go_is_named(tmp_path: Path, monkeypatch: pytest.MonkeyPatch,
+                                                   capsys: pytest.CaptureFixture[str]) -> None:
+    (tmp_path / "gfvsi-domains").write_text("in the way")
+    monkeypatch.setattr(tempfile, "tempdir", str(tmp_path))
+    assert main([CASE3, "--out", str(tmp_path / "run")]) == 1
+    err = capsys.readouterr().err
+    assert f"cannot use {tmp_path / 'gfvsi-domains'} for the ROS domain locks" in err
+    assert not (tmp_path / "run" / "scenario.yaml").exists()  # nothing written before the domain was claimed
