@@ -1,0 +1,105 @@
+"""``make soak``: a long run through the real graph with events every 0.5 s; no lost step, no memory growth.
+
+The scenario (written to the run directory) alternates the load set-point and the grid inductance every
+``--event-period`` s of simulated time for ``--duration`` s. The runner already refuses a bag that does not hold
+exactly one measurement, reference and command per step; this script also samples the resident memory of every node
+process once per wall-clock second and compares the last quarter of the run with the second quarter (after start-up
+and the first chunks). It exits 1 if a step was lost or a process grew by more than ``--max-growth-mib``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import threading
+import time
+from collections import defaultdict
+from pathlib import Path
+
+import yaml
+
+from gfvsi_bringup.runner import RunError, run_scenario
+from gfvsi_tools.analysis.bag_reader import read_run
+
+
+def scenario(duration_s: float, event_period_s: float) -> dict:
+    """Events every ``event_period_s``: rated / half load and L_Th 0.1 / 0.53 mH in turn."""
+    events = []
+    for k, t in enumerate(x * event_period_s for x in range(1, int(duration_s / event_period_s))):
+        if k % 2 == 0:
+            events.append({"t": round(t, 6), "node": "pll_refgen", "parameter": "p_ref",
+                           "value": 5225.0 if k % 4 == 0 else 10450.0})
+        else:
+            events.append({"t": round(t, 6), "node": "inverter_plant", "parameter": "l_th",
+                           "value": 5.3e-4 if k % 4 == 1 else 1.0e-4})
+    return {"duration": duration_s, "controller": "hinf", "warmup": 0.0,
+            "initial": {"inverter_plant": {"l_th": 1.0e-4}, "pll_refgen": {"p_ref": 10450.0, "q_ref": 0.0}},
+            "events": events}
+
+
+def _children() -> list[int]:
+    pids = []
+    for task in Path("/proc/self/task").iterdir():
+        pids += [int(pid) for pid in (task / "children").read_text().split()]
+    return pids
+
+
+def _sample(stop: threading.Event, samples: dict[str, list[tuple[float, float]]]) -> None:
+    """RSS (MiB) of every child process by its module, once per second."""
+    start = time.monotonic()
+    while not stop.wait(1.0):
+        for pid in _children():
+            try:
+                cmdline = Path(f"/proc/{pid}/cmdline").read_text().split("\0")
+                status = Path(f"/proc/{pid}/status").read_text()
+            except OSError:
+                continue
+            name = cmdline[2] if len(cmdline) > 2 and cmdline[1] == "-m" else cmdline[0]
+            rss_kib = next((int(line.split()[1]) for line in status.splitlines() if line.startswith("VmRSS:")), None)
+            if rss_kib is not None:  # an exiting process has no resident set any more
+                samples[name].append((time.monotonic() - start, rss_kib / 1024.0))
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Run the soak; see the module docstring."""
+    parser = argparse.ArgumentParser(prog="soak", description=__doc__.split("\n\n")[0])
+    parser.add_argument("--duration", type=float, default=60.0, help="simulated s (default 60)")
+    parser.add_argument("--event-period", type=float, default=0.5, help="s between events (default 0.5)")
+    parser.add_argument("--max-growth-mib", type=float, default=20.0, help="allowed RSS growth per process")
+    parser.add_argument("--out", type=Path, default=Path("runs") / time.strftime("%Y%m%d-%H%M%S-soak"))
+    args = parser.parse_args(argv)
+    args.out.mkdir(parents=True, exist_ok=True)
+    file = args.out / "soak.yaml"
+    file.write_text(yaml.safe_dump(scenario(args.duration, args.event_period), sort_keys=False))
+    samples: dict[str, list[tuple[float, float]]] = defaultdict(list)
+    stop = threading.Event()
+    sampler = threading.Thread(target=_sample, args=(stop, samples), daemon=True)
+    sampler.start()
+    try:
+        result = run_scenario(file, args.out / "run", show=print)
+    except RunError as error:
+        print(f"soak: the run failed: {error}")
+        return 1
+    finally:
+        stop.set()
+        sampler.join()
+    steps = read_run(result.bag).step
+    lost = result.steps - steps.size
+    print(f"soak: {result.steps} steps ({args.duration:g} s simulated) in {result.wall_s:.0f} s; bag holds "
+          f"{steps.size} contiguous steps, lost {lost}")
+    worst = 0.0
+    for name, series in sorted(samples.items()):
+        if len(series) < 8:
+            continue
+        quarter = len(series) // 4
+        early = max(rss for _, rss in series[quarter:2 * quarter])
+        late = max(rss for _, rss in series[3 * quarter:])
+        worst = max(worst, late - early)
+        print(f"  {name:<28} RSS {early:7.1f} MiB (2nd quarter) -> {late:7.1f} MiB (last quarter): "
+              f"{late - early:+.1f} MiB")
+    ok = lost == 0 and worst <= args.max_growth_mib
+    print(f"soak: {'pass' if ok else 'FAIL'} (no lost step; growth <= {args.max_growth_mib:g} MiB per process)")
+    return 0 if ok else 1
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
