@@ -1,40 +1,50 @@
-"""The sampled-data current loop of a digital controller on this plant: stability, input sensitivity, margins.
+"""The sampled-data current loop of a digital controller on this plant: the discrete plant, the closed loop, input
+sensitivity, margins.
 
-The plant is :func:`inverter_plant.model.state_space` discretised exactly with a zero-order hold on ``v_inv`` at the
-control period; the controller is any discrete LTI system (python-control ``StateSpace``, one output ``v_inv``)
-whose inputs are named from :data:`LOOP_SIGNALS`. The command computed from the samples of step k is applied from
-step k + 1 (one sample of computation delay), exactly as :mod:`inverter_plant.closed_loop` and the lockstep graph do.
+:func:`discrete_plant` is the one discrete plant of the code base: :func:`inverter_plant.model.state_space`
+discretised exactly with a zero-order hold on ``v_inv`` at the control period, optionally with the one-sample
+computation delay of a digital controller (the command computed from the samples of step k is applied from step
+k + 1, exactly as :mod:`inverter_plant.closed_loop` and the lockstep graph do). :func:`closed_loop` closes that
+delayed plant with any discrete LTI controller (python-control ``StateSpace``, one output ``v_inv``) whose inputs are
+named from :data:`LOOP_SIGNALS`; the H-infinity verification, the PR loop analysis, the margin sweep and the
+observer design's tuning all take their loop from here.
 
-Loop-at-the-input quantities are those of the loop broken at the bridge command: ``L_i(z) = -z^-1 K_y(z) G_y(z)``
-with ``K_y`` the controller from the measurements and ``G_y`` the plant from ``v_inv`` to them; the input
-sensitivity ``S_i = 1 / (1 + L_i)`` and its peak is the inverse of the modulus margin.
+Loop-at-the-input quantities are those of the loop broken at the bridge command: ``L_i(z) = -K_y(z) G_y(z)`` with
+``K_y`` the controller from the measurements and ``G_y`` the delayed plant (``z^-1`` included) from ``v_inv`` to
+them; the input sensitivity ``S_i = 1 / (1 + L_i)`` and its peak is the inverse of the modulus margin.
 """
 
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import control
 import numpy as np
 import scipy.linalg
 
-from .model import OUTPUTS, state_space
+from .model import INPUTS, OUTPUTS, STATES, state_space
 from .parameters import SystemParameters
 
 __all__ = [
+    "LOOP_INPUTS",
+    "LOOP_OUTPUTS",
     "LOOP_SIGNALS",
     "LoopPoint",
     "analyse_loop",
-    "closed_loop_matrix",
+    "closed_loop",
     "discrete_plant",
     "frequency_grid",
     "input_sensitivity",
-    "zoh",
+    "pole_radius",
 ]
 
 #: Controller inputs a loop can feed: the reference, the error and the measured plant outputs.
-LOOP_SIGNALS = ("i_ref", "e", "i_inv", "v_pcc", "i_l", "v_c")
+LOOP_SIGNALS = ("i_ref", "e", *OUTPUTS)
+#: Inputs and outputs of :func:`closed_loop`.
+LOOP_INPUTS = ("i_ref", "v_th")
+LOOP_OUTPUTS = ("i_inv", "v_inv", "e")
 #: Points of the S_i / margin grid: log-spaced from 1 Hz to just below Nyquist, plus a dense band around each
 #: harmonic up to the 7th, where resonant controllers put narrow S_i peaks that a log grid steps over.
 _N_FREQ = 1500
@@ -48,7 +58,7 @@ def frequency_grid(params: SystemParameters) -> np.ndarray:
     return np.unique(np.concatenate([np.logspace(0.0, math.log10(0.4999 / params.ts), _N_FREQ), *bands]))
 
 
-def zoh(a: np.ndarray, b: np.ndarray, ts: float) -> tuple[np.ndarray, np.ndarray]:
+def _zoh(a: np.ndarray, b: np.ndarray, ts: float) -> tuple[np.ndarray, np.ndarray]:
     """Exact zero-order-hold ``(Phi, Gamma)`` of ``dx/dt = A x + B u`` over ``ts`` (one matrix exponential)."""
     n, m = b.shape
     block = np.zeros((n + m, n + m))
@@ -57,60 +67,115 @@ def zoh(a: np.ndarray, b: np.ndarray, ts: float) -> tuple[np.ndarray, np.ndarray
     return expm[:n, :n], expm[:n, n:]
 
 
-def discrete_plant(params: SystemParameters, l_th: float = 0.0, r_th: float = 0.0) -> control.StateSpace:
-    """Exact ZOH discretisation at ``params.ts`` of eqs. (1)-(3), inputs ``v_inv, v_th``.
+def discrete_plant(params: SystemParameters, l_th: float = 0.0, r_th: float = 0.0, *,
+                   outputs: Sequence[str] = OUTPUTS, delay: bool = False) -> control.StateSpace:
+    """The plant a digital controller sees: eqs. (1)-(3) sampled exactly with a zero-order hold at ``params.ts``.
 
-    Both inputs are held over the period (for ``v_th`` an approximation: the simulator takes it linear in time);
-    outputs ``i_inv, v_pcc, i_l, v_c`` sampled at the period's start.
-    """
-    continuous = state_space(params, l_th, r_th)
-    phi, gamma = zoh(continuous.A, continuous.B, params.ts)
-    return control.ss(phi, gamma, continuous.C, continuous.D, params.ts,
-                      inputs=list(continuous.input_labels), outputs=list(OUTPUTS))
-
-
-def _measurement_rows(plant: control.StateSpace, names: tuple[str, ...]) -> tuple[np.ndarray, np.ndarray]:
-    """``(C_u, r_u)``: controller input u = C_u x + r_u i_ref for the named inputs (v_th = 0)."""
-    rows, ref = [], []
-    index = {name: i for i, name in enumerate(OUTPUTS)}
-    for name in names:
-        if name not in LOOP_SIGNALS:
-            raise ValueError(f"controller input {name!r} is not one of {LOOP_SIGNALS}")
-        if name == "i_ref":
-            rows.append(np.zeros(plant.nstates))
-            ref.append(1.0)
-        elif name == "e":
-            rows.append(-plant.C[index["i_inv"]])
-            ref.append(1.0)
-        else:
-            rows.append(plant.C[index[name]])
-            ref.append(0.0)
-    return np.array(rows), np.array(ref)
-
-
-def closed_loop_matrix(params: SystemParameters, controller: control.StateSpace, l_th: float,
-                       r_th: float) -> tuple[np.ndarray, np.ndarray]:
-    """State matrix and reference column of the sampled closed loop.
-
-    States ``[x_plant (i_l, v_c, i_inv), v_applied, x_controller]``; ``v_applied[k+1] = v_inv[k]``.
+    Parameters
+    ----------
+    params : SystemParameters
+    l_th : float
+        Thevenin inductance, H.
+    r_th : float
+        Thevenin resistance, Ohm.
+    outputs : sequence of str
+        The samples to output, any of ``i_inv, v_pcc, i_l, v_c`` (A, V, A, V) in any order; all four by default.
+    delay : bool
+        With the one-sample computation delay: ``v_inv`` is then the command computed at step k, which an extra
+        state ``v_applied`` (V) holds over the next period, ``v_applied[k+1] = v_inv[k]``. Without it ``v_inv`` is
+        the bridge voltage over the period itself.
 
     Returns
     -------
-    a_cl : ndarray, shape (4 + n, 4 + n)
-    b_ref : ndarray, shape (4 + n,)
-        Input column of ``i_ref``.
+    control.StateSpace
+        Discrete with ``dt = params.ts``. States ``i_l, v_c, i_inv`` (A, V, A), then ``v_applied`` with the delay;
+        inputs ``v_inv, v_th`` (V); the outputs sampled at the start of each period. The grid emf ``v_th`` is
+        held over the period too (an approximation: the simulator takes it linear in time) and is not delayed; it
+        reaches ``v_pcc`` directly.
     """
-    plant = discrete_plant(params, l_th, r_th)
-    names = tuple(controller.input_labels)
-    c_u, r_u = _measurement_rows(plant, names)
+    unknown = [name for name in outputs if name not in OUTPUTS]
+    if unknown:
+        raise ValueError(f"outputs {unknown} are not among the plant outputs {OUTPUTS}")
+    continuous = state_space(params, l_th, r_th)
+    rows = [OUTPUTS.index(name) for name in outputs]
+    phi, gamma = _zoh(continuous.A, continuous.B, params.ts)
+    a, b, c, d = phi, gamma, continuous.C[rows], continuous.D[rows]
+    states = list(STATES)
+    if delay:
+        n = len(STATES)
+        a = np.zeros((n + 1, n + 1))
+        a[:n, :n], a[:n, n] = phi, gamma[:, 0]
+        b = np.zeros((n + 1, 2))
+        b[n, 0], b[:n, 1] = 1.0, gamma[:, 1]
+        c = np.hstack([c, np.zeros((len(rows), 1))])  # d stays: the plant has no direct term from v_inv
+        states.append("v_applied")
+    return control.ss(a, b, c, d, params.ts, states=states, inputs=list(INPUTS), outputs=list(outputs))
+
+
+def _controller_inputs(plant: control.StateSpace, names: Sequence[str]) -> tuple[np.ndarray, np.ndarray]:
+    """``(C_u, D_u)``: the named controller inputs ``u = C_u x + D_u [i_ref, v_th]`` on the states of ``plant``."""
+    index = {name: k for k, name in enumerate(plant.output_labels)}
+    c_u, d_u = np.zeros((len(names), plant.nstates)), np.zeros((len(names), 2))
+    for row, name in enumerate(names):
+        if name not in LOOP_SIGNALS:
+            raise ValueError(f"controller input {name!r} is not one of {LOOP_SIGNALS}")
+        if name == "i_ref":
+            d_u[row, 0] = 1.0
+        elif name == "e":
+            c_u[row], d_u[row] = -plant.C[index["i_inv"]], (1.0, -plant.D[index["i_inv"], 1])
+        else:
+            c_u[row], d_u[row, 1] = plant.C[index[name]], plant.D[index[name], 1]
+    return c_u, d_u
+
+
+def _check_controller(params: SystemParameters, controller: control.StateSpace) -> None:
+    if controller.noutputs != 1 or controller.dt != params.ts:
+        raise ValueError(f"the controller must be discrete at ts = {params.ts} s with one output v_inv; got "
+                         f"{controller.noutputs} outputs at dt = {controller.dt}")
+
+
+def closed_loop(params: SystemParameters, controller: control.StateSpace, l_th: float = 0.0,
+                r_th: float = 0.0) -> control.StateSpace:
+    """The sampled loop: :func:`discrete_plant` with the computation delay, closed by a discrete controller.
+
+    Parameters
+    ----------
+    params : SystemParameters
+    controller : control.StateSpace
+        Discrete at ``params.ts``; inputs named from :data:`LOOP_SIGNALS`, one output, the command ``v_inv`` (V).
+    l_th : float
+        Thevenin inductance, H.
+    r_th : float
+        Thevenin resistance, Ohm.
+
+    Returns
+    -------
+    control.StateSpace
+        Inputs ``i_ref`` (A) and ``v_th`` (V); outputs ``i_inv`` (A), ``v_inv`` (V, the command computed at the
+        step) and ``e = i_ref - i_inv`` (A). States: the delayed plant's ``i_l, v_c, i_inv, v_applied``, then the
+        controller's.
+    """
+    _check_controller(params, controller)
+    plant = discrete_plant(params, l_th, r_th, delay=True)
+    c_u, d_u = _controller_inputs(plant, tuple(controller.input_labels))
     ak, bk, ck, dk = (np.asarray(m, dtype=float) for m in (controller.A, controller.B, controller.C, controller.D))
-    n = ak.shape[0]
-    a_cl = np.zeros((4 + n, 4 + n))
-    a_cl[:3, :3], a_cl[:3, 3] = plant.A, plant.B[:, 0]
-    a_cl[3, :3], a_cl[3, 4:] = dk[0] @ c_u, ck[0]
-    a_cl[4:, :3], a_cl[4:, 4:] = bk @ c_u, ak
-    b_ref = np.concatenate([np.zeros(3), [dk[0] @ r_u], bk @ r_u])
-    return a_cl, b_ref
+    n_p, n_k = plant.nstates, ak.shape[0]
+    # the command computed at the step: v_inv = v_x [x, x_k] + v_w [i_ref, v_th]
+    v_x, v_w = np.hstack([dk @ c_u, ck]), dk @ d_u
+    b_v = np.vstack([plant.B[:, :1], np.zeros((n_k, 1))])  # v_inv enters the plant's v_applied row only
+    a = np.block([[plant.A, np.zeros((n_p, n_k))], [bk @ c_u, ak]]) + b_v @ v_x
+    b = np.vstack([np.column_stack([np.zeros(n_p), plant.B[:, 1]]), bk @ d_u]) + b_v @ v_w
+    i_inv = list(plant.output_labels).index("i_inv")
+    c_i, d_i = np.concatenate([plant.C[i_inv], np.zeros(n_k)]), np.array([0.0, plant.D[i_inv, 1]])
+    c = np.vstack([c_i, v_x, -c_i])
+    d = np.vstack([d_i, v_w, np.array([1.0, 0.0]) - d_i])
+    states = [*plant.state_labels, *(f"controller.{name}" for name in controller.state_labels)]
+    return control.ss(a, b, c, d, params.ts, states=states, inputs=list(LOOP_INPUTS), outputs=list(LOOP_OUTPUTS))
+
+
+def pole_radius(params: SystemParameters, controller: control.StateSpace, l_th: float, r_th: float) -> float:
+    """Largest closed-loop pole modulus of :func:`closed_loop` at ``l_th`` (H), ``r_th`` (Ohm); < 1 is stable."""
+    return float(np.max(np.abs(np.linalg.eigvals(closed_loop(params, controller, l_th, r_th).A))))
 
 
 def _frequency_response(a: np.ndarray, b: np.ndarray, c: np.ndarray, d: np.ndarray, z: np.ndarray) -> np.ndarray:
@@ -122,17 +187,35 @@ def _frequency_response(a: np.ndarray, b: np.ndarray, c: np.ndarray, d: np.ndarr
 
 def input_sensitivity(params: SystemParameters, controller: control.StateSpace, l_th: float, r_th: float,
                       f_hz: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
-    """``(f_hz, S_i)``: input sensitivity of the sampled loop on a frequency grid (Hz, up to Nyquist)."""
+    """``(f_hz, S_i)``: input sensitivity of the sampled loop on a frequency grid (Hz, up to Nyquist).
+
+    Parameters
+    ----------
+    params : SystemParameters
+    controller : control.StateSpace
+        As for :func:`closed_loop`.
+    l_th, r_th : float
+        H, Ohm.
+    f_hz : ndarray, shape (n,), optional
+        Frequencies in Hz; :func:`frequency_grid` by default.
+
+    Returns
+    -------
+    f_hz : ndarray, shape (n,)
+    s_i : ndarray of complex, shape (n,)
+        ``1 / (1 + L_i)`` at ``z = exp(j 2 pi f ts)``.
+    """
+    _check_controller(params, controller)
     if f_hz is None:
         f_hz = frequency_grid(params)
-    plant = discrete_plant(params, l_th, r_th)
+    plant = discrete_plant(params, l_th, r_th, delay=True)
     names = tuple(controller.input_labels)
-    c_u, _ = _measurement_rows(plant, names)
+    c_u, _ = _controller_inputs(plant, names)
     z = np.exp(2j * math.pi * f_hz * params.ts)
     k_resp = _frequency_response(np.asarray(controller.A), np.asarray(controller.B), np.asarray(controller.C),
                                  np.asarray(controller.D), z)[:, 0, :]
     g_resp = _frequency_response(plant.A, plant.B[:, :1], c_u, np.zeros((len(names), 1)), z)[:, :, 0]
-    loop = -(k_resp * g_resp).sum(axis=1) / z
+    loop = -(k_resp * g_resp).sum(axis=1)
     return f_hz, 1.0 / (1.0 + loop)
 
 
@@ -196,8 +279,7 @@ def _mode_damping(poles: np.ndarray, ts: float) -> np.ndarray:
 
 def analyse_loop(params: SystemParameters, controller: control.StateSpace, l_th: float, r_th: float) -> LoopPoint:
     """Stability, peak |S_i|, margins and slowest loop-mode damping at one grid impedance."""
-    a_cl, _ = closed_loop_matrix(params, controller, l_th, r_th)
-    poles = np.linalg.eigvals(a_cl)
+    poles = np.linalg.eigvals(closed_loop(params, controller, l_th, r_th).A)
     radius = float(np.max(np.abs(poles)))
     stable = radius < 1.0
     own = np.linalg.eigvals(np.asarray(controller.A)) if controller.nstates else np.array([], dtype=complex)

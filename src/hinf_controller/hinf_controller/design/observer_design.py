@@ -34,7 +34,14 @@ import scipy.linalg
 import scipy.optimize
 
 from inverter_plant import SystemParameters
-from inverter_plant.sampled_loop import closed_loop_matrix, discrete_plant, input_sensitivity, zoh
+from inverter_plant.sampled_loop import (
+    LOOP_INPUTS,
+    LOOP_OUTPUTS,
+    closed_loop,
+    discrete_plant,
+    input_sensitivity,
+    pole_radius,
+)
 
 from ..design_file import Design
 
@@ -103,16 +110,19 @@ class ObserverGains:
     observer_q: float
 
 
-def filter_model(params: SystemParameters) -> tuple[np.ndarray, np.ndarray]:
-    """ZOH model of the LCL filter alone at ``params.ts``: states ``[i_l, v_c, i_inv]``, inputs ``[v_inv, v_pcc]``.
+def filter_model(params: SystemParameters) -> control.StateSpace:
+    """The predictor's model: the LCL filter alone, ZOH-sampled at ``params.ts``, driven by the measured PCC voltage.
 
-    ``L_g di_inv/dt = v_c - v_pcc - R_g i_inv``: with the PCC voltage as an input, no grid impedance appears.
+    ``L_g di_inv/dt = v_c - v_pcc - R_g i_inv``: with the PCC voltage as an input no grid impedance appears. That is
+    the plant on a stiff grid (``L_Th = R_Th = 0``, where ``v_pcc = v_th``), so the model is
+    :func:`inverter_plant.sampled_loop.discrete_plant` there, its ``v_th`` input read as ``v_pcc``.
+
+    Returns
+    -------
+    control.StateSpace
+        States ``i_l, v_c, i_inv`` (A, V, A); inputs ``v_inv``, ``v_pcc`` (V); output ``i_inv`` (A).
     """
-    a = np.array([[-params.r_f / params.l_f, -1.0 / params.l_f, 0.0],
-                  [1.0 / params.c_f, 0.0, -1.0 / params.c_f],
-                  [0.0, 1.0 / params.l_g, -params.r_g / params.l_g]])
-    b = np.array([[1.0 / params.l_f, 0.0], [0.0, 0.0], [0.0, -1.0 / params.l_g]])
-    return zoh(a, b, params.ts)
+    return control.ss(discrete_plant(params, 0.0, 0.0, outputs=("i_inv",)), inputs=["v_inv", "v_pcc"])
 
 
 def _resonator(omega: float, gain: float, zeta: float, phase: float, ts: float) -> control.StateSpace:
@@ -149,8 +159,8 @@ def build_design(params: SystemParameters, gains: ObserverGains, provenance: dic
     with the realisable error (Hanus) so that saturation winds nothing up.
     """
     ts, w0 = params.ts, params.omega0
-    phi, gam = filter_model(params)
-    c_obs = np.array([[0.0, 0.0, 1.0]])
+    model = filter_model(params)
+    phi, gam, c_obs = np.asarray(model.A), np.asarray(model.B), np.asarray(model.C)
     q = gains.observer_q * np.eye(3)
     p = scipy.linalg.solve_discrete_are(phi.T, c_obs.T, q, np.eye(1))
     l_obs = phi @ p @ c_obs.T @ np.linalg.inv(c_obs @ p @ c_obs.T + np.eye(1))  # predictor gain
@@ -220,28 +230,11 @@ def box_si_peak(params: SystemParameters, design: Design, l_th: Sequence[float],
     worst, radius = 0.0, 0.0
     for l_value in l_th:
         for r_value in r_th:
-            a_cl, _ = closed_loop_matrix(params, system, l_value, r_value)
-            radius = max(radius, float(np.max(np.abs(np.linalg.eigvals(a_cl)))))
+            radius = max(radius, pole_radius(params, system, l_value, r_value))
             if radius >= 1.0:
                 return math.inf, radius
             worst = max(worst, float(np.max(np.abs(input_sensitivity(params, system, l_value, r_value, f_hz)[1]))))
     return worst, radius
-
-
-def _loop_columns(params: SystemParameters, design: Design, l_th: float,
-                  r_th: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """``(A_cl, b_ref, b_th, c_e)`` of the sampled loop: reference and grid-emf columns, error row ``i_ref - i_inv``
-    (without the reference's direct term). The emf enters through the plant and, where the controller reads
-    v_pcc, through v_pcc's direct share of it."""
-    system = design.to_statespace()
-    a_cl, b_ref = closed_loop_matrix(params, system, l_th, r_th)
-    plant = discrete_plant(params, l_th, r_th)
-    pcc_gain = float(plant.D[list(plant.output_labels).index("v_pcc"), 1])
-    u_v = np.array([pcc_gain if name == "v_pcc" else 0.0 for name in system.input_labels])
-    b_th = np.concatenate([plant.B[:, 1], [system.D[0] @ u_v], np.asarray(system.B) @ u_v])
-    c_e = np.zeros(a_cl.shape[0])
-    c_e[2] = -1.0
-    return a_cl, b_ref, b_th, c_e
 
 
 def step_errors(params: SystemParameters, design: Design, l_th: float, r_th: float = 0.0,
@@ -252,14 +245,17 @@ def step_errors(params: SystemParameters, design: Design, l_th: float, r_th: flo
     ``sag_pu`` of its nominal peak; the error over ``duration_s``. Computed in closed form: the steady-state
     sinusoid plus the transient ``A_cl^k (x_0 - x_ss)`` by one eigendecomposition.
     """
-    a_cl, b_ref, b_th, out = _loop_columns(params, design, l_th, r_th)
+    loop = closed_loop(params, design.to_statespace(), l_th, r_th)
+    a_cl, error_row = np.asarray(loop.A), LOOP_OUTPUTS.index("e")
+    out = loop.C[error_row]
     n_steps = round(duration_s / params.ts)
     k = np.arange(n_steps)
     z = np.exp(1j * params.omega0 * params.ts)
     lam, vec = np.linalg.eig(a_cl)
     results = []
-    for column, amplitude, direct in ((b_ref, ref_step_pu * params.i_rated_peak, 1.0),
-                                      (b_th, -sag_pu * params.v_rms * math.sqrt(2.0), 0.0)):
+    for name, amplitude in (("i_ref", ref_step_pu * params.i_rated_peak),
+                            ("v_th", -sag_pu * params.v_rms * math.sqrt(2.0))):
+        column, direct = loop.B[:, LOOP_INPUTS.index(name)], loop.D[error_row, LOOP_INPUTS.index(name)]
         phasor = amplitude * np.exp(0.3j) / 1j  # u_k = amplitude sin(w0 k ts + 0.3)
         x_ss = np.linalg.solve(z * np.eye(a_cl.shape[0]) - a_cl, column) * phasor
         steady = (out @ x_ss + direct * phasor) * z**k
@@ -274,7 +270,9 @@ def harmonic_error(params: SystemParameters, design: Design, l_th: float, harmon
                    r_th: float = 0.0) -> float:
     """Steady RMS grid-current distortion (% of rated RMS) from grid-emf harmonics ``{h: amplitude / fundamental}``:
     ``sqrt(sum_h |Y(j h w0)|^2 (a_h V_peak)^2 / 2)`` with ``Y`` the loop's emf-to-current admittance."""
-    a_cl, _, b_th, out = _loop_columns(params, design, l_th, r_th)
+    loop = closed_loop(params, design.to_statespace(), l_th, r_th)
+    a_cl, b_th = np.asarray(loop.A), loop.B[:, LOOP_INPUTS.index("v_th")]
+    out = loop.C[LOOP_OUTPUTS.index("i_inv")]
     v_peak = params.v_rms * math.sqrt(2.0)
     total = 0.0
     for h, amplitude in harmonics_pu.items():
