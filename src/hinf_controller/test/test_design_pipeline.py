@@ -17,9 +17,9 @@ from hinf_controller.design.cli import main
 from hinf_controller.design.config import DEFAULT_CONFIG, load_design_config
 from hinf_controller.design.export_c import float32_error_bound, float32_error_scale, simulate
 from hinf_controller.design.pipeline import run_design
-from hinf_controller.design.verification import closed_loop
 from hinf_controller.design_file import load_design
 from inverter_plant import load_parameters
+from inverter_plant.sampled_loop import closed_loop
 
 PARAMS = load_parameters()
 REPORT_KEYS = {"gamma", "gamma_unscaled", "order_full", "order", "robust_stable", "max_pole_radius",

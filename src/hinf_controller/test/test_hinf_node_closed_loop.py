@@ -9,12 +9,12 @@ import math
 import numpy as np
 import pytest
 
-from hinf_controller.design.verification import closed_loop
 from hinf_controller.design_file import load_design
 from hinf_controller.hinf_node import default_design_path
 from hinf_controller.runtime import StateSpaceController
 from inverter_plant import load_parameters
 from inverter_plant.closed_loop import simulate
+from inverter_plant.sampled_loop import closed_loop
 from inverter_plant.simulator import InverterPlant, Measurement
 
 PARAMS = load_parameters()

@@ -11,7 +11,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
 
-from .verification import closed_loop
+from inverter_plant.sampled_loop import closed_loop
 
 if TYPE_CHECKING:
     from .pipeline import DesignRun

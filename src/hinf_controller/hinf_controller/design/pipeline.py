@@ -19,6 +19,7 @@ import slycot
 
 from inverter_plant import SystemParameters, load_parameters, resonance_frequency
 from inverter_plant.margin_sweep import l_th_axis, margin_sweep
+from inverter_plant.sampled_loop import pole_radius
 
 from ..design_file import Design, save_design
 from .config import DesignConfig
@@ -28,7 +29,7 @@ from .generalized_plant import generalized_plant, pade_delay
 from .reduction import Reduction, hankel_values, reduce_controller
 from .synthesis import SynthesisResult, closed_loop_norm, optimize_d_scales, synthesize
 from .uncertainty import GridBox
-from .verification import Tracking, edge_theorem, mu_upper_bound, pole_radius, radius_map, tracking
+from .verification import Tracking, edge_theorem, mu_upper_bound, radius_map, tracking
 
 HARMONICS = (1, 3, 5, 7)
 
@@ -78,7 +79,7 @@ def _weights(config: DesignConfig, params: SystemParameters, box: GridBox) -> di
 
 def _robust_ok(params: SystemParameters, controller: control.StateSpace, box: GridBox, points: int) -> bool:
     d = np.linspace(-1.0, 1.0, points)
-    return all(pole_radius(params, controller, box.l_t(dl), box.r_t(dr)) < 1.0 for dl in d for dr in d)
+    return all(pole_radius(params, controller, box.l_th(dl), box.r_th(dr)) < 1.0 for dl in d for dr in d)
 
 
 def _choose_order(config: DesignConfig, params: SystemParameters, box: GridBox, plant: control.StateSpace,

@@ -1,8 +1,9 @@
-"""Verification of the discrete controller on the sampled-data loop: bridge ZOH and one-sample computation delay.
+"""Verification of the discrete controller on the sampled-data loop and of the continuous one on the box.
 
-Loop per sample k: ``e[k] = i_ref[k] - i_inv[k]``, the controller computes ``v_inv`` from ``e[k]`` and the bridge
-applies it during sample k+1 (``z^-1``) through a zero-order hold. The plant is ``inverter_plant.state_space``
-discretised exactly (ZOH) at the same period.
+The sampled loop is :func:`inverter_plant.sampled_loop.closed_loop`: per sample k, ``e[k] = i_ref[k] - i_inv[k]``,
+the controller computes ``v_inv`` from ``e[k]`` and the bridge applies it during sample k+1 (``z^-1``) through a
+zero-order hold, on the plant :func:`inverter_plant.state_space` discretised exactly (ZOH) at the control period.
+The box-wide checks (edge theorem, mixed mu) take the continuous controller with a Pade model of the delay.
 """
 
 from __future__ import annotations
@@ -15,31 +16,10 @@ import numpy as np
 import scipy.linalg
 
 from inverter_plant import SystemParameters, state_space
+from inverter_plant.sampled_loop import closed_loop, pole_radius
 
-from .generalized_plant import pade_delay
-from .uncertainty import GridBox
-
-
-def discrete_plant(params: SystemParameters, l_th: float, r_th: float, ts: float) -> control.StateSpace:
-    """ZOH discretisation at ``ts`` (s), inputs ``v_br, v_th`` (V), output ``i_inv`` (A)."""
-    plant = state_space(params, l_th, r_th)[0, :]
-    discrete = control.c2d(plant, ts, method="zoh")
-    return control.ss(discrete.A, discrete.B, discrete.C, discrete.D, ts, inputs=["v_br", "v_th"],
-                      outputs="i_inv")
-
-
-def closed_loop(params: SystemParameters, controller: control.StateSpace, l_th: float,
-                r_th: float) -> control.StateSpace:
-    """Discrete closed loop, inputs ``i_ref, v_th``, outputs ``i_inv, v_inv``."""
-    ts = controller.dt
-    blocks = [
-        discrete_plant(params, l_th, r_th, ts),
-        control.ss(controller.A, controller.B, controller.C, controller.D, ts, inputs="e", outputs="v_inv"),
-        control.ss([[0.0]], [[1.0]], [[1.0]], [[0.0]], ts, inputs="v_inv", outputs="v_br"),  # computation delay
-        control.summing_junction(inputs=["i_ref", "-i_inv"], output="e", dt=ts),
-    ]
-    return control.interconnect(blocks, inplist=["i_ref", "v_th"], outlist=["i_inv", "v_inv"],
-                                inputs=["i_ref", "v_th"], outputs=["i_inv", "v_inv"], dt=ts)
+from .generalized_plant import filter_side, pade_delay
+from .uncertainty import GridBox, lft_m
 
 
 @dataclass(frozen=True)
@@ -58,7 +38,7 @@ def tracking(params: SystemParameters, controller: control.StateSpace, l_th: flo
              harmonics: tuple[int, ...] = (1, 3, 5, 7)) -> Tracking:
     """G(j w0) magnitude and angle (deg) and |Y(j h w0)| at the given Thevenin impedance (H, Ohm)."""
     loop = closed_loop(params, controller, l_th, r_th)
-    ts = controller.dt
+    ts = params.ts
     w0 = params.omega0
     g = complex(loop(np.exp(1j * w0 * ts))[0, 0])
     y_mag = {h: float(abs(loop(np.exp(1j * h * w0 * ts))[0, 1])) for h in harmonics}
@@ -66,40 +46,12 @@ def tracking(params: SystemParameters, controller: control.StateSpace, l_th: flo
     return Tracking(l_th, r_th, abs(g), math.degrees(np.angle(g)), y_mag, radius)
 
 
-def _zoh_matrices(params: SystemParameters, l_t: float, r_t: float, ts: float) -> tuple[np.ndarray, np.ndarray]:
-    """ZOH ``(Phi, Gamma)`` of the v_br -> state part of eqs. (1)-(3) for series ``L_T``, ``R_T``."""
-    a = np.array([[-params.r_f / params.l_f, -1.0 / params.l_f, 0.0],
-                  [1.0 / params.c_f, 0.0, -1.0 / params.c_f],
-                  [0.0, 1.0 / l_t, -r_t / l_t]])
-    block = np.zeros((4, 4))
-    block[:3, :3] = a * ts
-    block[0, 3] = ts / params.l_f
-    e = scipy.linalg.expm(block)
-    return e[:3, :3], e[:3, 3:]
-
-
-def pole_radius(params: SystemParameters, controller: control.StateSpace, l_t: float, r_t: float) -> float:
-    """Largest closed-loop pole modulus of the sampled-data loop for series ``L_T`` (H), ``R_T`` (Ohm).
-
-    States ``[x_plant (i_l, v_c, i_inv), v_br, x_controller]``; ``v_br[k+1] = v_inv[k]``.
-    """
-    phi, gam = _zoh_matrices(params, l_t, r_t, controller.dt)
-    ak, bk, ck, dk = controller.A, controller.B, controller.C, controller.D
-    n = ak.shape[0]
-    c_p = np.array([[0.0, 0.0, 1.0]])
-    a_cl = np.zeros((4 + n, 4 + n))
-    a_cl[:3, :3], a_cl[:3, 3:4] = phi, gam
-    a_cl[3:4, :3], a_cl[3:4, 4:] = -dk @ c_p, ck
-    a_cl[4:, :3], a_cl[4:, 4:] = -bk @ c_p, ak
-    return float(np.max(np.abs(np.linalg.eigvals(a_cl))))
-
-
 def radius_map(params: SystemParameters, controller: control.StateSpace, box: GridBox,
                points: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """``(d_l, d_r, radius)``: pole radius on a ``points x points`` grid of the Delta box; radius[i, j] at
-    ``d_l[i]``, ``d_r[j]``."""
+    """``(d_l, d_r, radius)``: pole radius of the sampled loop on a ``points x points`` grid of the Delta box;
+    radius[i, j] at ``d_l[i]``, ``d_r[j]``."""
     d = np.linspace(-1.0, 1.0, points)
-    radius = np.array([[pole_radius(params, controller, box.l_t(dl), box.r_t(dr)) for dr in d] for dl in d])
+    radius = np.array([[pole_radius(params, controller, box.l_th(dl), box.r_th(dr)) for dr in d] for dl in d])
     return d, d, radius
 
 
@@ -113,9 +65,9 @@ class EdgeResult:
 
 
 def _continuous_loop(params: SystemParameters, controller: control.StateSpace, delay: control.StateSpace,
-                     l_t: float, r_t: float) -> np.ndarray:
-    """State matrix of the continuous loop ``C(s)`` -> Pade delay -> LCL with series ``L_T``, ``R_T``."""
-    plant = state_space(params, l_t - params.l_g, r_t - params.r_g)
+                     l_th: float, r_th: float) -> np.ndarray:
+    """State matrix of the continuous loop ``C(s)`` -> Pade delay -> LCL at ``l_th`` (H), ``r_th`` (Ohm)."""
+    plant = state_space(params, l_th, r_th)
     forward = control.series(controller, delay, plant[0, 0])
     closed = control.feedback(forward, 1.0, sign=-1)
     return np.asarray(closed.A)
@@ -134,7 +86,7 @@ def edge_theorem(params: SystemParameters, controller: control.StateSpace, box: 
     ``A_a`` prove the edge.
     """
     delay = pade_delay(delay_s, pade_order)
-    corners = {(i, j): (box.l_t(i), box.r_t(j)) for i in (-1, 1) for j in (-1, 1)}
+    corners = {(i, j): (box.l_th(i), box.r_th(j)) for i in (-1, 1) for j in (-1, 1)}
     edges = {"L_T at R_T min": ((-1, -1), (1, -1)), "L_T at R_T max": ((-1, 1), (1, 1)),
              "R_T at L_T min": ((-1, -1), (-1, 1)), "R_T at L_T max": ((1, -1), (1, 1))}
     results = []
@@ -159,9 +111,6 @@ def edge_theorem(params: SystemParameters, controller: control.StateSpace, box: 
 def _delta_loop(params: SystemParameters, controller: control.StateSpace, delay: control.StateSpace,
                 box: GridBox) -> control.StateSpace:
     """Continuous closed loop seen by Delta: ``w_l, w_r -> z_l, z_r`` (i_ref = v_th = 0)."""
-    from .generalized_plant import filter_side
-    from .uncertainty import lft_m
-
     m = control.ss(lft_m(box), inputs=["w_l", "w_r", "u_t"], outputs=["z_l", "z_r", "i_inv"])
     blocks = [m, filter_side(params), control.ss(controller, inputs="e", outputs="v_inv"), delay,
               control.summing_junction(inputs=["v_c"], output="u_t"),
