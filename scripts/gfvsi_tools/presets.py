@@ -14,7 +14,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import control
-import numpy as np
 
 from gfvsi_bringup.nodes import CONTROLLER_NODES, PRESETS
 from gfvsi_interfaces.schema import Measurement
@@ -22,7 +21,7 @@ from hinf_controller.design_file import PRESETS as HINF_PRESETS
 from hinf_controller.design_file import default_design_path, load_design
 from hinf_controller.runtime import StateSpaceController
 from inverter_plant import SystemParameters
-from pr_baseline.controller import PRController, feedback_controller
+from pr_baseline.controller import PRController, linear_law
 from pr_baseline.gains import default_gains_path, load_gains
 
 __all__ = ["ACTIVE_PARAMETER", "CONTROLLER_NODES", "PRESETS", "build_controller", "controller_system"]
@@ -68,15 +67,8 @@ def build_controller(preset: str, params: SystemParameters) -> _Hinf | _Pr:
 
 def controller_system(preset: str, params: SystemParameters) -> control.StateSpace:
     """The preset as a discrete LTI system (no saturation), output ``v_inv``, inputs named for
-    :func:`inverter_plant.sampled_loop.closed_loop_matrix` (``e``, ``i_ref``, ``i_inv``, ``v_pcc``, ``i_l``)."""
+    :func:`inverter_plant.sampled_loop.closed_loop` (``e``, ``i_ref``, ``i_inv``, ``v_pcc``, ``i_l``)."""
     _check(preset)
     if preset in HINF_PRESETS:
         return load_design(default_design_path(preset), expected_ts=params.ts).to_statespace()
-    gains = load_gains(default_gains_path(preset))
-    c_fb = feedback_controller(gains, params.omega0, params.ts)
-    ff = 1.0 if gains.feedforward else 0.0
-    k = gains.active_damping
-    # v = C(z) e + ff v_pcc - k (i_l - i_inv)
-    b = np.hstack([np.asarray(c_fb.B), np.zeros((c_fb.nstates, 3))])
-    d = np.array([[float(c_fb.D[0, 0]), ff, -k, k]])
-    return control.ss(c_fb.A, b, c_fb.C, d, params.ts, inputs=["e", "v_pcc", "i_l", "i_inv"], outputs="v_inv")
+    return linear_law(load_gains(default_gains_path(preset)), params.omega0, params.ts)

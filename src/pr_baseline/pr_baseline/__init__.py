@@ -6,7 +6,7 @@ The algorithms are ROS-free: :mod:`.resonator` (resonators and their discretisat
 and :mod:`.design_cli` (the ``pr_design`` command).
 """
 
-from .controller import PRController, feedback_controller
+from .controller import PRController, feedback_controller, linear_law
 from .gains import GainsError, PRGains, load_gains
 
-__all__ = ["GainsError", "PRController", "PRGains", "feedback_controller", "load_gains"]
+__all__ = ["GainsError", "PRController", "PRGains", "feedback_controller", "linear_law", "load_gains"]

@@ -43,6 +43,32 @@ def feedback_controller(gains: PRGains, omega0: float, ts: float) -> control.Sta
     return control.ss(total.A, total.B, total.C, total.D, ts, inputs="e", outputs="v_fb")
 
 
+def linear_law(gains: PRGains, omega0: float, ts: float) -> control.StateSpace:
+    """The unsaturated control law ``v_inv = C(z) e + ff v_pcc - k_ad (i_l - i_inv)`` as a discrete LTI system.
+
+    Parameters
+    ----------
+    gains : PRGains
+    omega0 : float
+        Grid angular frequency in rad/s that the resonators are tuned to.
+    ts : float
+        Control period in s.
+
+    Returns
+    -------
+    control.StateSpace
+        Inputs ``e, v_pcc, i_l, i_inv`` (A, V, A, A), output ``v_inv`` (V); the states are those of
+        :func:`feedback_controller`, so the three measurements enter through static gains only (``ff`` is 1 with
+        ``gains.feedforward``, else 0; ``k_ad = gains.active_damping`` in Ohm).
+    """
+    c_fb = feedback_controller(gains, omega0, ts)
+    ff = 1.0 if gains.feedforward else 0.0
+    k = gains.active_damping
+    b = np.hstack([np.asarray(c_fb.B), np.zeros((c_fb.nstates, 3))])
+    d = np.array([[float(c_fb.D[0, 0]), ff, -k, k]])
+    return control.ss(c_fb.A, b, c_fb.C, d, ts, inputs=["e", "v_pcc", "i_l", "i_inv"], outputs="v_inv")
+
+
 class PRController:
     """PR current controller, allocation-free per step (plain Python floats).
 

@@ -1,9 +1,10 @@
 """The discrete current loop of the PR controller: loop gain, margins, closed-loop poles and damping.
 
-The loop is the exact ZOH discretisation of the LCL + Thevenin grid plant at ``Ts`` with one sample of computation
-delay (a command computed from the samples of step k is applied from step k+1), the PCC voltage feed-forward and the
-capacitor-current active damping closed around it (both inner paths act on the same delayed command), and the PR
-feedback ``C(z)`` on the grid current. Margins are those of the current loop broken at the error ``e``:
+The loop is :func:`inverter_plant.sampled_loop.closed_loop` of :func:`.controller.linear_law`: the exact ZOH
+discretisation of the LCL + Thevenin grid plant at ``Ts`` with one sample of computation delay (a command computed
+from the samples of step k is applied from step k+1), the PCC voltage feed-forward and the capacitor-current active
+damping closed around it (both inner paths act on the same delayed command), and the PR feedback ``C(z)`` on the grid
+current. Margins are those of the current loop broken at the error ``e``:
 ``L(z) = C(z) G_eff(z)`` with ``G_eff`` the delayed plant from the feedback command to ``i_inv`` with the inner paths
 closed. Margin conventions are python-control's: among all crossings, the phase margin of smallest magnitude
 (``PM = (angle mod 360) - 180``, deg) and the gain margin of smallest ``|log GM|``.
@@ -18,9 +19,10 @@ import control
 import numpy as np
 from scipy.optimize import brentq
 
-from inverter_plant import SystemParameters, state_space
+from inverter_plant import SystemParameters
+from inverter_plant.sampled_loop import closed_loop, discrete_plant
 
-from .controller import feedback_controller
+from .controller import feedback_controller, linear_law
 from .gains import HARMONICS, PRGains
 
 _GRID_POINTS = 4000  # log-spaced points from 1 Hz to Nyquist; crossings are then refined by brentq
@@ -74,31 +76,17 @@ class LoopReport:
         )
 
 
-def delayed_plant(params: SystemParameters, l_th: float = 0.0, r_th: float = 0.0) -> control.StateSpace:
-    """Exact ZOH discretisation at ``Ts`` of ``state_space(params, l_th, r_th)`` from ``v_inv`` with one sample delay.
-
-    Returns
-    -------
-    control.StateSpace
-        Input ``v_cmd`` (the command computed at step k, applied from k+1); outputs ``i_inv, v_pcc, i_l, v_c``.
-    """
-    continuous = state_space(params, l_th, r_th)
-    sampled = control.sample_system(continuous[:, 0], params.ts, method="zoh")
-    delay = control.ss([[0.0]], [[1.0]], [[1.0]], [[0.0]], params.ts)
-    return control.ss(control.series(delay, sampled), inputs="v_cmd", outputs=list(sampled.output_labels))
-
-
 def inner_plant(params: SystemParameters, gains: PRGains, l_th: float = 0.0, r_th: float = 0.0) -> control.StateSpace:
-    """``G_eff``: from the feedback command ``v_fb`` to ``i_inv``, with feed-forward and active damping closed.
+    """``G_eff``: from the feedback command ``v_fb`` (the output of ``C(z)``) to ``i_inv``, with the feed-forward and
+    the active damping of :func:`.controller.linear_law` closed around the delayed plant.
 
-    ``v_cmd = v_fb + ff * v_pcc - k_ad * (i_l - i_inv)``.
+    ``v_inv = v_fb + ff * v_pcc - k_ad * (i_l - i_inv)``: static gains on the measurements, so they close as gains.
     """
-    plant = delayed_plant(params, l_th, r_th)
-    ff = 1.0 if gains.feedforward else 0.0
-    k = gains.active_damping
-    # negative feedback: v_cmd = v_fb - K y with y = [i_inv, v_pcc, i_l, v_c]
-    inner = control.ss([], [], [], [[-k, -ff, k, 0.0]], params.ts)
-    return control.feedback(plant, inner, sign=-1)[0, 0]
+    law = linear_law(gains, params.omega0, params.ts)
+    plant = discrete_plant(params, l_th, r_th, delay=True)[:, "v_inv"]
+    measured = list(law.input_labels)[1:]  # every input but the error e
+    inner = [[float(law.D[0, 1 + measured.index(name)]) if name in measured else 0.0 for name in plant.output_labels]]
+    return control.feedback(plant, control.ss([], [], [], inner, params.ts), sign=1)[0, 0]
 
 
 def loop_gain(params: SystemParameters, gains: PRGains, l_th: float = 0.0, r_th: float = 0.0) -> control.StateSpace:
@@ -149,7 +137,7 @@ def analyse(params: SystemParameters, gains: PRGains, l_th: float = 0.0, r_th: f
     """Margins, closed-loop stability, damping and (lowest) crossover frequency of the PR current loop
     at ``l_th`` (H), ``r_th`` (Ohm)."""
     loop = loop_gain(params, gains, l_th, r_th)
-    poles = control.feedback(loop, 1).poles()
+    poles = closed_loop(params, linear_law(gains, params.omega0, params.ts), l_th, r_th).poles()
     radius = float(np.max(np.abs(poles)))
     found = margins(loop)
     return LoopReport(
