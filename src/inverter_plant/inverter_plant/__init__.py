@@ -12,13 +12,14 @@ from .parameters import ParameterError, SystemParameters, load_parameters
 __all__ = [
     "ParameterError",
     "SystemParameters",
+    "filter_branch",
     "load_parameters",
     "resonance_frequency",
     "state_space",
     "transfer_functions",
 ]
 
-_MODEL = ("resonance_frequency", "state_space", "transfer_functions")
+_MODEL = ("filter_branch", "resonance_frequency", "state_space", "transfer_functions")
 
 
 def __getattr__(name: str) -> Any:

@@ -71,6 +71,30 @@ def state_space(params: SystemParameters, l_th: float = 0.0, r_th: float = 0.0) 
     return control.ss(a, b, c, d, states=list(STATES), inputs=list(INPUTS), outputs=list(OUTPUTS))
 
 
+def filter_branch(params: SystemParameters) -> control.StateSpace:
+    """Eqs. (1) and (3) alone: the converter-side inductor and the capacitor, driven by the grid current.
+
+    The ``i_l`` and ``v_c`` rows of :func:`state_space` hold no grid term (``L_T`` and ``R_T`` enter only the
+    ``i_inv`` row, eq. (2)), so this is that model partitioned at ``i_inv``; the grid-side branch can then be closed
+    around it in another form, such as the H-infinity design's uncertainty LFT of ``1 / (s L_T + R_T)``.
+
+    Parameters
+    ----------
+    params : SystemParameters
+
+    Returns
+    -------
+    control.StateSpace
+        States ``i_l, v_c`` (A, V); inputs ``v_inv`` (V), ``i_inv`` (A); output ``v_c`` (V).
+    """
+    full = state_space(params)
+    kept = [STATES.index("i_l"), STATES.index("v_c")]
+    a = full.A[np.ix_(kept, kept)]
+    b = np.column_stack([full.B[kept, INPUTS.index("v_inv")], full.A[kept, STATES.index("i_inv")]])
+    c = np.array([[0.0, 1.0]])
+    return control.ss(a, b, c, np.zeros((1, 2)), states=["i_l", "v_c"], inputs=["v_inv", "i_inv"], outputs="v_c")
+
+
 def transfer_functions(
     params: SystemParameters, l_th: float = 0.0, r_th: float = 0.0
 ) -> tuple[control.TransferFunction, control.TransferFunction]:

@@ -4,7 +4,9 @@ Exogenous inputs ``w = [wd_l, wd_r, i_ref, v_th_hat]``, control input ``v_inv``;
 ``z = [zd_l, zd_r, z_s, z_cs]``, measurement ``e = i_ref - i_inv``. The Delta channels carry constant
 D-scales: ``zd = D z_Delta`` and ``w_Delta = D^-1 wd`` with ``D = diag(d_l, d_r)``, which leaves the loop
 ``w_Delta = Delta z_Delta`` unchanged because diagonal D commutes with the diagonal Delta. The digital delay sits
-between the controller output ``v_inv`` and the bridge voltage ``v_br`` as a Pade approximation.
+between the controller output ``v_inv`` and the bridge voltage ``v_br`` as a Pade approximation. The physical
+plant is :func:`inverter_plant.model.filter_branch` (eqs. (1), (3), from the one model) closed by the grid-side
+branch, eq. (2), in the uncertain form of :func:`.uncertainty.lft_m`.
 """
 
 from __future__ import annotations
@@ -13,6 +15,7 @@ import control
 import numpy as np
 
 from inverter_plant import SystemParameters
+from inverter_plant.model import filter_branch
 
 from .conditioning import balance
 from .uncertainty import GridBox, lft_m
@@ -33,11 +36,9 @@ def pade_delay(delay: float, order: int, inputs: str = "v_inv", outputs: str = "
 
 
 def filter_side(params: SystemParameters) -> control.StateSpace:
-    """L_f branch and C_f of eqs. (1), (3): inputs ``v_br, i_inv``, output ``v_c``; states ``i_l, v_c``."""
-    a = np.array([[-params.r_f / params.l_f, -1.0 / params.l_f], [1.0 / params.c_f, 0.0]])
-    b = np.array([[1.0 / params.l_f, 0.0], [0.0, -1.0 / params.c_f]])
-    c = np.array([[0.0, 1.0]])
-    return control.ss(a, b, c, [[0.0, 0.0]], inputs=["v_br", "i_inv"], outputs="v_c", states=["i_l", "v_c"])
+    """:func:`inverter_plant.model.filter_branch` (eqs. (1), (3)) driven by the bridge voltage ``v_br`` after the
+    delay block: inputs ``v_br, i_inv``, output ``v_c``; states ``i_l, v_c``."""
+    return control.ss(filter_branch(params), inputs=["v_br", "i_inv"], outputs="v_c")
 
 
 def generalized_plant(
