@@ -19,7 +19,7 @@ from gfvsi_interfaces.schema import Measurement
 
 from .bridge import BRIDGE_MODELS, INTERVALS
 from .grid import GridSource
-from .model import check_grid_impedance, state_space
+from .model import INPUTS, OUTPUTS, check_grid_impedance, state_space
 from .parameters import ParameterError, SystemParameters
 
 
@@ -153,8 +153,8 @@ class InverterPlant:
         check_grid_impedance(l_th, r_th)
         system = state_space(self.params, l_th, r_th)
         self.l_th, self.r_th = l_th, r_th
-        self._l_t = self.params.l_g + l_th
-        self._r_t = self.params.r_g + r_th
+        pcc = OUTPUTS.index("v_pcc")  # the model's output row: v_pcc = c . [i_l, v_c, i_inv] + d v_th
+        self._pcc = (*(float(v) for v in system.C[pcc]), float(system.D[pcc, INPUTS.index("v_th")]))
         self._full = ExactPropagator(system.A, system.B, self.params.ts)
         # Bridge blocked and i_l = 0: states (v_c, i_inv) with the grid emf as the only input.
         blocked_input = np.column_stack([np.zeros(2), system.B[1:, 1]])
@@ -201,8 +201,8 @@ class InverterPlant:
         """The samples at the current time ``t_k = k ts``."""
         i_l, v_c, i_inv = self._x
         v_th = self.grid.value()
-        di_inv = (v_c - v_th - self._r_t * i_inv) / self._l_t
-        v_pcc = v_th + self.l_th * di_inv + self.r_th * i_inv
+        c_l, c_c, c_i, d_th = self._pcc
+        v_pcc = c_l * i_l + c_c * v_c + c_i * i_inv + d_th * v_th
         return Measurement(
             self.step_index, self.time, i_inv, v_pcc, i_l, v_c, v_th, self.l_th, self.r_th, self.tripped
         )
