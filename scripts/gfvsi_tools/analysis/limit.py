@@ -37,8 +37,11 @@ _NEWTON_STEPS = 50  # Newton steps at most per barrier weight
 
 
 def pulse_response(params: SystemParameters, l_th: float, r_th: float, n: int) -> np.ndarray:
-    """``h[j]``, j = 0..n-1: the grid-current sample j + 1 periods after a 1 V command held over one period, A."""
-    plant = discrete_plant(params, l_th, r_th)
+    """``h[j]``, j = 0..n-1: the grid-current sample j + 1 periods after a 1 V command held over one period, A.
+
+    From the plant without the computation delay: ``H`` counts from the period a command is applied in.
+    """
+    plant = discrete_plant(params, l_th, r_th, outputs=("i_inv",))
     a, b, c = plant.A, plant.B[:, 0], plant.C[0]
     h = np.empty(n)
     x = b.copy()

@@ -1,9 +1,11 @@
 """The shipped default design (preset ``hinf``) over the design box L_Th in [0, 5 mH] x R_Th in [0, 0.05 Ohm].
 
-The loop is built here independently of ``inverter_plant.sampled_loop`` and the tuning code: python-control's own
-ZOH discretisation of the continuous model, a unit-delay block and ``control.interconnect``; |S_i| is the transfer
-from a disturbance added at the bridge input to that input, evaluated by python-control on a grid that is dense
-around every harmonic up to the 7th (where resonators put narrow peaks).
+The loop is built here independently, on purpose, of ``inverter_plant.sampled_loop`` (the discrete plant and closed
+loop that the tuning, the margin sweep and the other analyses share) so that a mistake there cannot hide in both:
+python-control's own ZOH discretisation (``sample_system``) of the continuous model, a unit-delay block and
+``control.interconnect``. Only the continuous model, ``inverter_plant.state_space`` (the one statement of eqs.
+(1)-(4)), is shared. |S_i| is the transfer from a disturbance added at the bridge input to that input, evaluated by
+python-control on a grid that is dense around every harmonic up to the 7th (where resonators put narrow peaks).
 """
 
 from __future__ import annotations

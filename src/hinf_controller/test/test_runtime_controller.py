@@ -10,8 +10,9 @@ import pytest
 
 from hinf_controller.design_file import Design
 from hinf_controller.runtime import StateSpaceController, antiwindup_gain
-from inverter_plant import load_parameters, state_space
+from inverter_plant import load_parameters
 from inverter_plant.closed_loop import simulate
+from inverter_plant.sampled_loop import discrete_plant
 from inverter_plant.simulator import InverterPlant, Measurement
 
 PARAMS = load_parameters()
@@ -24,9 +25,8 @@ def lqg_design() -> Design:
 
     The controller sees only e = i_ref - i_inv, like the H-infinity one; it is strictly proper (D = 0).
     """
-    plant = control.sample_system(state_space(PARAMS, 1.0e-4)[0, 0], TS, method="zoh")
-    delayed = control.series(control.ss([[0.0]], [[1.0]], [[1.0]], [[0.0]], TS), plant)
-    ap, bp, cp = delayed.A, delayed.B, delayed.C
+    delayed = discrete_plant(PARAMS, 1.0e-4, outputs=("i_inv",), delay=True)
+    ap, bp, cp = delayed.A, delayed.B[:, :1], delayed.C
     resonator = control.sample_system(control.ss(control.tf([1.0, 0.0], [1.0, 0.0, PARAMS.omega0**2])), TS, "tustin",
                                       prewarp_frequency=PARAMS.omega0)
     ar, br, cr = resonator.A, resonator.B, resonator.C

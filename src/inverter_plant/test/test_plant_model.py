@@ -6,12 +6,12 @@ import cmath
 import itertools
 import math
 
-import control
 import numpy as np
 import pytest
 
 from inverter_plant import load_parameters, resonance_frequency, state_space, transfer_functions
 from inverter_plant.bridge import unipolar_intervals
+from inverter_plant.sampled_loop import discrete_plant
 from inverter_plant.simulator import ExactPropagator, InverterPlant
 
 P = load_parameters()
@@ -70,9 +70,7 @@ def test_open_loop_steady_state_equals_the_phasor(l_th: float) -> None:
 def test_resonance_of_the_discrete_model_matches_the_formula(l_th: float, f_expected: float) -> None:
     f_formula = resonance_frequency(P, l_th)
     assert f_formula == pytest.approx(f_expected, rel=1e-3)  # the 1.95 kHz and 1.41 kHz
-    system = state_space(P, l_th, 0.0)
-    discrete = control.sample_system(system, TS, method="zoh")
-    poles = np.linalg.eigvals(discrete.A)
+    poles = np.linalg.eigvals(discrete_plant(P, l_th, 0.0).A)
     pair = poles[np.argmax(np.abs(np.angle(poles)))]
     f_model = abs(np.angle(pair)) / (2.0 * math.pi * TS)  # z = exp(s ts); unaliased below fs/2 = 10 kHz
     assert f_model == pytest.approx(f_formula, rel=0.01)
