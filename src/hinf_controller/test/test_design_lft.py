@@ -1,5 +1,5 @@
-"""The uncertainty LFT reproduces the grid-side branch exactly, and the generalised plant's channels match
-transfer functions derived by hand from eqs. (1)-(4)."""
+"""The uncertainty LFT reproduces the grid-side branch exactly and, closed around the filter side, the plant model;
+the generalised plant's channels match transfer functions derived by hand from eqs. (1)-(4)."""
 
 from __future__ import annotations
 
@@ -7,7 +7,7 @@ import control
 import numpy as np
 import pytest
 
-from hinf_controller.design.generalized_plant import generalized_plant, pade_delay
+from hinf_controller.design.generalized_plant import filter_side, generalized_plant, pade_delay
 from hinf_controller.design.uncertainty import GridBox, lft_m, upper_lft
 from inverter_plant import load_parameters, transfer_functions
 
@@ -83,3 +83,18 @@ def test_generalized_plant_channels_match_hand_derivation() -> None:
             got = complex(p[index_out[out], index_in[inp]])
             # Different but exact realisations: agreement to rounding, 1e-8 of the channel's size.
             assert abs(got - value) <= 1e-8 * max(abs(value), 1e-12), (out, inp, omega, got, value)
+
+
+@pytest.mark.parametrize("d_l, d_r", [(-1.0, -1.0), (-1.0, 1.0), (1.0, -1.0), (1.0, 1.0), (0.3, -0.7)])
+def test_filter_side_closed_by_the_lft_is_the_plant_model(d_l: float, d_r: float) -> None:
+    # The synthesis plant is the filter side of the one model closed by the uncertain grid branch; at any Delta it
+    # must be eq. (4) at that grid impedance. Exact identities again, different realisations: 1e-9 relative.
+    branch = control.ss(upper_lft(lft_m(BOX), np.array([d_l, d_r])), inputs="u_t", outputs="i_inv")
+    blocks = [filter_side(PARAMS), branch, control.summing_junction(inputs=["v_c", "-v_th"], output="u_t")]
+    plant = control.interconnect(blocks, inplist=["v_br", "v_th"], outlist="i_inv")
+    g_inv, g_th = transfer_functions(PARAMS, BOX.l_th(d_l), BOX.r_th(d_r))
+    for omega in OMEGAS:
+        s = 1j * omega
+        got = plant(s)
+        for value, expected in ((got[0, 0], complex(g_inv(s))), (got[0, 1], -complex(g_th(s)))):
+            assert abs(complex(value) - expected) <= 1e-9 * abs(expected), (omega, value, expected)
