@@ -38,6 +38,12 @@ class DomainLease:
         fcntl.flock(self._handle, fcntl.LOCK_UN)
         self._handle.close()
 
+    def __enter__(self) -> DomainLease:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.release()
+
 
 def claim_domain_id() -> DomainLease:
     """Claim a ROS domain id no other graph on this machine holds (lock files in the temp directory).

@@ -24,7 +24,7 @@ from collections import deque
 from typing import Any
 
 import rclpy
-from rcl_interfaces.msg import ParameterDescriptor, ParameterType, SetParametersResult
+from rcl_interfaces.msg import ParameterType, SetParametersResult
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
@@ -33,9 +33,10 @@ from std_msgs.msg import Float64MultiArray
 from gfvsi_interfaces import schema as io
 from gfvsi_interfaces import wire
 
+from .descriptors import describe, integer_range
 from .lockstep import FastTake, wait_for_readers
 
-_BOOL, _INT = ParameterType.PARAMETER_BOOL, ParameterType.PARAMETER_INTEGER
+_BOOL, _INT, _STRING = ParameterType.PARAMETER_BOOL, ParameterType.PARAMETER_INTEGER, ParameterType.PARAMETER_STRING
 # Serve the parameter services at least every this many steps while the plant runs.
 _SPIN_EVERY = 100
 # s (wall clock) without a message after which the node counts as idle: parameters are served, a swap applies.
@@ -56,13 +57,13 @@ class ControllerNode(Node):
         super().__init__(node_name, **kwargs)
         self.controller_id = controller_id
         self.active: bool = self.declare_parameter(
-            "active", True, ParameterDescriptor(type=_BOOL, description="true: publish the voltage command; false: "
-                                                "track the active controller's command (bumpless swap)")
+            "active", True, describe(_BOOL, "true: publish the voltage command; false: track the active controller's "
+                                     "command (bumpless swap)")
         ).value
         self.min_readers: int = self.declare_parameter(
-            "min_readers", 1, ParameterDescriptor(type=_INT, read_only=True, description=(
-                "publish the first command only once this many readers have matched (volatile QoS: a reader that "
-                "matches later misses what came before)"))
+            "min_readers", 1, describe(_INT, "publish the first command only once this many readers have matched "
+                                       "(volatile QoS: a reader that matches later misses what came before)",
+                                       read_only=True, value_range=integer_range(0))
         ).value
         self._requested_active = self.active
         self.add_on_set_parameters_callback(self._validate_parameters)
@@ -81,9 +82,9 @@ class ControllerNode(Node):
     def declare_preset(self, presets: dict[str, str], default: str) -> str:
         """Declare the read-only ``preset`` parameter (a key of ``presets``, its shipped file) and take the command's
         controller id from it (``gfvsi_interfaces.schema.CONTROLLER_IDS``); returns the preset."""
-        preset = self.declare_parameter("preset", default, ParameterDescriptor(
-            type=ParameterType.PARAMETER_STRING, read_only=True,
-            description=f"shipped configuration {sorted(presets)}; also the command's controller id")).value
+        preset = self.declare_parameter("preset", default, describe(
+            _STRING, f"shipped configuration {sorted(presets)}; also the command's controller id", read_only=True)
+        ).value
         if preset not in presets:
             raise ValueError(f"parameter 'preset' must be one of {sorted(presets)}, got {preset!r}")
         self.controller_id = io.CONTROLLER_IDS[preset]

@@ -14,6 +14,7 @@ from collections.abc import Callable, Sequence
 from typing import Any, Protocol
 
 import rclpy
+from rclpy.exceptions import ParameterException
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.node import Node
@@ -106,12 +107,13 @@ class LockstepNode(Protocol):
 def run_node(make_node: Callable[[], LockstepNode], name: str, args: list[str] | None = None) -> int:
     """The ``main`` of every lockstep node: init, build, run until Ctrl-C or shutdown, clean up.
 
-    A ``ValueError`` while building (a bad file, parameter or set-point) is printed and gives exit code 2.
+    A ``ValueError`` while building (a bad file, parameter or set-point) or a start-up value rclpy refuses (out of
+    its declared range, of the wrong type, e.g. from ``--params-file``) is printed and gives exit code 2.
     """
     rclpy.init(args=args)
     try:
         node = make_node()
-    except ValueError as error:
+    except (ValueError, ParameterException) as error:
         print(f"{name}: {error}", file=sys.stderr)
         rclpy.try_shutdown()
         return 2

@@ -8,6 +8,10 @@ from dataclasses import dataclass, field
 from .parameters import HARMONIC_ORDERS, Harmonic, ParameterError
 
 TWO_PI = 2.0 * math.pi
+# Valid ranges of the settable grid quantities, inclusive; the plant node declares them as its parameter ranges.
+FREQUENCY_RANGE_HZ = (1.0, 1000.0)
+SCALE_RANGE = (0.0, 2.0)
+HARMONIC_AMPLITUDE_RANGE = (0.0, 1.0)  # fraction of the fundamental
 
 
 @dataclass
@@ -41,20 +45,23 @@ class GridSource:
         self.set_scale(self.scale)
 
     def set_frequency(self, frequency: float) -> None:
-        if not math.isfinite(frequency) or not 1.0 <= frequency <= 1000.0:
-            raise ParameterError(f"'grid_frequency' must be in [1, 1000] Hz, got {frequency!r}")
+        low, high = FREQUENCY_RANGE_HZ
+        if not math.isfinite(frequency) or not low <= frequency <= high:
+            raise ParameterError(f"'grid_frequency' must be in [{low:g}, {high:g}] Hz, got {frequency!r}")
         self.frequency = frequency
 
     def set_scale(self, scale: float) -> None:
-        if not math.isfinite(scale) or not 0.0 <= scale <= 2.0:
-            raise ParameterError(f"'grid_voltage_scale' must be in [0, 2], got {scale!r}")
+        low, high = SCALE_RANGE
+        if not math.isfinite(scale) or not low <= scale <= high:
+            raise ParameterError(f"'grid_voltage_scale' must be in [{low:g}, {high:g}], got {scale!r}")
         self.scale = scale
 
     def set_harmonic(self, order: int, amplitude: float, phase: float) -> None:
         if order not in HARMONIC_ORDERS:
             raise ParameterError(f"harmonic order {order} is not modelled; use one of {HARMONIC_ORDERS}")
-        if not math.isfinite(amplitude) or not 0.0 <= amplitude <= 1.0:
-            raise ParameterError(f"'harmonic_{order}_amplitude' must be in [0, 1], got {amplitude!r}")
+        low, high = HARMONIC_AMPLITUDE_RANGE
+        if not math.isfinite(amplitude) or not low <= amplitude <= high:
+            raise ParameterError(f"'harmonic_{order}_amplitude' must be in [{low:g}, {high:g}], got {amplitude!r}")
         if not math.isfinite(phase):
             raise ParameterError(f"'harmonic_{order}_phase' must be finite, got {phase!r}")
         self.harmonics[order] = Harmonic(amplitude, phase)

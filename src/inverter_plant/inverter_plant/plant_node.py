@@ -21,7 +21,7 @@ import time
 from typing import Any
 
 import rclpy
-from rcl_interfaces.msg import ParameterDescriptor, ParameterType, SetParametersResult
+from rcl_interfaces.msg import ParameterType, SetParametersResult
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
@@ -29,20 +29,18 @@ from rosgraph_msgs.msg import Clock
 from std_msgs.msg import Float64MultiArray, String
 from std_srvs.srv import Trigger
 
+from gfvsi_common.descriptors import describe, float_range, integer_range
 from gfvsi_common.lockstep import FastTake, run_node, wait_for_readers
 from gfvsi_interfaces import schema as io
 from gfvsi_interfaces import wire
 
+from .grid import FREQUENCY_RANGE_HZ, HARMONIC_AMPLITUDE_RANGE, SCALE_RANGE
 from .parameters import HARMONIC_ORDERS, ParameterError, load_parameters
 from .simulator import InverterPlant
 
 NODE_NAME = io.PLANT_NODE
 
 _DOUBLE, _INT, _STRING = ParameterType.PARAMETER_DOUBLE, ParameterType.PARAMETER_INTEGER, ParameterType.PARAMETER_STRING
-
-
-def _descriptor(kind: int, text: str, read_only: bool = False) -> ParameterDescriptor:
-    return ParameterDescriptor(type=kind, description=text, read_only=read_only)
 
 
 def apply_plant_parameter(plant: InverterPlant, name: str, value: Any) -> bool:
@@ -85,28 +83,32 @@ class PlantNode(Node):
     def __init__(self, **kwargs: Any) -> None:
         super().__init__(NODE_NAME, **kwargs)
         system_file = self.declare_parameter(
-            "system_file", "", _descriptor(_STRING, "YAML with the Table I parameters; empty: the shipped file", True)
+            "system_file", "",
+            describe(_STRING, "YAML with the Table I parameters; empty: the shipped file", read_only=True),
         ).value
         params = load_parameters(system_file or None)
         self.plant = InverterPlant(params)
         self.ts = params.ts
         self._declare_plant_parameters(params)
         self.watchdog_timeout = self.declare_parameter(
-            "watchdog_timeout", 2.0, _descriptor(_DOUBLE, "s (wall clock) to wait for a command before tripping")
+            "watchdog_timeout", 2.0, describe(_DOUBLE, "s (wall clock) to wait for a command before tripping, > 0",
+                                              value_range=float_range(0.0))
         ).value
         self.run_until_step = self.declare_parameter(
-            "run_until_step", -1, _descriptor(_INT, "hold before this step until changed; -1: run freely")
+            "run_until_step", -1, describe(_INT, "hold before this step until changed; -1: run freely",
+                                           value_range=integer_range(-1))
         ).value
         self.plant.time_origin = self.declare_parameter(
-            "time_origin", 0.0, _descriptor(_DOUBLE, "s of warm-up before t = 0: sample k is at t = k ts - time_origin",
-                                            True)
+            "time_origin", 0.0, describe(_DOUBLE, "s of warm-up before t = 0: sample k is at t = k ts - time_origin",
+                                         read_only=True, value_range=float_range(0.0))
         ).value
-        self._check_node_parameter("time_origin", self.plant.time_origin)
         self.min_readers = self.declare_parameter(
-            "min_readers", 1, _descriptor(_INT, "start only once this many measurement readers have matched", True)
+            "min_readers", 1, describe(_INT, "start only once this many measurement readers have matched",
+                                       read_only=True, value_range=integer_range(0))
         ).value
         self.clock_period_steps = self.declare_parameter(
-            "clock_period_steps", 20, _descriptor(_INT, "publish /clock every this many steps (20 = 1 ms)")
+            "clock_period_steps", 20, describe(_INT, "publish /clock every this many steps (20 = 1 ms)",
+                                               value_range=integer_range(1))
         ).value
         for name in ("l_th", "r_th", "grid_voltage_scale", "grid_frequency", "bridge_model", "trip_current"):
             apply_plant_parameter(self.plant, name, self.get_parameter(name).value)
@@ -116,8 +118,6 @@ class PlantNode(Node):
             apply_plant_parameter(self.plant, f"harmonic_{order}_phase",
                                   self.get_parameter(f"harmonic_{order}_phase").value)
         self._check_node_parameter("watchdog_timeout", self.watchdog_timeout)
-        self._check_node_parameter("run_until_step", self.run_until_step)
-        self._check_node_parameter("clock_period_steps", self.clock_period_steps)
         self.add_on_set_parameters_callback(self._validate_parameters)
         self.add_post_set_parameters_callback(self._apply_parameters)
 
@@ -135,39 +135,32 @@ class PlantNode(Node):
 
     # -- parameters ----------------------------------------------------------------------------------------
     def _declare_plant_parameters(self, params: Any) -> None:
-        self.declare_parameter("l_th", 0.0, _descriptor(_DOUBLE, "Thevenin grid inductance, H (>= 0)"))
-        self.declare_parameter("r_th", 0.0, _descriptor(_DOUBLE, "Thevenin grid resistance, Ohm (>= 0)"))
-        self.declare_parameter(
-            "grid_voltage_scale", 1.0, _descriptor(_DOUBLE, "grid emf scale, 1 = nominal, 0.8 = 20 % sag, [0, 2]")
-        )
-        self.declare_parameter("grid_frequency", params.f0, _descriptor(_DOUBLE, "grid frequency, Hz"))
+        self.declare_parameter("l_th", 0.0, describe(_DOUBLE, "Thevenin grid inductance, H (>= 0)",
+                                                     value_range=float_range(0.0)))
+        self.declare_parameter("r_th", 0.0, describe(_DOUBLE, "Thevenin grid resistance, Ohm (>= 0)",
+                                                     value_range=float_range(0.0)))
+        self.declare_parameter("grid_voltage_scale", 1.0, describe(
+            _DOUBLE, "grid emf scale, 1 = nominal, 0.8 = 20 % sag", value_range=float_range(*SCALE_RANGE)))
+        self.declare_parameter("grid_frequency", params.f0, describe(
+            _DOUBLE, "grid frequency, Hz", value_range=float_range(*FREQUENCY_RANGE_HZ)))
         for order in HARMONIC_ORDERS:
             harmonic = params.harmonics[order]
-            self.declare_parameter(
-                f"harmonic_{order}_amplitude",
-                harmonic.amplitude,
-                _descriptor(_DOUBLE, f"grid emf harmonic {order}, fraction of the fundamental, [0, 1]"),
-            )
-            self.declare_parameter(
-                f"harmonic_{order}_phase", harmonic.phase, _descriptor(_DOUBLE, f"phase of harmonic {order}, rad")
-            )
+            self.declare_parameter(f"harmonic_{order}_amplitude", harmonic.amplitude, describe(
+                _DOUBLE, f"grid emf harmonic {order}, fraction of the fundamental",
+                value_range=float_range(*HARMONIC_AMPLITUDE_RANGE)))
+            self.declare_parameter(f"harmonic_{order}_phase", harmonic.phase,
+                                   describe(_DOUBLE, f"phase of harmonic {order}, rad"))
         self.declare_parameter(
-            "bridge_model", "averaged", _descriptor(_STRING, "'averaged' (switching-cycle average) or 'switched'")
+            "bridge_model", "averaged", describe(_STRING, "'averaged' (switching-cycle average) or 'switched'")
         )
-        self.declare_parameter(
-            "trip_current", params.trip_current, _descriptor(_DOUBLE, "over-current trip level on |i_l|, |i_inv|, A")
-        )
+        self.declare_parameter("trip_current", params.trip_current, describe(
+            _DOUBLE, "over-current trip level on |i_l|, |i_inv|, A (> 0)", value_range=float_range(0.0)))
 
     @staticmethod
     def _check_node_parameter(name: str, value: Any) -> None:
-        if name == "watchdog_timeout" and not (math.isfinite(value) and value > 0.0):
+        """What the declared ranges cannot say (they are closed): the watchdog needs a time-out above 0."""
+        if name == "watchdog_timeout" and not value > 0.0:
             raise ParameterError(f"'watchdog_timeout' must be a positive number of seconds, got {value!r}")
-        if name == "run_until_step" and value < -1:
-            raise ParameterError(f"'run_until_step' must be -1 (free run) or a step >= 0, got {value!r}")
-        if name == "time_origin" and not (math.isfinite(value) and value >= 0.0):
-            raise ParameterError(f"'time_origin' must be a finite number of seconds >= 0, got {value!r}")
-        if name == "clock_period_steps" and value < 1:
-            raise ParameterError(f"'clock_period_steps' must be >= 1, got {value!r}")
 
     def _validate_parameters(self, parameters: list[Parameter]) -> SetParametersResult:
         trial = copy.deepcopy(self.plant)

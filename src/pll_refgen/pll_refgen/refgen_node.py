@@ -16,12 +16,13 @@ import sys
 from typing import Any
 
 import rclpy
-from rcl_interfaces.msg import ParameterDescriptor, ParameterType, SetParametersResult
+from rcl_interfaces.msg import ParameterType, SetParametersResult
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from std_msgs.msg import Float64MultiArray
 
+from gfvsi_common.descriptors import describe, integer_range
 from gfvsi_common.lockstep import FastTake, run_node, wait_for_readers
 from gfvsi_interfaces import schema as io
 from gfvsi_interfaces import wire
@@ -33,7 +34,7 @@ from .sogi_pll import SogiPll
 
 NODE_NAME = io.REFGEN_NODE
 
-_DOUBLE, _STRING = ParameterType.PARAMETER_DOUBLE, ParameterType.PARAMETER_STRING
+_DOUBLE, _INT, _STRING = ParameterType.PARAMETER_DOUBLE, ParameterType.PARAMETER_INTEGER, ParameterType.PARAMETER_STRING
 # Serve the parameter services at least every this many references while the plant runs.
 _SPIN_EVERY = 100
 
@@ -46,44 +47,42 @@ _TUNING = (
 )
 
 
-def _descriptor(kind: int, text: str, read_only: bool = False) -> ParameterDescriptor:
-    return ParameterDescriptor(type=kind, description=text, read_only=read_only)
-
-
 class RefgenNode(Node):
     """rclpy wrapper of :class:`SogiPll` and :class:`ReferenceGenerator`; see the module docstring."""
 
     def __init__(self, **kwargs: Any) -> None:
         super().__init__(NODE_NAME, **kwargs)
         system_file = self.declare_parameter(
-            "system_file", "", _descriptor(_STRING, "YAML with the Table I parameters; empty: the shipped file", True)
+            "system_file", "",
+            describe(_STRING, "YAML with the Table I parameters; empty: the shipped file", read_only=True),
         ).value
         pll_file = self.declare_parameter(
-            "pll_file", "", _descriptor(_STRING, "YAML with the PLL and reference settings; empty: the shipped file",
-                                        True)
+            "pll_file", "",
+            describe(_STRING, "YAML with the PLL and reference settings; empty: the shipped file", read_only=True),
         ).value
         params = load_parameters(system_file or None)
         config = load_config(pll_file or None)
         # Gains and limits: start-up parameters (read-only) whose defaults are the YAML's values, validated by the
-        # same loader as the file.
+        # same loader as the file (whose ranges are open intervals: no static range is declared).
         settings = {"pll": dataclasses.asdict(config.pll), "reference": dataclasses.asdict(config.reference)}
         for section, name, text in _TUNING:
             settings[section][name] = self.declare_parameter(
-                name, settings[section][name], _descriptor(_DOUBLE, text, True)
+                name, settings[section][name], describe(_DOUBLE, text, read_only=True)
             ).value
         config = config_from_dict(settings, where=f"{NODE_NAME} parameters")
         self.ts = params.ts
         self.pll = SogiPll.from_settings(config.pll, params.ts, params.f0, params.v_rms)
         self.reference = ReferenceGenerator(params, config.reference)
         self.min_readers = self.declare_parameter(
-            "min_readers", 1, ParameterDescriptor(type=ParameterType.PARAMETER_INTEGER, read_only=True, description=(
-                "publish the first reference only once this many readers have matched"))
+            "min_readers", 1, describe(_INT, "publish the first reference only once this many readers have matched",
+                                       read_only=True, value_range=integer_range(0))
         ).value
+        # The set-point's limit is a circle, sqrt(p_ref^2 + q_ref^2) <= S_max: checked across both, not a range.
         p_ref = self.declare_parameter(
-            "p_ref", 0.0, _descriptor(_DOUBLE, "active-power set-point, W (> 0: delivered to the grid)")
+            "p_ref", 0.0, describe(_DOUBLE, "active-power set-point, W (> 0: delivered to the grid)")
         ).value
         q_ref = self.declare_parameter(
-            "q_ref", 0.0, _descriptor(_DOUBLE, "reactive-power set-point, var (> 0: current lags the voltage)")
+            "q_ref", 0.0, describe(_DOUBLE, "reactive-power set-point, var (> 0: current lags the voltage)")
         ).value
         self.reference.set_power(p_ref, q_ref)
         self.add_on_set_parameters_callback(self._validate_parameters)
