@@ -161,3 +161,16 @@ def test_bad_output_is_refused_before_anything_is_written(tmp_path: Path, output
     finally:
         rclpy.try_shutdown(context=context)
     assert list(tmp_path.iterdir()) == []
+
+
+def test_a_changed_topics_list_is_refused(tmp_path: Path) -> None:
+    """'topics' reports what is recorded; a params file that sets another list would otherwise be ignored."""
+    context = Context()
+    rclpy.init(context=context)
+    try:
+        with pytest.raises(ValueError, match="only reports what is recorded"):
+            BagRecorder(context=context, parameter_overrides=[Parameter("output", value=str(tmp_path / "bag")),
+                                                              Parameter("topics", value=["/chatter"])])
+    finally:
+        rclpy.try_shutdown(context=context)
+    assert list(tmp_path.iterdir()) == []

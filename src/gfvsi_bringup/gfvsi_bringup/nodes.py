@@ -1,13 +1,16 @@
 """Which node runs which code: one table for the runner, the launch files and the tests.
 
 Node names come from :mod:`gfvsi_interfaces.schema` (scenario events and parameters address nodes by them); each
-preset of a controller package runs on its package's node.
+preset of a controller package runs on its package's node. Each node's package ships its parameters at their
+defaults in ``config/<node name>.params.yaml`` (``--ros-args --params-file``).
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
+from pathlib import Path
 
+from gfvsi_common.config import shipped_config
 from gfvsi_interfaces import schema as io
 from hinf_controller.design_file import PRESETS as HINF_PRESETS
 from pr_baseline.gains import PRESETS as PR_PRESETS
@@ -23,6 +26,11 @@ class NodeSpec:
     package: str
     executable: str
     module: str
+
+    @property
+    def params_file(self) -> Path:
+        """The package's params file for this node (standard ``ros__parameters`` format, every parameter)."""
+        return shipped_config(self.package, f"{self.name}.params.yaml")
 
 
 NODES = {

@@ -1,8 +1,9 @@
-"""Start, watch and end the node processes of one graph, isolated on its own ROS domain.
+"""Start, watch and end the node processes of one graph, isolated on its own ROS domain or namespace.
 
 There is no ``ros2 launch`` in the PyPI wheels, so the scenario runner, the benchmarks and the graph tests start
 node processes themselves. Only a distinct ``ROS_DOMAIN_ID`` isolates two graphs on one machine, so each graph
-claims a free domain id with a lock file held for its lifetime.
+claims a free domain id with a lock file held for its lifetime, unless it joins a domain its caller holds: graphs
+that share a domain are kept apart by their namespaces (every gfvsi name is relative).
 """
 
 from __future__ import annotations
@@ -103,8 +104,8 @@ class NodeProcess:
 
 @dataclass
 class Graph:
-    """The processes of one graph on one claimed domain. Use as a context manager: every process is ended on
-    exit, also when the body raises.
+    """The processes of one graph on one domain. Use as a context manager: every process is ended on exit, also
+    when the body raises.
 
     Parameters
     ----------
@@ -114,40 +115,53 @@ class Graph:
         See :func:`graph_environment`.
     namespace : str
         Every node is started in it (``-r __ns:=``); ``""`` for the root namespace.
+    domain : DomainLease, optional
+        Join this domain, held by the caller (who releases it), e.g. to run several graphs in one domain under
+        distinct namespaces; by default the graph claims a free domain of its own for its lifetime.
     """
 
     log_dir: Path
     udp_only: bool = False
     namespace: str = ""
+    domain: DomainLease | None = None
     processes: list[NodeProcess] = field(default_factory=list)
-    lease: DomainLease | None = None
+    _claimed: DomainLease | None = field(default=None, init=False, repr=False)
 
     def __enter__(self) -> Graph:
-        self.lease = claim_domain_id()
+        if self.domain is None:
+            self._claimed = claim_domain_id()
         self.log_dir.mkdir(parents=True, exist_ok=True)
         return self
 
     def __exit__(self, *exc: object) -> None:
         self.stop()
-        if self.lease is not None:
-            self.lease.release()
-            self.lease = None
+        if self._claimed is not None:
+            self._claimed.release()
+            self._claimed = None
 
     @property
     def domain_id(self) -> int:
-        if self.lease is None:
+        lease = self.domain or self._claimed
+        if lease is None:
             raise RuntimeError("the graph has not been entered (use it as a context manager)")
-        return self.lease.domain_id
+        return lease.domain_id
 
     @property
     def env(self) -> dict[str, str]:
         return graph_environment(self.domain_id, self.udp_only)
 
-    def start(self, name: str, module: str, parameters: dict[str, object] | None = None) -> NodeProcess:
-        """Start ``python -m module`` with ``--ros-args [-r __ns:=<namespace>] -p key:=value ...``."""
+    def start(self, name: str, module: str, parameters: dict[str, object] | None = None,
+              params_file: Path | None = None) -> NodeProcess:
+        """Start ``python -m module --ros-args [-r __ns:=<namespace>] [--params-file F] [-p key:=value ...]``.
+
+        A ``parameters`` value overrides the file's under the ``/**`` key (later wins), not one under the node's
+        own name, which rcl ranks above every ``-p``.
+        """
         command = [sys.executable, "-m", module, "--ros-args"]
         if self.namespace:
             command += ["-r", f"__ns:={self.namespace}"]
+        if params_file is not None:
+            command += ["--params-file", str(params_file)]
         for key, value in (parameters or {}).items():
             command += ["-p", f"{key}:={_ros_value(value)}"]
         log_path = self.log_dir / f"{name}.log"

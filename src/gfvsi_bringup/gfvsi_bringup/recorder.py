@@ -126,10 +126,13 @@ class BagRecorder(Node):
             "output", "", ParameterDescriptor(type=string, read_only=True,
                                               description="bag directory to create (must not exist)")
         ).value
-        self.declare_parameter(
-            "topics", [topic.name for topic in TOPICS],
-            ParameterDescriptor(type=strings, read_only=True, description="the recorded topics"),
-        )
+        recorded = [topic.name for topic in TOPICS]
+        topics = self.declare_parameter(
+            "topics", recorded,
+            ParameterDescriptor(type=strings, read_only=True, description="the recorded topics (reports them only)"),
+        ).value
+        if list(topics) != recorded:
+            raise ValueError(f"parameter 'topics' only reports what is recorded, {recorded}; it cannot be changed")
         if not output:
             raise ValueError("parameter 'output' is required: the bag directory to create, e.g. runs/x/bag")
         self.output = Path(output)

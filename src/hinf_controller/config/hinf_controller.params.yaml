@@ -1,0 +1,11 @@
+# ROS parameters of the hinf_controller node (hinf_controller.hinf_node), at their defaults.
+#   ros2 run hinf_controller hinf_node --ros-args --params-file hinf_controller.params.yaml [-p name:=value ...]
+# "/**" gives them to the node under any name and namespace (-r __ns:=/inv1); a -p after the file overrides it.
+# test/test_params_files.py checks every entry against the node's defaults.
+/**:
+  ros__parameters:
+    preset: hinf                # shipped design: hinf (robust 2-DOF) or hinf_paper (the paper's 1-DOF) (read-only)
+    design_file: ""             # design file of hinf_design / hinf_tune; "": the preset's shipped file (read-only)
+    system_file: ""             # YAML with the Table I parameters; "": the shipped inverter_plant config (read-only)
+    active: true                # true: publish the voltage command; false: track the active controller's (swap)
+    min_readers: 1              # publish the first command once this many readers have matched, >= 0 (read-only)

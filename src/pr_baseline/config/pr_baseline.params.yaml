@@ -1,0 +1,11 @@
+# ROS parameters of the pr_baseline node (pr_baseline.pr_node), at their defaults.
+#   ros2 run pr_baseline pr_node --ros-args --params-file pr_baseline.params.yaml [-p name:=value ...]
+# "/**" gives them to the node under any name and namespace (-r __ns:=/inv1); a -p after the file overrides it.
+# test/test_params_files.py checks every entry against the node's defaults.
+/**:
+  ros__parameters:
+    preset: pr                  # shipped gains: pr (with active damping) or pr_paper (the paper's) (read-only)
+    gains_file: ""              # YAML with the PR gains; "": the preset's shipped file (read-only)
+    system_file: ""             # YAML with the Table I parameters; "": the shipped inverter_plant config (read-only)
+    active: true                # true: publish the voltage command; false: track the active controller's (swap)
+    min_readers: 1              # publish the first command once this many readers have matched, >= 0 (read-only)

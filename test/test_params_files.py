@@ -1,0 +1,139 @@
+"""The params file each package ships for its node (``config/<node>.params.yaml``, standard ``ros__parameters``):
+rclpy reads it, it names every parameter of the node at its default, and the node started as a real process with
+``--ros-args --params-file`` takes it, and takes a changed copy too."""
+
+from __future__ import annotations
+
+import contextlib
+import re
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+import pytest
+import rclpy
+import yaml
+from rclpy.context import Context
+from rclpy.node import Node
+from rclpy.parameter import Parameter, parameter_dict_from_yaml_file
+
+from gfvsi_bringup.graph_client import GraphClient
+from gfvsi_bringup.nodes import NODES, NodeSpec
+from gfvsi_bringup.processes import Graph, claim_domain_id
+from gfvsi_bringup.recorder import BagRecorder
+from gfvsi_interfaces import schema as io
+from hinf_controller.hinf_node import HinfNode
+from inverter_plant.plant_node import PlantNode
+from pll_refgen.refgen_node import RefgenNode
+from pr_baseline.pr_node import PrNode
+
+NODE_CLASSES: dict[str, Callable[..., Node]] = {
+    io.PLANT_NODE: PlantNode, io.REFGEN_NODE: RefgenNode, io.HINF_NODE: HinfNode, io.PR_NODE: PrNode,
+    io.RECORDER_NODE: BagRecorder,
+}
+ROS_OWN = {"use_sim_time", "start_type_description_service"}  # what rclpy declares on every node
+# A commented-out entry: the parameter takes its default from a file the node reads (or only reports a value).
+COMMENTED = re.compile(r" {4}# ([a-z0-9_]+): (.+)")
+# One change per node for the copy: settable and read-only parameters, and an entry that was commented out.
+CHANGES: dict[str, dict[str, Any]] = {
+    io.PLANT_NODE: {"l_th": 1.0e-4, "run_until_step": 0, "time_origin": 0.01, "trip_current": 100.0},
+    io.REFGEN_NODE: {"p_ref": 5000.0, "q_ref": -1000.0, "damping": 0.8},
+    io.HINF_NODE: {"preset": "hinf_paper", "active": False},
+    io.PR_NODE: {"preset": "pr_paper", "min_readers": 2},
+    io.RECORDER_NODE: {},
+}
+
+
+def entries(spec: NodeSpec) -> tuple[dict[str, Any], dict[str, Any]]:
+    """The parameters a node's params file sets, and those it shows commented out, each with its value."""
+    text = spec.params_file.read_text()
+    data = yaml.safe_load(text)
+    assert list(data) == ["/**"], "one node per file, under any name and namespace"
+    commented: dict[str, Any] = {}
+    for line in text.splitlines():
+        if match := COMMENTED.fullmatch(line):
+            commented.update(yaml.safe_load(f"{match[1]}: {match[2]}"))
+    return data["/**"]["ros__parameters"], commented
+
+
+def write_params(path: Path, values: dict[str, Any]) -> Path:
+    path.write_text(yaml.safe_dump({"/**": {"ros__parameters": values}}))
+    return path
+
+
+@pytest.mark.parametrize("name", sorted(NODES))
+def test_rclpy_reads_the_shipped_file(name: str) -> None:
+    spec = NODES[name]
+    values, commented = entries(spec)
+    assert spec.params_file.parent.name == "config" and spec.params_file.parent.parent.name == spec.package
+    # The /** key is rclpy's wildcard: parameter_dict_from_yaml_file takes it when asked to.
+    read = parameter_dict_from_yaml_file(str(spec.params_file), use_wildcard=True)
+    assert {key: Parameter.from_parameter_msg(message).value for key, message in read.items()} == values
+    assert not set(values) & set(commented)
+
+
+def test_every_parameter_is_in_the_file_at_the_nodes_default(tmp_path: Path) -> None:
+    """The files repeat the nodes' defaults for the reader; this keeps them equal, and complete."""
+    with claim_domain_id() as lease:
+        context = Context()
+        rclpy.init(context=context, domain_id=lease.domain_id)
+        try:
+            for name, make in NODE_CLASSES.items():
+                values, commented = entries(NODES[name])
+                # The recorder has no default bag: the file leaves 'output' empty, which the node refuses.
+                needed = {"output": str(tmp_path / "bag")} if name == io.RECORDER_NODE else {}
+                node = make(context=context, parameter_overrides=[Parameter(k, value=v) for k, v in needed.items()])
+                try:
+                    names = set(node.list_parameters([], 0).names) - ROS_OWN
+                    defaults = {p.name: p.value for p in node.get_parameters(sorted(names))}
+                finally:
+                    node.destroy_node()
+                assert names == set(values) | set(commented), f"{name}: parameters missing from or unknown to its file"
+                assert {**values, **commented, **needed} == defaults, name
+        finally:
+            rclpy.try_shutdown(context=context)
+
+
+@pytest.mark.graph
+def test_each_node_takes_its_params_file_and_a_changed_copy(tmp_path: Path) -> None:
+    expected: dict[str, dict[str, Any]] = {}  # node's full name -> the values it must report
+    with claim_domain_id() as lease, contextlib.ExitStack() as stack:
+        graphs: list[Graph] = []
+
+        def start(namespace: str, spec: NodeSpec, params_file: Path, parameters: dict[str, Any]) -> Graph:
+            # A namespace per node: none finds the readers it waits for, so each holds, serving its parameters.
+            graph = stack.enter_context(Graph(tmp_path / namespace.strip("/"), udp_only=True, namespace=namespace,
+                                              domain=lease))
+            graph.start(spec.name, spec.module, parameters, params_file=params_file)
+            graphs.append(graph)
+            return graph
+
+        for name, spec in NODES.items():
+            values, commented = entries(spec)
+            # The recorder's bag: a -p after the file overrides its /** entry.
+            output = {"output": str(tmp_path / f"{name}_bag")} if name == io.RECORDER_NODE else {}
+            start(f"/shipped_{name}", spec, spec.params_file, output)
+            expected[f"/shipped_{name}/{name}"] = {**values, **commented, **output}
+            changed = {**values, **CHANGES[name], "output": str(tmp_path / "changed_bag")} if output else \
+                {**values, **CHANGES[name]}
+            start(f"/changed_{name}", spec, write_params(tmp_path / f"{name}.params.yaml", changed), {})
+            expected[f"/changed_{name}/{name}"] = {**values, **commented, **changed}
+        # A value outside a declared range: the node refuses to start, naming it.
+        plant = NODES[io.PLANT_NODE]
+        bad = start("/bad", plant, write_params(tmp_path / "bad.params.yaml",
+                                                {**entries(plant)[0], "grid_frequency": 2000.0}), {})
+
+        def died() -> str | None:
+            return next((death for graph in graphs if graph is not bad and (death := graph.first_death())), None)
+
+        with GraphClient(lease.domain_id) as client:
+            client.spin_until(lambda: {f"{ns}/{node}" if ns != "/" else f"/{node}" for node, ns in
+                                       client.node.get_node_names_and_namespaces()} >= set(expected),
+                              120.0, "every node to be discovered", died)
+            for full_name, values in expected.items():
+                reported = client.get_parameters(full_name)
+                assert {key: reported[key] for key in values} == values, full_name
+                assert set(reported) - set(values) == ROS_OWN, full_name
+        [process] = bad.processes
+        assert process.process.wait(60.0) == 2
+    assert "grid_frequency out of range" in process.log_path.read_text()
