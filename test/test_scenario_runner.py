@@ -12,6 +12,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from rclpy.parameter import Parameter, parameter_dict_from_yaml_file
 from rosbags.highlevel import AnyReader
 from rosbags.typesys import Stores, get_typestore
 
@@ -89,7 +90,16 @@ def test_short_scenario_lands_every_event_on_its_step_and_repeats_bit_for_bit(tm
         p_ref = np.where(step <= 800, 10450.0, 5000.0)
         expected = np.sqrt(2.0) * np.hypot(p_ref, 3434.75) / v_rms * np.sin(theta - np.arctan2(3434.75, p_ref))
         assert np.max(np.abs(i_ref - expected)) < 1e-9
-        assert (result.out / "scenario.yaml").is_file() and (result.out / "parameters.yaml").is_file()
+        assert (result.out / "scenario.yaml").is_file()
+        # parameters.yaml is a params file rclpy reads, each node under its full name with its values at the start.
+        file = str(result.out / "parameters.yaml")
+        started = {node: {key: Parameter.from_parameter_msg(message).value
+                          for key, message in parameter_dict_from_yaml_file(file, target_nodes=[node]).items()}
+                   for node in ("/inverter_plant", "/pll_refgen", "/hinf_controller")}
+        assert started["/inverter_plant"]["l_th"] == 1.0e-4 and started["/inverter_plant"]["time_origin"] == 0.01
+        assert started["/inverter_plant"]["run_until_step"] == 0  # held at the first gate
+        assert (started["/pll_refgen"]["p_ref"], started["/pll_refgen"]["q_ref"]) == (10450.0, 3434.75)
+        assert started["/hinf_controller"]["preset"] == "hinf" and started["/hinf_controller"]["active"] is True
         runs.append(topics)
     for topic in runs[0]:
         assert runs[0][topic] == runs[1][topic], f"{topic} differs between two runs of the same scenario"

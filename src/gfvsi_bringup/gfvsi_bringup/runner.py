@@ -97,7 +97,8 @@ def run_scenario(
     ----------
     scenario_file : path
     out : path
-        Run directory: ``bag/``, ``scenario.yaml``, ``parameters.yaml``, ``logs/``.
+        Run directory: ``bag/``, ``scenario.yaml``, ``parameters.yaml`` (the nodes' parameters as they started, a
+        standard params file), ``logs/``.
     controller : str, optional
         A preset (``gfvsi_bringup.nodes.CONTROLLER_NODES``) that replaces the scenario's controller(s).
     bridge : {'averaged', 'switched'}
@@ -204,10 +205,7 @@ def _drive(
         and all(counts.get(f"{name}_publishers", 0) >= 1 for name in ("measurement", "reference", "command")),
         60.0, "every node to be discovered and every topic matched", died,
     )
-    parameters = {name: client.get_parameters(name) for name in (PLANT, REFGEN, *controller_nodes)}
-    (run_dir / "parameters.yaml").write_text(
-        yaml.safe_dump(parameters, sort_keys=True)
-    )
+    _write_parameters(run_dir / "parameters.yaml", client, (PLANT, REFGEN, *controller_nodes))
     progress = _Progress(n_steps, ts, scenario.warmup, show)
     start = time.monotonic()
     for step, changes in _plan(scenario, ts):
@@ -240,6 +238,16 @@ def _write_scenario(file: Path, scenario: Scenario, source: Path) -> None:
         "events": [{"t": e.t, "node": e.node, "parameter": e.parameter, "value": e.value} for e in scenario.events],
     }
     file.write_text(f"# Resolved from {source}\n" + yaml.safe_dump(data, sort_keys=False))
+
+
+def _write_parameters(file: Path, client: GraphClient, nodes: tuple[str, ...]) -> None:
+    """Every parameter of ``nodes`` as they start (before any event), as a standard params file: each under its
+    full name, so ``--params-file`` gives a node of the graph, in its namespace, the run's values."""
+    namespace = client.node.get_namespace().rstrip("/")
+    data = {f"{namespace}/{name}": {"ros__parameters": client.get_parameters(name)} for name in nodes}
+    remap = f" -r __ns:={namespace}" if namespace else ""
+    file.write_text(f"# The parameters of the run's nodes as they started; give a node of the graph the same with\n"
+                    f"# --ros-args{remap} --params-file {file.name}\n" + yaml.safe_dump(data, sort_keys=True))
 
 
 def default_out(scenario_file: Path, controller: str | None) -> Path:
