@@ -7,8 +7,8 @@
   <maintainer email="maintainers@gfvsi.dev">gfvsi maintainers</maintainer>
   <license>Apache-2.0</license>
 
-  <exec_depend>std_msgs</exec_depend>
   <exec_depend>rclpy</exec_depend>
+  <exec_depend>std_msgs</exec_depend>
 
   <test_depend>python3-pytest</test_depend>
 

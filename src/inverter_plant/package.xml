@@ -7,14 +7,17 @@
   <maintainer email="maintainers@gfvsi.dev">gfvsi maintainers</maintainer>
   <license>Apache-2.0</license>
 
+  <exec_depend>gfvsi_interfaces</exec_depend>
+  <exec_depend>gfvsi_common</exec_depend>
   <exec_depend>rclpy</exec_depend>
-  <exec_depend>std_msgs</exec_depend>
-  <exec_depend>rosgraph_msgs</exec_depend>
   <exec_depend>rcl_interfaces</exec_depend>
+  <exec_depend>std_msgs</exec_depend>
   <exec_depend>std_srvs</exec_depend>
+  <exec_depend>rosgraph_msgs</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-scipy</exec_depend>
-  <exec_depend>python3-yaml</exec_depend>
+  <!-- control: on PyPI only, so the key is rosdep's pip key -->
+  <exec_depend>python-control-pip</exec_depend>
 
   <test_depend>python3-pytest</test_depend>
 
