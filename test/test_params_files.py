@@ -1,6 +1,6 @@
 """The params file each package ships for its node (``config/<node>.params.yaml``, standard ``ros__parameters``):
 rclpy reads it, it names every parameter of the node at its default, and the node started as a real process with
-``--ros-args --params-file`` takes it, and takes a changed copy too."""
+``--ros-args --params-file`` takes it, and takes a changed copy too; in a namespace, its services move with it."""
 
 from __future__ import annotations
 
@@ -16,6 +16,7 @@ import yaml
 from rclpy.context import Context
 from rclpy.node import Node
 from rclpy.parameter import Parameter, parameter_dict_from_yaml_file
+from std_srvs.srv import Trigger
 
 from gfvsi_bringup.graph_client import GraphClient
 from gfvsi_bringup.nodes import NODES, NodeSpec
@@ -134,6 +135,12 @@ def test_each_node_takes_its_params_file_and_a_changed_copy(tmp_path: Path) -> N
                 reported = client.get_parameters(full_name)
                 assert {key: reported[key] for key in values} == values, full_name
                 assert set(reported) - set(values) == ROS_OWN, full_name
+            # The plant's private service moved into its namespace with it.
+            reset = client.node.create_client(Trigger, f"/shipped_{io.PLANT_NODE}/{io.PLANT_NODE}/reset_trip")
+            client.spin_until(reset.service_is_ready, 30.0, "the plant's reset_trip service", died)
+            answer = reset.call_async(Trigger.Request())
+            client.spin_until(answer.done, 10.0, "reset_trip to answer", died)
+            assert (answer.result().success, answer.result().message) == (True, "was not tripped")
         [process] = bad.processes
         assert process.process.wait(60.0) == 2
     assert "grid_frequency out of range" in process.log_path.read_text()

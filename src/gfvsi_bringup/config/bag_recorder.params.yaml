@@ -6,4 +6,4 @@
   ros__parameters:
     output: ""                  # bag directory to create, must not exist; required: "" is refused (read-only)
     # What is recorded (names relative to the namespace); read-only, it only reports them: any other list is refused.
-    # topics: [inverter/measurement, inverter/current_reference, inverter/voltage_command, inverter/sim_status, inverter/trip_reason, /clock, /rosout]
+    # topics: [inverter/measurement, inverter/current_reference, inverter/voltage_command, inverter/sim_status, inverter/trip_reason, clock, /rosout]

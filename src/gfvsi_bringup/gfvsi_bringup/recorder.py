@@ -8,8 +8,10 @@ wait-set path of the lockstep nodes, so the recorder keeps up with thousands of 
 topics use the reliable keep-all QoS of their publishers, so none is dropped. Each message is stamped with its
 receive time (wall clock, ns, made strictly increasing so the bag's time order is the order of reception).
 
-Topics are resolved in the recorder's namespace (``-r __ns:=/inv1`` records ``/inv1/inverter/...``); ``/clock`` and
-``/rosout`` are global. The recorder publishes its counts on ``recorder/status`` (latched,
+Topics are resolved in the recorder's namespace (``-r __ns:=/inv1`` records ``/inv1/inverter/...`` and the plant's
+clock ``/inv1/clock``). ``/rosout`` is global, shared by every graph in the domain, so in a namespace only the lines
+of the graph's own nodes are recorded (their logger names start with the namespace, dotted: ``inv1.``); in the root
+namespace, every line. The recorder publishes its counts on ``recorder/status`` (latched,
 :class:`gfvsi_interfaces.schema.RecorderStatus`) at least every
 :data:`STATUS_PERIOD_S` while messages arrive and as soon as it is idle after a change, so a runner can wait until
 the bag holds exactly N messages of each per-step topic, and how many publishers each per-step topic has matched.
@@ -61,6 +63,7 @@ CLOCK_QOS = QoSProfile(
     history=HistoryPolicy.KEEP_LAST, depth=100, reliability=ReliabilityPolicy.RELIABLE,
     durability=DurabilityPolicy.VOLATILE,
 )
+ROSOUT = "/rosout"  # global by rcl convention: every node of the domain logs there
 # rcl's rosout publisher QoS (reliable, transient local, depth 1000): a late recorder still gets recent logs.
 ROSOUT_QOS = QoSProfile(
     history=HistoryPolicy.KEEP_LAST, depth=1000, reliability=ReliabilityPolicy.RELIABLE,
@@ -89,8 +92,8 @@ TOPICS = (
     RecordedTopic(io.COMMAND_TOPIC, Float64MultiArray, wire.STEP_QOS, "command"),
     RecordedTopic(io.STATUS_TOPIC, Float64MultiArray, wire.LATCHED_QOS, "sim_status"),
     RecordedTopic(io.TRIP_TOPIC, String, wire.LATCHED_QOS, "trip_reason"),
-    RecordedTopic("/clock", Clock, CLOCK_QOS, "clock"),
-    RecordedTopic("/rosout", Log, ROSOUT_QOS, "rosout"),
+    RecordedTopic(io.CLOCK_TOPIC, Clock, CLOCK_QOS, "clock"),
+    RecordedTopic(ROSOUT, Log, ROSOUT_QOS, "rosout"),
 )
 STEP_TOPICS = TOPICS[:3]
 
@@ -162,8 +165,11 @@ class BagRecorder(Node):
         writer = self._writer
         assert writer is not None
         write, counts, is_measurement = writer.write, self.counts, TOPICS[index].name == io.MEASUREMENT_TOPIC
+        keep = self._own_log_line() if TOPICS[index].name == ROSOUT else None
 
         def record(data: bytes) -> None:
+            if keep is not None and not keep(data):
+                return
             stamp = time.time_ns()
             if stamp <= self._last_stamp:
                 stamp = self._last_stamp + 1
@@ -174,6 +180,15 @@ class BagRecorder(Node):
                 self._last_measurement = data
 
         return record
+
+    def _own_log_line(self) -> Callable[[bytes], bool] | None:
+        """In a namespace, a test for log lines of the graph's own nodes (rcl names a node's logger after its
+        namespace, dotted: ``/inv1/inverter_plant`` logs as ``inv1.inverter_plant``); None in the root namespace."""
+        namespace = self.get_namespace().strip("/")
+        if not namespace:
+            return None
+        prefix = namespace.replace("/", ".") + "."
+        return lambda data: deserialize_message(data, Log).name.startswith(prefix)
 
     def request_stop(self) -> None:
         """End :meth:`run` after the messages in hand (safe to call from a signal handler)."""

@@ -1,11 +1,11 @@
 """``run_scenario``: run a scenario file through the real node graph and record it to a rosbag2 bag.
 
-Starts the plant, pll_refgen, the controller(s) and the recorder as separate processes on a fresh ROS domain, waits
-until every topic is matched, then gates simulated time: the plant runs to the step of the next event and holds;
-once the recorder holds every message of the steps before it, the runner sets the event's parameters through the
-nodes' SetParameters services and releases the plant. The data recorded therefore depend only on the scenario,
-never on timing, and a rejected value stops the run with the node's reason. Every process is ended on completion,
-on Ctrl-C and when any of them dies.
+Starts the plant, pll_refgen, the controller(s) and the recorder as separate processes on a fresh ROS domain (or in
+a namespace of a domain shared with other runs), waits until every topic is matched, then gates simulated time: the
+plant runs to the step of the next event and holds; once the recorder holds every message of the steps before it,
+the runner sets the event's parameters through the nodes' SetParameters services and releases the plant. The data
+recorded therefore depend only on the scenario, never on timing, and a rejected value stops the run with the node's
+reason. Every process is ended on completion, on Ctrl-C and when any of them dies.
 """
 
 from __future__ import annotations
@@ -29,7 +29,7 @@ from inverter_plant import load_parameters
 
 from .graph_client import GraphClient, GraphError
 from .nodes import CONTROLLER_NODES, NODES
-from .processes import Graph
+from .processes import DomainLease, Graph
 from .scenario import Scenario, ScenarioError
 from .scenario_file import event_step, load_scenario_file, total_steps
 
@@ -90,6 +90,7 @@ def run_scenario(
     show: Callable[[str], None] = print,
     udp_only: bool = False,
     namespace: str = "",
+    domain: DomainLease | None = None,
 ) -> RunResult:
     """Run one scenario; see the module docstring.
 
@@ -107,7 +108,10 @@ def run_scenario(
     udp_only : bool
         Fast DDS without shared memory (see :func:`gfvsi_bringup.processes.graph_environment`).
     namespace : str
-        Run the whole graph in this namespace (e.g. ``/inv1``); several graphs then share a domain.
+        Run the whole graph in this namespace (e.g. ``/inv1``); every name the graph uses is relative.
+    domain : DomainLease, optional
+        Run in this domain, held by the caller, e.g. beside other runs in other namespaces
+        (:func:`gfvsi_bringup.processes.claim_domain_id`); by default the run claims a free domain of its own.
 
     Raises
     ------
@@ -138,7 +142,7 @@ def run_scenario(
     show(f"run_scenario: {Path(scenario_file).name} with {' + '.join(scenario.controllers)}, {bridge} bridge, "
          f"{scenario.warmup} s warm-up + {scenario.duration} s = {n_steps} steps -> {run_dir}")
 
-    with Graph(run_dir / "logs", udp_only=udp_only, namespace=namespace) as graph:
+    with Graph(run_dir / "logs", udp_only=udp_only, namespace=namespace, domain=domain) as graph:
         recorder_process = graph.start(RECORDER, NODES[RECORDER].module, {"output": str(bag)})
         graph.start(PLANT, NODES[PLANT].module, plant_start)
         graph.start(REFGEN, NODES[REFGEN].module, {**initial.get(REFGEN, {}), "min_readers": 2 + extra})

@@ -6,6 +6,7 @@ unknown labels. :mod:`gfvsi_interfaces.wire` puts these records on the wire with
 same labels with rosbags, without rclpy.
 
 Topic names are relative: ``--ros-args -r __ns:=/inv1`` moves a whole graph, so several inverters share a domain.
+The simulated clock is relative too (:data:`CLOCK_TOPIC`): each graph has its own simulated time.
 """
 
 from __future__ import annotations
@@ -14,6 +15,7 @@ from collections.abc import Sequence
 from typing import NamedTuple
 
 __all__ = [
+    "CLOCK_TOPIC",
     "COMMAND_TOPIC",
     "CONTROLLER_IDS",
     "CONTROLLER_NAMES",
@@ -49,6 +51,10 @@ COMMAND_TOPIC = "inverter/voltage_command"
 STATUS_TOPIC = "inverter/sim_status"
 TRIP_TOPIC = "inverter/trip_reason"
 RECORDER_STATUS_TOPIC = "recorder/status"
+# The plant's simulated time: the conventional /clock in the root namespace, but /inv1/clock in /inv1, since two
+# graphs in one domain each run their own time and one /clock would interleave both. A use_sim_time node of a
+# namespaced graph takes it with -r /clock:=/inv1/clock.
+CLOCK_TOPIC = "clock"
 
 
 class Measurement(NamedTuple):

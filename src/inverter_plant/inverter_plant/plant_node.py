@@ -2,14 +2,17 @@
 
 Per step k (control period ``ts``):
 
-1. publish ``/inverter/measurement`` for step k (samples at ``t_k``);
+1. publish ``inverter/measurement`` for step k (samples at ``t_k``);
 2. wait for the voltage command computed from the samples of step k - 1 (the one-sample computation delay of a
    controller board: a command computed from step k drives the bridge from ``t_{k+1}``);
 3. integrate ``[t_k, t_{k+1})`` with it, k += 1.
 
 The controller can therefore work on step k while the plant integrates with its previous command. A gate holds the
 plant before step ``run_until_step`` (the scenario runner sets events there), a wall-clock watchdog trips the
-bridge when a command does not come, and ``/inverter/sim_status`` (latched) says where the plant is.
+bridge when a command does not come, and ``inverter/sim_status`` (latched) says where the plant is.
+
+Every name is relative, so in a namespace (``-r __ns:=/inv1``) the topics, the ``~/reset_trip`` service and the
+simulated clock (:data:`gfvsi_interfaces.schema.CLOCK_TOPIC`) move with the graph.
 """
 
 from __future__ import annotations
@@ -107,7 +110,7 @@ class PlantNode(Node):
                                        read_only=True, value_range=integer_range(0))
         ).value
         self.clock_period_steps = self.declare_parameter(
-            "clock_period_steps", 20, describe(_INT, "publish /clock every this many steps (20 = 1 ms)",
+            "clock_period_steps", 20, describe(_INT, "publish the clock every this many steps (20 = 1 ms)",
                                                value_range=integer_range(1))
         ).value
         for name in ("l_th", "r_th", "grid_voltage_scale", "grid_frequency", "bridge_model", "trip_current"):
@@ -122,7 +125,7 @@ class PlantNode(Node):
         self.add_post_set_parameters_callback(self._apply_parameters)
 
         self._measurement_pub = self.create_publisher(Float64MultiArray, io.MEASUREMENT_TOPIC, wire.STEP_QOS)
-        self._clock_pub = self.create_publisher(Clock, "/clock", 10)
+        self._clock_pub = self.create_publisher(Clock, io.CLOCK_TOPIC, 10)
         self._status_pub = self.create_publisher(Float64MultiArray, io.STATUS_TOPIC, wire.LATCHED_QOS)
         self._trip_pub = self.create_publisher(String, io.TRIP_TOPIC, wire.LATCHED_QOS)
         self._commands: dict[int, float] = {}

@@ -1,7 +1,7 @@
 """The reference node: SOGI-SRF-PLL on ``v_pcc`` and the current reference from the P/Q set-point.
 
-For every ``/inverter/measurement`` of step k it steps :class:`SogiPll` with that sample's ``v_pcc`` and publishes
-one ``/inverter/current_reference`` labelled step k + 1 (the graph's timing: the reference for step k + 1 is made
+For every ``inverter/measurement`` of step k it steps :class:`SogiPll` with that sample's ``v_pcc`` and publishes
+one ``inverter/current_reference`` labelled step k + 1 (the graph's timing: the reference for step k + 1 is made
 from the samples of step k, the phase advanced by ``2 pi f Ts``), so a controller working on step k + 1 never waits
 for it. Step 0 has no reference; controllers treat it as zero.
 
