@@ -15,12 +15,11 @@ from rosbags.typesys import Stores, get_typestore
 
 from gfvsi_bringup.processes import claim_domain_id
 from gfvsi_bringup.runner import RunResult, run_scenario
+from gfvsi_bringup.scenario import ScenarioError, shipped_scenario
 from gfvsi_interfaces import schema as io
 from gfvsi_tools.analysis.bag_reader import read_run
 from inverter_plant import load_parameters
 from pll_refgen import load_config
-
-pytestmark = pytest.mark.graph
 
 PARAMS = load_parameters()
 # Different set-points and lengths: a runner that saw the other run's recorder counts or set the other run's plant
@@ -44,6 +43,7 @@ def run(tmp_path: Path, namespace: str, domain: object) -> RunResult:
                         namespace=namespace, domain=domain)
 
 
+@pytest.mark.graph
 def test_two_runs_in_one_domain_under_two_namespaces_record_their_own_graphs(tmp_path: Path) -> None:
     with claim_domain_id() as domain, ThreadPoolExecutor(max_workers=len(RUNS)) as pool:
         futures = {namespace: pool.submit(run, tmp_path, namespace, domain) for namespace in RUNS}
@@ -89,3 +89,10 @@ def test_two_runs_in_one_domain_under_two_namespaces_record_their_own_graphs(tmp
         refgen = parameter_dict_from_yaml_file(file, target_nodes=[f"{namespace}/{io.REFGEN_NODE}"])
         assert Parameter.from_parameter_msg(refgen["p_ref"]).value == p_ref
         assert parameter_dict_from_yaml_file(file, target_nodes=[f"{namespace}/{io.PLANT_NODE}"])
+
+
+@pytest.mark.parametrize("namespace", ["inv1", "/inv1/", "/inv-1"])
+def test_an_invalid_namespace_is_refused_before_anything_starts(tmp_path: Path, namespace: str) -> None:
+    with pytest.raises(ScenarioError, match="--namespace: Invalid namespace"):
+        run_scenario(shipped_scenario("case1.yaml"), tmp_path / "run", namespace=namespace)
+    assert not (tmp_path / "run").exists()

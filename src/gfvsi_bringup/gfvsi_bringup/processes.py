@@ -21,6 +21,9 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import IO
 
+from rclpy.exceptions import InvalidNamespaceException
+from rclpy.validate_namespace import validate_namespace
+
 
 def _lock_dir() -> Path:
     path = Path(tempfile.gettempdir()) / "gfvsi-domains"
@@ -65,6 +68,16 @@ def claim_domain_id() -> DomainLease:
             continue
         return DomainLease(domain_id, handle)
     raise RuntimeError("no free ROS domain id: 232 graphs are running on this machine")
+
+
+def check_namespace(namespace: str) -> None:
+    """Raise ``ValueError`` (rcl's reason) unless ``namespace`` is ``""`` (the root) or a valid absolute namespace;
+    the nodes would otherwise each die at start-up on the remap rule."""
+    if namespace:
+        try:
+            validate_namespace(namespace)
+        except InvalidNamespaceException as error:
+            raise ValueError(str(error)) from None
 
 
 def graph_environment(domain_id: int, udp_only: bool = False) -> dict[str, str]:
@@ -126,6 +139,9 @@ class Graph:
     domain: DomainLease | None = None
     processes: list[NodeProcess] = field(default_factory=list)
     _claimed: DomainLease | None = field(default=None, init=False, repr=False)
+
+    def __post_init__(self) -> None:
+        check_namespace(self.namespace)
 
     def __enter__(self) -> Graph:
         if self.domain is None:

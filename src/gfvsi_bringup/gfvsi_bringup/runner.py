@@ -29,7 +29,7 @@ from inverter_plant import load_parameters
 
 from .graph_client import GraphClient, GraphError
 from .nodes import CONTROLLER_NODES, NODES
-from .processes import DomainLease, Graph
+from .processes import DomainLease, Graph, check_namespace
 from .scenario import Scenario, ScenarioError
 from .scenario_file import event_step, load_scenario_file, total_steps
 
@@ -124,6 +124,10 @@ def run_scenario(
     scenario = load_scenario_file(scenario_file, controller, params)
     if bridge not in ("averaged", "switched"):
         raise ScenarioError(f"--bridge must be 'averaged' or 'switched', got {bridge!r}")
+    try:
+        check_namespace(namespace)
+    except ValueError as error:
+        raise ScenarioError(f"--namespace: {error}") from None
     assert scenario.controller is not None and scenario.duration is not None
     controller_nodes = [CONTROLLER_NODES[preset] for preset in scenario.controllers]
     extra = len(controller_nodes) - 1  # every further controller reads measurement, reference and command too
