@@ -211,3 +211,16 @@ def test_a_recorder_killed_while_the_plant_runs_keeps_every_step_but_the_last_qu
     print(f"recorder killed holding >= {seen} measurements; recovered {len(steps)}")
     # Lost: at most the open chunk, which spans < 0.25 s of simulated time (CHUNK_SPAN_S + one check interval).
     assert len(steps) >= seen - round(0.25 / TS)
+
+
+def test_a_changed_topics_list_is_refused(tmp_path: Path) -> None:
+    """'topics' reports what is recorded; a params file that sets another list would otherwise be ignored."""
+    context = Context()
+    rclpy.init(context=context)
+    try:
+        with pytest.raises(ValueError, match="only reports what is recorded"):
+            BagRecorder(context=context, parameter_overrides=[Parameter("output", value=str(tmp_path / "bag")),
+                                                              Parameter("topics", value=["/chatter"])])
+    finally:
+        rclpy.try_shutdown(context=context)
+    assert list(tmp_path.iterdir()) == []

@@ -1,8 +1,9 @@
-"""Start, watch and end the node processes of one graph, isolated on its own ROS domain.
+"""Start, watch and end the node processes of one graph, isolated on its own ROS domain or namespace.
 
 There is no ``ros2 launch`` in the PyPI wheels, so the scenario runner, the benchmarks and the graph tests start
 node processes themselves. Only a distinct ``ROS_DOMAIN_ID`` isolates two graphs on one machine, so each graph
-claims a free domain id with a lock file held for its lifetime.
+claims a free domain id with a lock file held for its lifetime, unless it joins a domain its caller holds: graphs
+that share a domain are kept apart by their namespaces (every gfvsi name is relative).
 """
 
 from __future__ import annotations
@@ -20,6 +21,9 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import IO
+
+from rclpy.exceptions import InvalidNamespaceException
+from rclpy.validate_namespace import validate_namespace
 
 SHM_DIR = Path("/dev/shm")
 
@@ -52,6 +56,12 @@ class DomainLease:
         fcntl.flock(self._handle, fcntl.LOCK_UN)
         self._handle.close()
 
+    def __enter__(self) -> DomainLease:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.release()
+
 
 def claim_domain_id() -> DomainLease:
     """Claim a ROS domain id no other graph on this machine holds (lock files in the temp directory).
@@ -72,6 +82,16 @@ def claim_domain_id() -> DomainLease:
             continue
         return DomainLease(domain_id, handle)
     raise DomainError("no free ROS domain id: 232 graphs are running on this machine")
+
+
+def check_namespace(namespace: str) -> None:
+    """Raise ``ValueError`` (rcl's reason) unless ``namespace`` is ``""`` (the root) or a valid absolute namespace;
+    the nodes would otherwise each die at start-up on the remap rule."""
+    if namespace:
+        try:
+            validate_namespace(namespace)
+        except InvalidNamespaceException as error:
+            raise ValueError(str(error)) from None
 
 
 def graph_environment(domain_id: int, udp_only: bool = False) -> dict[str, str]:
@@ -111,8 +131,8 @@ class NodeProcess:
 
 @dataclass
 class Graph:
-    """The processes of one graph on one claimed domain. Use as a context manager: every process is ended on
-    exit, also when the body raises.
+    """The processes of one graph on one domain. Use as a context manager: every process is ended on exit, also
+    when the body raises.
 
     Parameters
     ----------
@@ -122,19 +142,26 @@ class Graph:
         See :func:`graph_environment`.
     namespace : str
         Every node is started in it (``-r __ns:=``); ``""`` for the root namespace.
+    domain : DomainLease, optional
+        Join this domain, held by the caller (who releases it), e.g. to run several graphs in one domain under
+        distinct namespaces; by default the graph claims a free domain of its own for its lifetime.
     """
 
     log_dir: Path
     udp_only: bool = False
     namespace: str = ""
+    domain: DomainLease | None = None
     processes: list[NodeProcess] = field(default_factory=list)
-    lease: DomainLease | None = None
+    _claimed: DomainLease | None = field(default=None, init=False, repr=False)
+
+    def __post_init__(self) -> None:
+        check_namespace(self.namespace)
 
     def claim(self) -> Graph:
-        """Claim the graph's domain (idempotent); :class:`DomainError` if none can be had."""
-        if self.lease is None:
-            self.lease = claim_domain_id()
-            self.log_dir.mkdir(parents=True, exist_ok=True)
+        """Claim a domain unless the graph joins one (idempotent); :class:`DomainError` if none can be had."""
+        if self.domain is None and self._claimed is None:
+            self._claimed = claim_domain_id()
+        self.log_dir.mkdir(parents=True, exist_ok=True)
         return self
 
     def __enter__(self) -> Graph:
@@ -142,25 +169,33 @@ class Graph:
 
     def __exit__(self, *exc: object) -> None:
         self.stop()
-        if self.lease is not None:
-            self.lease.release()
-            self.lease = None
+        if self._claimed is not None:
+            self._claimed.release()
+            self._claimed = None
 
     @property
     def domain_id(self) -> int:
-        if self.lease is None:
+        lease = self.domain or self._claimed
+        if lease is None:
             raise RuntimeError("the graph has not been entered (use it as a context manager)")
-        return self.lease.domain_id
+        return lease.domain_id
 
     @property
     def env(self) -> dict[str, str]:
         return graph_environment(self.domain_id, self.udp_only)
 
-    def start(self, name: str, module: str, parameters: dict[str, object] | None = None) -> NodeProcess:
-        """Start ``python -m module`` with ``--ros-args [-r __ns:=<namespace>] -p key:=value ...``."""
+    def start(self, name: str, module: str, parameters: dict[str, object] | None = None,
+              params_file: Path | None = None) -> NodeProcess:
+        """Start ``python -m module --ros-args [-r __ns:=<namespace>] [--params-file F] [-p key:=value ...]``.
+
+        A ``parameters`` value overrides the file's under the ``/**`` key (later wins), not one under the node's
+        own name, which rcl ranks above every ``-p``.
+        """
         command = [sys.executable, "-m", module, "--ros-args"]
         if self.namespace:
             command += ["-r", f"__ns:={self.namespace}"]
+        if params_file is not None:
+            command += ["--params-file", str(params_file)]
         for key, value in (parameters or {}).items():
             command += ["-p", f"{key}:={_ros_value(value)}"]
         log_path = self.log_dir / f"{name}.log"

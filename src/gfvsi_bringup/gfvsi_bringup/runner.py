@@ -1,12 +1,12 @@
 """``run_scenario``: run a scenario file through the real node graph and record it to a rosbag2 bag.
 
-Starts the plant, pll_refgen, the controller(s) and the recorder as separate processes on a fresh ROS domain, waits
-until every topic is matched, then gates simulated time: the plant runs to the step of the next event and holds;
-once the recorder holds every message of the steps before it, the runner sets the event's parameters through the
-nodes' SetParameters services and releases the plant. The data recorded therefore depend only on the scenario,
-never on timing, and a rejected value stops the run with the node's reason. Every process is ended on completion,
-on Ctrl-C and when any of them dies; if the recorder died, its bag is rebuilt from the complete chunks
-(``recover_bag``) and the runner says how many steps it holds.
+Starts the plant, pll_refgen, the controller(s) and the recorder as separate processes on a fresh ROS domain (or in
+a namespace of a domain shared with other runs), waits until every topic is matched, then gates simulated time: the
+plant runs to the step of the next event and holds; once the recorder holds every message of the steps before it,
+the runner sets the event's parameters through the nodes' SetParameters services and releases the plant. The data
+recorded therefore depend only on the scenario, never on timing, and a rejected value stops the run with the node's
+reason. Every process is ended on completion, on Ctrl-C and when any of them dies; if the recorder died, its bag is
+rebuilt from the complete chunks (``recover_bag``) and the runner says how many steps it holds.
 """
 
 from __future__ import annotations
@@ -31,7 +31,7 @@ from inverter_plant import load_parameters
 
 from .graph_client import GraphClient, GraphError
 from .nodes import CONTROLLER_NODES, NODES
-from .processes import DomainError, Graph
+from .processes import DomainError, DomainLease, Graph, check_namespace
 from .recover import RecoveryError, recover_bag
 from .scenario import Scenario, ScenarioError
 from .scenario_file import event_step, load_scenario_file, total_steps
@@ -106,6 +106,7 @@ def run_scenario(
     show: Callable[[str], None] = print,
     udp_only: bool = False,
     namespace: str = "",
+    domain: DomainLease | None = None,
 ) -> RunResult:
     """Run one scenario; see the module docstring.
 
@@ -113,7 +114,8 @@ def run_scenario(
     ----------
     scenario_file : path
     out : path
-        Run directory: ``bag/``, ``scenario.yaml``, ``parameters.yaml``, ``logs/``.
+        Run directory: ``bag/``, ``scenario.yaml``, ``parameters.yaml`` (the nodes' parameters as they started, a
+        standard params file), ``logs/``.
     controller : str, optional
         A preset (``gfvsi_bringup.nodes.CONTROLLER_NODES``) that replaces the scenario's controller(s).
     bridge : {'averaged', 'switched'}
@@ -122,7 +124,10 @@ def run_scenario(
     udp_only : bool
         Fast DDS without shared memory (see :func:`gfvsi_bringup.processes.graph_environment`).
     namespace : str
-        Run the whole graph in this namespace (e.g. ``/inv1``); several graphs then share a domain.
+        Run the whole graph in this namespace (e.g. ``/inv1``); every name the graph uses is relative.
+    domain : DomainLease, optional
+        Run in this domain, held by the caller, e.g. beside other runs in other namespaces
+        (:func:`gfvsi_bringup.processes.claim_domain_id`); by default the run claims a free domain of its own.
 
     Raises
     ------
@@ -135,6 +140,10 @@ def run_scenario(
     scenario = load_scenario_file(scenario_file, controller, params)
     if bridge not in ("averaged", "switched"):
         raise ScenarioError(f"--bridge must be 'averaged' or 'switched', got {bridge!r}")
+    try:
+        check_namespace(namespace)
+    except ValueError as error:
+        raise ScenarioError(f"--namespace: {error}") from None
     assert scenario.controller is not None and scenario.duration is not None
     controller_nodes = [CONTROLLER_NODES[preset] for preset in scenario.controllers]
     extra = len(controller_nodes) - 1  # every further controller reads measurement, reference and command too
@@ -159,7 +168,7 @@ def run_scenario(
          f"{scenario.warmup} s warm-up + {scenario.duration} s = {n_steps} steps -> {run_dir}")
 
     try:
-        graph = Graph(run_dir / "logs", udp_only=udp_only, namespace=namespace).claim()
+        graph = Graph(run_dir / "logs", udp_only=udp_only, namespace=namespace, domain=domain).claim()
     except DomainError as error:
         raise RunError(str(error)) from error
     with graph:
@@ -250,10 +259,7 @@ def _drive(
         and all(counts.get(f"{name}_publishers", 0) >= 1 for name in ("measurement", "reference", "command")),
         60.0, "every node to be discovered and every topic matched", died,
     )
-    parameters = {name: client.get_parameters(name) for name in (PLANT, REFGEN, *controller_nodes)}
-    (run_dir / "parameters.yaml").write_text(
-        yaml.safe_dump(parameters, sort_keys=True)
-    )
+    _write_parameters(run_dir / "parameters.yaml", client, (PLANT, REFGEN, *controller_nodes))
     progress = _Progress(n_steps, ts, scenario.warmup, show)
     start = time.monotonic()
     for step, changes in _plan(scenario, ts):
@@ -287,6 +293,16 @@ def _write_scenario(file: Path, scenario: Scenario, source: Path) -> None:
         "events": [{"t": e.t, "node": e.node, "parameter": e.parameter, "value": e.value} for e in scenario.events],
     }
     file.write_text(f"# Resolved from {source}\n" + yaml.safe_dump(data, sort_keys=False))
+
+
+def _write_parameters(file: Path, client: GraphClient, nodes: tuple[str, ...]) -> None:
+    """Every parameter of ``nodes`` as they start (before any event), as a standard params file: each under its
+    full name, so ``--params-file`` gives a node of the graph, in its namespace, the run's values."""
+    namespace = client.node.get_namespace().rstrip("/")
+    data = {f"{namespace}/{name}": {"ros__parameters": client.get_parameters(name)} for name in nodes}
+    remap = f" -r __ns:={namespace}" if namespace else ""
+    file.write_text(f"# The parameters of the run's nodes as they started; give a node of the graph the same with\n"
+                    f"# --ros-args{remap} --params-file {file.name}\n" + yaml.safe_dump(data, sort_keys=True))
 
 
 def default_out(scenario_file: Path, controller: str | None) -> Path:
