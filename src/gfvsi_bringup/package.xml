@@ -20,8 +20,9 @@
   <exec_depend>launch</exec_depend>
   <exec_depend>launch_ros</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
-  <!-- rosbags: on PyPI only, so the key is rosdep's pip key -->
+  <!-- rosbags and mcap (recover_bag): on PyPI only, so the keys are rosdep's pip keys -->
   <exec_depend>python3-rosbags-pip</exec_depend>
+  <exec_depend>python3-mcap-pip</exec_depend>
 
   <test_depend>python3-pytest</test_depend>
 
