@@ -1,4 +1,10 @@
-"""Config helpers shared by every package: the parameter error, reading a YAML file, finding a shipped file.
+"""Config helpers shared by every package: the one validation path of every YAML file, finding a shipped file.
+
+Each configuration file is described by a pydantic model deriving from :class:`ConfigModel`: strict types (a
+number is an int or a float, never a bool or a string; an int is accepted where a float is expected), finite
+floats, no unknown keys, cross-field rules as model validators. :func:`load_model` reads a file and validates it,
+:func:`validate` validates content already read. Every problem of a file is reported at once, one line each as
+``file:line: key.path: message``, in one :class:`ParameterError` (or the subclass a package passes).
 
 ROS-free (``ament_index_python`` only when a colcon install has to be searched), so a ROS-free module or a node that
 needs nothing else does not load rclpy or a physics package by importing these.
@@ -7,16 +13,92 @@ needs nothing else does not load rclpy or a physics package by importing these.
 from __future__ import annotations
 
 import importlib.util
+import types
+import typing
+from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Annotated, Any, TypeVar
 
 import yaml
+from pydantic import AllowInfNan, BaseModel, ConfigDict, Strict, TypeAdapter, ValidationError
 
-__all__ = ["ParameterError", "read_yaml", "shipped_config"]
+__all__ = ["ConfigModel", "FromList", "Marks", "ParameterError", "load_model", "number", "read_document",
+           "read_yaml", "shipped_config", "validate"]
+
+Model = TypeVar("Model", bound=BaseModel)
+
+#: Marker for a tuple field, ``Annotated[tuple[float, float], FromList]``: YAML gives a list, its entries stay strict.
+FromList = Strict(False)
 
 
 class ParameterError(ValueError):
-    """A parameter file or value is invalid; the message names the parameter and the problem."""
+    """A parameter file or value is invalid; the message names the file, the line, the key and the problem.
+
+    Attributes
+    ----------
+    problems : tuple of str
+        One line per problem (``file:line: key.path: message``); the message is these lines joined.
+    """
+
+    def __init__(self, message: str, problems: tuple[str, ...] = ()) -> None:
+        super().__init__(message)
+        self.problems = problems or (message,)
+
+
+class ConfigModel(BaseModel):
+    """Base of every configuration schema: strict, finite, closed and immutable.
+
+    Fields carry their YAML key as ``alias`` (with its unit suffix, e.g. ``l_f_h``) when it differs from the
+    attribute name (``l_f``); a file must use the YAML keys, Python code may construct with either.
+    """
+
+    model_config = ConfigDict(strict=True, extra="forbid", allow_inf_nan=False, frozen=True, validate_by_alias=True,
+                              validate_by_name=True)
+
+
+@dataclass(frozen=True)
+class Marks:
+    """Line numbers (1-based) of the keys and list items of a YAML document (``yaml.compose`` of its text)."""
+
+    node: yaml.Node | None
+
+    def line(self, *path: Any) -> int | None:
+        """Line of the deepest key or item of ``path`` that exists (the document's first line for ``()``)."""
+        node = self.node
+        line = None if node is None else node.start_mark.line + 1
+        for key in path:
+            if isinstance(node, yaml.MappingNode):
+                found = next(((k, v) for k, v in node.value if k.value == str(key)), None)
+                if found is None:
+                    return line
+                line, node = found[0].start_mark.line + 1, found[1]
+            elif isinstance(node, yaml.SequenceNode) and isinstance(key, int) and key < len(node.value):
+                node = node.value[key]
+                line = node.start_mark.line + 1
+            else:
+                return line
+        return line
+
+
+def read_document(file: Path, what: str, error: type[ParameterError] = ParameterError) -> tuple[Any, Marks]:
+    """The content of a YAML file and its line :class:`Marks`; ``error`` naming the file if unreadable or not YAML.
+
+    Parameters
+    ----------
+    file : Path
+    what : str
+        What the file is, for the message (``"parameter file"``).
+    error : type of ParameterError
+        The exception raised.
+    """
+    try:
+        text = file.read_text(encoding="utf-8")
+    except OSError as failure:
+        raise error(f"{file}: cannot read the {what} ({failure.strerror}); check the path") from failure
+    try:
+        return yaml.safe_load(text), Marks(yaml.compose(text))
+    except yaml.YAMLError as failure:
+        raise error(f"{file}: not valid YAML: {failure}") from failure
 
 
 def read_yaml(file: Path, what: str, error: type[ValueError] = ParameterError) -> Any:
@@ -29,6 +111,150 @@ def read_yaml(file: Path, what: str, error: type[ValueError] = ParameterError) -
         return yaml.safe_load(text)
     except yaml.YAMLError as failure:
         raise error(f"{file}: not valid YAML: {failure}") from failure
+
+
+def load_model(file: str | Path, schema: type[Model], what: str, error: type[ParameterError] = ParameterError) -> Model:
+    """Read ``file`` and validate it against ``schema``: :func:`read_document` then :func:`validate`."""
+    file = Path(file)
+    data, marks = read_document(file, what, error)
+    return validate(data, schema, str(file), marks, error)
+
+
+def validate(data: Any, schema: type[Model], where: str, marks: Marks | None = None,
+             error: type[ParameterError] = ParameterError, *, by_name: bool = False) -> Model:
+    """Validate a mapping (a YAML file's content) against ``schema``, reporting every problem at once.
+
+    Parameters
+    ----------
+    data : Any
+        The content; anything but a mapping is refused.
+    schema : type of ConfigModel
+    where : str
+        The source (a file name), first on every line of the message.
+    marks : Marks, optional
+        Line numbers of the source, added as ``where:line``.
+    error : type of ParameterError
+        The exception raised.
+    by_name : bool
+        Keys are attribute names (values from Python code or ROS parameters) instead of the YAML keys.
+
+    Raises
+    ------
+    ParameterError
+        Of type ``error``: one line per problem, ``where:line: key.path: message``, sorted by line.
+    """
+    if not isinstance(data, dict):
+        raise error(f"{where}: expected a mapping with the keys {', '.join(_known(schema, (), by_name))}, "
+                    f"got {type(data).__name__}")
+    try:
+        return schema.model_validate(data, by_alias=not by_name, by_name=by_name)
+    except ValidationError as failure:
+        entries = [(_line(marks, entry["loc"]), _render(entry, data, schema, by_name)) for entry in failure.errors()]
+        entries.sort(key=lambda item: item[0] or 0)
+        problems = tuple(f"{where}:{line}: {text}" if line else f"{where}: {text}" for line, text in entries)
+        raise error("\n".join(problems), problems) from None
+
+
+_NUMBER = TypeAdapter(Annotated[float, Strict(), AllowInfNan(False)])
+
+
+def number(value: Any, what: str, error: type[ParameterError] = ParameterError) -> float:
+    """``value`` as a float, checked as a number in a file is (finite, not a bool); ``error`` naming ``what``."""
+    try:
+        return _NUMBER.validate_python(value)
+    except ValidationError as failure:
+        raise error(f"{what}: {_message(failure.errors()[0], [])}") from None
+
+
+def _line(marks: Marks | None, loc: tuple[Any, ...]) -> int | None:
+    return None if marks is None else marks.line(*[key for key in loc if key != "[key]"])
+
+
+def _render(entry: Any, data: Any, schema: type[BaseModel], by_name: bool) -> str:
+    loc = tuple(entry["loc"])
+    path, node = "", data
+    for key in loc:
+        if key == "[key]":
+            break
+        if isinstance(node, list) and isinstance(key, int):
+            path += f"[{key}]"
+            node = node[key] if key < len(node) else None
+        else:
+            path += f".{key}" if path else str(key)
+            node = node.get(key) if isinstance(node, dict) else None
+    known = _known(schema, loc[:-1], by_name) if entry["type"] == "extra_forbidden" else []
+    message = _message(entry, known)
+    return f"{path}: {message}" if path else message
+
+
+_KINDS = {
+    "float_type": "a number", "int_type": "an integer", "bool_type": "true or false", "string_type": "a string",
+    "finite_number": "a finite number", "dict_type": "a mapping", "model_type": "a mapping",
+    "model_attributes_type": "a mapping", "list_type": "a list", "tuple_type": "a list",
+}
+_BOUNDS = {"greater_than": ">", "greater_than_equal": ">=", "less_than": "<", "less_than_equal": "<="}
+
+
+def _message(entry: Any, known: list[str]) -> str:
+    """What is wrong and what is asked, in the words of the files (not pydantic's)."""
+    kind, ctx, got = entry["type"], entry.get("ctx") or {}, f", got {_short(entry.get('input'))}"
+    if kind == "missing":
+        return "missing entry (the list is too short)" if isinstance(entry["loc"][-1], int) else "missing key"
+    if kind == "extra_forbidden":
+        return f"unknown key '{entry['loc'][-1]}' (known: {', '.join(known)})"
+    if kind in _KINDS:
+        return f"must be {_KINDS[kind]}{got}"
+    if kind in _BOUNDS:
+        bound = next(iter(ctx.values()))
+        return f"must be {_BOUNDS[kind]} {bound}{got}"
+    if kind == "literal_error":
+        return f"must be one of {ctx['expected']}{got}"
+    if kind in ("too_short", "too_long"):
+        bound = f"at least {ctx.get('min_length')}" if kind == "too_short" else f"at most {ctx.get('max_length')}"
+        return f"must have {bound} entries, got {ctx['actual_length']}"
+    if kind in ("value_error", "assertion_error"):
+        return str(ctx.get("error", entry["msg"]))
+    return f"{entry['msg'][0].lower()}{entry['msg'][1:]}{got}"
+
+
+def _short(value: Any) -> str:
+    text = repr(value)
+    return text if len(text) <= 60 else text[:57] + "..."
+
+
+def _known(schema: Any, loc: tuple[Any, ...], by_name: bool) -> list[str]:
+    """The keys of the model at ``loc`` inside ``schema`` (empty if there is none)."""
+    target = schema
+    for key in loc:
+        target = _unwrap(target)
+        if isinstance(target, type) and issubclass(target, BaseModel):
+            field = next((f for n, f in target.model_fields.items() if key in (n, f.alias)), None)
+            target = None if field is None else field.annotation
+        elif typing.get_origin(target) in (list, dict):
+            target = typing.get_args(target)[-1]
+        elif typing.get_origin(target) is tuple and isinstance(key, int) and key < len(typing.get_args(target)):
+            target = typing.get_args(target)[key]
+        else:
+            return []
+    target = _unwrap(target)
+    if not (isinstance(target, type) and issubclass(target, BaseModel)):
+        return []
+    return [name if by_name else field.alias or name for name, field in target.model_fields.items()]
+
+
+def _unwrap(annotation: Any) -> Any:
+    """``X`` of ``Annotated[X, ...]`` and of ``X | None``."""
+    while True:
+        origin = typing.get_origin(annotation)
+        if origin is Annotated:
+            annotation = typing.get_args(annotation)[0]
+        elif origin in (typing.Union, types.UnionType):
+            members = [a for a in typing.get_args(annotation) if a is not type(None)]
+            if len(members) != 1:
+                return annotation
+            annotation = members[0]
+        else:
+            return annotation
 
 
 def shipped_config(package: str, filename: str, folder: str = "config") -> Path:
