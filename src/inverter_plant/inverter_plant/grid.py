@@ -57,7 +57,7 @@ class GridSource:
             raise ParameterError(f"'harmonic_{order}_amplitude' must be in [0, 1], got {amplitude!r}")
         if not math.isfinite(phase):
             raise ParameterError(f"'harmonic_{order}_phase' must be finite, got {phase!r}")
-        self.harmonics[order] = Harmonic(amplitude, phase)
+        self.harmonics[order] = Harmonic(amplitude=amplitude, phase=phase)
 
     def value(self, delay: float = 0.0) -> float:
         """The emf in V at ``delay`` seconds after the current time (the phase is not advanced)."""

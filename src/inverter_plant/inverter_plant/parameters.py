@@ -1,44 +1,73 @@
-"""System parameters of the grid-feeding VSI (paper Table I), loaded from YAML and validated."""
+"""System parameters of the grid-feeding VSI (paper Table I), loaded from ``config/system.yaml`` and validated."""
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Annotated, Any, Literal
 
-from gfvsi_common.config import ParameterError, read_yaml, shipped_config
+from pydantic import Field, field_validator
+
+from gfvsi_common.config import ConfigModel, FromList, ParameterError, load_model, shipped_config, validate
+
+__all__ = ["HARMONIC_ORDERS", "Harmonic", "ParameterError", "SystemParameters", "default_parameters_path",
+           "load_parameters", "parameters_from_dict"]
 
 HARMONIC_ORDERS = (3, 5, 7)
 
+Positive = Annotated[float, Field(gt=0.0)]
+#: [min, max] of a grid-impedance box, 0 <= min <= max
+Range = Annotated[tuple[float, float], FromList]
 
-@dataclass(frozen=True)
-class Harmonic:
+
+class Harmonic(ConfigModel):
     """One grid-voltage harmonic: amplitude as a fraction of the fundamental, phase in rad."""
 
-    amplitude: float = 0.0
-    phase: float = 0.0
+    amplitude: float = Field(0.0, alias="amplitude_pu", ge=0.0, le=1.0)
+    phase: float = Field(0.0, alias="phase_rad")
 
 
-@dataclass(frozen=True)
-class SystemParameters:
-    """Validated plant parameters, SI units (see ``config/system.yaml`` for each meaning)."""
+class GridSpec(ConfigModel):
+    """The grid voltage source (Thevenin emf): its harmonics, every modelled order present (zero if not given)."""
 
-    v_rms: float
-    f0: float
-    s_rated: float
-    pf: float
-    v_dc: float
-    f_sw: float
-    l_f: float
-    l_g: float
-    c_f: float
-    r_f: float
-    r_g: float
-    l_th_range: tuple[float, float]
-    r_th_range: tuple[float, float]
-    trip_current_pu: float = 2.0
-    harmonics: dict[int, Harmonic] = field(default_factory=dict)
+    harmonics: dict[Literal[HARMONIC_ORDERS], Harmonic] = Field(default_factory=dict)
+
+    @field_validator("harmonics")
+    @classmethod
+    def _every_order(cls, value: dict[int, Harmonic]) -> dict[int, Harmonic]:
+        return {order: value.get(order, Harmonic()) for order in HARMONIC_ORDERS}
+
+
+class SystemParameters(ConfigModel):
+    """Validated plant parameters, SI units; attribute ``l_f`` is YAML key ``l_f_h`` (see ``config/system.yaml``)."""
+
+    v_rms: Positive
+    f0: Positive = Field(alias="f0_hz")
+    s_rated: Positive
+    pf: float = Field(gt=0.0, le=1.0)
+    v_dc: Positive
+    f_sw: Positive = Field(alias="f_sw_hz")
+    l_f: Positive = Field(alias="l_f_h")
+    l_g: Positive = Field(alias="l_g_h")
+    c_f: Positive = Field(alias="c_f_f")
+    r_f: Positive = Field(alias="r_f_ohm")
+    r_g: Positive = Field(alias="r_g_ohm")
+    l_th_range: Range = Field(alias="l_th_range_h")
+    r_th_range: Range = Field(alias="r_th_range_ohm")
+    trip_current_pu: Positive = 2.0
+    grid: GridSpec = Field(default_factory=GridSpec)
+
+    @field_validator("l_th_range", "r_th_range")
+    @classmethod
+    def _ordered(cls, value: tuple[float, float]) -> tuple[float, float]:
+        if not 0.0 <= value[0] <= value[1]:
+            raise ValueError(f"must be [min, max] with 0 <= min <= max, got {list(value)}")
+        return value
+
+    @property
+    def harmonics(self) -> dict[int, Harmonic]:
+        """Harmonic order -> :class:`Harmonic` of the grid emf, every order of :data:`HARMONIC_ORDERS`."""
+        return self.grid.harmonics
 
     @property
     def ts(self) -> float:
@@ -66,85 +95,15 @@ class SystemParameters:
         return self.trip_current_pu * self.i_rated_peak
 
 
-_POSITIVE = ("v_rms", "f0", "s_rated", "v_dc", "f_sw", "l_f", "l_g", "c_f", "r_f", "r_g", "trip_current_pu")
-_REQUIRED = (set(_POSITIVE) - {"trip_current_pu"}) | {"pf", "l_th_range", "r_th_range"}
-_KNOWN = _REQUIRED | {"trip_current_pu", "grid"}
-
-
-def _number(where: str, key: str, value: Any) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise ParameterError(f"{where}: '{key}' must be a number, got {value!r}")
-    number = float(value)
-    if not math.isfinite(number):
-        raise ParameterError(f"{where}: '{key}' must be finite, got {value!r}")
-    return number
-
-
-def _range(where: str, key: str, value: Any) -> tuple[float, float]:
-    if not isinstance(value, (list, tuple)) or len(value) != 2:
-        raise ParameterError(f"{where}: '{key}' must be a list [min, max], got {value!r}")
-    low, high = (_number(where, f"{key}[{i}]", v) for i, v in enumerate(value))
-    if low < 0.0 or high < low:
-        raise ParameterError(f"{where}: '{key}' must satisfy 0 <= min <= max, got {value!r}")
-    return low, high
-
-
-def _harmonics(where: str, grid: Any) -> dict[int, Harmonic]:
-    if grid is None:
-        return {h: Harmonic() for h in HARMONIC_ORDERS}
-    if not isinstance(grid, dict) or set(grid) - {"harmonics"}:
-        raise ParameterError(f"{where}: 'grid' must be a mapping with the single key 'harmonics'")
-    table = grid.get("harmonics") or {}
-    if not isinstance(table, dict):
-        raise ParameterError(f"{where}: 'grid.harmonics' must map harmonic order to {{amplitude, phase}}")
-    result = {h: Harmonic() for h in HARMONIC_ORDERS}
-    for order, entry in table.items():
-        key = f"grid.harmonics.{order}"
-        if order not in HARMONIC_ORDERS:
-            raise ParameterError(f"{where}: '{key}': only orders {HARMONIC_ORDERS} are modelled")
-        if not isinstance(entry, dict) or set(entry) - {"amplitude", "phase"}:
-            raise ParameterError(f"{where}: '{key}' must be a mapping with keys amplitude, phase")
-        amplitude = _number(where, f"{key}.amplitude", entry.get("amplitude", 0.0))
-        if not 0.0 <= amplitude <= 1.0:
-            raise ParameterError(f"{where}: '{key}.amplitude' must be in [0, 1] (fraction of fundamental)")
-        result[order] = Harmonic(amplitude, _number(where, f"{key}.phase", entry.get("phase", 0.0)))
-    return result
-
-
 def parameters_from_dict(data: Any, where: str = "<dict>") -> SystemParameters:
-    """Validate a mapping of parameters (the YAML content) and return :class:`SystemParameters`.
+    """Validate a mapping of parameters (the YAML content, keys as in ``config/system.yaml``).
 
     Raises
     ------
     ParameterError
-        Naming the first missing, unknown or out-of-range key.
+        Naming every missing, unknown or out-of-range key.
     """
-    if not isinstance(data, dict):
-        raise ParameterError(f"{where}: expected a mapping of parameters, got {type(data).__name__}")
-    unknown = sorted(set(data) - _KNOWN)
-    if unknown:
-        raise ParameterError(f"{where}: unknown parameter(s) {unknown}; known: {sorted(_KNOWN)}")
-    missing = sorted(_REQUIRED - set(data))
-    if missing:
-        raise ParameterError(f"{where}: missing parameter(s) {missing}")
-    values: dict[str, Any] = {}
-    for key in _POSITIVE:
-        if key not in data:
-            continue
-        number = _number(where, key, data[key])
-        if number <= 0.0:
-            raise ParameterError(f"{where}: '{key}' must be > 0, got {number!r}")
-        values[key] = number
-    pf = _number(where, "pf", data["pf"])
-    if not 0.0 < pf <= 1.0:
-        raise ParameterError(f"{where}: 'pf' must be in (0, 1], got {pf!r}")
-    return SystemParameters(
-        pf=pf,
-        l_th_range=_range(where, "l_th_range", data["l_th_range"]),
-        r_th_range=_range(where, "r_th_range", data["r_th_range"]),
-        harmonics=_harmonics(where, data.get("grid")),
-        **values,
-    )
+    return validate(data, SystemParameters, where)
 
 
 def default_parameters_path() -> Path:
@@ -163,6 +122,10 @@ def load_parameters(path: str | Path | None = None) -> SystemParameters:
     Returns
     -------
     SystemParameters
+
+    Raises
+    ------
+    ParameterError
+        Naming the file, and the line and key of every problem.
     """
-    file = Path(path) if path is not None else default_parameters_path()
-    return parameters_from_dict(read_yaml(file, "parameter file"), where=str(file))
+    return load_model(path if path is not None else default_parameters_path(), SystemParameters, "parameter file")

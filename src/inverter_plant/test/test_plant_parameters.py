@@ -33,15 +33,15 @@ def test_shipped_file_holds_table_one() -> None:
 @pytest.mark.parametrize(
     ("key", "value", "message"),
     [
-        ("l_f", -2e-3, "'l_f' must be > 0"),
-        ("l_g", float("nan"), "'l_g' must be finite"),
-        ("r_f", 0.0, "'r_f' must be > 0"),
-        ("r_g", -0.01, "'r_g' must be > 0"),
-        ("c_f", "20u", "'c_f' must be a number"),
-        ("pf", 1.2, "'pf' must be in (0, 1]"),
-        ("l_th_range", [5e-4, 1e-4], "'l_th_range' must satisfy 0 <= min <= max"),
-        ("r_th_range", [0.0], "'r_th_range' must be a list [min, max]"),
-        ("bogus", 1.0, "unknown parameter(s) ['bogus']"),
+        ("l_f_h", -2e-3, "l_f_h: must be > 0"),
+        ("l_g_h", float("nan"), "l_g_h: must be a finite number"),
+        ("r_f_ohm", 0.0, "r_f_ohm: must be > 0"),
+        ("r_g_ohm", -0.01, "r_g_ohm: must be > 0"),
+        ("c_f_f", "20u", "c_f_f: must be a number, got '20u'"),
+        ("pf", 1.2, "pf: must be <= 1"),
+        ("l_th_range_h", [5e-4, 1e-4], "l_th_range_h: must be [min, max] with 0 <= min <= max"),
+        ("r_th_range_ohm", [0.0], "r_th_range_ohm[1]: missing entry (the list is too short)"),
+        ("bogus", 1.0, "bogus: unknown key 'bogus' (known: v_rms, f0_hz,"),
     ],
 )
 def test_bad_value_is_rejected_by_name(key: str, value: object, message: str) -> None:
@@ -56,10 +56,10 @@ def test_bad_value_is_rejected_by_name(key: str, value: object, message: str) ->
 def test_missing_key_and_bad_harmonic_are_named(tmp_path: Path) -> None:
     data = shipped()
     del data["v_dc"]
-    with pytest.raises(ParameterError, match=r"missing parameter\(s\) \['v_dc'\]"):
+    with pytest.raises(ParameterError, match=r"v_dc: missing key"):
         parameters_from_dict(data)
     data = shipped()
-    data["grid"]["harmonics"][9] = {"amplitude": 0.01, "phase": 0.0}
+    data["grid"]["harmonics"][9] = {"amplitude_pu": 0.01, "phase_rad": 0.0}
     with pytest.raises(ParameterError, match=r"grid\.harmonics\.9"):
         parameters_from_dict(data)
     file = tmp_path / "broken.yaml"
