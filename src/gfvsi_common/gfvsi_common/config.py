@@ -17,7 +17,7 @@ import types
 import typing
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Annotated, Any, TypeVar
+from typing import Annotated, Any, ClassVar, TypeVar
 
 import yaml
 from pydantic import AllowInfNan, BaseModel, ConfigDict, Strict, TypeAdapter, ValidationError
@@ -54,6 +54,9 @@ class ConfigModel(BaseModel):
 
     model_config = ConfigDict(strict=True, extra="forbid", allow_inf_nan=False, frozen=True, validate_by_alias=True,
                               validate_by_name=True)
+
+    #: A file must give every key, also those with a default (the defaults are for code, equal to a shipped file).
+    complete_in_file: ClassVar[bool] = False
 
 
 @dataclass(frozen=True)
@@ -146,13 +149,17 @@ def validate(data: Any, schema: type[Model], where: str, marks: Marks | None = N
     if not isinstance(data, dict):
         raise error(f"{where}: expected a mapping with the keys {', '.join(_known(schema, (), by_name))}, "
                     f"got {type(data).__name__}")
+    errors: list[Any] = [{"type": "missing", "loc": loc} for loc in _absent(schema, data, (), by_name)]
     try:
-        return schema.model_validate(data, by_alias=not by_name, by_name=by_name)
+        model = schema.model_validate(data, by_alias=not by_name, by_name=by_name)
     except ValidationError as failure:
-        entries = [(_line(marks, entry["loc"]), _render(entry, data, schema, by_name)) for entry in failure.errors()]
-        entries.sort(key=lambda item: item[0] or 0)
-        problems = tuple(f"{where}:{line}: {text}" if line else f"{where}: {text}" for line, text in entries)
-        raise error("\n".join(problems), problems) from None
+        errors += failure.errors()
+    if not errors:
+        return model
+    entries = [(_line(marks, entry["loc"]), _render(entry, data, schema, by_name)) for entry in errors]
+    entries.sort(key=lambda item: item[0] or 0)
+    problems = tuple(f"{where}:{line}: {text}" if line else f"{where}: {text}" for line, text in entries)
+    raise error("\n".join(problems), problems)
 
 
 _NUMBER = TypeAdapter(Annotated[float, Strict(), AllowInfNan(False)])
@@ -164,6 +171,21 @@ def number(value: Any, what: str, error: type[ParameterError] = ParameterError) 
         return _NUMBER.validate_python(value)
     except ValidationError as failure:
         raise error(f"{what}: {_message(failure.errors()[0], [])}") from None
+
+
+def _absent(schema: Any, data: Any, loc: tuple[Any, ...], by_name: bool) -> list[tuple[Any, ...]]:
+    """Keys with a default that a :attr:`ConfigModel.complete_in_file` model at ``loc`` lacks in ``data``."""
+    schema = _unwrap(schema)
+    if not (isinstance(schema, type) and issubclass(schema, ConfigModel) and isinstance(data, dict)):
+        return []
+    found = []
+    for name, field in schema.model_fields.items():
+        key = name if by_name else field.alias or name
+        if key in data:
+            found += _absent(field.annotation, data[key], (*loc, key), by_name)
+        elif schema.complete_in_file and not field.is_required():
+            found.append((*loc, key))
+    return found
 
 
 def _line(marks: Marks | None, loc: tuple[Any, ...]) -> int | None:

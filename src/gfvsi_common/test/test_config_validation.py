@@ -106,3 +106,20 @@ def test_python_callers_may_use_attribute_names_files_may_not() -> None:
     with pytest.raises(ParameterError, match="code: l_f: unknown key 'l_f' "):
         validate({"l_f": 1.0, "section": {"gain": 1.0}}, Schema, "code")
     assert Schema(l_f=1.0, section=Section(gain=1.0)).r_f == 1.0
+
+
+class Complete(ConfigModel):
+    """Defaults for code, but a file must say every value."""
+
+    complete_in_file = True
+
+    gain: float = 1.0
+    section: Section = Section(gain=2.0)
+
+
+def test_a_complete_file_model_names_every_absent_key_with_the_rest() -> None:
+    with pytest.raises(ParameterError) as error:
+        validate({"section": {"order": "2"}}, Complete, "file.yaml")
+    assert error.value.problems == ("file.yaml: gain: missing key", "file.yaml: section.gain: missing key",
+                                    "file.yaml: section.order: must be an integer, got '2'")
+    assert Complete().gain == 1.0

@@ -1,112 +1,77 @@
 """Settings of the PLL and of the reference generator, loaded from ``config/pll.yaml`` and validated.
 
-The dataclass defaults equal the shipped YAML file; the rated values of the inverter (power, voltage, frequency,
+The model defaults equal the shipped YAML file; the rated values of the inverter (power, voltage, frequency,
 sample period) are not settings of this package, they come from :func:`inverter_plant.load_parameters`.
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field, fields
 from pathlib import Path
 from typing import Any
 
-from gfvsi_common.config import ParameterError, read_yaml, shipped_config
+from pydantic import Field
+
+from gfvsi_common.config import ConfigModel, ParameterError, load_model, shipped_config, validate
+
+__all__ = ["ParameterError", "PllSettings", "ReferenceSettings", "RefgenConfig", "config_from_dict",
+           "default_config_path", "load_config"]
 
 
-@dataclass(frozen=True)
-class PllSettings:
+class PllSettings(ConfigModel):
     """Tuning of :class:`pll_refgen.SogiPll` (keyword arguments of its constructor).
 
     Attributes
     ----------
     k : float
-        SOGI gain (dimensionless).
+        SOGI gain (dimensionless), > 0.
     settling_time : float
-        2 % settling time of the linearised PLL in s.
+        2 % settling time of the linearised PLL in s, > 0 (YAML key ``settling_time_s``).
     damping : float
-        Damping ratio of the linearised PLL.
+        Damping ratio of the linearised PLL, > 0.
     v_floor_pu : float
-        Phase-detector amplitude-normalisation floor, fraction of the nominal voltage.
+        Phase-detector amplitude-normalisation floor, fraction of the nominal voltage, in (0, 1).
     f_min_pu, f_max_pu : float
-        Frequency clamp, fractions of the nominal frequency.
+        Frequency clamp, fractions of the nominal frequency, in (0, 1) and > 1.
     """
 
-    k: float = math.sqrt(2.0)
-    settling_time: float = 0.05
-    damping: float = 1.0
-    v_floor_pu: float = 0.1
-    f_min_pu: float = 0.8
-    f_max_pu: float = 1.2
+    complete_in_file = True
+
+    k: float = Field(math.sqrt(2.0), gt=0.0)
+    settling_time: float = Field(0.05, alias="settling_time_s", gt=0.0)
+    damping: float = Field(1.0, gt=0.0)
+    v_floor_pu: float = Field(0.1, gt=0.0, lt=1.0)
+    f_min_pu: float = Field(0.8, gt=0.0, lt=1.0)
+    f_max_pu: float = Field(1.2, gt=1.0)
 
 
-@dataclass(frozen=True)
-class ReferenceSettings:
+class ReferenceSettings(ConfigModel):
     """Limits of :class:`pll_refgen.ReferenceGenerator`.
 
     Attributes
     ----------
     current_limit_pu : float
-        Largest current amplitude a set-point may need at nominal voltage, multiple of the rated peak current.
+        Largest current amplitude a set-point may need at nominal voltage, multiple of the rated peak current, > 0.
     v_floor_pu : float
-        Floor of the voltage in the ``i_ref`` division, fraction of the nominal RMS voltage.
+        Floor of the voltage in the ``i_ref`` division, fraction of the nominal RMS voltage, in (0, 1].
     """
 
-    current_limit_pu: float = 1.5
-    v_floor_pu: float = 0.5
+    complete_in_file = True
+
+    current_limit_pu: float = Field(1.5, gt=0.0)
+    v_floor_pu: float = Field(0.5, gt=0.0, le=1.0)
 
 
-@dataclass(frozen=True)
-class RefgenConfig:
-    """Everything in ``config/pll.yaml``."""
+class RefgenConfig(ConfigModel):
+    """Everything in ``config/pll.yaml``; a file gives both sections and every key of each."""
 
-    pll: PllSettings = field(default_factory=PllSettings)
-    reference: ReferenceSettings = field(default_factory=ReferenceSettings)
+    complete_in_file = True
 
-
-# key -> (low, high, low inclusive, high inclusive); math.inf means unbounded.
-_RANGES: dict[str, tuple[float, float, bool, bool]] = {
-    "pll.k": (0.0, math.inf, False, False),
-    "pll.settling_time": (0.0, math.inf, False, False),
-    "pll.damping": (0.0, math.inf, False, False),
-    "pll.v_floor_pu": (0.0, 1.0, False, False),
-    "pll.f_min_pu": (0.0, 1.0, False, False),
-    "pll.f_max_pu": (1.0, math.inf, False, False),
-    "reference.current_limit_pu": (0.0, math.inf, False, False),
-    "reference.v_floor_pu": (0.0, 1.0, False, True),
-}
+    pll: PllSettings = Field(default_factory=PllSettings)
+    reference: ReferenceSettings = Field(default_factory=ReferenceSettings)
 
 
-def _interval(low: float, high: float, low_in: bool, high_in: bool) -> str:
-    return f"{'[' if low_in else '('}{low:g}, {high:g}{']' if high_in else ')'}"
-
-
-def _value(where: str, key: str, raw: Any) -> float:
-    if isinstance(raw, bool) or not isinstance(raw, (int, float)):
-        raise ParameterError(f"{where}: '{key}' must be a number, got {raw!r}")
-    value = float(raw)
-    low, high, low_in, high_in = _RANGES[key]
-    inside = (value >= low if low_in else value > low) and (value <= high if high_in else value < high)
-    if not (math.isfinite(value) and inside):
-        raise ParameterError(f"{where}: '{key}' must be in {_interval(low, high, low_in, high_in)}, got {raw!r}")
-    return value
-
-
-def _section(where: str, data: dict[str, Any], name: str, cls: type[Any]) -> Any:
-    table = data.get(name)
-    if not isinstance(table, dict):
-        raise ParameterError(f"{where}: '{name}' must be a mapping of settings, got {table!r}")
-    known = [f.name for f in fields(cls)]
-    unknown = sorted(set(table) - set(known))
-    if unknown:
-        raise ParameterError(f"{where}: unknown setting(s) {[f'{name}.{u}' for u in unknown]}; known: {known}")
-    missing = [key for key in known if key not in table]
-    if missing:
-        raise ParameterError(f"{where}: missing setting(s) {[f'{name}.{m}' for m in missing]}")
-    return cls(**{key: _value(where, f"{name}.{key}", table[key]) for key in known})
-
-
-def config_from_dict(data: Any, where: str = "<dict>") -> RefgenConfig:
+def config_from_dict(data: Any, where: str = "<dict>", *, by_name: bool = False) -> RefgenConfig:
     """Validate the content of a ``pll.yaml`` file.
 
     Parameters
@@ -115,21 +80,15 @@ def config_from_dict(data: Any, where: str = "<dict>") -> RefgenConfig:
         ``{"pll": {...}, "reference": {...}}`` with every key of :class:`PllSettings` and :class:`ReferenceSettings`.
     where : str
         Name of the source, used in error messages.
+    by_name : bool
+        Keys are attribute names (``settling_time``, as the node's parameters) rather than the YAML keys.
 
     Raises
     ------
     gfvsi_common.config.ParameterError
-        Naming the first missing, unknown or out-of-range key, e.g. ``'pll.damping' must be in (0, inf)``.
+        Naming every missing, unknown or out-of-range key, e.g. ``pll.damping: must be > 0.0, got -1.0``.
     """
-    if not isinstance(data, dict):
-        raise ParameterError(f"{where}: expected a mapping with 'pll' and 'reference', got {type(data).__name__}")
-    unknown = sorted(set(data) - {"pll", "reference"})
-    if unknown:
-        raise ParameterError(f"{where}: unknown section(s) {unknown}; known: ['pll', 'reference']")
-    return RefgenConfig(
-        pll=_section(where, data, "pll", PllSettings),
-        reference=_section(where, data, "reference", ReferenceSettings),
-    )
+    return validate(data, RefgenConfig, where, by_name=by_name)
 
 
 def default_config_path() -> Path:
@@ -148,6 +107,10 @@ def load_config(path: str | Path | None = None) -> RefgenConfig:
     Returns
     -------
     RefgenConfig
+
+    Raises
+    ------
+    gfvsi_common.config.ParameterError
+        Naming the file, and the line and key of every problem.
     """
-    file = Path(path) if path is not None else default_config_path()
-    return config_from_dict(read_yaml(file, "settings file"), where=str(file))
+    return load_model(path if path is not None else default_config_path(), RefgenConfig, "settings file")

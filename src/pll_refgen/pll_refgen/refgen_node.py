@@ -11,7 +11,6 @@ k + 1 in rad [0, 2 pi), ``v_rms`` in V and ``freq`` in Hz (the PLL estimates fro
 
 from __future__ import annotations
 
-import dataclasses
 import sys
 from typing import Any
 
@@ -66,12 +65,12 @@ class RefgenNode(Node):
         config = load_config(pll_file or None)
         # Gains and limits: start-up parameters (read-only) whose defaults are the YAML's values, validated by the
         # same loader as the file.
-        settings = {"pll": dataclasses.asdict(config.pll), "reference": dataclasses.asdict(config.reference)}
+        settings = config.model_dump()
         for section, name, text in _TUNING:
             settings[section][name] = self.declare_parameter(
                 name, settings[section][name], _descriptor(_DOUBLE, text, True)
             ).value
-        config = config_from_dict(settings, where=f"{NODE_NAME} parameters")
+        config = config_from_dict(settings, where=f"{NODE_NAME} parameters", by_name=True)
         self.ts = params.ts
         self.pll = SogiPll.from_settings(config.pll, params.ts, params.f0, params.v_rms)
         self.reference = ReferenceGenerator(params, config.reference)

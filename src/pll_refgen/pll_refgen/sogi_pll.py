@@ -15,11 +15,12 @@ The Park projection on the estimated phase ``theta_hat`` then gives
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass
 
 from .config import PllSettings
 
 TWO_PI = 2.0 * math.pi
+_DEFAULT = PllSettings()  # the constructor's defaults: those of config/pll.yaml
 
 # The linear design treats the SOGI envelope as instantaneous; its decay rate k*w0/2 must exceed the PLL's
 # decay rate zeta*wn = 4/t_s by at least this factor, or the two loops interact and the lock overshoots.
@@ -132,12 +133,12 @@ class SogiPll:
         f_nominal: float = 60.0,
         v_nominal: float = 240.0,
         *,
-        k: float = PllSettings.k,
-        settling_time: float = PllSettings.settling_time,
-        damping: float = PllSettings.damping,
-        v_floor_pu: float = PllSettings.v_floor_pu,
-        f_min_pu: float = PllSettings.f_min_pu,
-        f_max_pu: float = PllSettings.f_max_pu,
+        k: float = _DEFAULT.k,
+        settling_time: float = _DEFAULT.settling_time,
+        damping: float = _DEFAULT.damping,
+        v_floor_pu: float = _DEFAULT.v_floor_pu,
+        f_min_pu: float = _DEFAULT.f_min_pu,
+        f_max_pu: float = _DEFAULT.f_max_pu,
         theta0: float = 0.0,
     ) -> None:
         for name, value in (("ts", ts), ("f_nominal", f_nominal), ("v_nominal", v_nominal), ("k", k),
@@ -180,7 +181,7 @@ class SogiPll:
     ) -> SogiPll:
         """A PLL tuned by ``settings`` (e.g. ``load_config().pll``) for the given sample period (s), nominal
         frequency (Hz) and nominal RMS voltage (V)."""
-        return cls(ts, f_nominal, v_nominal, theta0=theta0, **asdict(settings))
+        return cls(ts, f_nominal, v_nominal, theta0=theta0, **settings.model_dump())
 
     def reset(self) -> None:
         """Return to the cold-start state: SOGI empty, frequency nominal, phase ``theta0``."""

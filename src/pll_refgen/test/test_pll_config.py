@@ -35,7 +35,7 @@ def test_shipped_file_equals_code_defaults() -> None:
     ("section", "key", "value"),
     [
         ("pll", "damping", -1.0),
-        ("pll", "settling_time", 0.0),
+        ("pll", "settling_time_s", 0.0),
         ("pll", "v_floor_pu", 1.5),
         ("pll", "f_max_pu", 0.9),
         ("pll", "k", "fast"),
@@ -46,7 +46,7 @@ def test_shipped_file_equals_code_defaults() -> None:
 def test_bad_value_rejected_by_name(tmp_path: Path, section: str, key: str, value: Any) -> None:
     data = shipped()
     data[section][key] = value
-    with pytest.raises(ParameterError, match=rf"'{section}\.{key}'"):
+    with pytest.raises(ParameterError, match=rf"{section}\.{key}: must be "):
         load_config(write(tmp_path, data))
 
 
@@ -57,15 +57,15 @@ def test_unknown_and_missing_keys_named(tmp_path: Path) -> None:
         load_config(write(tmp_path, data))
     data = shipped()
     del data["reference"]["v_floor_pu"]
-    with pytest.raises(ParameterError, match=r"missing .*reference\.v_floor_pu"):
+    with pytest.raises(ParameterError, match=r"reference\.v_floor_pu: missing key"):
         load_config(write(tmp_path, data))
 
 
 def test_from_settings_uses_the_file(tmp_path: Path) -> None:
     data = shipped()
-    data["pll"]["settling_time"] = 0.08
+    data["pll"]["settling_time_s"] = 0.08
     pll = SogiPll.from_settings(load_config(write(tmp_path, data)).pll, ts=5e-5, f_nominal=60.0, v_nominal=240.0)
-    assert pll.gains == design_pi_gains(0.08, PllSettings.damping)
+    assert pll.gains == design_pi_gains(0.08, PllSettings().damping)
 
 
 @pytest.mark.parametrize(("settling_time", "damping"), [(0.05, 1.0), (0.06, 0.707), (0.1, 0.5)])
