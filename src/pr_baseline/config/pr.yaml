@@ -1,4 +1,5 @@
-# PR current controller (pr_baseline): gains in SI units, loaded and validated by pr_baseline.load_gains().
+# PR current controller (pr_baseline): gains in SI units (a key's suffix names its unit), loaded and validated
+# by pr_baseline.load_gains().
 #
 # Shipped default: "highest damped PR" from `pr_design` (the helper's output for paper Table I, Ts = 50 us).
 # Why this one: the paper's spec (1.5 kHz bandwidth, PM >= 45 deg, GM >= 40 dB) cannot be met on this LCL with one
@@ -11,13 +12,13 @@
 #   L_Th = 0.53 mH: PM 28.8 deg @ 686 Hz, GM 6.1 dB @ 1195 Hz   (all stable)
 # The GM is set by the -180 deg crossing at the damped LCL resonance just above the crossover; 40 dB is out of reach.
 
-kp: 11.97                 # Ohm, proportional gain = 2 pi f_x (L_f + L_g) with f_x = 794 Hz
-resonant_gains:           # Ohm, peak gain of the resonator at h * w0 (5 deg of phase at the crossover in total)
+kp_ohm: 11.97             # proportional gain = 2 pi f_x (L_f + L_g) with f_x = 794 Hz
+resonant_gains_ohm:       # peak gain of the resonator at h * w0 (5 deg of phase at the crossover in total)
   1: 260.6
   3: 86.88
   5: 86.88
   7: 86.88
-cutoff: 5.0               # rad/s, resonator cut-off omega_c (damping ratio omega_c / (h w0): 0.013 at 60 Hz)
+cutoff_rad_s: 5.0         # resonator cut-off omega_c (damping ratio omega_c / (h w0): 0.013 at 60 Hz)
 discretisation: prewarp   # Tustin prewarped at each h * w0, so the peaks stay at their frequencies at 20 kHz
-active_damping: 20.0      # Ohm, capacitor-current feedback v_inv -= k_ad (i_l - i_inv); 0 turns it off
+active_damping_ohm: 20.0  # capacitor-current feedback v_inv -= k_ad (i_l - i_inv); 0 turns it off
 feedforward: true         # add the measured PCC voltage to the command

@@ -10,13 +10,13 @@
 #   L_Th = 0.53 mH: PM 123 deg, GM 20.5 dB;  L_Th = 4.6 mH: PM 122 deg, GM 23.2 dB
 # A slow loop: it is here to show what the paper's PR does, not as a competitive baseline (that is `pr`).
 
-kp: 0.2723276467144864
-resonant_gains:
+kp_ohm: 0.2723276467144864
+resonant_gains_ohm:
   1: 0.13483095198304237
   3: 0.04494365066101413
   5: 0.04494365066101413
   7: 0.04494365066101413
-cutoff: 5.0
+cutoff_rad_s: 5.0
 discretisation: prewarp
-active_damping: 0.0
+active_damping_ohm: 0.0
 feedforward: true

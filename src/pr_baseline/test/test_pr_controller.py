@@ -37,14 +37,14 @@ def test_output_is_clipped_and_reset_clears_the_state():
 @pytest.mark.parametrize(
     ("data", "reason"),
     [
-        ({}, "missing key 'kp'"),
-        ({"kp": -1.0}, "'kp' must be > 0"),
-        ({"kp": 1.0, "resonant_gains": {2: 1.0}}, "only"),
-        ({"kp": 1.0, "resonant_gains": {1: float("nan")}}, "'resonant_gains.1' must be a finite number"),
-        ({"kp": 1.0, "discretisation": "euler"}, "'discretisation' must be one of"),
-        ({"kp": 1.0, "feedforward": "yes"}, "'feedforward' must be true or false"),
-        ({"kp": 1.0, "gain": 2.0}, "unknown key"),
-        ({"kp": 1.0, "active_damping": -3.0}, "'active_damping' must be >= 0"),
+        ({}, "kp_ohm: missing key"),
+        ({"kp_ohm": -1.0}, "kp_ohm: must be > 0"),
+        ({"kp_ohm": 1.0, "resonant_gains_ohm": {2: 1.0}}, "resonant_gains_ohm.2: must be one of 1, 3, 5 or 7"),
+        ({"kp_ohm": 1.0, "resonant_gains_ohm": {1: float("nan")}}, "resonant_gains_ohm.1: must be a finite number"),
+        ({"kp_ohm": 1.0, "discretisation": "euler"}, "discretisation: must be one of"),
+        ({"kp_ohm": 1.0, "feedforward": "yes"}, "feedforward: must be true or false"),
+        ({"kp_ohm": 1.0, "gain": 2.0}, "gain: unknown key 'gain'"),
+        ({"kp_ohm": 1.0, "active_damping_ohm": -3.0}, "active_damping_ohm: must be >= 0"),
     ],
 )
 def test_bad_gains_are_rejected_with_the_key(data, reason):
