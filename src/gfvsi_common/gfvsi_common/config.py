@@ -120,11 +120,11 @@ def load_model(file: str | Path, schema: type[Model], what: str, error: type[Par
     """Read ``file`` and validate it against ``schema``: :func:`read_document` then :func:`validate`."""
     file = Path(file)
     data, marks = read_document(file, what, error)
-    return validate(data, schema, str(file), marks, error)
+    return validate(data, schema, str(file), marks=marks, error=error)
 
 
-def validate(data: Any, schema: type[Model], where: str, marks: Marks | None = None,
-             error: type[ParameterError] = ParameterError, *, by_name: bool = False) -> Model:
+def validate(data: Any, schema: type[Model], where: str, *, marks: Marks | None = None,
+             error: type[ParameterError] = ParameterError, by_name: bool = False) -> Model:
     """Validate a mapping (a YAML file's content) against ``schema``, reporting every problem at once.
 
     Parameters
