@@ -17,12 +17,12 @@ import types
 import typing
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Annotated, Any, ClassVar, TypeVar
+from typing import Annotated, Any, ClassVar, NamedTuple, TypeVar
 
 import yaml
 from pydantic import AllowInfNan, BaseModel, ConfigDict, Strict, TypeAdapter, ValidationError
 
-__all__ = ["ConfigModel", "FromList", "Marks", "ParameterError", "load_model", "number", "read_document",
+__all__ = ["ConfigModel", "Document", "FromList", "Marks", "ParameterError", "load_model", "number", "read_document",
            "read_yaml", "shipped_config", "validate"]
 
 Model = TypeVar("Model", bound=BaseModel)
@@ -83,8 +83,16 @@ class Marks:
         return line
 
 
-def read_document(file: Path, what: str, error: type[ParameterError] = ParameterError) -> tuple[Any, Marks]:
-    """The content of a YAML file and its line :class:`Marks`; ``error`` naming the file if unreadable or not YAML.
+class Document(NamedTuple):
+    """A YAML file read: its content, the line marks of its keys and its text."""
+
+    data: Any
+    marks: Marks
+    text: str
+
+
+def read_document(file: Path, what: str, error: type[ParameterError] = ParameterError) -> Document:
+    """Read a YAML file; ``error`` naming the file if it is unreadable or not YAML.
 
     Parameters
     ----------
@@ -99,7 +107,7 @@ def read_document(file: Path, what: str, error: type[ParameterError] = Parameter
     except OSError as failure:
         raise error(f"{file}: cannot read the {what} ({failure.strerror}); check the path") from failure
     try:
-        return yaml.safe_load(text), Marks(yaml.compose(text))
+        return Document(yaml.safe_load(text), Marks(yaml.compose(text)), text)
     except yaml.YAMLError as failure:
         raise error(f"{file}: not valid YAML: {failure}") from failure
 
@@ -119,8 +127,8 @@ def read_yaml(file: Path, what: str, error: type[ValueError] = ParameterError) -
 def load_model(file: str | Path, schema: type[Model], what: str, error: type[ParameterError] = ParameterError) -> Model:
     """Read ``file`` and validate it against ``schema``: :func:`read_document` then :func:`validate`."""
     file = Path(file)
-    data, marks = read_document(file, what, error)
-    return validate(data, schema, str(file), marks=marks, error=error)
+    document = read_document(file, what, error)
+    return validate(document.data, schema, str(file), marks=document.marks, error=error)
 
 
 def validate(data: Any, schema: type[Model], where: str, *, marks: Marks | None = None,
@@ -232,8 +240,9 @@ def _message(entry: Any, known: list[str]) -> str:
     if kind == "literal_error":
         return f"must be one of {ctx['expected']}{got}"
     if kind in ("too_short", "too_long"):
-        bound = f"at least {ctx.get('min_length')}" if kind == "too_short" else f"at most {ctx.get('max_length')}"
-        return f"must have {bound} entries, got {ctx['actual_length']}"
+        size = ctx.get("min_length") if kind == "too_short" else ctx.get("max_length")
+        bound = "at least" if kind == "too_short" else "at most"
+        return f"must have {bound} {size} {'entry' if size == 1 else 'entries'}, got {ctx['actual_length']}"
     if kind in ("value_error", "assertion_error"):
         return str(ctx.get("error", entry["msg"]))
     return f"{entry['msg'][0].lower()}{entry['msg'][1:]}{got}"

@@ -1,9 +1,11 @@
 # The paper's H-infinity current controller (preset hinf_paper: 1-DOF, input e, the LFT box L_Th <= 0.53 mH; discrete, Ts = 50 us).
-# Written by `hinf_design --out DIR` from config/design.yaml and copied here from DIR/design.yaml (path in
-# provenance made repo-relative); `provenance` records the design YAML hash, gamma, order, library versions. test_hinf_node_design.py
-# re-runs the pipeline and checks this file still is its output. Regenerate after changing design.yaml or the
-# plant's system.yaml:  hinf_design --out /tmp/hinf && cp /tmp/hinf/design.yaml config/hinf_paper_design.yaml
+# OUTPUT of `hinf_design --out DIR` from its input config/hinf_weights.yaml, copied here from DIR/design.yaml (path in
+# provenance made repo-relative); `provenance` records the weights file's hash, gamma, order, library versions.
+# test_hinf_node_design.py re-runs the pipeline and checks this file still is its output. Regenerate after changing
+# hinf_weights.yaml or the plant's system.yaml:  hinf_design --out /tmp/hinf && cp /tmp/hinf/design.yaml config/hinf_paper_design.yaml
 ts: 5.0e-05
+inputs:
+- e
 a:
 - - 0.7302437674935174
   - -0.5352061731213027
@@ -153,8 +155,8 @@ c:
 d:
 - - -4.276147953205843
 provenance:
-  design_yaml: src/hinf_controller/config/design.yaml
-  design_yaml_sha256: be53c858b2ed22ee7727de15a7379476ecc29fc7a1959f9dd2095d9769400f81
+  weights_yaml: src/hinf_controller/config/hinf_weights.yaml
+  weights_yaml_sha256: 910c3187a5f36d3f12960218d9aa321a43725664a709312a6d2bee7f1585089e
   gamma: 0.9706459145379442
   gamma_unscaled: 1.749348098482075
   order: 11
@@ -163,4 +165,4 @@ provenance:
     slycot: 0.7.1
     numpy: 2.4.6
     scipy: 1.17.1
-  date: '2026-12-13T06:57:32+00:00'
+  date: '2026-12-16T09:27:41+00:00'

@@ -58,7 +58,7 @@ def test_design_file_is_the_verified_controller(shipped) -> None:
     design = load_design(out / "design.yaml", expected_ts=PARAMS.ts)
     assert design.order == run.report["order"]
     assert design.provenance["gamma"] == pytest.approx(run.report["gamma"])
-    assert len(design.provenance["design_yaml_sha256"]) == 64
+    assert len(design.provenance["weights_yaml_sha256"]) == 64
     # Re-verify from the file alone: same G(j w0) as the report (bit-exact round trip, so 1e-12).
     loop = closed_loop(PARAMS, design.to_statespace(), 0.5 * sum(PARAMS.l_th_range), 0.5 * sum(PARAMS.r_th_range))
     g = complex(loop(np.exp(1j * PARAMS.omega0 * PARAMS.ts))[0, 0])

@@ -1,5 +1,5 @@
 """The paper preset's design file config/hinf_paper_design.yaml is what the synthesis pipeline makes from
-config/design.yaml today. The pipeline runs once for this module (~7 s; figures off)."""
+config/hinf_weights.yaml today. The pipeline runs once for this module (~7 s; figures off)."""
 
 from __future__ import annotations
 
@@ -43,7 +43,7 @@ def test_the_node_loads_the_shipped_file() -> None:
 def test_shipped_design_is_the_pipelines_output(fresh: Design) -> None:
     shipped = load_design(default_design_path("hinf_paper"), expected_ts=PARAMS.ts)
     config = load_design_config()
-    assert shipped.provenance["design_yaml_sha256"] == hashlib.sha256(config.text.encode()).hexdigest()
+    assert shipped.provenance["weights_yaml_sha256"] == hashlib.sha256(config.text.encode()).hexdigest()
     assert shipped.order == fresh.order
     # Compared as transfer functions, not matrices: a realisation is only defined up to a state transformation.
     # The pipeline is deterministic (two runs here give the same file bit for bit); 1e-6 leaves room for another

@@ -24,7 +24,7 @@ def _parser() -> argparse.ArgumentParser:
         ),
     )
     parser.add_argument("--config", type=Path, default=DEFAULT_CONFIG,
-                        help=f"design YAML with the weights and limits (default: {DEFAULT_CONFIG})")
+                        help=f"weights file: the design's weights and limits (default: {DEFAULT_CONFIG})")
     parser.add_argument("--out", type=Path, required=True, help="output directory (created if missing)")
     parser.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
     return parser

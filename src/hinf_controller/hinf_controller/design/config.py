@@ -1,28 +1,112 @@
-"""The design YAML (``config/design.yaml``): loaded into dataclasses and validated, errors name the key."""
+"""The weights file (``config/hinf_weights.yaml``, input of ``hinf_design``): validated, then the run's constants.
+
+The schema below is the file's; :class:`DesignConfig` is what the pipeline uses (weights built, frequencies in
+rad/s where the weight classes want them).
+"""
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Annotated
 
-import yaml
+from pydantic import Field, model_validator
 
-from gfvsi_common.config import shipped_config
+from gfvsi_common.config import ConfigModel, FromList, ParameterError, read_document, shipped_config, validate
 
 from .weights import ControlWeight, DisturbanceWeight, SensitivityWeight
 
-DEFAULT_CONFIG = shipped_config("hinf_controller", "design.yaml")
+DEFAULT_CONFIG = shipped_config("hinf_controller", "hinf_weights.yaml")
+
+Positive = Annotated[float, Field(gt=0.0)]
 
 
-class DesignConfigError(ValueError):
-    """The design YAML is invalid; the message names the file and the key."""
+class DesignConfigError(ParameterError):
+    """A weights or tuning file is invalid; the message names the file, the line and the key."""
+
+
+class _Sensitivity(ConfigModel):
+    gain: Positive
+    rolloff_hz: Positive
+    rolloff_zeta: Positive
+    peak_w0: Positive
+    zeta_w0: Positive
+    peak_wr: Positive
+    zeta_wr: Positive
+    f_r_hz: Positive | None
+
+
+class _Control(ConfigModel):
+    gain: Positive
+    k1: Positive
+    k2: Positive
+
+    @model_validator(mode="after")
+    def _high_pass(self) -> _Control:
+        if not self.k1 < self.k2:
+            raise ValueError(f"need k1 < k2 (a high-pass), got k1 = {self.k1} and k2 = {self.k2}")
+        return self
+
+
+class _Disturbance(ConfigModel):
+    gain: Positive
+    lowpass_hz: Positive
+    zeta: Positive
+    peaks: dict[Annotated[int, Field(ge=1)], Positive] = Field(min_length=1)
+
+
+class _Delay(ConfigModel):
+    samples: float = Field(ge=0.0)
+    pade_order: int = Field(ge=0)
+
+
+class _Synthesis(ConfigModel):
+    time_scale_hz: Positive
+    gamma_start: Positive
+    gamma_rel_tol: Positive
+    back_off: float = Field(ge=1.0)
+    time_limit_s: Positive
+    d_scales: Annotated[tuple[Positive, Positive], FromList]
+    d_scale_iterations: int = Field(ge=0)
+
+
+class _Reduction(ConfigModel):
+    order: Annotated[int, Field(ge=1)] | None
+    min_order: int = Field(ge=1)
+    marginal_rad_s: float = Field(ge=0.0)
+
+
+class _Discretisation(ConfigModel):
+    prewarp_hz: Positive | None
+
+
+class _Verification(ConfigModel):
+    grid_points: int = Field(ge=41)
+    g_mag_tol: Positive
+    g_deg_tol: Positive
+    y_max: Positive
+    edge_pade_order: int = Field(ge=1)
+    l_th_limit_h: Positive
+
+
+class WeightsFile(ConfigModel):
+    """The content of a weights file (see ``config/hinf_weights.yaml`` for each meaning)."""
+
+    plant: str | None = None
+    w_s: _Sensitivity
+    w_cs: _Control
+    w_d: _Disturbance
+    delay: _Delay
+    synthesis: _Synthesis
+    reduction: _Reduction
+    discretisation: _Discretisation
+    verification: _Verification
 
 
 @dataclass(frozen=True)
 class DesignConfig:
-    """All constants of one design run (see ``config/design.yaml`` for each meaning; SI units, Hz)."""
+    """All constants of one design run (see ``config/hinf_weights.yaml`` for each meaning; SI units, Hz)."""
 
     plant: str | None
     w_s: SensitivityWeight
@@ -52,104 +136,44 @@ class DesignConfig:
     text: str = ""
 
 
-class _Reader:
-    def __init__(self, where: str, data: Any) -> None:
-        self.where = where
-        self.data = data
-
-    def section(self, key: str) -> _Reader:
-        value = self.data.get(key) if isinstance(self.data, dict) else None
-        if not isinstance(value, dict):
-            raise DesignConfigError(f"{self.where}: '{key}' must be a mapping")
-        return _Reader(f"{self.where}: {key}", value)
-
-    def number(self, key: Any, low: float = 0.0, strict: bool = True, none: bool = False) -> Any:
-        if key not in self.data:
-            raise DesignConfigError(f"{self.where}: missing key '{key}'")
-        value = self.data[key]
-        if value is None and none:
-            return None
-        if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
-            raise DesignConfigError(f"{self.where}: '{key}' must be a finite number, got {value!r}")
-        if value < low or (strict and value == low):
-            raise DesignConfigError(f"{self.where}: '{key}' must be {'>' if strict else '>='} {low}, got {value!r}")
-        return float(value)
-
-    def integer(self, key: str, low: int, none: bool = False) -> Any:
-        value = self.number(key, low, strict=False, none=none)
-        if value is None:
-            return None
-        if value != int(value):
-            raise DesignConfigError(f"{self.where}: '{key}' must be an integer, got {value!r}")
-        return int(value)
-
-
 def load_design_config(path: str | Path | None = None) -> DesignConfig:
-    """Read ``path`` (default: the shipped ``config/design.yaml``) and validate every key."""
+    """Read and validate a weights file (default: the shipped ``config/hinf_weights.yaml``).
+
+    Raises
+    ------
+    DesignConfigError
+        Naming the file, and the line and key of every problem.
+    """
     file = Path(path) if path is not None else DEFAULT_CONFIG
-    where = str(file)
-    try:
-        text = file.read_text()
-        data = yaml.safe_load(text)
-    except OSError as error:
-        raise DesignConfigError(f"{where}: cannot read the design YAML ({error.strerror})") from error
-    except yaml.YAMLError as error:
-        raise DesignConfigError(f"{where}: not valid YAML: {error}") from error
-    if not isinstance(data, dict):
-        raise DesignConfigError(f"{where}: expected a mapping")
-    root = _Reader(where, data)
-    plant = data.get("plant")
-    if plant is not None and not isinstance(plant, str):
-        raise DesignConfigError(f"{where}: 'plant' must be a path or null, got {plant!r}")
-    ws, wcs, wd = root.section("w_s"), root.section("w_cs"), root.section("w_d")
-    peaks = wd.data.get("peaks")
-    if not isinstance(peaks, dict) or not peaks:
-        raise DesignConfigError(f"{where}: w_d: 'peaks' must map harmonic orders to gains")
-    peak_gains = {}
-    for h in peaks:
-        if isinstance(h, bool) or not isinstance(h, int) or h < 1:
-            raise DesignConfigError(f"{where}: w_d: peaks: harmonic order {h!r} must be an integer >= 1")
-        peak_gains[h] = _Reader(f"{where}: w_d: peaks", peaks).number(h)
-    delay, syn, red = root.section("delay"), root.section("synthesis"), root.section("reduction")
-    disc, ver = root.section("discretisation"), root.section("verification")
-    d_scales = syn.data.get("d_scales")
-    if (not isinstance(d_scales, list) or len(d_scales) != 2
-            or not all(isinstance(d, (int, float)) and not isinstance(d, bool) and d > 0 for d in d_scales)):
-        raise DesignConfigError(f"{where}: synthesis: 'd_scales' must be two numbers > 0, got {d_scales!r}")
-    grid_points = ver.integer("grid_points", 2)
-    if grid_points < 41:
-        raise DesignConfigError(f"{where}: verification: 'grid_points' must be >= 41, got {grid_points}")
-    w_cs = ControlWeight(wcs.number("gain"), wcs.number("k1"), wcs.number("k2"))
-    if not w_cs.k1 < w_cs.k2:
-        raise DesignConfigError(f"{where}: w_cs: need k1 < k2 (a high-pass), got {w_cs.k1} and {w_cs.k2}")
+    data, marks, text = read_document(file, "weights file", DesignConfigError)
+    f = validate(data, WeightsFile, str(file), marks=marks, error=DesignConfigError)
+    ws, syn, ver = f.w_s, f.synthesis, f.verification
     return DesignConfig(
-        plant=plant,
-        w_s=SensitivityWeight(ws.number("gain"), 2.0 * math.pi * ws.number("rolloff_hz"), ws.number("rolloff_zeta"),
-                              ws.number("peak_w0"), ws.number("zeta_w0"), ws.number("peak_wr"),
-                              ws.number("zeta_wr")),
-        f_r_hz=ws.number("f_r_hz", none=True),
-        w_cs=w_cs,
-        w_d=DisturbanceWeight(wd.number("gain"), 2.0 * math.pi * wd.number("lowpass_hz"), wd.number("zeta"),
-                              peak_gains),
-        delay_samples=delay.number("samples", strict=False),
-        pade_order=delay.integer("pade_order", 0),
-        time_scale_hz=syn.number("time_scale_hz"),
-        gamma_start=syn.number("gamma_start"),
-        gamma_rel_tol=syn.number("gamma_rel_tol"),
-        back_off=syn.number("back_off", 1.0, strict=False),
-        time_limit_s=syn.number("time_limit_s"),
-        d_scales=(float(d_scales[0]), float(d_scales[1])),
-        d_scale_iterations=syn.integer("d_scale_iterations", 0),
-        order=red.integer("order", 1, none=True),
-        min_order=red.integer("min_order", 1),
-        marginal_rad_s=red.number("marginal_rad_s", strict=False),
-        prewarp_hz=disc.number("prewarp_hz", none=True),
-        grid_points=grid_points,
-        g_mag_tol=ver.number("g_mag_tol"),
-        g_deg_tol=ver.number("g_deg_tol"),
-        y_max=ver.number("y_max"),
-        edge_pade_order=ver.integer("edge_pade_order", 1),
-        l_th_limit_h=ver.number("l_th_limit_h"),
-        source=where,
+        plant=f.plant,
+        w_s=SensitivityWeight(ws.gain, 2.0 * math.pi * ws.rolloff_hz, ws.rolloff_zeta, ws.peak_w0, ws.zeta_w0,
+                              ws.peak_wr, ws.zeta_wr),
+        f_r_hz=ws.f_r_hz,
+        w_cs=ControlWeight(f.w_cs.gain, f.w_cs.k1, f.w_cs.k2),
+        w_d=DisturbanceWeight(f.w_d.gain, 2.0 * math.pi * f.w_d.lowpass_hz, f.w_d.zeta, dict(f.w_d.peaks)),
+        delay_samples=f.delay.samples,
+        pade_order=f.delay.pade_order,
+        time_scale_hz=syn.time_scale_hz,
+        gamma_start=syn.gamma_start,
+        gamma_rel_tol=syn.gamma_rel_tol,
+        back_off=syn.back_off,
+        time_limit_s=syn.time_limit_s,
+        d_scales=syn.d_scales,
+        d_scale_iterations=syn.d_scale_iterations,
+        order=f.reduction.order,
+        min_order=f.reduction.min_order,
+        marginal_rad_s=f.reduction.marginal_rad_s,
+        prewarp_hz=f.discretisation.prewarp_hz,
+        grid_points=ver.grid_points,
+        g_mag_tol=ver.g_mag_tol,
+        g_deg_tol=ver.g_deg_tol,
+        y_max=ver.y_max,
+        edge_pade_order=ver.edge_pade_order,
+        l_th_limit_h=ver.l_th_limit_h,
+        source=str(file),
         text=text,
     )

@@ -1,4 +1,4 @@
-"""The whole design: Table I + design YAML -> verified, reduced, discrete, exported H-infinity controller."""
+"""The whole design: Table I + weights YAML -> verified, reduced, discrete, exported H-infinity controller."""
 
 from __future__ import annotations
 
@@ -205,8 +205,8 @@ def run_design(config: DesignConfig, out: str | Path | None = None,
         directory = Path(out)
         directory.mkdir(parents=True, exist_ok=True)
         provenance = {
-            "design_yaml": config.source,
-            "design_yaml_sha256": hashlib.sha256(config.text.encode()).hexdigest(),
+            "weights_yaml": config.source,
+            "weights_yaml_sha256": hashlib.sha256(config.text.encode()).hexdigest(),
             "gamma": float(gamma_reduced), "gamma_unscaled": float(unscaled.gamma), "order": int(discrete.nstates),
             "libraries": _versions(), "date": datetime.datetime.now(datetime.UTC).isoformat(timespec="seconds"),
         }

@@ -1,5 +1,6 @@
-# H-infinity current-controller design (paper Sec. III-IV), read by `hinf_design`.
-# SI units; frequencies in Hz unless a key says otherwise. The paper prints the weight forms but not their
+# Weights and limits of the H-infinity current-controller design (paper Sec. III-IV): the INPUT of `hinf_design`,
+# whose output is a design file (config/hinf_paper_design.yaml). Every problem of the file is reported at once.
+# SI units; a key's suffix names its unit (_hz, _s, _rad_s, _h); the others are dimensionless. The paper prints the weight forms but not their
 # constants: each value below says how it was chosen. Weight poles need zeta > 0 (an imaginary-axis pole makes
 # slycot hang).
 
