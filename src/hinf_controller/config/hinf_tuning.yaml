@@ -1,15 +1,16 @@
-# Tuning of the default robust controller (hinf_controller.design.observer_design), read by `hinf_tune`.
-# SI units. The structure is fixed (observer/predictor, virtual active damping, internal model at w0, harmonic
-# resonators, band-pass PCC feed-forward); `hinf_tune` moves the gains from `start` to minimise the tracking error
-# of the linear loop after a +50 % reference step and a 20 % grid-voltage sag at `l_th_perf`, subject to
-# max |S_i| <= si_bound over the whole box `l_th_box` x `r_th_box`.
+# Tuning of the default robust controller (hinf_controller.design.observer_design): the INPUT of `hinf_tune`, whose
+# output is config/hinf_design.yaml. SI units, a key's suffix names its unit (_h, _ohm, _pu). The structure is fixed
+# (observer/predictor, virtual active damping, internal model at w0, harmonic resonators, band-pass PCC
+# feed-forward); `hinf_tune` moves the gains from `start` to minimise the tracking error of the linear loop after a
+# +50 % reference step and a 20 % grid-voltage sag at `l_th_perf_h`, subject to max |S_i| <= si_bound over the whole
+# box `l_th_box_h` x `r_th_box_ohm`. Every problem of the file is reported at once.
 
 plant: null                 # path to an inverter_plant system YAML; null = the shipped Table I
 
 si_bound: 1.95              # worst-case peak |S_i| over the box (1 / modulus margin); 2.0 is the ceiling, 1.6 the target
-l_th_box: [0.0, 2.5e-4, 5.0e-4, 1.0e-3, 1.5e-3, 2.0e-3, 3.0e-3, 4.0e-3, 5.0e-3]   # H: the design box, SCR >= ~2.9
-r_th_box: [0.0, 0.05]       # Ohm
-l_th_perf: [1.0e-4, 4.6e-3] # H: where the step errors are measured (stiff, SCR 3)
+l_th_box_h: [0.0, 2.5e-4, 5.0e-4, 1.0e-3, 1.5e-3, 2.0e-3, 3.0e-3, 4.0e-3, 5.0e-3]   # the design box, SCR >= ~2.9
+r_th_box_ohm: [0.0, 0.05]
+l_th_perf_h: [1.0e-4, 4.6e-3]   # where the step errors are measured (stiff, SCR 3)
 harmonics_pu: {3: 0.045, 5: 0.04, 7: 0.03}   # grid-emf distortion weighed by the harmonic term (case5)
 restarts: 2
 evaluations: 1200           # Nelder-Mead evaluations per start

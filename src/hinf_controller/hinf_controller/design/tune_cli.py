@@ -8,53 +8,56 @@ import sys
 import time
 from collections.abc import Sequence
 from pathlib import Path
-from typing import Any
+from typing import Annotated
 
-from gfvsi_common.config import read_yaml, shipped_config
+from pydantic import Field, create_model
+
+from gfvsi_common.config import ConfigModel, load_model, shipped_config
 from inverter_plant import load_parameters
 
 from ..design_file import save_design
 from .config import DesignConfigError
 from .observer_design import ObserverGains, build_design, design_figures, tune
 
-_KEYS = ("plant", "si_bound", "l_th_box", "r_th_box", "l_th_perf", "harmonics_pu", "restarts", "evaluations", "seed",
-         "start")
+DEFAULT_TUNING = shipped_config("hinf_controller", "hinf_tuning.yaml")
+
+NonNegative = Annotated[float, Field(ge=0.0)]
+Points = Annotated[list[NonNegative], Field(min_length=1)]
+
+#: The start gains: every field of ObserverGains, a number each.
+StartGains = create_model("StartGains", __base__=ConfigModel,
+                          **{name: (float, ...) for name in ObserverGains.__dataclass_fields__})
 
 
-def load_tuning(path: str | Path | None = None) -> dict[str, Any]:
-    """Read and check a tuning file (all problems at once); the shipped ``config/hinf_tuning.yaml`` by default."""
-    file = Path(path) if path is not None else shipped_config("hinf_controller", "hinf_tuning.yaml")
-    data = read_yaml(file, "tuning file", DesignConfigError)
-    problems = []
-    if not isinstance(data, dict):
-        raise DesignConfigError(f"{file}: expected a mapping with keys {list(_KEYS)}")
-    problems += [f"unknown key '{k}'" for k in data if k not in _KEYS]
-    problems += [f"missing key '{k}'" for k in _KEYS if k not in data]
-    start = data.get("start")
-    names = set(ObserverGains.__dataclass_fields__)
-    if isinstance(start, dict):
-        problems += [f"start: unknown gain '{k}'" for k in start if k not in names]
-        problems += [f"start: missing gain '{k}'" for k in names if k not in start]
-        problems += [f"start.{k} must be a number, got {v!r}" for k, v in start.items()
-                     if isinstance(v, bool) or not isinstance(v, (int, float))]
-    elif start is not None:
-        problems.append("'start' must map gain names to numbers")
-    for key in ("l_th_box", "r_th_box", "l_th_perf"):
-        value = data.get(key)
-        if value is not None and (not isinstance(value, list) or not value
-                                  or any(isinstance(v, bool) or not isinstance(v, (int, float)) or v < 0
-                                         for v in value)):
-            problems.append(f"'{key}' must be a non-empty list of numbers >= 0")
-    harmonics = data.get("harmonics_pu")
-    if harmonics is not None and (not isinstance(harmonics, dict) or any(
-            not isinstance(h, int) or isinstance(a, bool) or not isinstance(a, (int, float)) or a < 0
-            for h, a in harmonics.items())):
-        problems.append("'harmonics_pu' must map harmonic orders to amplitudes >= 0 (fractions of the fundamental)")
-    if problems:
-        raise DesignConfigError(f"{file}: " + "; ".join(problems))
-    data["start"] = ObserverGains(**{k: float(v) for k, v in start.items()})
-    data["path"] = str(file)
-    return data
+class Tuning(ConfigModel):
+    """The content of a tuning file (see ``config/hinf_tuning.yaml`` for each meaning)."""
+
+    plant: str | None
+    si_bound: float = Field(gt=0.0)
+    l_th_box: Points = Field(alias="l_th_box_h")
+    r_th_box: Points = Field(alias="r_th_box_ohm")
+    l_th_perf: Points = Field(alias="l_th_perf_h")
+    harmonics_pu: dict[Annotated[int, Field(ge=2)], NonNegative]
+    restarts: int = Field(ge=0)
+    evaluations: int = Field(ge=1)
+    seed: int
+    start: StartGains  # type: ignore[valid-type]
+
+    @property
+    def start_gains(self) -> ObserverGains:
+        """:attr:`start` as the gains of :mod:`.observer_design`."""
+        return ObserverGains(**self.start.model_dump())
+
+
+def load_tuning(path: str | Path | None = None) -> Tuning:
+    """Read and check a tuning file (all problems at once); the shipped ``config/hinf_tuning.yaml`` by default.
+
+    Raises
+    ------
+    DesignConfigError
+        Naming the file, and the line and key of every problem.
+    """
+    return load_model(path if path is not None else DEFAULT_TUNING, Tuning, "tuning file", DesignConfigError)
 
 
 def _repo_relative(path: str) -> str:
@@ -81,21 +84,21 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = _parser().parse_args(argv)
     try:
         config = load_tuning(args.config)
-        params = load_parameters(config["plant"])
+        params = load_parameters(config.plant)
     except ValueError as error:
         print(f"hinf_tune: {error}", file=sys.stderr)
         return 2
     started = time.perf_counter()
-    harmonics = {int(h): float(a) for h, a in config["harmonics_pu"].items()}
     if args.no_search:
-        gains = config["start"]
-        figures = design_figures(params, build_design(params, gains), config["l_th_box"], config["r_th_box"],
-                                 config["l_th_perf"], harmonics)
+        gains = config.start_gains
+        figures = design_figures(params, build_design(params, gains), config.l_th_box, config.r_th_box,
+                                 config.l_th_perf, config.harmonics_pu)
     else:
-        gains, figures = tune(params, config["start"], si_bound=config["si_bound"], l_th_box=config["l_th_box"],
-                              r_th_box=config["r_th_box"], l_th_perf=config["l_th_perf"], harmonics_pu=harmonics,
-                              restarts=config["restarts"], evaluations=config["evaluations"], seed=config["seed"])
-    design = build_design(params, gains, {"tuning_file": _repo_relative(config["path"]), "figures": figures,
+        gains, figures = tune(params, config.start_gains, si_bound=config.si_bound, l_th_box=config.l_th_box,
+                              r_th_box=config.r_th_box, l_th_perf=config.l_th_perf, harmonics_pu=config.harmonics_pu,
+                              restarts=config.restarts, evaluations=config.evaluations, seed=config.seed)
+    source = args.config if args.config is not None else DEFAULT_TUNING
+    design = build_design(params, gains, {"tuning_file": _repo_relative(str(source)), "figures": figures,
                                           "tuning_s": round(time.perf_counter() - started, 1)})
     args.out.mkdir(parents=True, exist_ok=True)
     save_design(args.out / "design.yaml", design)
