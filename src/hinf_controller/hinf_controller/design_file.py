@@ -22,13 +22,14 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, Literal
 
 import control
 import numpy as np
 import yaml
+from pydantic import Field, field_validator, model_validator
 
-from gfvsi_common.config import read_yaml, shipped_config
+from gfvsi_common.config import ConfigModel, ParameterError, load_model, shipped_config
 
 #: Signals a design may read, SI units: tracking error, reference and grid current (A), PCC voltage (V).
 INPUT_SIGNALS = ("e", "i_ref", "i_inv", "v_pcc")
@@ -43,7 +44,7 @@ def default_design_path(preset: str = "hinf") -> str:
     return str(shipped_config("hinf_controller", PRESETS[preset]))
 
 
-class DesignFileError(ValueError):
+class DesignFileError(ParameterError):
     """The design file is missing or malformed; the message names the file and the problem."""
 
 
@@ -92,42 +93,66 @@ class Design:
         return design
 
 
-def _matrix(where: str, key: str, value: Any) -> np.ndarray:
-    if not isinstance(value, list) or not all(isinstance(row, list) for row in value):
-        raise DesignFileError(f"{where}: '{key}' must be a list of rows (lists of numbers)")
-    if value and len({len(row) for row in value}) != 1:
-        raise DesignFileError(f"{where}: '{key}' has rows of different lengths")
-    for row in value:
-        for entry in row:
-            if isinstance(entry, bool) or not isinstance(entry, (int, float)):
-                raise DesignFileError(f"{where}: '{key}' holds a non-number {entry!r}")
-    array = np.array(value, dtype=float).reshape(len(value), len(value[0]) if value else 0)
-    if not np.all(np.isfinite(array)):
-        raise DesignFileError(f"{where}: '{key}' has non-finite entries (NaN or inf)")
-    return array
+Matrix = list[list[float]]
 
 
-def _check_inputs(where: str, inputs: Any) -> tuple[str, ...]:
-    if not isinstance(inputs, list) or not inputs or not all(isinstance(name, str) for name in inputs):
-        raise DesignFileError(f"{where}: 'inputs' must be a non-empty list of names from {list(INPUT_SIGNALS)}")
-    unknown = [name for name in inputs if name not in INPUT_SIGNALS]
-    if unknown or len(set(inputs)) != len(inputs):
-        raise DesignFileError(f"{where}: 'inputs' {inputs} must name distinct signals from {list(INPUT_SIGNALS)}")
-    return tuple(inputs)
+class DesignFile(ConfigModel):
+    """The content of a design file (see the module docstring); numbers finite, shapes consistent."""
+
+    ts: float = Field(gt=0.0)
+    inputs: list[Literal[INPUT_SIGNALS]] = Field(["e"], min_length=1)
+    a: Matrix
+    b: Matrix
+    c: Matrix
+    d: Matrix
+    antiwindup: Matrix | None = None
+    provenance: dict[str, Any] = Field(default_factory=dict)
+
+    @field_validator("inputs")
+    @classmethod
+    def _distinct(cls, inputs: list[str]) -> list[str]:
+        if len(set(inputs)) != len(inputs):
+            raise ValueError(f"must name distinct signals, got {inputs}")
+        return inputs
+
+    @field_validator("a", "b", "c", "d", "antiwindup")
+    @classmethod
+    def _rectangular(cls, rows: Matrix | None) -> Matrix | None:
+        if rows and len({len(row) for row in rows}) != 1:
+            raise ValueError("has rows of different lengths")
+        return rows
+
+    @model_validator(mode="after")
+    def _shapes(self) -> DesignFile:
+        shapes = {key: _shape(getattr(self, key)) for key in ("a", "b", "c", "d", "antiwindup")}
+        problems = _shape_problems(shapes, tuple(self.inputs))
+        if problems:
+            raise ValueError("; ".join(problems))
+        return self
+
+
+def _shape(rows: Matrix | None) -> tuple[int, int] | None:
+    return None if rows is None else (len(rows), len(rows[0]) if rows else 0)
+
+
+def _shape_problems(shapes: dict[str, tuple[int, int] | None], inputs: tuple[str, ...]) -> list[str]:
+    """What is wrong with the matrix shapes (``None``: no antiwindup) of a design with ``inputs``."""
+    n, m = shapes["a"][0], len(inputs)  # type: ignore[index]
+    expected = {"a": (n, n), "b": (n, m), "c": (1, n), "d": (1, m), "antiwindup": (n, 1)}
+    return [
+        f"'{key}' is {actual[0]}x{actual[1]}, expected {shape[0]}x{shape[1]} "
+        f"({m} input(s) {list(inputs)}, one output v_inv)"
+        for key, shape in expected.items()
+        if (actual := shapes[key]) is not None and actual != shape
+    ]
 
 
 def _check_shapes(where: str, design: Design) -> None:
-    n, m = design.a.shape[0], len(design.inputs)
-    expected = {"a": (n, n), "b": (n, m), "c": (1, n), "d": (1, m)}
-    if design.antiwindup is not None:
-        expected["antiwindup"] = (n, 1)
-    for key, shape in expected.items():
-        actual = getattr(design, key).shape
-        if actual != shape:
-            raise DesignFileError(
-                f"{where}: '{key}' is {actual[0]}x{actual[1]}, expected {shape[0]}x{shape[1]} "
-                f"({m} input(s) {list(design.inputs)}, one output v_inv)"
-            )
+    shapes = {key: getattr(design, key).shape for key in ("a", "b", "c", "d")}
+    shapes["antiwindup"] = None if design.antiwindup is None else design.antiwindup.shape
+    problems = _shape_problems(shapes, design.inputs)
+    if problems:
+        raise DesignFileError(f"{where}: " + "; ".join(problems))
 
 
 def load_design(path: str | Path, expected_ts: float | None = None) -> Design:
@@ -142,34 +167,14 @@ def load_design(path: str | Path, expected_ts: float | None = None) -> Design:
     Raises
     ------
     DesignFileError
-        If the file is missing, not YAML, lacks a key, has non-finite entries, the wrong sizes, or another ``ts``.
+        If the file is missing or not YAML, or naming the line and key of every missing key, non-finite entry or
+        wrong size; or if its ``ts`` is not the plant's.
     """
-    file = Path(path)
-    where = str(file)
-    data = read_yaml(file, "design file", DesignFileError)
-    if not isinstance(data, dict):
-        raise DesignFileError(f"{where}: expected a mapping with keys ts, a, b, c, d, provenance")
-    missing = [key for key in ("ts", "a", "b", "c", "d") if key not in data]
-    if missing:
-        raise DesignFileError(f"{where}: missing key(s) {missing}")
-    ts = data["ts"]
-    if isinstance(ts, bool) or not isinstance(ts, (int, float)) or not math.isfinite(ts) or ts <= 0:
-        raise DesignFileError(f"{where}: 'ts' must be a positive number of seconds, got {ts!r}")
-    provenance = data.get("provenance", {})
-    if not isinstance(provenance, dict):
-        raise DesignFileError(f"{where}: 'provenance' must be a mapping")
-    antiwindup = data.get("antiwindup")
-    design = Design(
-        float(ts),
-        _matrix(where, "a", data["a"]),
-        _matrix(where, "b", data["b"]),
-        _matrix(where, "c", data["c"]),
-        _matrix(where, "d", data["d"]),
-        provenance,
-        _check_inputs(where, data.get("inputs", ["e"])),
-        None if antiwindup is None else _matrix(where, "antiwindup", antiwindup),
-    )
-    _check_shapes(where, design)
+    where = str(path)
+    f = load_model(path, DesignFile, "design file", DesignFileError)
+    antiwindup = None if f.antiwindup is None else np.array(f.antiwindup, dtype=float).reshape(_shape(f.antiwindup))
+    design = Design(f.ts, *(np.array(rows, dtype=float).reshape(_shape(rows)) for rows in (f.a, f.b, f.c, f.d)),
+                    dict(f.provenance), tuple(f.inputs), antiwindup)
     if expected_ts is not None and not math.isclose(design.ts, expected_ts, rel_tol=1e-9):
         raise DesignFileError(
             f"{where}: 'ts' is {design.ts!r} s but the plant's control period is {expected_ts!r} s; "

@@ -65,14 +65,14 @@ def test_missing_file_is_rejected(tmp_path):
 @pytest.mark.parametrize(
     ("changes", "reason"),
     [
-        ({"c": None}, r"missing key\(s\) \['c'\]"),
-        ({"a": [[float("nan"), 0.0], [0.0, 0.5]]}, "'a' has non-finite entries"),
-        ({"d": [[float("inf")]]}, "'d' has non-finite entries"),
+        ({"c": None}, "c: missing key"),
+        ({"a": [[float("nan"), 0.0], [0.0, 0.5]]}, r"a\[0\]\[0\]: must be a finite number, got nan"),
+        ({"d": [[float("inf")]]}, r"d\[0\]\[0\]: must be a finite number, got inf"),
         ({"b": [[1.0], [2.0], [3.0], [4.0]]}, "'b' is 4x1, expected 3x1"),
         ({"d": [[1.0, 2.0]]}, "'d' is 1x2, expected 1x1"),
         ({"ts": 1e-4}, "plant's control period"),
-        ({"ts": -5e-5}, "'ts' must be a positive number"),
-        ({"a": [[1.0, "x"]]}, "non-number"),
+        ({"ts": -5e-5}, "ts: must be > 0"),
+        ({"a": [[1.0, "x"]]}, r"a\[0\]\[1\]: must be a number, got 'x'"),
     ],
 )
 def test_malformed_design_is_rejected_with_its_reason(tmp_path, changes, reason):
