@@ -22,8 +22,8 @@ from typing import Annotated, Any, ClassVar, NamedTuple, TypeVar
 import yaml
 from pydantic import AllowInfNan, BaseModel, ConfigDict, Strict, TypeAdapter, ValidationError
 
-__all__ = ["ConfigModel", "Document", "FromList", "Marks", "ParameterError", "load_model", "number", "read_document",
-           "read_yaml", "shipped_config", "validate"]
+__all__ = ["ConfigModel", "Document", "FromList", "Marks", "ParameterError", "Problems", "load_model", "number",
+           "read_document", "read_yaml", "shipped_config", "validate"]
 
 Model = TypeVar("Model", bound=BaseModel)
 
@@ -157,17 +157,53 @@ def validate(data: Any, schema: type[Model], where: str, *, marks: Marks | None 
     if not isinstance(data, dict):
         raise error(f"{where}: expected a mapping with the keys {', '.join(_known(schema, (), by_name))}, "
                     f"got {type(data).__name__}")
-    errors: list[Any] = [{"type": "missing", "loc": loc} for loc in _absent(schema, data, (), by_name)]
+    problems = Problems(where, data, marks)
+    for loc in _absent(schema, data, (), by_name):
+        problems.add("missing key", *loc)
     try:
         model = schema.model_validate(data, by_alias=not by_name, by_name=by_name)
     except ValidationError as failure:
-        errors += failure.errors()
-    if not errors:
-        return model
-    entries = [(_line(marks, entry["loc"]), _render(entry, data, schema, by_name)) for entry in errors]
-    entries.sort(key=lambda item: item[0] or 0)
-    problems = tuple(f"{where}:{line}: {text}" if line else f"{where}: {text}" for line, text in entries)
-    raise error("\n".join(problems), problems)
+        for entry in failure.errors():
+            problems.add(_message(entry, schema, by_name), *[key for key in entry["loc"] if key != "[key]"])
+    problems.check(error)
+    return model
+
+
+class Problems:
+    """Problems found in one source, each located as ``where:line: key.path: message``, raised together.
+
+    :func:`validate` reports a schema's problems with it; a loader uses it too for the checks a schema cannot
+    make (those that need another file), so that they read the same.
+
+    Parameters
+    ----------
+    where : str
+        The source (a file name).
+    data : Any
+        Its content, to write a location as ``events[2].t_s`` (list index) or ``grid.harmonics.5`` (key).
+    marks : Marks, optional
+        Its line numbers.
+    """
+
+    def __init__(self, where: str, data: Any = None, marks: Marks | None = None) -> None:
+        self.where, self.data, self.marks = where, data, marks
+        self._found: list[tuple[int, str]] = []
+
+    def __bool__(self) -> bool:
+        return bool(self._found)
+
+    def add(self, message: str, *loc: Any) -> None:
+        """Record ``message`` about the key or list item at ``loc`` (keys and indices; none: the whole source)."""
+        line = None if self.marks is None else self.marks.line(*loc)
+        path = _path(self.data, loc)
+        text = f"{path}: {message}" if path else message
+        self._found.append((line or 0, f"{self.where}:{line}: {text}" if line else f"{self.where}: {text}"))
+
+    def check(self, error: type[ParameterError] = ParameterError) -> None:
+        """Raise ``error`` with every problem recorded, sorted by line, if there is any."""
+        if self._found:
+            problems = tuple(text for _, text in sorted(self._found, key=lambda item: item[0]))
+            raise error("\n".join(problems), problems)
 
 
 _NUMBER = TypeAdapter(Annotated[float, Strict(), AllowInfNan(False)])
@@ -178,7 +214,7 @@ def number(value: Any, what: str, error: type[ParameterError] = ParameterError) 
     try:
         return _NUMBER.validate_python(value)
     except ValidationError as failure:
-        raise error(f"{what}: {_message(failure.errors()[0], [])}") from None
+        raise error(f"{what}: {_message(failure.errors()[0], None, False)}") from None
 
 
 def _absent(schema: Any, data: Any, loc: tuple[Any, ...], by_name: bool) -> list[tuple[Any, ...]]:
@@ -196,25 +232,17 @@ def _absent(schema: Any, data: Any, loc: tuple[Any, ...], by_name: bool) -> list
     return found
 
 
-def _line(marks: Marks | None, loc: tuple[Any, ...]) -> int | None:
-    return None if marks is None else marks.line(*[key for key in loc if key != "[key]"])
-
-
-def _render(entry: Any, data: Any, schema: type[BaseModel], by_name: bool) -> str:
-    loc = tuple(entry["loc"])
+def _path(data: Any, loc: tuple[Any, ...]) -> str:
+    """``loc`` written as in the file: ``a.b[2].c``."""
     path, node = "", data
     for key in loc:
-        if key == "[key]":
-            break
         if isinstance(node, list) and isinstance(key, int):
             path += f"[{key}]"
             node = node[key] if key < len(node) else None
         else:
             path += f".{key}" if path else str(key)
             node = node.get(key) if isinstance(node, dict) else None
-    known = _known(schema, loc[:-1], by_name) if entry["type"] == "extra_forbidden" else []
-    message = _message(entry, known)
-    return f"{path}: {message}" if path else message
+    return path
 
 
 _KINDS = {
@@ -222,21 +250,22 @@ _KINDS = {
     "finite_number": "a finite number", "dict_type": "a mapping", "model_type": "a mapping",
     "model_attributes_type": "a mapping", "list_type": "a list", "tuple_type": "a list",
 }
-_BOUNDS = {"greater_than": ">", "greater_than_equal": ">=", "less_than": "<", "less_than_equal": "<="}
+_BOUNDS = {"greater_than": "gt", "greater_than_equal": "ge", "less_than": "lt", "less_than_equal": "le"}
+_SIGNS = {"gt": ">", "ge": ">=", "lt": "<", "le": "<="}
 
 
-def _message(entry: Any, known: list[str]) -> str:
+def _message(entry: Any, schema: Any, by_name: bool) -> str:
     """What is wrong and what is asked, in the words of the files (not pydantic's)."""
-    kind, ctx, got = entry["type"], entry.get("ctx") or {}, f", got {_short(entry.get('input'))}"
+    kind, ctx, loc = entry["type"], entry.get("ctx") or {}, tuple(entry["loc"])
+    got = f", got {_short(entry.get('input'))}"
     if kind == "missing":
-        return "missing entry (the list is too short)" if isinstance(entry["loc"][-1], int) else "missing key"
+        return "missing entry (the list is too short)" if isinstance(loc[-1], int) else "missing key"
     if kind == "extra_forbidden":
-        return f"unknown key '{entry['loc'][-1]}' (known: {', '.join(known)})"
+        return f"unknown key '{loc[-1]}' (known: {', '.join(_known(schema, loc[:-1], by_name))})"
     if kind in _KINDS:
         return f"must be {_KINDS[kind]}{got}"
     if kind in _BOUNDS:
-        bound = next(iter(ctx.values()))
-        return f"must be {_BOUNDS[kind]} {bound}{got}"
+        return f"must be {_interval(schema, loc, ctx)}{got}"
     if kind == "literal_error":
         return f"must be one of {ctx['expected']}{got}"
     if kind in ("too_short", "too_long"):
@@ -248,16 +277,29 @@ def _message(entry: Any, known: list[str]) -> str:
     return f"{entry['msg'][0].lower()}{entry['msg'][1:]}{got}"
 
 
+def _interval(schema: Any, loc: tuple[Any, ...], ctx: dict[str, Any]) -> str:
+    """``in [0, 60]`` from both bounds of the field at ``loc``, or ``> 0`` from the one bound broken."""
+    field = _walk(schema, loc)[1] if schema is not None else None
+    bounds = {kind: getattr(item, kind) for item in (field.metadata if field else ()) for kind in _SIGNS
+              if hasattr(item, kind)}
+    low = next((kind for kind in ("gt", "ge") if kind in bounds), None)
+    high = next((kind for kind in ("lt", "le") if kind in bounds), None)
+    if low and high:
+        return (f"in {'(' if low == 'gt' else '['}{bounds[low]:g}, {bounds[high]:g}{')' if high == 'lt' else ']'}")
+    kind, value = next(iter(ctx.items()))
+    return f"{_SIGNS[kind]} {value:g}"
+
+
 def _short(value: Any) -> str:
     text = repr(value)
     return text if len(text) <= 60 else text[:57] + "..."
 
 
-def _known(schema: Any, loc: tuple[Any, ...], by_name: bool) -> list[str]:
-    """The keys of the model at ``loc`` inside ``schema`` (empty if there is none)."""
-    target = schema
+def _walk(schema: Any, loc: tuple[Any, ...]) -> tuple[Any, Any]:
+    """The annotation at ``loc`` inside ``schema`` and the field info when its last key names a model field."""
+    target, field = schema, None
     for key in loc:
-        target = _unwrap(target)
+        target, field = _unwrap(target), None
         if isinstance(target, type) and issubclass(target, BaseModel):
             field = next((f for n, f in target.model_fields.items() if key in (n, f.alias)), None)
             target = None if field is None else field.annotation
@@ -266,8 +308,13 @@ def _known(schema: Any, loc: tuple[Any, ...], by_name: bool) -> list[str]:
         elif typing.get_origin(target) is tuple and isinstance(key, int) and key < len(typing.get_args(target)):
             target = typing.get_args(target)[key]
         else:
-            return []
-    target = _unwrap(target)
+            return None, None
+    return target, field
+
+
+def _known(schema: Any, loc: tuple[Any, ...], by_name: bool) -> list[str]:
+    """The keys of the model at ``loc`` inside ``schema`` (empty if there is none)."""
+    target = _unwrap(_walk(schema, loc)[0])
     if not (isinstance(target, type) and issubclass(target, BaseModel)):
         return []
     return [name if by_name else field.alias or name for name, field in target.model_fields.items()]

@@ -73,7 +73,7 @@ def test_an_integer_is_accepted_where_a_float_is_expected(tmp_path: Path) -> Non
     ("r_f_ohm: 0.1", "enabled: 1", 2, "enabled: must be true or false, got 1"),
     ("r_f_ohm: 0.1", "span: [0.0, .nan]", 2, "span[1]: must be a finite number, got nan"),
     ("  gain: 3.0", "  gain: 3.0\n  order: 1.0", 5, "section.order: must be an integer, got 1.0"),
-    ("  gain: 3.0", "  gain: 0", 4, "section.gain: must be > 0.0, got 0"),
+    ("  gain: 3.0", "  gain: 0", 4, "section.gain: must be > 0, got 0"),
     ("section:\n  gain: 3.0\n", "", 1, "section: missing key"),
 ])
 def test_a_bad_value_is_refused_naming_line_and_key(tmp_path: Path, old: str, new: str, line: int,

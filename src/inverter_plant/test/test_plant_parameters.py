@@ -38,7 +38,7 @@ def test_shipped_file_holds_table_one() -> None:
         ("r_f_ohm", 0.0, "r_f_ohm: must be > 0"),
         ("r_g_ohm", -0.01, "r_g_ohm: must be > 0"),
         ("c_f_f", "20u", "c_f_f: must be a number, got '20u'"),
-        ("pf", 1.2, "pf: must be <= 1"),
+        ("pf", 1.2, "pf: must be in (0, 1], got 1.2"),
         ("l_th_range_h", [5e-4, 1e-4], "l_th_range_h: must be [min, max] with 0 <= min <= max"),
         ("r_th_range_ohm", [0.0], "r_th_range_ohm[1]: missing entry (the list is too short)"),
         ("bogus", 1.0, "bogus: unknown key 'bogus' (known: v_rms, f0_hz,"),
