@@ -19,12 +19,12 @@ pytestmark = pytest.mark.graph
 WORKSPACE = Path(__file__).resolve().parents[1]
 PACKAGES = ("gfvsi_interfaces", "gfvsi_common", "inverter_plant", "pll_refgen", "hinf_controller", "pr_baseline",
             "gfvsi_bringup", "gfvsi_testing")
-SHORT = """duration: 0.02
+SHORT = """duration_s: 0.02
 controller: pr
 initial:
   pll_refgen: {p_ref: 10450.0, q_ref: 0.0}
 events:
-  - {t: 0.01, node: inverter_plant, parameter: l_th, value: 1.0e-3}
+  - {t_s: 0.01, node: inverter_plant, parameter: l_th, value: 1.0e-3}
 """
 
 

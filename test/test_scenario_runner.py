@@ -23,15 +23,15 @@ from inverter_plant import load_parameters
 
 pytestmark = pytest.mark.graph
 TS = load_parameters().ts
-SHORT = """duration: 0.05
+SHORT = """duration_s: 0.05
 controller: hinf
-warmup: 0.01
+warmup_s: 0.01
 initial:
   inverter_plant: {l_th: 1.0e-4}
   pll_refgen: {p_ref: 10450.0, q_ref: 3434.75}
 events:
-  - {t: 0.02, node: inverter_plant, parameter: l_th, value: 5.3e-4}
-  - {t: 0.03, node: pll_refgen, parameter: p_ref, value: 5000.0}
+  - {t_s: 0.02, node: inverter_plant, parameter: l_th, value: 5.3e-4}
+  - {t_s: 0.03, node: pll_refgen, parameter: p_ref, value: 5000.0}
 """
 
 
@@ -109,7 +109,7 @@ def _children(pid: int) -> list[int]:
 def _start_long_run(tmp_path: Path) -> tuple[subprocess.Popen[str], Path]:
     """``run_scenario`` of a 2 s scenario as a process, returned once simulated time runs."""
     scenario = tmp_path / "long.yaml"
-    scenario.write_text(SHORT.replace("duration: 0.05", "duration: 2.0").replace("warmup: 0.01", "warmup: 0.0"))
+    scenario.write_text(SHORT.replace("duration_s: 0.05", "duration_s: 2.0").replace("warmup_s: 0.01", "warmup_s: 0.0"))
     out = tmp_path / "run"
     env = dict(os.environ, FASTDDS_BUILTIN_TRANSPORTS="UDPv4", PYTHONUNBUFFERED="1")
     runner = subprocess.Popen(

@@ -25,7 +25,8 @@ def test_known_p_and_q_recovered(tmp_path, p_w, q_var):
     i = i_amp * np.sin(W * t + 0.4 - np.arctan2(q_var, p_w)) + 0.03 * i_amp * np.sin(5 * W * t)
     run = tmp_path / "run"
     write_run_bag(run / "bag", i_inv=i, v_pcc=v, i_ref=i, ts=P.ts)
-    write_scenario(run, {"duration": n * P.ts, "initial": {"pll_refgen": {"p_ref": p_w, "q_ref": q_var}}, "events": []})
+    write_scenario(run, {"duration_s": n * P.ts, "initial": {"pll_refgen": {"p_ref": p_w, "q_ref": q_var}},
+                         "events": []})
     (segment,) = analyse_bag(run / "bag").segments
     assert segment.p_w == pytest.approx(p_w, abs=1e-3 * s)
     assert segment.q_var == pytest.approx(q_var, abs=1e-3 * s)

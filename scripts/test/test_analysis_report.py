@@ -30,9 +30,9 @@ def _run(root, name, error_pct, controller, scenario=True):
                   controller=controller, ts=P.ts)
     if scenario:
         write_scenario(run, {
-            "duration": n * P.ts, "controller": "hinf" if controller == 0 else "pr",
+            "duration_s": n * P.ts, "controller": "hinf" if controller == 0 else "pr",
             "initial": {"pll_refgen": {"p_ref": 5500.0, "q_ref": 0.0}, "inverter_plant": {"l_th": 0.0}},
-            "events": [{"t": 0.05, "node": "pll_refgen", "parameter": "p_ref", "value": 11000.0}],
+            "events": [{"t_s": 0.05, "node": "pll_refgen", "parameter": "p_ref", "value": 11000.0}],
         })
     return run
 

@@ -19,9 +19,9 @@ def _run(tmp_path, i_inv, i_ref, **kwargs):
     run = tmp_path / "run"
     write_run_bag(run / "bag", i_inv=i_inv, v_pcc=np.sqrt(2) * P.v_rms * np.sin(W * t), i_ref=i_ref, ts=P.ts, **kwargs)
     write_scenario(run, {
-        "duration": i_inv.size * P.ts, "controller": "hinf",
+        "duration_s": i_inv.size * P.ts, "controller": "hinf",
         "initial": {"pll_refgen": {"p_ref": 0.0, "q_ref": 0.0}},
-        "events": [{"t": T_EVENT, "node": "pll_refgen", "parameter": "p_ref", "value": 5000.0}],
+        "events": [{"t_s": T_EVENT, "node": "pll_refgen", "parameter": "p_ref", "value": 5000.0}],
     })
     return analyse_bag(run / "bag")
 

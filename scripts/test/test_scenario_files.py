@@ -41,34 +41,34 @@ def test_case2_and_case3_are_the_grid_inductance_jumps() -> None:
     assert times(case3, "pll_refgen", "p_ref") == [(0.19, pytest.approx(1.5 * RATED_P))]
 
 
-GOOD = """duration: 0.1
+GOOD = """duration_s: 0.1
 controller: hinf
 initial:
   inverter_plant: {l_th: 1.0e-4}
   pll_refgen: {p_ref: 10450.0, q_ref: 3434.75}
 events:
-  - {t: 0.02, node: inverter_plant, parameter: l_th, value: 5.3e-4}
-  - {t: 0.05, node: pll_refgen, parameter: p_ref, value: 5000.0}
+  - {t_s: 0.02, node: inverter_plant, parameter: l_th, value: 5.3e-4}
+  - {t_s: 0.05, node: pll_refgen, parameter: p_ref, value: 5000.0}
 """
 
 
 @pytest.mark.parametrize(
     ("old", "new", "line", "message"),
     [
-        ("duration: 0.1", "duraton: 0.1", 1, "unknown key 'duraton'"),
+        ("duration_s: 0.1", "duraton_s: 0.1", 1, "unknown key 'duraton_s'"),
         ("controller: hinf", "controller: lqr", 2,
-         "'controller' must be one of ['hinf', 'hinf_paper', 'pr', 'pr_paper'], got 'lqr'"),
-        ("controller: hinf", "controller: hinf\nwarmup: -0.5", 3, "'warmup' must be a number of seconds in [0, 60]"),
+         "controller: must be one of 'hinf', 'hinf_paper', 'pr' or 'pr_paper', got 'lqr'"),
+        ("controller: hinf", "controller: hinf\nwarmup_s: -0.5", 3, "warmup_s: must be in [0, 60], got -0.5"),
         ("node: pll_refgen, parameter: p_ref", "node: pll, parameter: p_ref", 8, "unknown node 'pll'"),
         ("parameter: l_th, value: 5.3e-4", "parameter: l_grid, value: 5.3e-4", 7,
          "unknown parameter 'inverter_plant.l_grid'"),
-        ("t: 0.05", "t: 0.01", 8, "is before the previous event (0.02 s)"),
-        ("t: 0.05", "t: 0.5", 8, "is beyond the duration (0.1 s)"),
-        ("t: 0.05", "t: 0.050001", 8, "is not on a control step"),
+        ("t_s: 0.05", "t_s: 0.01", 8, "is before the previous event (0.02 s)"),
+        ("t_s: 0.05", "t_s: 0.5", 8, "is beyond the duration (0.1 s)"),
+        ("t_s: 0.05", "t_s: 0.050001", 8, "is not on a control step"),
         ("value: 5.3e-4", "value: -5.3e-4", 7, "'l_th' must be a finite value >= 0"),
         ("value: 5000.0", "value: 17600.0", 8, "beyond the limit 97.23 A"),
         ("{l_th: 1.0e-4}", "{l_th: 1.0e-4, run_until_step: 5}", 4, "is set by the runner"),
-        ("parameter: p_ref, value: 5000.0}", "parameter: p_ref}", 8, "missing key(s) ['value']"),
+        ("parameter: p_ref, value: 5000.0}", "parameter: p_ref}", 8, "events[1].value: missing key"),
     ],
 )
 def test_bad_scenario_is_rejected_naming_file_line_and_problem(
@@ -87,7 +87,7 @@ def test_good_template_validates_and_bad_yaml_is_named(tmp_path: Path) -> None:
     file = tmp_path / "good.yaml"
     file.write_text(GOOD)
     assert len(load_scenario_file(file).events) == 2
-    file.write_text("duration: [0.1\n")
+    file.write_text("duration_s: [0.1\n")
     with pytest.raises(ScenarioError, match="not valid YAML"):
         load_scenario_file(file)
     with pytest.raises(ScenarioError, match="cannot read"):

@@ -40,9 +40,9 @@ def bench_analysis(steps: int = 20_000) -> dict[str, float]:
         start = time.perf_counter()
         write_run_bag(run_dir / "bag", i_inv=i_inv, v_pcc=v_pcc, i_ref=i_ref, ts=params.ts)
         write_scenario(run_dir, {
-            "duration": float(steps * params.ts), "controller": "hinf",
+            "duration_s": float(steps * params.ts), "controller": "hinf",
             "initial": {"pll_refgen": {"p_ref": params.s_rated / 2, "q_ref": 0.0}},
-            "events": [{"t": float(t[-1] / 2), "node": "pll_refgen", "parameter": "p_ref", "value": params.s_rated}],
+            "events": [{"t_s": float(t[-1] / 2), "node": "pll_refgen", "parameter": "p_ref", "value": params.s_rated}],
         })
         written = time.perf_counter()
         run = read_run(run_dir / "bag")

@@ -232,12 +232,12 @@ def _drive(
 
 def _write_scenario(file: Path, scenario: Scenario, source: Path) -> None:
     data = {
-        "duration": scenario.duration,
+        "duration_s": scenario.duration,
         "controller": scenario.controller,
         "controllers": list(scenario.controllers),
-        "warmup": scenario.warmup,
+        "warmup_s": scenario.warmup,
         "initial": scenario.initial,
-        "events": [{"t": e.t, "node": e.node, "parameter": e.parameter, "value": e.value} for e in scenario.events],
+        "events": [e.model_dump(by_alias=True) for e in scenario.events],
     }
     file.write_text(f"# Resolved from {source}\n" + yaml.safe_dump(data, sort_keys=False))
 

@@ -1,20 +1,20 @@
 """The scenario file saved beside a bag, and the run's segmentation at its event times.
 
-The runner writes ``<run>/scenario.yaml`` next to ``<run>/bag/`` with keys ``duration`` (s), ``controller``
-(the preset active at the start), ``controllers`` (every preset running, the first active), ``initial``
-(node -> {parameter: value}) and ``events`` (list of {t, node, parameter, value}). Other keys are allowed and ignored.
+The runner writes ``<run>/scenario.yaml`` next to ``<run>/bag/`` with keys ``duration_s``, ``controller`` (the
+preset active at the start), ``controllers`` (every preset running, the first active), ``warmup_s``, ``initial``
+(node -> {parameter: value}) and ``events`` (list of {t_s, node, parameter, value}): the keys of a scenario file,
+validated by the same schema (:class:`ScenarioSpec`).
 """
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, Literal
 
-import yaml
+from pydantic import Field, model_validator
 
-from gfvsi_common.config import shipped_config
+from gfvsi_common.config import ConfigModel, ParameterError, load_model, number, shipped_config, validate
 from gfvsi_interfaces.schema import PLANT_NODE, REFGEN_NODE
 
 from .nodes import PRESETS
@@ -25,15 +25,14 @@ def shipped_scenario(name: str) -> Path:
     return shipped_config("gfvsi_bringup", name, folder="scenarios")
 
 
-class ScenarioError(ValueError):
-    """A scenario file is malformed; the message names the bad key."""
+class ScenarioError(ParameterError):
+    """A scenario file is malformed; the message names the file, the line and the bad key."""
 
 
-@dataclass(frozen=True)
-class Event:
-    """A parameter change at simulation time ``t`` (s)."""
+class Event(ConfigModel):
+    """A parameter change at simulation time ``t`` (s; YAML key ``t_s``) of a node's ROS parameter."""
 
-    t: float
+    t: float = Field(alias="t_s", ge=0.0)
     node: str
     parameter: str
     value: Any
@@ -41,6 +40,24 @@ class Event:
     def describe(self) -> str:
         """Short text such as ``inverter_plant.l_th = 0.00053``."""
         return f"{self.node}.{self.parameter} = {self.value}"
+
+
+class ScenarioSpec(ConfigModel):
+    """The keys of a scenario file, as written beside a bag (a file to run is held to more, see scenario_file)."""
+
+    duration: float | None = Field(None, alias="duration_s", gt=0.0)
+    controller: Literal[PRESETS] | None = None
+    controllers: list[Literal[PRESETS]] | None = Field(None, min_length=1)
+    warmup: float = Field(0.0, alias="warmup_s", ge=0.0)
+    initial: dict[str, dict[str, Any]] = Field(default_factory=dict)
+    events: list[Event] = Field(default_factory=list)
+
+    @model_validator(mode="after")
+    def _first_is_active(self) -> ScenarioSpec:
+        if self.controller and self.controllers and self.controller != self.controllers[0]:
+            raise ValueError(f"'controller' ({self.controller}) must be the first of 'controllers' "
+                             f"({self.controllers}): that one is active at the start")
+        return self
 
 
 @dataclass(frozen=True)
@@ -110,63 +127,21 @@ class SegmentPlan:
         return "start" if not self.events else "; ".join(e.describe() for e in self.events)
 
 
-def _number(value: Any, where: str) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
-        raise ScenarioError(f"'{where}' must be a finite number, got {value!r}")
-    return float(value)
+def scenario_from(spec: ScenarioSpec, path: Path | None = None, controllers: list[str] | None = None) -> Scenario:
+    """The :class:`Scenario` of a validated file; ``controllers`` replaces the file's (the first active)."""
+    listed = controllers or spec.controllers or ([spec.controller] if spec.controller else [])
+    return Scenario(path, spec.duration, listed[0] if listed else None, {k: dict(v) for k, v in spec.initial.items()},
+                    tuple(sorted(spec.events, key=lambda e: e.t)), spec.warmup, tuple(listed))
 
 
 def parse_scenario(data: Any, path: Path | None = None) -> Scenario:
-    """Validate the mapping loaded from a scenario file; raises :class:`ScenarioError` naming the bad key."""
-    where = f"{path}: " if path else ""
-    if not isinstance(data, dict):
-        raise ScenarioError(f"{where}a scenario must be a mapping, got {type(data).__name__}")
-    duration = None
-    if data.get("duration") is not None:
-        duration = _number(data["duration"], "duration")
-        if duration <= 0:
-            raise ScenarioError(f"{where}'duration' must be > 0 s, got {duration}")
-    controllers = data.get("controllers")
-    if controllers is not None and (not isinstance(controllers, list) or not controllers
-                                    or any(c not in PRESETS for c in controllers)):
-        raise ScenarioError(f"{where}'controllers' must be a list of presets from {list(PRESETS)}, got {controllers!r}")
-    controller = data.get("controller", controllers[0] if controllers else None)
-    if controller is not None and controller not in PRESETS:
-        raise ScenarioError(f"{where}'controller' must be one of {list(PRESETS)}, got {controller!r}")
-    controllers = tuple(controllers or ([controller] if controller else []))
-    initial = data.get("initial") or {}
-    if not isinstance(initial, dict) or not all(isinstance(v, dict) for v in initial.values()):
-        raise ScenarioError(f"{where}'initial' must map node names to {{parameter: value}} mappings")
-    events_raw = data.get("events") or []
-    if not isinstance(events_raw, list):
-        raise ScenarioError(f"{where}'events' must be a list of {{t, node, parameter, value}}")
-    events = []
-    for i, item in enumerate(events_raw):
-        if not isinstance(item, dict):
-            raise ScenarioError(f"{where}'events[{i}]' must be a mapping with keys t, node, parameter, value")
-        missing = [k for k in ("t", "node", "parameter", "value") if k not in item]
-        if missing:
-            raise ScenarioError(f"{where}'events[{i}]' lacks key(s) {', '.join(missing)}")
-        t = _number(item["t"], f"events[{i}].t")
-        if t < 0:
-            raise ScenarioError(f"{where}'events[{i}].t' must be >= 0 s, got {t}")
-        events.append(Event(t, str(item["node"]), str(item["parameter"]), item["value"]))
-    events.sort(key=lambda e: e.t)
-    warmup = _number(data.get("warmup", 0.0), "warmup")
-    if warmup < 0:
-        raise ScenarioError(f"{where}'warmup' must be >= 0 s, got {warmup}")
-    return Scenario(path, duration, controller, {str(k): dict(v) for k, v in initial.items()}, tuple(events), warmup,
-                    controllers)
+    """Validate the mapping loaded from a scenario file; raises :class:`ScenarioError` naming every bad key."""
+    return scenario_from(validate(data, ScenarioSpec, str(path or "<scenario>"), error=ScenarioError), path)
 
 
 def load_scenario(path: str | Path) -> Scenario:
-    """Read and validate a scenario YAML file."""
-    path = Path(path)
-    try:
-        data = yaml.safe_load(path.read_text(encoding="utf-8"))
-    except (OSError, yaml.YAMLError) as err:
-        raise ScenarioError(f"cannot read scenario file {path}: {err}") from err
-    return parse_scenario(data, path)
+    """Read and validate a scenario YAML file (e.g. the ``scenario.yaml`` beside a bag)."""
+    return scenario_from(load_model(path, ScenarioSpec, "scenario", ScenarioError), Path(path))
 
 
 def find_scenario(bag: Path) -> Path | None:
@@ -179,7 +154,7 @@ def find_scenario(bag: Path) -> Path | None:
 
 def _setpoint(params: dict[str, Any], key: str) -> float | None:
     value = params.get(key)
-    return None if value is None else _number(value, f"initial.{key}")
+    return None if value is None else number(value, f"initial.{key}", ScenarioError)
 
 
 def plan_segments(scenario: Scenario | None, t_start: float, t_end: float) -> list[SegmentPlan]:
@@ -223,11 +198,11 @@ def plan_segments(scenario: Scenario | None, t_start: float, t_end: float) -> li
             break
         for e in group:
             if e.node == REFGEN_NODE and e.parameter == "p_ref":
-                p_ref = _number(e.value, "events[].value (p_ref)")
+                p_ref = number(e.value, "events[].value (p_ref)", ScenarioError)
             elif e.node == REFGEN_NODE and e.parameter == "q_ref":
-                q_ref = _number(e.value, "events[].value (q_ref)")
+                q_ref = number(e.value, "events[].value (q_ref)", ScenarioError)
             elif e.node == PLANT_NODE and e.parameter in grid:
-                grid[e.parameter] = _number(e.value, f"events[].value ({e.parameter})")
+                grid[e.parameter] = number(e.value, f"events[].value ({e.parameter})", ScenarioError)
     plans.append(SegmentPlan(len(plans), seg_start, t_end, seg_events, p_ref, q_ref, l_th_h=grid["l_th"],
                              r_th_ohm=grid["r_th"]))
     return plans

@@ -3,9 +3,9 @@
 # It exercises the controllers' harmonic rejection (the H-infinity W_d channel, the PR's harmonic resonators): the
 # injected current must stay within IEEE 519's current limits (TDD <= 5 %, 3rd-9th individually <= 4 % of rated
 # current for I_sc / I_L < 20). Half load, then rated load at 0.10 s, on the centre of the paper's box.
-duration: 0.25
+duration_s: 0.25
 controller: hinf
-warmup: 0.5            # s before t = 0 with the initial set-points: the loop starts in steady state
+warmup_s: 0.5          # before t = 0 with the initial set-points: the loop starts in steady state
 initial:
   inverter_plant:
     l_th: 2.65e-4
@@ -15,5 +15,5 @@ initial:
     harmonic_7_amplitude: 0.03
   pll_refgen: {p_ref: 5225.0, q_ref: 1717.375}                          # 50 % load
 events:
-  - {t: 0.10, node: pll_refgen, parameter: p_ref, value: 10450.0}      # rated load
-  - {t: 0.10, node: pll_refgen, parameter: q_ref, value: 3434.75}
+  - {t_s: 0.10, node: pll_refgen, parameter: p_ref, value: 10450.0}      # rated load
+  - {t_s: 0.10, node: pll_refgen, parameter: q_ref, value: 3434.75}
