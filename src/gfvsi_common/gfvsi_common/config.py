@@ -23,7 +23,7 @@ import yaml
 from pydantic import AllowInfNan, BaseModel, ConfigDict, Strict, TypeAdapter, ValidationError
 
 __all__ = ["ConfigModel", "Document", "FromList", "Marks", "ParameterError", "Problems", "load_model", "number",
-           "read_document", "read_yaml", "shipped_config", "validate"]
+           "read_document", "shipped_config", "validate"]
 
 Model = TypeVar("Model", bound=BaseModel)
 
@@ -107,19 +107,7 @@ def read_document(file: Path, what: str, error: type[ParameterError] = Parameter
     except OSError as failure:
         raise error(f"{file}: cannot read the {what} ({failure.strerror}); check the path") from failure
     try:
-        return Document(yaml.safe_load(text), Marks(yaml.compose(text)), text)
-    except yaml.YAMLError as failure:
-        raise error(f"{file}: not valid YAML: {failure}") from failure
-
-
-def read_yaml(file: Path, what: str, error: type[ValueError] = ParameterError) -> Any:
-    """The content of a YAML file; ``error`` (naming the file and ``what`` it is) if unreadable or not YAML."""
-    try:
-        text = file.read_text()
-    except OSError as failure:
-        raise error(f"{file}: cannot read the {what} ({failure.strerror})") from failure
-    try:
-        return yaml.safe_load(text)
+        return Document(yaml.safe_load(text), Marks(yaml.compose(text, Loader=yaml.SafeLoader)), text)
     except yaml.YAMLError as failure:
         raise error(f"{file}: not valid YAML: {failure}") from failure
 
@@ -279,9 +267,12 @@ def _message(entry: Any, schema: Any, by_name: bool) -> str:
 
 def _interval(schema: Any, loc: tuple[Any, ...], ctx: dict[str, Any]) -> str:
     """``in [0, 60]`` from both bounds of the field at ``loc``, or ``> 0`` from the one bound broken."""
-    field = _walk(schema, loc)[1] if schema is not None else None
-    bounds = {kind: getattr(item, kind) for item in (field.metadata if field else ()) for kind in _SIGNS
-              if hasattr(item, kind)}
+    target, field = _walk(schema, loc) if schema is not None else (None, None)
+    items = list(field.metadata) if field is not None else []
+    if typing.get_origin(target) is Annotated:  # an entry of a list or mapping
+        for extra in typing.get_args(target)[1:]:
+            items += getattr(extra, "metadata", [extra])
+    bounds = {kind: getattr(item, kind) for item in items for kind in _SIGNS if hasattr(item, kind)}
     low = next((kind for kind in ("gt", "ge") if kind in bounds), None)
     high = next((kind for kind in ("lt", "le") if kind in bounds), None)
     if low and high:
