@@ -1,18 +1,22 @@
-"""Analysis settings: the shipped ``config/analysis.yaml`` loaded into a validated, frozen dataclass."""
+"""Analysis settings: the shipped ``config/analysis.yaml`` validated by the common path, then a frozen dataclass."""
 
 from __future__ import annotations
 
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Annotated
 
-import yaml
+from pydantic import Field, field_validator, model_validator
+
+from gfvsi_common.config import ConfigModel, FromList, ParameterError, load_model
 
 DEFAULT_CONFIG_PATH = Path(__file__).resolve().parent / "config" / "analysis.yaml"
 
+NonNegative = Annotated[float, Field(ge=0.0)]
 
-class ConfigError(ValueError):
-    """An analysis configuration file is malformed; the message names the bad key."""
+
+class ConfigError(ParameterError):
+    """An analysis configuration file is malformed; the message names the file, the line and the bad key."""
 
 
 @dataclass(frozen=True)
@@ -28,25 +32,19 @@ class HarmonicLimit:
 class AnalysisConfig:
     """Settings of the bag analysis (see ``config/analysis.yaml`` for the meaning of each field)."""
 
-    window_cycles: int = 12
-    max_order: int = 50
-    min_window_cycles: int = 2
-    odd_limits: tuple[HarmonicLimit, ...] = (
-        HarmonicLimit(2, 11, 4.0),
-        HarmonicLimit(11, 17, 2.0),
-        HarmonicLimit(17, 23, 1.5),
-        HarmonicLimit(23, 35, 0.6),
-        HarmonicLimit(35, 51, 0.3),
-    )
-    even_fraction: float = 0.25
-    tdd_limit_pct: float = 5.0
-    settling_bands_pct: tuple[float, ...] = (5.0, 2.0)
-    steady_cycles: int = 2
-    fit_max_order: int = 15
-    min_step_pct: float = 1.0
-    osc_min_cycles: int = 4
-    osc_growth_per_cycle: float = 1.05
-    osc_min_error_pct: float = 2.0
+    window_cycles: int
+    max_order: int
+    min_window_cycles: int
+    odd_limits: tuple[HarmonicLimit, ...]
+    even_fraction: float
+    tdd_limit_pct: float
+    settling_bands_pct: tuple[float, ...]
+    steady_cycles: int
+    fit_max_order: int
+    min_step_pct: float
+    osc_min_cycles: int
+    osc_growth_per_cycle: float
+    osc_min_error_pct: float
 
     def harmonic_limit_pct(self, order: int) -> float:
         """IEEE 519 limit of harmonic ``order`` (>= 2) in % of rated current; even orders get ``even_fraction``."""
@@ -56,28 +54,63 @@ class AnalysisConfig:
         raise ConfigError(f"ieee519.odd_limits_pct: no band covers harmonic order {order}; extend the table")
 
 
-def _section(data: dict[str, Any], name: str) -> dict[str, Any]:
-    section = data.get(name)
-    if not isinstance(section, dict):
-        raise ConfigError(f"'{name}' must be a mapping, got {section!r}")
-    return section
+class _Harmonics(ConfigModel):
+    window_cycles: int = Field(ge=1)
+    max_order: int = Field(ge=2)
+    min_window_cycles: int = Field(ge=1)
+
+    @model_validator(mode="after")
+    def _shorter_window(self) -> _Harmonics:
+        if self.min_window_cycles > self.window_cycles:
+            raise ValueError(f"min_window_cycles ({self.min_window_cycles}) must not exceed window_cycles "
+                             f"({self.window_cycles})")
+        return self
 
 
-def _number(section: dict[str, Any], path: str, key: str, *, integer: bool = False, minimum: float = 0.0) -> Any:
-    if key not in section:
-        raise ConfigError(f"missing key '{path}.{key}'")
-    value = section[key]
-    ok = isinstance(value, int) if integer else isinstance(value, (int, float))
-    if isinstance(value, bool) or not ok or value != value or value < minimum:
-        kind = "an integer" if integer else "a number"
-        raise ConfigError(f"'{path}.{key}' must be {kind} >= {minimum}, got {value!r}")
-    return int(value) if integer else float(value)
+class _Ieee519(ConfigModel):
+    #: [h_from, h_to_exclusive, limit_pct] rows
+    odd_limits_pct: list[Annotated[tuple[int, int, Annotated[float, Field(gt=0.0)]], FromList]] = Field(min_length=1)
+    even_fraction: NonNegative
+    tdd_limit_pct: NonNegative
+
+    @field_validator("odd_limits_pct")
+    @classmethod
+    def _ordered_bands(cls, rows: list[tuple[int, int, float]]) -> list[tuple[int, int, float]]:
+        bad = [list(row) for row in rows if row[0] >= row[1]]
+        if bad:
+            raise ValueError(f"each row is [h_from, h_to > h_from, limit_pct > 0], got {bad}")
+        return rows
 
 
-def _check_unknown(section: dict[str, Any], path: str, known: set[str]) -> None:
-    unknown = sorted(set(section) - known)
-    if unknown:
-        raise ConfigError(f"unknown key(s) in '{path}': {', '.join(unknown)} (known: {', '.join(sorted(known))})")
+class _Settling(ConfigModel):
+    bands_pct: list[Annotated[float, Field(gt=0.0, lt=100.0)]] = Field(min_length=1)
+    steady_cycles: int = Field(ge=1)
+    fit_max_order: int = Field(ge=1)
+    min_step_pct: NonNegative
+
+
+class _Oscillation(ConfigModel):
+    min_cycles: int = Field(ge=3)
+    growth_per_cycle: float = Field(ge=1.0)
+    min_error_pct: NonNegative
+
+
+class AnalysisFile(ConfigModel):
+    """The content of an analysis configuration file."""
+
+    harmonics: _Harmonics
+    ieee519: _Ieee519
+    settling: _Settling
+    oscillation: _Oscillation
+
+    @model_validator(mode="after")
+    def _every_order_has_a_limit(self) -> AnalysisFile:
+        covered = {h for h_from, h_to, _ in self.ieee519.odd_limits_pct for h in range(h_from, h_to)}
+        missing = [h for h in range(2, self.harmonics.max_order + 1) if h not in covered]
+        if missing:
+            raise ValueError(f"ieee519.odd_limits_pct: no band covers harmonic order(s) {missing} "
+                             f"(up to harmonics.max_order = {self.harmonics.max_order}); extend the table")
+        return self
 
 
 def load_analysis_config(path: str | Path | None = None) -> AnalysisConfig:
@@ -95,69 +128,21 @@ def load_analysis_config(path: str | Path | None = None) -> AnalysisConfig:
     Raises
     ------
     ConfigError
-        If a key is missing, unknown or out of range; the message names it.
+        Naming the file, and the line and key of every missing, unknown or out-of-range key.
     """
-    file = Path(path) if path is not None else DEFAULT_CONFIG_PATH
-    try:
-        data = yaml.safe_load(file.read_text(encoding="utf-8"))
-    except (OSError, yaml.YAMLError) as err:
-        raise ConfigError(f"cannot read analysis config {file}: {err}") from err
-    if not isinstance(data, dict):
-        raise ConfigError(f"{file}: top level must be a mapping")
-    _check_unknown(data, "<top>", {"harmonics", "ieee519", "settling", "oscillation"})
-
-    harm = _section(data, "harmonics")
-    _check_unknown(harm, "harmonics", {"window_cycles", "max_order", "min_window_cycles"})
-    window_cycles = _number(harm, "harmonics", "window_cycles", integer=True, minimum=1)
-    max_order = _number(harm, "harmonics", "max_order", integer=True, minimum=2)
-    min_window_cycles = _number(harm, "harmonics", "min_window_cycles", integer=True, minimum=1)
-    if min_window_cycles > window_cycles:
-        raise ConfigError("'harmonics.min_window_cycles' must not exceed 'harmonics.window_cycles'")
-
-    ieee = _section(data, "ieee519")
-    _check_unknown(ieee, "ieee519", {"odd_limits_pct", "even_fraction", "tdd_limit_pct"})
-    rows = ieee.get("odd_limits_pct")
-    if not isinstance(rows, list) or not rows:
-        raise ConfigError("'ieee519.odd_limits_pct' must be a non-empty list of [h_from, h_to_exclusive, limit_pct]")
-    limits = []
-    for i, row in enumerate(rows):
-        if (
-            not isinstance(row, list)
-            or len(row) != 3
-            or not all(isinstance(x, int) and not isinstance(x, bool) for x in row[:2])
-            or not isinstance(row[2], (int, float))
-            or row[0] >= row[1]
-            or row[2] <= 0
-        ):
-            raise ConfigError(
-                f"'ieee519.odd_limits_pct[{i}]' must be [h_from, h_to > h_from, limit_pct > 0], got {row!r}"
-            )
-        limits.append(HarmonicLimit(row[0], row[1], float(row[2])))
-
-    settle = _section(data, "settling")
-    _check_unknown(settle, "settling", {"bands_pct", "steady_cycles", "fit_max_order", "min_step_pct"})
-    bands = settle.get("bands_pct")
-    if not isinstance(bands, list) or not bands or not all(isinstance(b, (int, float)) and 0 < b < 100 for b in bands):
-        raise ConfigError(f"'settling.bands_pct' must be a list of percentages in (0, 100), got {bands!r}")
-
-    osc = _section(data, "oscillation")
-    _check_unknown(osc, "oscillation", {"min_cycles", "growth_per_cycle", "min_error_pct"})
-
-    config = AnalysisConfig(
-        window_cycles=window_cycles,
-        max_order=max_order,
-        min_window_cycles=min_window_cycles,
-        odd_limits=tuple(limits),
-        even_fraction=_number(ieee, "ieee519", "even_fraction"),
-        tdd_limit_pct=_number(ieee, "ieee519", "tdd_limit_pct"),
-        settling_bands_pct=tuple(float(b) for b in bands),
-        steady_cycles=_number(settle, "settling", "steady_cycles", integer=True, minimum=1),
-        fit_max_order=_number(settle, "settling", "fit_max_order", integer=True, minimum=1),
-        min_step_pct=_number(settle, "settling", "min_step_pct"),
-        osc_min_cycles=_number(osc, "oscillation", "min_cycles", integer=True, minimum=3),
-        osc_growth_per_cycle=_number(osc, "oscillation", "growth_per_cycle", minimum=1.0),
-        osc_min_error_pct=_number(osc, "oscillation", "min_error_pct"),
+    f = load_model(path if path is not None else DEFAULT_CONFIG_PATH, AnalysisFile, "analysis config", ConfigError)
+    return AnalysisConfig(
+        window_cycles=f.harmonics.window_cycles,
+        max_order=f.harmonics.max_order,
+        min_window_cycles=f.harmonics.min_window_cycles,
+        odd_limits=tuple(HarmonicLimit(*row) for row in f.ieee519.odd_limits_pct),
+        even_fraction=f.ieee519.even_fraction,
+        tdd_limit_pct=f.ieee519.tdd_limit_pct,
+        settling_bands_pct=tuple(f.settling.bands_pct),
+        steady_cycles=f.settling.steady_cycles,
+        fit_max_order=f.settling.fit_max_order,
+        min_step_pct=f.settling.min_step_pct,
+        osc_min_cycles=f.oscillation.min_cycles,
+        osc_growth_per_cycle=f.oscillation.growth_per_cycle,
+        osc_min_error_pct=f.oscillation.min_error_pct,
     )
-    for order in range(2, max_order + 1):
-        config.harmonic_limit_pct(order)
-    return config

@@ -1,5 +1,6 @@
 # Bag analysis settings (gfvsi_tools.analysis). Loaded and validated by gfvsi_tools.analysis.config.load_analysis_config().
-# Units: cycles of the nominal grid frequency f0, percent (%), dimensionless ratios.
+# Units: a key says its own (_cycles of the nominal grid frequency f0, _pct percent); the others are dimensionless
+# ratios or orders. Every problem of the file is reported at once.
 
 harmonics:
   # IEC 61000-4-7: a 12-cycle rectangular window at 60 Hz (200 ms, 5 Hz bins), harmonic groups of orders 2..max_order.
