@@ -55,6 +55,8 @@ class AnalysisConfig:
 
 
 class _Harmonics(ConfigModel):
+    """``harmonics``: the IEC 61000-4-7 window and the orders analysed."""
+
     window_cycles: int = Field(ge=1)
     max_order: int = Field(ge=2)
     min_window_cycles: int = Field(ge=1)
@@ -68,6 +70,8 @@ class _Harmonics(ConfigModel):
 
 
 class _Ieee519(ConfigModel):
+    """``ieee519``: the current-distortion limits."""
+
     #: [h_from, h_to_exclusive, limit_pct] rows
     odd_limits_pct: list[Annotated[tuple[int, int, Annotated[float, Field(gt=0.0)]], FromList]] = Field(min_length=1)
     even_fraction: NonNegative
@@ -83,6 +87,8 @@ class _Ieee519(ConfigModel):
 
 
 class _Settling(ConfigModel):
+    """``settling``: settling bands and the steady-state fit."""
+
     bands_pct: list[Annotated[float, Field(gt=0.0, lt=100.0)]] = Field(min_length=1)
     steady_cycles: int = Field(ge=1)
     fit_max_order: int = Field(ge=1)
@@ -90,6 +96,8 @@ class _Settling(ConfigModel):
 
 
 class _Oscillation(ConfigModel):
+    """``oscillation``: what counts as a growing oscillation."""
+
     min_cycles: int = Field(ge=3)
     growth_per_cycle: float = Field(ge=1.0)
     min_error_pct: NonNegative

@@ -27,6 +27,8 @@ class DesignConfigError(ParameterError):
 
 
 class _Sensitivity(ConfigModel):
+    """``w_s``: W_S = k_S1(s) peak(w0) peak(w_r), the sensitivity weight."""
+
     gain: Positive
     rolloff_hz: Positive
     rolloff_zeta: Positive
@@ -38,6 +40,8 @@ class _Sensitivity(ConfigModel):
 
 
 class _Control(ConfigModel):
+    """``w_cs``: W_CS = k_CS (s + k1 w0) / (s + k2 w0), a high-pass on the control effort."""
+
     gain: Positive
     k1: Positive
     k2: Positive
@@ -50,6 +54,8 @@ class _Control(ConfigModel):
 
 
 class _Disturbance(ConfigModel):
+    """``w_d``: W_d = k_d(s) prod_h peak(h w0), the grid-voltage disturbance weight."""
+
     gain: Positive
     lowpass_hz: Positive
     zeta: Positive
@@ -57,11 +63,15 @@ class _Disturbance(ConfigModel):
 
 
 class _Delay(ConfigModel):
+    """``delay``: the computation and PWM delay, in control periods, and its Pade order."""
+
     samples: float = Field(ge=0.0)
     pade_order: int = Field(ge=0)
 
 
 class _Synthesis(ConfigModel):
+    """``synthesis``: the gamma bisection, its time limit and the D-scale search."""
+
     time_scale_hz: Positive
     gamma_start: Positive
     gamma_rel_tol: Positive
@@ -72,16 +82,22 @@ class _Synthesis(ConfigModel):
 
 
 class _Reduction(ConfigModel):
+    """``reduction``: the controller order (null: the smallest that passes)."""
+
     order: Annotated[int, Field(ge=1)] | None
     min_order: int = Field(ge=1)
     marginal_rad_s: float = Field(ge=0.0)
 
 
 class _Discretisation(ConfigModel):
+    """``discretisation``: the Tustin prewarp frequency (null: none)."""
+
     prewarp_hz: Positive | None
 
 
 class _Verification(ConfigModel):
+    """``verification``: the box grid and the acceptance figures."""
+
     grid_points: int = Field(ge=41)
     g_mag_tol: Positive
     g_deg_tol: Positive
