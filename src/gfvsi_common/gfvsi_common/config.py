@@ -177,9 +177,6 @@ class Problems:
         self.where, self.data, self.marks = where, data, marks
         self._found: list[tuple[int, str]] = []
 
-    def __bool__(self) -> bool:
-        return bool(self._found)
-
     def add(self, message: str, *loc: Any) -> None:
         """Record ``message`` about the key or list item at ``loc`` (keys and indices; none: the whole source)."""
         line = None if self.marks is None else self.marks.line(*loc)
