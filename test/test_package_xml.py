@@ -19,6 +19,7 @@ ROS_PACKAGES = {"ament_index_python", "launch", "launch_ros", "rcl_interfaces", 
 # on PyPI only, so their keys are rosdep's pip keys.
 ROSDEP_KEYS = {
     "matplotlib": "python3-matplotlib", "numpy": "python3-numpy", "scipy": "python3-scipy", "yaml": "python3-yaml",
+    "pydantic": "python3-pydantic",
     "control": "python-control-pip", "slycot": "python-slycot-pip", "rosbags": "python3-rosbags-pip",
     "mcap": "python3-mcap-pip",
 }

@@ -14,6 +14,7 @@
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-scipy</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
+  <exec_depend>python3-pydantic</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
   <!-- control, slycot: on PyPI only, so the keys are rosdep's pip keys -->
   <exec_depend>python-control-pip</exec_depend>

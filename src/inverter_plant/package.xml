@@ -16,6 +16,7 @@
   <exec_depend>rosgraph_msgs</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-scipy</exec_depend>
+  <exec_depend>python3-pydantic</exec_depend>
   <!-- control: on PyPI only, so the key is rosdep's pip key -->
   <exec_depend>python-control-pip</exec_depend>
 
