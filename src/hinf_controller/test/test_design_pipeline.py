@@ -1,5 +1,6 @@
 """The shipped design passes every verification check, its files are consistent, the C export equals the Python
-controller, and impossible weights fail with a message. The pipeline runs once for this module (~25 s)."""
+controller, and impossible weights fail with a message. The pipeline runs once per session (the conftest's
+``shipped_design_run``, shared with test_hinf_node_design)."""
 
 from __future__ import annotations
 
@@ -14,9 +15,8 @@ import pytest
 import yaml
 
 from hinf_controller.design.cli import main
-from hinf_controller.design.config import DEFAULT_CONFIG, load_design_config
+from hinf_controller.design.config import DEFAULT_CONFIG
 from hinf_controller.design.export_c import float32_error_bound, float32_error_scale, simulate
-from hinf_controller.design.pipeline import run_design
 from hinf_controller.design.verification import closed_loop
 from hinf_controller.design_file import load_design
 from inverter_plant import load_parameters
@@ -26,15 +26,8 @@ REPORT_KEYS = {"gamma", "gamma_unscaled", "order_full", "order", "robust_stable"
                "mu_upper_bound", "g_w0_mag", "g_w0_deg", "y_mag", "margins", "macs_per_sample", "seconds"}
 
 
-@pytest.fixture(scope="module")
-def shipped(tmp_path_factory: pytest.TempPathFactory):
-    out = tmp_path_factory.mktemp("hinf_design")
-    run = run_design(load_design_config(), out)
-    return run, out
-
-
-def test_shipped_design_passes_every_check(shipped) -> None:
-    run, out = shipped
+def test_shipped_design_passes_every_check(shipped_design_run) -> None:
+    run, out = shipped_design_run
     assert run.failures == []
     report = json.loads((out / "report.json").read_text())
     assert REPORT_KEYS <= set(report)
@@ -53,8 +46,8 @@ def test_shipped_design_passes_every_check(shipped) -> None:
         assert (out / name).stat().st_size > 1000
 
 
-def test_design_file_is_the_verified_controller(shipped) -> None:
-    run, out = shipped
+def test_design_file_is_the_verified_controller(shipped_design_run) -> None:
+    run, out = shipped_design_run
     design = load_design(out / "design.yaml", expected_ts=PARAMS.ts)
     assert design.order == run.report["order"]
     assert design.provenance["gamma"] == pytest.approx(run.report["gamma"])
@@ -65,8 +58,8 @@ def test_design_file_is_the_verified_controller(shipped) -> None:
     assert abs(g) == pytest.approx(run.report["g_w0_mag"], rel=1e-12)
 
 
-def test_c_export_matches_python(shipped, tmp_path: Path) -> None:
-    _, out = shipped
+def test_c_export_matches_python(shipped_design_run, tmp_path: Path) -> None:
+    _, out = shipped_design_run
     gcc = shutil.which("gcc")
     assert gcc is not None, "gcc is needed to check the C export"
     design = load_design(out / "design.yaml")
