@@ -23,13 +23,15 @@ SCENARIOS = shipped_scenario("case1.yaml").parent
 EXACT_A = 1e-9
 
 
-def test_case4_with_hinf_over_dds_rides_through_without_a_trip(tmp_path: Path) -> None:
+def test_case4_with_hinf_over_dds_rides_through_without_a_trip(tmp_path: Path, shipped_in_process) -> None:
     scenario = SCENARIOS / "case4_weak_grid.yaml"
     result = run_scenario(scenario, tmp_path / "run", "hinf", show=lambda _line: None, udp_only=True)
     analysis = analyse_bag(result.bag)
     assert not analysis.trips and not any(segment.tripped for segment in analysis.segments)
     bag = read_run(result.bag)
-    reference = simulate_scenario(load_scenario_file(scenario, "hinf")).data
+    # simulate_scenario(load_scenario_file(scenario, "hinf")), shared with test_in_process_comparison (conftest.py)
+    _, simulated = shipped_in_process("case4_weak_grid", "hinf")
+    reference = simulated.data
     assert bag.n_steps == reference.step.size
     assert np.max(np.abs(bag.i_inv - reference.i_inv)) <= EXACT_A
 

@@ -4,28 +4,30 @@ reference and controller code as the nodes), per scenario segment, with the phys
 Targets (the H-infinity issue): CASE-3 and case4 ``hinf`` <= ``pr`` in every segment; CASE-1 <= 1.5 x ``pr``;
 case4 no trip and its tails <= 0.2 %; the tracking limit of every segment (the least error reachable from the run's
 own state at the segment's start) below each controller's figure.
+
+The six runs are the root conftest's ``shipped_in_process`` (case4 with ``hinf`` is shared with test_weak_grid_graph).
 """
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import pytest
 
-from gfvsi_bringup.scenario import shipped_scenario
-from gfvsi_bringup.scenario_file import load_scenario_file
+from gfvsi_bringup.scenario import Scenario
 from gfvsi_tools.analysis.limit import segment_limit_pct
 from gfvsi_tools.analysis.pipeline import analyse_run
-from gfvsi_tools.in_process import simulate_scenario
+from gfvsi_tools.in_process import InProcessRun
 from inverter_plant import load_parameters
 
 PARAMS = load_parameters()
-SCENARIOS = shipped_scenario("case1.yaml").parent
 TAIL_S = 2.0 / 60.0  # the last two cycles of a segment
 
 
-def segments(case: str, preset: str) -> list[dict]:
+def segments(in_process: Callable[[str, str], tuple[Scenario, InProcessRun]], case: str, preset: str) -> list[dict]:
     """Per segment after t = 0: RMS error %, tail RMS error % (last two cycles), tripped."""
-    scenario = load_scenario_file(SCENARIOS / f"{case}.yaml", preset)
-    run = simulate_scenario(scenario).data
+    scenario, simulated = in_process(case, preset)
+    run = simulated.data
     analysis = analyse_run(run, scenario, params=PARAMS)
     rows = []
     for segment in analysis.segments:
@@ -40,8 +42,8 @@ def segments(case: str, preset: str) -> list[dict]:
 
 
 @pytest.fixture(scope="module")
-def results() -> dict[tuple[str, str], list[dict]]:
-    return {(case, preset): segments(case, preset) for case in ("case1", "case3", "case4_weak_grid")
+def results(shipped_in_process) -> dict[tuple[str, str], list[dict]]:
+    return {(case, preset): segments(shipped_in_process, case, preset) for case in ("case1", "case3", "case4_weak_grid")
             for preset in ("hinf", "pr")}
 
 
