@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 
 import numpy as np
+import pytest
 from matplotlib import image
 
 from gfvsi_tools.analysis import analyse_bag, build_report
@@ -44,6 +45,7 @@ def _check_png(path):
     assert np.ptp(pixels) > 0  # not a blank canvas
 
 
+@pytest.mark.slow
 def test_report_for_two_bags(tmp_path):
     analyses = [analyse_bag(_run(tmp_path, "case3_hinf", 1.0, 0) / "bag"),
                 analyse_bag(_run(tmp_path, "case3_pr", 8.0, 1) / "bag")]

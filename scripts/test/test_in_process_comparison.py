@@ -6,6 +6,8 @@ case4 no trip and its tails <= 0.2 %; the tracking limit of every segment (the l
 own state at the segment's start) below each controller's figure.
 
 The six runs are the root conftest's ``shipped_in_process`` (case4 with ``hinf`` is shared with test_weak_grid_graph).
+Marked slow: the tracking limit is the expensive part (the two limit tests took 167 s together on a shared 2-core
+machine; the six runs and their analysis about 2 s).
 """
 
 from __future__ import annotations
@@ -20,6 +22,7 @@ from gfvsi_tools.analysis.pipeline import analyse_run
 from gfvsi_tools.in_process import InProcessRun
 from inverter_plant import load_parameters
 
+pytestmark = pytest.mark.slow
 PARAMS = load_parameters()
 TAIL_S = 2.0 / 60.0  # the last two cycles of a segment
 

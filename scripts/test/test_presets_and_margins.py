@@ -49,6 +49,7 @@ def test_pr_loses_stability_between_2_4_and_2_8_mh() -> None:
             PARAMS.v_rms**2 / (PARAMS.omega0 * boundaries["l_th_unstable_h"]) / PARAMS.s_rated)
 
 
+@pytest.mark.slow
 def test_loop_margins_cli_writes_json_and_figure(tmp_path: Path) -> None:
     assert margins.main(["--out", str(tmp_path), "--presets", "pr", "hinf", "--points", "9"]) == 0
     data = json.loads((tmp_path / "margins.json").read_text())

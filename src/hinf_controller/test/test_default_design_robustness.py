@@ -60,12 +60,14 @@ def test_default_design_reads_reference_and_measurements() -> None:
     assert DESIGN.inputs == ("i_ref", "i_inv", "v_pcc") and DESIGN.antiwindup is not None
 
 
+@pytest.mark.slow
 def test_default_design_is_stable_over_the_box(box: list) -> None:
     worst = max(box, key=lambda row: row[2])
     print(f"largest closed-loop pole radius {worst[2]:.6f} at L_Th = {worst[0] * 1e3:.2f} mH, R_Th = {worst[1]}")
     assert all(radius < 1.0 for _, _, radius, _ in box)
 
 
+@pytest.mark.slow
 def test_default_design_input_sensitivity_over_the_box(box: list) -> None:
     worst = max(box, key=lambda row: row[3])
     print(f"peak |S_i| {worst[3]:.3f} at L_Th = {worst[0] * 1e3:.2f} mH, R_Th = {worst[1]}")

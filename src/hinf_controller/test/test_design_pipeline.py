@@ -1,6 +1,6 @@
 """The shipped design passes every verification check, its files are consistent, the C export equals the Python
 controller, and impossible weights fail with a message. The pipeline runs once per session (the conftest's
-``shipped_design_run``, shared with test_hinf_node_design)."""
+``shipped_design_run``, shared with test_hinf_node_design); the tests that use it or run hinfsyn are marked slow."""
 
 from __future__ import annotations
 
@@ -26,6 +26,7 @@ REPORT_KEYS = {"gamma", "gamma_unscaled", "order_full", "order", "robust_stable"
                "mu_upper_bound", "g_w0_mag", "g_w0_deg", "y_mag", "margins", "macs_per_sample", "seconds"}
 
 
+@pytest.mark.slow
 def test_shipped_design_passes_every_check(shipped_design_run) -> None:
     run, out = shipped_design_run
     assert run.failures == []
@@ -46,6 +47,7 @@ def test_shipped_design_passes_every_check(shipped_design_run) -> None:
         assert (out / name).stat().st_size > 1000
 
 
+@pytest.mark.slow
 def test_design_file_is_the_verified_controller(shipped_design_run) -> None:
     run, out = shipped_design_run
     design = load_design(out / "design.yaml", expected_ts=PARAMS.ts)
@@ -58,6 +60,7 @@ def test_design_file_is_the_verified_controller(shipped_design_run) -> None:
     assert abs(g) == pytest.approx(run.report["g_w0_mag"], rel=1e-12)
 
 
+@pytest.mark.slow
 def test_c_export_matches_python(shipped_design_run, tmp_path: Path) -> None:
     _, out = shipped_design_run
     gcc = shutil.which("gcc")
@@ -97,6 +100,7 @@ def test_c_export_matches_python(shipped_design_run, tmp_path: Path) -> None:
     assert error <= float32_error_bound(design, e, states)
 
 
+@pytest.mark.slow  # runs hinfsyn (in a forked child), though the infeasible problem fails within 0.1 s
 def test_impossible_weight_fails_with_a_message(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     # |S| -> 1 at high frequency, so a W_S of 1000 up to 100 kHz forces gamma >= ~1000: infeasible from the start.
     data = yaml.safe_load(DEFAULT_CONFIG.read_text())

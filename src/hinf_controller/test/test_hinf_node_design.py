@@ -40,6 +40,7 @@ def test_the_node_loads_the_shipped_file() -> None:
     assert load_design(path, expected_ts=PARAMS.ts).ts == PARAMS.ts
 
 
+@pytest.mark.slow
 def test_shipped_design_is_the_pipelines_output(fresh: Design) -> None:
     shipped = load_design(default_design_path("hinf_paper"), expected_ts=PARAMS.ts)
     config = load_design_config()

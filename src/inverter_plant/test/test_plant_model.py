@@ -112,6 +112,7 @@ def test_switched_and_averaged_bridges_give_the_same_fundamental() -> None:
     assert math.degrees(abs(cmath.phase(currents["switched"] / currents["averaged"]))) < 0.5
 
 
+@pytest.mark.slow
 def test_switching_ripple_at_twice_fsw_is_what_the_lcl_attenuation_predicts() -> None:
     """Integrate the switched bridge with 40 extra sample points per period over 3 cycles; the grid-current
     spectrum around 2 f_sw must equal |G_inv(jw)| times the exact spectrum of the pulse train."""
