@@ -1,5 +1,6 @@
 """The shipped design passes every verification check, its files are consistent, the C export equals the Python
-controller, and impossible weights fail with a message. The pipeline runs once for this module (~25 s)."""
+controller, and impossible weights fail with a message. The pipeline runs once per session (the conftest's
+``shipped_design_run``, shared with test_hinf_node_design); the tests that use it or run hinfsyn are marked slow."""
 
 from __future__ import annotations
 
@@ -14,9 +15,8 @@ import pytest
 import yaml
 
 from hinf_controller.design.cli import main
-from hinf_controller.design.config import DEFAULT_CONFIG, load_design_config
+from hinf_controller.design.config import DEFAULT_CONFIG
 from hinf_controller.design.export_c import float32_error_bound, float32_error_scale, simulate
-from hinf_controller.design.pipeline import run_design
 from hinf_controller.design_file import load_design
 from inverter_plant import load_parameters
 from inverter_plant.sampled_loop import closed_loop
@@ -26,15 +26,9 @@ REPORT_KEYS = {"gamma", "gamma_unscaled", "order_full", "order", "robust_stable"
                "mu_upper_bound", "g_w0_mag", "g_w0_deg", "y_mag", "margins", "macs_per_sample", "seconds"}
 
 
-@pytest.fixture(scope="module")
-def shipped(tmp_path_factory: pytest.TempPathFactory):
-    out = tmp_path_factory.mktemp("hinf_design")
-    run = run_design(load_design_config(), out)
-    return run, out
-
-
-def test_shipped_design_passes_every_check(shipped) -> None:
-    run, out = shipped
+@pytest.mark.slow
+def test_shipped_design_passes_every_check(shipped_design_run) -> None:
+    run, out = shipped_design_run
     assert run.failures == []
     report = json.loads((out / "report.json").read_text())
     assert REPORT_KEYS <= set(report)
@@ -53,9 +47,10 @@ def test_shipped_design_passes_every_check(shipped) -> None:
         assert (out / name).stat().st_size > 1000
 
 
-def test_design_file_is_the_verified_controller(shipped) -> None:
-    run, out = shipped
-    design = load_design(out / "design.yaml", expected_ts=PARAMS.ts)
+@pytest.mark.slow
+def test_design_file_is_the_verified_controller(shipped_design_run) -> None:
+    run, out = shipped_design_run
+    design = load_design(out / "hinf_design.yaml", expected_ts=PARAMS.ts)
     assert design.order == run.report["order"]
     assert design.provenance["gamma"] == pytest.approx(run.report["gamma"])
     assert len(design.provenance["weights_yaml_sha256"]) == 64
@@ -65,11 +60,12 @@ def test_design_file_is_the_verified_controller(shipped) -> None:
     assert abs(g) == pytest.approx(run.report["g_w0_mag"], rel=1e-12)
 
 
-def test_c_export_matches_python(shipped, tmp_path: Path) -> None:
-    _, out = shipped
+@pytest.mark.slow
+def test_c_export_matches_python(shipped_design_run, tmp_path: Path) -> None:
+    _, out = shipped_design_run
     gcc = shutil.which("gcc")
     assert gcc is not None, "gcc is needed to check the C export"
-    design = load_design(out / "design.yaml")
+    design = load_design(out / "hinf_design.yaml")
     # A recorded-like error signal: the closed loop at the stiff corner tracking a rated 60 Hz reference from
     # rest against a grid emf with 3 % 5th harmonic (start-up transient, then steady state), 10 000 samples.
     steps = 10_000
@@ -104,6 +100,7 @@ def test_c_export_matches_python(shipped, tmp_path: Path) -> None:
     assert error <= float32_error_bound(design, e, states)
 
 
+@pytest.mark.slow  # runs hinfsyn (in a forked child), though the infeasible problem fails within 0.1 s
 def test_impossible_weight_fails_with_a_message(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     # |S| -> 1 at high frequency, so a W_S of 1000 up to 100 kHz forces gamma >= ~1000: infeasible from the start.
     data = yaml.safe_load(DEFAULT_CONFIG.read_text())

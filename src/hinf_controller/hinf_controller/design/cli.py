@@ -18,7 +18,7 @@ def _parser() -> argparse.ArgumentParser:
             "Design the paper's robust H-infinity current controller for the LCL filter and grid box of the plant "
             "YAML: uncertainty LFT, weights W_S/W_CS/W_d, hinfsyn with D-scales and the digital delay, balanced "
             "truncation, Tustin discretisation, verification with the one-sample delay and the bridge ZOH over the "
-            "whole grid-impedance box, and export. Writes <out>/design.yaml (for the controller node), "
+            "whole grid-impedance box, and export. Writes <out>/hinf_design.yaml (for the controller node), "
             "<out>/hinf_controller.{h,c} (float32), <out>/report.json and PNG figures. Exit code 1 when a "
             "verification check fails (the reasons are printed), 2 for bad arguments or an invalid YAML."
         ),

@@ -112,7 +112,7 @@ def _versions() -> dict[str, str]:
 
 def run_design(config: DesignConfig, out: str | Path | None = None,
                progress: Callable[[str], None] = lambda message: None, figures: bool = True) -> DesignRun:
-    """Run the pipeline; with ``out`` write design.yaml, the C files, report.json and the figures there.
+    """Run the pipeline; with ``out`` write hinf_design.yaml, the C files, report.json and the figures there.
 
     Returns the run; ``run.failures`` lists the verification checks that failed (empty = all passed).
     """
@@ -212,7 +212,7 @@ def run_design(config: DesignConfig, out: str | Path | None = None,
             "libraries": _versions(), "date": datetime.datetime.now(datetime.UTC).isoformat(timespec="seconds"),
         }
         design = Design.from_statespace(discrete, provenance)
-        save_design(directory / "design.yaml", design)
+        save_design(directory / "hinf_design.yaml", design)
         write_c(design, directory)
     run = DesignRun(params, box, weights, full, reduction, discrete, tracks, radius, report, failures)
     if out is not None and figures:

@@ -70,9 +70,9 @@ def _parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="hinf_tune",
         description="Tune the default robust current controller (observer-based, internal model, band-pass PCC "
-                    "feed-forward) for the whole grid box and write design.yaml for the hinf_controller node. "
+                    "feed-forward) for the whole grid box and write hinf_design.yaml for the hinf_controller node. "
                     "Takes several minutes (progress is printed).")
-    parser.add_argument("--out", required=True, type=Path, help="output directory (design.yaml, report.json)")
+    parser.add_argument("--out", required=True, type=Path, help="output directory (hinf_design.yaml, report.json)")
     parser.add_argument("--config", type=Path, default=None,
                         help="tuning YAML (default: the shipped config/hinf_tuning.yaml)")
     parser.add_argument("--no-search", action="store_true",
@@ -101,9 +101,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     design = build_design(params, gains, {"tuning_file": _repo_relative(str(source)), "figures": figures,
                                           "tuning_s": round(time.perf_counter() - started, 1)})
     args.out.mkdir(parents=True, exist_ok=True)
-    save_design(args.out / "design.yaml", design)
+    save_design(args.out / "hinf_design.yaml", design)
     (args.out / "report.json").write_text(json.dumps({"figures": figures, "order": design.order}, indent=2))
-    print(f"hinf_tune: order {design.order}, figures {json.dumps(figures)} -> {args.out / 'design.yaml'}")
+    print(f"hinf_tune: order {design.order}, figures {json.dumps(figures)} -> {args.out / 'hinf_design.yaml'}")
     return 0
 
 
