@@ -98,3 +98,12 @@ def test_filter_side_closed_by_the_lft_is_the_plant_model(d_l: float, d_r: float
         got = plant(s)
         for value, expected in ((got[0, 0], complex(g_inv(s))), (got[0, 1], -complex(g_th(s)))):
             assert abs(complex(value) - expected) <= 1e-9 * abs(expected), (omega, value, expected)
+
+
+@pytest.mark.parametrize("l_th_range", [(0.0, 1.0), (0.0, 5.3e-4), (1e-4, 3e-3)])
+def test_box_corners_are_the_range_ends_exactly(l_th_range: tuple[float, float]) -> None:
+    # L_T - l_g put a corner of [0, 1.0] at l_th = -4.4e-17 H, which the plant model refuses as negative.
+    box = GridBox.from_parameters(PARAMS.model_copy(update={"l_th_range": l_th_range}))
+    assert (box.l_th(-1.0), box.l_th(1.0)) == l_th_range
+    assert box.l_th(0.0) == pytest.approx(box.l_t_nom - PARAMS.l_g, rel=1e-12)
+    assert (box.r_th(-1.0), box.r_th(1.0)) == PARAMS.r_th_range

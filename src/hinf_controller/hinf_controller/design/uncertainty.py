@@ -33,6 +33,8 @@ class GridBox:
     w_r: float
     l_g: float
     r_g: float
+    l_th_range: tuple[float, float] = (0.0, 0.0)
+    r_th_range: tuple[float, float] = (0.0, 0.0)
 
     @classmethod
     def from_parameters(cls, params: SystemParameters) -> GridBox:
@@ -46,6 +48,8 @@ class GridBox:
             w_r=0.5 * (r_hi - r_lo),
             l_g=params.l_g,
             r_g=params.r_g,
+            l_th_range=(l_lo, l_hi),
+            r_th_range=(r_lo, r_hi),
         )
 
     def l_t(self, d_l: float) -> float:
@@ -58,11 +62,14 @@ class GridBox:
 
     def l_th(self, d_l: float) -> float:
         """Thevenin inductance ``l_th`` in H at ``d_l``."""
-        return self.l_t(d_l) - self.l_g
+        lo, hi = self.l_th_range
+        # Interpolated between the ends, not L_T - l_g: the corners are the range's ends exactly (no -4e-17 H).
+        return 0.5 * (1.0 - d_l) * lo + 0.5 * (1.0 + d_l) * hi
 
     def r_th(self, d_r: float) -> float:
         """Thevenin resistance ``r_th`` in Ohm at ``d_r``."""
-        return self.r_t(d_r) - self.r_g
+        lo, hi = self.r_th_range
+        return 0.5 * (1.0 - d_r) * lo + 0.5 * (1.0 + d_r) * hi
 
 
 def lft_m(box: GridBox) -> control.StateSpace:
