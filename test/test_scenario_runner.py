@@ -266,3 +266,14 @@ def test_a_killed_runner_takes_its_nodes_along_and_the_bag_is_closed(tmp_path: P
     assert (out / "bag" / "metadata.yaml").is_file()  # the recorder closed the bag on SIGTERM
     _recorded_steps(out)
     _assert_quiet_shutdown(out)
+
+
+def test_integers_where_the_nodes_take_doubles_run_through_the_graph(tmp_path: Path) -> None:
+    # Both were accepted by the checker and then refused by a node: l_th: 0 killed the plant at start-up, an
+    # integer p_ref stopped the run at its event ("expected Type.DOUBLE got Type.INTEGER").
+    scenario = tmp_path / "ints.yaml"
+    scenario.write_text("duration_s: 0.02\ncontroller: pr\ninitial:\n  inverter_plant: {l_th: 0}\n"
+                        "  pll_refgen: {p_ref: 10450, q_ref: 0}\nevents:\n"
+                        "  - {t_s: 0.01, node: pll_refgen, parameter: p_ref, value: 5000}\n")
+    result = run_scenario(scenario, tmp_path / "run", show=lambda _line: None, udp_only=True)
+    assert result.steps == round(0.02 / TS)

@@ -12,7 +12,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Literal
 
-from pydantic import Field, model_validator
+from pydantic import Field, field_validator, model_validator
 
 from gfvsi_common.config import ConfigModel, ParameterError, load_model, number, shipped_config, validate
 from gfvsi_interfaces.schema import PLANT_NODE, REFGEN_NODE
@@ -29,6 +29,12 @@ class ScenarioError(ParameterError):
     """A scenario file is malformed; the message names the file, the line and the bad key."""
 
 
+def _as_double(value: Any) -> Any:
+    """An integer as a float: every numeric parameter a scenario may set is a ROS double, and rclpy refuses an
+    integer for one ("expected Type.DOUBLE got Type.INTEGER")."""
+    return float(value) if isinstance(value, int) and not isinstance(value, bool) else value
+
+
 class Event(ConfigModel):
     """A parameter change at simulation time ``t`` (s; YAML key ``t_s``) of a node's ROS parameter."""
 
@@ -36,6 +42,11 @@ class Event(ConfigModel):
     node: str
     parameter: str
     value: Any
+
+    @field_validator("value")
+    @classmethod
+    def _double(cls, value: Any) -> Any:
+        return _as_double(value)
 
     def describe(self) -> str:
         """Short text such as ``inverter_plant.l_th = 0.00053``."""
@@ -52,11 +63,20 @@ class ScenarioSpec(ConfigModel):
     initial: dict[str, dict[str, Any]] = Field(default_factory=dict)
     events: list[Event] = Field(default_factory=list)
 
+    @field_validator("initial")
+    @classmethod
+    def _doubles(cls, initial: dict[str, dict[str, Any]]) -> dict[str, dict[str, Any]]:
+        return {node: {key: _as_double(value) for key, value in values.items()} for node, values in initial.items()}
+
     @model_validator(mode="after")
     def _first_is_active(self) -> ScenarioSpec:
         if self.controller and self.controllers and self.controller != self.controllers[0]:
             raise ValueError(f"'controller' ({self.controller}) must be the first of 'controllers' "
                              f"({self.controllers}): that one is active at the start")
+        late = [e.t for e in self.events if self.duration is not None and e.t >= self.duration]
+        if late:
+            raise ValueError(f"events at t_s = {late} are at or after the end (duration_s = {self.duration}): they "
+                             "would never show in the data")
         return self
 
 

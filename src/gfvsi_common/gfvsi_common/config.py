@@ -106,10 +106,37 @@ def read_document(file: Path, what: str, error: type[ParameterError] = Parameter
         text = file.read_text(encoding="utf-8")
     except OSError as failure:
         raise error(f"{file}: cannot read the {what} ({failure.strerror}); check the path") from failure
+    except UnicodeDecodeError as failure:
+        raise error(f"{file}: the {what} is not UTF-8 text (byte {failure.start}); save it as UTF-8") from failure
     try:
-        return Document(yaml.safe_load(text), Marks(yaml.compose(text, Loader=yaml.SafeLoader)), text)
+        root = yaml.compose(text, Loader=yaml.SafeLoader)
+        duplicates = _duplicate_keys(root)
+        if duplicates:
+            # PyYAML keeps the last of repeated keys without a word; a repeated key is almost always a mistake.
+            lines = [f"{file}:{line}: key '{key}' appears again (first at line {first})" for key, first, line in
+                     duplicates]
+            raise error("\n".join(lines), tuple(lines))
+        return Document(yaml.safe_load(text), Marks(root), text)
     except yaml.YAMLError as failure:
         raise error(f"{file}: not valid YAML: {failure}") from failure
+
+
+def _duplicate_keys(node: yaml.Node | None) -> list[tuple[str, int, int]]:
+    """(key, first line, repeated line) of every key that a mapping of the document repeats."""
+    found: list[tuple[str, int, int]] = []
+    if isinstance(node, yaml.MappingNode):
+        seen: dict[str, int] = {}
+        for key, value in node.value:
+            line = key.start_mark.line + 1
+            if isinstance(key, yaml.ScalarNode) and key.value in seen:
+                found.append((key.value, seen[key.value], line))
+            elif isinstance(key, yaml.ScalarNode):
+                seen[key.value] = line
+            found += _duplicate_keys(value)
+    elif isinstance(node, yaml.SequenceNode):
+        for item in node.value:
+            found += _duplicate_keys(item)
+    return found
 
 
 def load_model(file: str | Path, schema: type[Model], what: str, error: type[ParameterError] = ParameterError) -> Model:

@@ -46,6 +46,11 @@ NODE_NAME = io.PLANT_NODE
 _DOUBLE, _INT, _STRING = ParameterType.PARAMETER_DOUBLE, ParameterType.PARAMETER_INTEGER, ParameterType.PARAMETER_STRING
 
 
+# harmonic_<order>_{amplitude,phase} -> (order, part), for the orders the grid model has.
+_HARMONIC_PARAMETERS = {f"harmonic_{order}_{part}": (order, part) for order in HARMONIC_ORDERS
+                        for part in ("amplitude", "phase")}
+
+
 def apply_plant_parameter(plant: InverterPlant, name: str, value: Any) -> bool:
     """Apply one plant parameter; returns False if ``name`` is not a plant parameter.
 
@@ -64,9 +69,8 @@ def apply_plant_parameter(plant: InverterPlant, name: str, value: Any) -> bool:
         plant.grid.set_scale(value)
     elif name == "grid_frequency":
         plant.grid.set_frequency(value)
-    elif name.startswith("harmonic_"):
-        _, order_text, part = name.split("_")
-        order = int(order_text)
+    elif (harmonic_part := _HARMONIC_PARAMETERS.get(name)) is not None:
+        order, part = harmonic_part
         harmonic = plant.grid.harmonics[order]
         amplitude = value if part == "amplitude" else harmonic.amplitude
         phase = value if part == "phase" else harmonic.phase

@@ -1,0 +1,3 @@
+duration_s: 0.05
+controller: pr
+# ÿþ
