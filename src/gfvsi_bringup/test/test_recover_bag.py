@@ -14,6 +14,7 @@ from rosbags.typesys import Stores, get_typestore
 
 from gfvsi_bringup.recorder import TOPICS, _bag_qos
 from gfvsi_bringup.recover import RecoveryError, main, recover_bag
+from gfvsi_interfaces.schema import reorder
 
 TYPESTORE = get_typestore(Stores.ROS2_JAZZY)
 N = 60_000  # ~6 MiB of messages: six chunks of rosbags' 1 MiB
@@ -37,7 +38,8 @@ def _steps(bag: Path) -> list[int]:
     with AnyReader([bag], default_typestore=TYPESTORE) as reader:
         [connection] = reader.connections
         assert connection.ext.offered_qos_profiles[0].history.name == "KEEP_ALL"
-        return [int(reader.deserialize(raw, c.msgtype).data[0]) for c, _, raw in reader.messages()]
+        messages = (reader.deserialize(raw, c.msgtype) for c, _, raw in reader.messages())
+        return [int(reorder(m.layout.dim[0].label, m.data, ("step", "t", "x"))[0]) for m in messages]
 
 
 @pytest.mark.parametrize("kept", [0.3, 0.6, 0.95])
