@@ -1,3 +1,5 @@
+"""Setuptools set-up of gfvsi_bringup (ament_python): the package, its launch, config and scenario files, scripts."""
+
 from glob import glob
 
 from setuptools import find_packages, setup

@@ -1,3 +1,5 @@
+"""Setuptools set-up of gfvsi_common (ament_python): the package, package.xml and its ament index entry."""
+
 from setuptools import find_packages, setup
 
 package_name = 'gfvsi_common'

@@ -1,3 +1,5 @@
+"""Setuptools set-up of gfvsi_testing (ament_python): the package and its test-only node executables."""
+
 from setuptools import find_packages, setup
 
 package_name = 'gfvsi_testing'

@@ -1,3 +1,5 @@
+"""Setuptools set-up of pll_refgen (ament_python): the package, its config files and executables."""
+
 from glob import glob
 
 from setuptools import find_packages, setup

@@ -1,3 +1,5 @@
+"""Setuptools set-up of pr_baseline (ament_python): the package, its config files and executables."""
+
 from glob import glob
 
 from setuptools import find_packages, setup
