@@ -240,7 +240,7 @@ _SIGNS = {"gt": ">", "ge": ">=", "lt": "<", "le": "<="}
 
 
 def _message(entry: Any, schema: Any, by_name: bool) -> str:
-    """What is wrong and what is asked, in the words of the files (not pydantic's)."""
+    """Describe what is wrong and what is asked, in the words of the files (not pydantic's)."""
     kind, ctx, loc = entry["type"], entry.get("ctx") or {}, tuple(entry["loc"])
     got = f", got {_short(entry.get('input'))}"
     if kind == "missing":
@@ -284,7 +284,7 @@ def _short(value: Any) -> str:
 
 
 def _walk(schema: Any, loc: tuple[Any, ...]) -> tuple[Any, Any]:
-    """The annotation at ``loc`` inside ``schema`` and the field info when its last key names a model field."""
+    """Return the annotation at ``loc`` inside ``schema`` and the field info when its last key names a model field."""
     target, field = schema, None
     for key in loc:
         target, field = _unwrap(target), None
@@ -301,7 +301,7 @@ def _walk(schema: Any, loc: tuple[Any, ...]) -> tuple[Any, Any]:
 
 
 def _known(schema: Any, loc: tuple[Any, ...], by_name: bool) -> list[str]:
-    """The keys of the model at ``loc`` inside ``schema`` (empty if there is none)."""
+    """Return the keys of the model at ``loc`` inside ``schema`` (empty if there is none)."""
     target = _unwrap(_walk(schema, loc)[0])
     if not (isinstance(target, type) and issubclass(target, BaseModel)):
         return []

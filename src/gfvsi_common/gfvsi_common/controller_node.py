@@ -80,8 +80,11 @@ class ControllerNode(Node):
         ]
 
     def declare_preset(self, presets: dict[str, str], default: str) -> str:
-        """Declare the read-only ``preset`` parameter (a key of ``presets``, its shipped file) and take the command's
-        controller id from it (``gfvsi_interfaces.schema.CONTROLLER_IDS``); returns the preset."""
+        """Declare the read-only ``preset`` parameter and return its value.
+
+        ``preset`` is a key of ``presets`` (its shipped file); the command's controller id is taken from it
+        (``gfvsi_interfaces.schema.CONTROLLER_IDS``).
+        """
         preset = self.declare_parameter("preset", default, describe(
             _STRING, f"shipped configuration {sorted(presets)}; also the command's controller id", read_only=True)
         ).value
@@ -91,7 +94,7 @@ class ControllerNode(Node):
         return preset
 
     def compute(self, i_ref: float, sample: io.Measurement) -> float:
-        """The command (V) for the measurement ``sample`` and reference ``i_ref`` (A)."""
+        """Return the command (V) for the measurement ``sample`` and reference ``i_ref`` (A)."""
         raise NotImplementedError
 
     def follow(self, v_applied: float, i_ref: float, sample: io.Measurement) -> None:

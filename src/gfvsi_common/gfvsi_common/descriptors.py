@@ -19,18 +19,18 @@ INT_MAX = 2**63 - 1  # parameters are int64
 
 
 def float_range(low: float, high: float = FLOAT_MAX) -> FloatingPointRange:
-    """The closed range ``[low, high]`` (no step)."""
+    """Return the closed range ``[low, high]`` (no step)."""
     return FloatingPointRange(from_value=float(low), to_value=float(high), step=0.0)
 
 
 def integer_range(low: int, high: int = INT_MAX) -> IntegerRange:
-    """The closed range ``[low, high]`` of every integer in it."""
+    """Return the closed range ``[low, high]`` of every integer in it."""
     return IntegerRange(from_value=low, to_value=high, step=1)
 
 
 def describe(kind: int, description: str, *, read_only: bool = False,
              value_range: FloatingPointRange | IntegerRange | None = None) -> ParameterDescriptor:
-    """A descriptor of ``kind`` (a ``ParameterType``) with its range, if any, in the field of its type."""
+    """Return a descriptor of ``kind`` (a ``ParameterType``) with its range, if any, in the field of its type."""
     descriptor = ParameterDescriptor(type=kind, description=description, read_only=read_only)
     if isinstance(value_range, FloatingPointRange):
         descriptor.floating_point_range = [value_range]

@@ -43,6 +43,7 @@ class FastTake:
             self._handles.enter_context(sub.handle)
 
     def close(self) -> None:
+        """Release the subscription handles held since construction."""
         self._handles.close()
 
     def take_ready(self) -> int:
@@ -99,13 +100,15 @@ def wait_for_readers(node: Node, publisher: Publisher, count: int, executor: Sin
 class LockstepNode(Protocol):
     """A node with a lean per-step loop that spins ``executor`` between steps for everything else."""
 
-    def run(self, executor: SingleThreadedExecutor) -> None: ...
+    def run(self, executor: SingleThreadedExecutor) -> None:
+        """Run the per-step loop until shutdown, spinning ``executor`` between steps."""
 
-    def destroy_node(self) -> None: ...
+    def destroy_node(self) -> None:
+        """Destroy the node and what it holds (the rclpy ``Node`` method)."""
 
 
 def run_node(make_node: Callable[[], LockstepNode], name: str, args: list[str] | None = None) -> int:
-    """The ``main`` of every lockstep node: init, build, run until Ctrl-C or shutdown, clean up.
+    """Run a lockstep node as its ``main``: init, build, run until Ctrl-C or shutdown, clean up; return the exit code.
 
     A ``ValueError`` while building (a bad file, parameter or set-point) or a start-up value rclpy refuses (out of
     its declared range, of the wrong type, e.g. from ``--params-file``) is printed and gives exit code 2.

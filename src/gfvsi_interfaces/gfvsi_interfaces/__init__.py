@@ -1,2 +1,4 @@
-"""The gfvsi graph's interface: names, labels and typed records (:mod:`.schema`, ROS-free) and their codec and QoS
-(:mod:`.wire`, rclpy)."""
+"""The gfvsi graph's interface.
+
+Names, labels and typed records (:mod:`.schema`, ROS-free) and their codec and QoS (:mod:`.wire`, rclpy).
+"""

@@ -150,7 +150,7 @@ class LabelError(ValueError):
 
 
 def reorder(label: str, data: Sequence[float], fields: Sequence[str]) -> list[float]:
-    """The values of ``data`` (labelled ``label``, comma-separated names) in the order of ``fields``.
+    """Return the values of ``data`` (labelled ``label``, comma-separated names) in the order of ``fields``.
 
     Raises
     ------

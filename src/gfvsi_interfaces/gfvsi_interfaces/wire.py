@@ -46,14 +46,17 @@ class Layout(Generic[R]):
         ]
 
     def encode(self, record: R) -> Float64MultiArray:
-        """The message holding ``record``. The same object is reused: publish it before the next call."""
+        """Return the message holding ``record``.
+
+        The same message object is reused on every call: publish it before the next call.
+        """
         if len(record) != len(self.fields):
             raise LabelError(f"{len(record)} values for the {len(self.fields)} fields {self.label}")
         self._message.data = array("d", record)
         return self._message
 
     def decode(self, message: Float64MultiArray) -> R:
-        """The record a message holds, its fields found by label.
+        """Return the record a message holds, its fields found by label.
 
         Raises
         ------
