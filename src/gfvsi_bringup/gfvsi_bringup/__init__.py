@@ -1,2 +1,5 @@
-"""Runs the gfvsi graph: the scenario runner, the recorder, the launch description, the scenario files and their
-validation, and the table of which node runs which code."""
+"""Run the gfvsi graph.
+
+The scenario runner, the recorder, the launch description, the scenario files and their validation, and the table
+of which node runs which code.
+"""

@@ -75,9 +75,11 @@ class GraphClient:
         rclpy.try_shutdown(context=self.context)
 
     def __enter__(self) -> GraphClient:
+        """Return the client itself, closed again by ``__exit__``."""
         return self
 
     def __exit__(self, *exc: object) -> None:
+        """Close the client (:meth:`close`), also when the body raised."""
         self.close()
 
     def _on_status(self, message: Float64MultiArray) -> None:
@@ -114,7 +116,7 @@ class GraphClient:
         self.spin_until(lambda: self.held_at(step), timeout, f"the plant to reach step {step}", abort)
 
     def held_at(self, step: int) -> bool:
-        """True once the plant reports that it holds before ``step``."""
+        """Return True once the plant reports that it holds before ``step``."""
         return self.status is not None and self.status.step == step and self.status.held == 1.0
 
     def set_parameters(self, node_name: str, values: dict[str, Any], timeout: float = 10.0,

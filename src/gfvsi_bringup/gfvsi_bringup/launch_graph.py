@@ -39,14 +39,14 @@ class LaunchProcess:
 
 
 def resolve_scenario(scenario: str) -> Path:
-    """A scenario path as given, or the shipped ``scenarios/<name>`` when no such file exists."""
+    """Return a scenario path as given, or the shipped ``scenarios/<name>`` when no such file exists."""
     path = Path(scenario)
     return path if path.exists() else shipped_scenario(scenario)
 
 
 def scenario_processes(scenario: str, controller: str = "", out: str = "", bridge: str = "averaged",
                        namespace: str = "") -> list[LaunchProcess]:
-    """The processes that run ``scenario`` with recording (the values of :data:`ARGUMENTS`)."""
+    """Return the processes that run ``scenario`` with recording (the values of :data:`ARGUMENTS`)."""
     arguments = [str(resolve_scenario(scenario)), "--bridge", bridge]
     for flag, value in (("--controller", controller), ("--out", out), ("--namespace", namespace)):
         if value:
@@ -55,7 +55,7 @@ def scenario_processes(scenario: str, controller: str = "", out: str = "", bridg
 
 
 def generate(controller: str = "") -> Any:
-    """A ``LaunchDescription`` running a scenario; ``controller`` is the default of the ``controller`` argument."""
+    """Build a ``LaunchDescription`` running a scenario; ``controller`` defaults the ``controller`` argument."""
     from launch import LaunchDescription
     from launch.actions import DeclareLaunchArgument, OpaqueFunction
     from launch.substitutions import LaunchConfiguration

@@ -53,13 +53,16 @@ class DomainLease:
     _handle: IO[bytes]
 
     def release(self) -> None:
+        """Unlock and close the domain's lock file, so another graph can claim the id."""
         fcntl.flock(self._handle, fcntl.LOCK_UN)
         self._handle.close()
 
     def __enter__(self) -> DomainLease:
+        """Return the lease itself, released again by ``__exit__``."""
         return self
 
     def __exit__(self, *exc: object) -> None:
+        """Release the lease (:meth:`release`), also when the body raised."""
         self.release()
 
 
@@ -71,6 +74,8 @@ def claim_domain_id() -> DomainLease:
     DomainError
         If all 232 ids are held or the lock directory cannot be used.
     """
+    # 232 ids, 1..232: 0 is the default domain other ROS programs use, and Fast DDS derives the UDP ports from the
+    # id, which stay below 65535 only up to 232 (the ROS 2 documentation's limit).
     start = os.getpid() % 232
     for offset in range(232):
         domain_id = 1 + (start + offset) % 232
@@ -85,8 +90,10 @@ def claim_domain_id() -> DomainLease:
 
 
 def check_namespace(namespace: str) -> None:
-    """Raise ``ValueError`` (rcl's reason) unless ``namespace`` is ``""`` (the root) or a valid absolute namespace;
-    the nodes would otherwise each die at start-up on the remap rule."""
+    """Raise ``ValueError`` (rcl's reason) unless ``namespace`` is ``""`` (the root) or a valid absolute namespace.
+
+    The nodes would otherwise each die at start-up on the remap rule.
+    """
     if namespace:
         try:
             validate_namespace(namespace)
@@ -95,7 +102,7 @@ def check_namespace(namespace: str) -> None:
 
 
 def graph_environment(domain_id: int, udp_only: bool = False) -> dict[str, str]:
-    """The environment for node processes of one graph: its domain, discovery on this host only.
+    """Return the environment for node processes of one graph: its domain, discovery on this host only.
 
     ``udp_only`` disables Fast DDS shared memory, whose files a SIGKILLed process would leave in /dev/shm.
     """
@@ -119,9 +126,11 @@ class NodeProcess:
     log_path: Path
 
     def alive(self) -> bool:
+        """Return True while the process has not exited."""
         return self.process.poll() is None
 
     def log_tail(self, lines: int = 20) -> str:
+        """Return the last ``lines`` lines of the process's log ("" if it cannot be read)."""
         try:
             text = self.log_path.read_text(errors="replace")
         except OSError:
@@ -131,8 +140,9 @@ class NodeProcess:
 
 @dataclass
 class Graph:
-    """The processes of one graph on one domain. Use as a context manager: every process is ended on exit, also
-    when the body raises.
+    """The processes of one graph on one domain.
+
+    Use as a context manager: every process is ended on exit, also when the body raises.
 
     Parameters
     ----------
@@ -155,6 +165,7 @@ class Graph:
     _claimed: DomainLease | None = field(default=None, init=False, repr=False)
 
     def __post_init__(self) -> None:
+        """Check the namespace (:func:`check_namespace`) before any process is started."""
         check_namespace(self.namespace)
 
     def claim(self) -> Graph:
@@ -165,9 +176,11 @@ class Graph:
         return self
 
     def __enter__(self) -> Graph:
+        """Claim the domain (:meth:`claim`) and return the graph."""
         return self.claim()
 
     def __exit__(self, *exc: object) -> None:
+        """End every process (:meth:`stop`) and release a domain the graph claimed itself."""
         self.stop()
         if self._claimed is not None:
             self._claimed.release()
@@ -175,6 +188,7 @@ class Graph:
 
     @property
     def domain_id(self) -> int:
+        """The ROS domain id the graph runs on (joined or claimed); RuntimeError before the graph is entered."""
         lease = self.domain or self._claimed
         if lease is None:
             raise RuntimeError("the graph has not been entered (use it as a context manager)")
@@ -182,6 +196,7 @@ class Graph:
 
     @property
     def env(self) -> dict[str, str]:
+        """The environment the graph's node processes start with (:func:`graph_environment`)."""
         return graph_environment(self.domain_id, self.udp_only)
 
     def start(self, name: str, module: str, parameters: dict[str, object] | None = None,
@@ -210,10 +225,11 @@ class Graph:
         return node
 
     def dead(self) -> list[NodeProcess]:
+        """Return the started processes that have exited."""
         return [node for node in self.processes if not node.alive()]
 
     def first_death(self) -> str | None:
-        """Which process has ended, with its exit code and the end of its log; None while all run."""
+        """Describe which process has ended, with its exit code and the end of its log; None while all run."""
         for node in self.dead():
             return (f"node '{node.name}' died (exit code {node.process.returncode}); last lines of its log "
                     f"{node.log_path}:\n{node.log_tail()}")
@@ -282,8 +298,10 @@ def _mapped_shm_files() -> set[str]:
 
 
 def _terminate_with_parent() -> None:
-    """In the child before exec: get SIGTERM when the starting process dies, even by SIGKILL (Linux prctl), so a
-    killed runner leaves no graph behind and the recorder still closes its bag."""
+    """Ask, in the child before exec, for SIGTERM when the starting process dies, even by SIGKILL (Linux prctl).
+
+    A killed runner so leaves no graph behind, and the recorder still closes its bag.
+    """
     pr_set_pdeathsig = 1
     libc = ctypes.CDLL(None, use_errno=True)
     libc.prctl(pr_set_pdeathsig, signal.SIGTERM)

@@ -108,7 +108,7 @@ assert io.RecorderStatus._fields == (
 
 
 def _bag_qos(qos: QoSProfile) -> Qos:
-    """The rosbags form of an rclpy QoS profile (deadline, lifespan, lease: 0 = the rmw default, infinite)."""
+    """Convert an rclpy QoS profile to the rosbags form (deadline, lifespan, lease: 0 = the rmw default, infinite)."""
     zero = QosTime(0, 0)
     return Qos(
         history=QosHistory[qos.history.name], depth=qos.depth, reliability=QosReliability[qos.reliability.name],
@@ -191,7 +191,7 @@ class BagRecorder(Node):
         return record
 
     def _last_t(self) -> float | None:
-        """Simulated time of the last measurement recorded (None before the first or for a foreign layout)."""
+        """Return the simulated time (s) of the last measurement recorded; None before the first or if foreign."""
         if self._last_measurement is None:
             return None
         try:
@@ -225,8 +225,11 @@ class BagRecorder(Node):
 
 
     def _own_log_line(self) -> Callable[[bytes], bool] | None:
-        """In a namespace, a test for log lines of the graph's own nodes (rcl names a node's logger after its
-        namespace, dotted: ``/inv1/inverter_plant`` logs as ``inv1.inverter_plant``); None in the root namespace."""
+        """Return a test for log lines of the graph's own nodes in a namespace; None in the root namespace.
+
+        rcl names a node's logger after its namespace, dotted: ``/inv1/inverter_plant`` logs as
+        ``inv1.inverter_plant``.
+        """
         namespace = self.get_namespace().strip("/")
         if not namespace:
             return None
@@ -238,7 +241,7 @@ class BagRecorder(Node):
         self._stop_requested = True
 
     def status(self) -> io.RecorderStatus:
-        """What the recorder holds now."""
+        """Return what the recorder holds now: the last step and time, the counts per topic, the publishers."""
         step, t = -1, float("nan")
         if self._last_measurement is not None:
             message = deserialize_message(self._last_measurement, Float64MultiArray)
@@ -286,6 +289,7 @@ class BagRecorder(Node):
         print(f"{NODE_NAME}: closed {self.output} ({counts})", file=sys.stderr)
 
     def destroy_node(self) -> None:
+        """Finalise the bag (:meth:`close_bag`), then destroy the node."""
         self.close_bag()
         super().destroy_node()
 
@@ -305,6 +309,7 @@ def _make_recorder() -> BagRecorder:
 
 
 def main(args: list[str] | None = None) -> int:
+    """Run the ``record_bag`` executable: record until SIGINT/SIGTERM; return the exit code."""
     argv = sys.argv if args is None else args
     parser = argparse.ArgumentParser(
         prog="record_bag",

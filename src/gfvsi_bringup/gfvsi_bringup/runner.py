@@ -69,6 +69,7 @@ class RunResult:
 
     @property
     def steps_per_s(self) -> float:
+        """Control steps run per second of wall-clock time."""
         return self.steps / self.wall_s
 
 
@@ -296,8 +297,11 @@ def _write_scenario(file: Path, scenario: Scenario, source: Path) -> None:
 
 
 def _write_parameters(file: Path, client: GraphClient, nodes: tuple[str, ...]) -> None:
-    """Every parameter of ``nodes`` as they start (before any event), as a standard params file: each under its
-    full name, so ``--params-file`` gives a node of the graph, in its namespace, the run's values."""
+    """Write every parameter of ``nodes`` as they start (before any event) to ``file``, a standard params file.
+
+    Each node is under its full name, so ``--params-file`` gives a node of the graph, in its namespace, the run's
+    values.
+    """
     namespace = client.node.get_namespace().rstrip("/")
     data = {f"{namespace}/{name}": {"ros__parameters": client.get_parameters(name)} for name in nodes}
     remap = f" -r __ns:={namespace}" if namespace else ""
@@ -306,11 +310,13 @@ def _write_parameters(file: Path, client: GraphClient, nodes: tuple[str, ...]) -
 
 
 def default_out(scenario_file: Path, controller: str | None) -> Path:
+    """Return the default run directory, ``runs/<timestamp>-<scenario>-<controller>``."""
     stamp = datetime.datetime.now().strftime("%Y%m%d-%H%M%S")
     return Path("runs") / f"{stamp}-{scenario_file.stem}-{controller or 'scenario'}"
 
 
 def main(argv: list[str] | None = None) -> int:
+    """Run the ``run_scenario`` executable; return the exit status (0 done, 1 the run failed, 2 invalid input)."""
     parser = argparse.ArgumentParser(
         prog="run_scenario",
         description=__doc__.split("\n\n")[1].replace("\n", " "),

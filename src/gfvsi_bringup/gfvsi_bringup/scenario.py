@@ -128,7 +128,7 @@ class SegmentPlan:
 
 
 def scenario_from(spec: ScenarioSpec, path: Path | None = None, controllers: list[str] | None = None) -> Scenario:
-    """The :class:`Scenario` of a validated file; ``controllers`` replaces the file's (the first active)."""
+    """Build the :class:`Scenario` of a validated file; ``controllers`` replaces the file's (the first active)."""
     listed = controllers or spec.controllers or ([spec.controller] if spec.controller else [])
     return Scenario(path, spec.duration, listed[0] if listed else None, {k: dict(v) for k, v in spec.initial.items()},
                     tuple(sorted(spec.events, key=lambda e: e.t)), spec.warmup, tuple(listed))
@@ -145,7 +145,7 @@ def load_scenario(path: str | Path) -> Scenario:
 
 
 def find_scenario(bag: Path) -> Path | None:
-    """The ``scenario.yaml`` saved beside ``bag`` (in its parent run directory), or None."""
+    """Find the ``scenario.yaml`` saved beside ``bag`` (in its parent run directory); None if there is none."""
     for candidate in (bag.parent / "scenario.yaml", bag / "scenario.yaml"):
         if candidate.is_file():
             return candidate

@@ -38,8 +38,10 @@ _RESERVED = {"run_until_step", "system_file", "watchdog_timeout", "clock_period_
 
 
 class ScenarioFile(ScenarioSpec):
-    """A scenario file to run: a duration of at most an hour, a warm-up of at most a minute, exactly one of
-    ``controller`` and ``controllers``."""
+    """A scenario file to run.
+
+    A duration of at most an hour, a warm-up of at most a minute, exactly one of ``controller`` and ``controllers``.
+    """
 
     duration: float = Field(alias="duration_s", gt=0.0, le=3600.0)
     warmup: float = Field(0.0, alias="warmup_s", ge=0.0, le=60.0)
@@ -52,8 +54,10 @@ class ScenarioFile(ScenarioSpec):
 
 
 class _Checker:
-    """Plays the file's changes on the nodes' own validation (the plant model, the reference generator),
-    keeping the state each valid change leads to; a refused change is recorded and skipped."""
+    """Plays the file's changes on the nodes' own validation (the plant model, the reference generator).
+
+    The state each valid change leads to is kept; a refused change is recorded and skipped.
+    """
 
     def __init__(self, problems: Problems, params: SystemParameters, controller_nodes: list[str]) -> None:
         self.problems, self.controller_nodes = problems, controller_nodes
@@ -64,14 +68,14 @@ class _Checker:
         self.active = {node: i == 0 for i, node in enumerate(controller_nodes)}
 
     def check_active(self, *path: str | int) -> None:
-        """Exactly one controller publishes commands once a group of changes is applied."""
+        """Check that exactly one controller publishes commands once a group of changes is applied."""
         on = [node for node, value in self.active.items() if value]
         if len(on) != 1:
             self.problems.add(f"after this change {len(on)} controllers are active ({on}); exactly one must be "
                               "(swap by setting 'active' on both at the same t_s)", *path)
 
     def check_setpoint(self) -> None:
-        """The P/Q pair in force after a group of changes (the runner sets them together) must be allowed."""
+        """Check that the P/Q pair in force after a group of changes (the runner sets them together) is allowed."""
         try:
             self.reference.check_power(self.p_ref, self.q_ref)
         except SetpointError as error:
@@ -188,12 +192,12 @@ def load_scenario_file(
 
 
 def event_step(t: float, ts: float) -> int:
-    """The control step an event time lands on."""
+    """Return the control step an event time ``t`` (s) lands on."""
     return round(t / ts)
 
 
 def total_steps(scenario: Scenario, ts: float, duration: float | None = None) -> int:
-    """Steps of a run: the warm-up and the duration (the scenario's unless given), s."""
+    """Return the steps of a run: the warm-up and the duration (s; the scenario's unless given)."""
     length = scenario.duration if duration is None else duration
     assert length is not None
     return round((scenario.warmup + length) / ts)

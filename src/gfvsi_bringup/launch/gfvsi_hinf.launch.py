@@ -7,5 +7,5 @@ from gfvsi_bringup.launch_graph import generate
 
 
 def generate_launch_description():
-    """The scenario runner with controller:=hinf as the default."""
+    """Return the scenario runner's launch description with controller:=hinf as the default."""
     return generate("hinf")

@@ -7,5 +7,5 @@ from gfvsi_bringup.launch_graph import generate
 
 
 def generate_launch_description():
-    """The scenario runner with the launch arguments."""
+    """Return the scenario runner's launch description, with the launch arguments."""
     return generate()
