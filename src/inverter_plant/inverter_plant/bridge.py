@@ -10,7 +10,7 @@ BRIDGE_MODELS = ("averaged", "switched")
 
 
 def saturate(v_command: float, v_dc: float) -> float:
-    """The command clipped to what the bridge can produce, ``[-v_dc, v_dc]`` (V)."""
+    """Clip the command to what the bridge can produce, ``[-v_dc, v_dc]`` (V)."""
     return max(-v_dc, min(v_dc, v_command))
 
 

@@ -41,22 +41,26 @@ class GridSource:
     theta: float = 0.0
 
     def __post_init__(self) -> None:
+        """Check the initial frequency and scale as the setters do."""
         self.set_frequency(self.frequency)
         self.set_scale(self.scale)
 
     def set_frequency(self, frequency: float) -> None:
+        """Set the grid frequency (Hz); :class:`ParameterError` unless finite and in ``FREQUENCY_RANGE_HZ``."""
         low, high = FREQUENCY_RANGE_HZ
         if not math.isfinite(frequency) or not low <= frequency <= high:
             raise ParameterError(f"'grid_frequency' must be in [{low:g}, {high:g}] Hz, got {frequency!r}")
         self.frequency = frequency
 
     def set_scale(self, scale: float) -> None:
+        """Set the sag/swell factor; :class:`ParameterError` unless finite and in ``SCALE_RANGE``."""
         low, high = SCALE_RANGE
         if not math.isfinite(scale) or not low <= scale <= high:
             raise ParameterError(f"'grid_voltage_scale' must be in [{low:g}, {high:g}], got {scale!r}")
         self.scale = scale
 
     def set_harmonic(self, order: int, amplitude: float, phase: float) -> None:
+        """Set harmonic ``order``: amplitude (fraction of the fundamental) and phase (rad); checked like the rest."""
         if order not in HARMONIC_ORDERS:
             raise ParameterError(f"harmonic order {order} is not modelled; use one of {HARMONIC_ORDERS}")
         low, high = HARMONIC_AMPLITUDE_RANGE
@@ -67,7 +71,7 @@ class GridSource:
         self.harmonics[order] = Harmonic(amplitude=amplitude, phase=phase)
 
     def value(self, delay: float = 0.0) -> float:
-        """The emf in V at ``delay`` seconds after the current time (the phase is not advanced)."""
+        """Return the emf in V at ``delay`` seconds after the current time (the phase is not advanced)."""
         theta = self.theta + TWO_PI * self.frequency * delay
         v = math.sin(theta)
         for order, harmonic in self.harmonics.items():

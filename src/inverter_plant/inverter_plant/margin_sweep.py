@@ -23,7 +23,7 @@ __all__ = ["R_TH_VALUES", "SI_LIMIT", "boundary", "l_th_axis", "margin_sweep", "
 
 SI_LIMIT = 2.0  # |S_i| above this: modulus margin below 0.5, the usual robustness floor
 R_TH_VALUES = (0.0, 0.05)  # Ohm: both ends of the design box
-_BISECTIONS = 30
+_BISECTIONS = 30  # halvings of the bracketing interval: about 1e-9 of its width, far below any L_Th that matters
 
 
 def l_th_axis(l_th_max: float = 1e-2, points: int = 41) -> np.ndarray:
@@ -37,7 +37,7 @@ def scr(params: SystemParameters, l_th: float) -> float:
 
 
 def boundary(condition: Callable[[float], bool], l_th: np.ndarray, holds: Sequence[bool]) -> float | None:
-    """The first L_Th (H) on the axis where ``condition`` stops holding, refined by bisection; None if never."""
+    """Find the first L_Th (H) on the axis where ``condition`` stops holding, refined by bisection; None if never."""
     for k in range(1, len(l_th)):
         if holds[k - 1] and not holds[k]:
             low, high = float(l_th[k - 1]), float(l_th[k])

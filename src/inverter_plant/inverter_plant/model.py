@@ -114,7 +114,9 @@ def transfer_functions(
 
 
 def resonance_frequency(params: SystemParameters, l_th: float = 0.0) -> float:
-    """LCL resonance in Hz, neglecting resistances (paper Sec. III-A):
-    ``f_res = sqrt((L_f + L_T) / (L_f L_T C_f)) / (2 pi)``."""
+    """Return the LCL resonance in Hz, neglecting resistances (paper Sec. III-A).
+
+    ``f_res = sqrt((L_f + L_T) / (L_f L_T C_f)) / (2 pi)``.
+    """
     l_t = params.l_g + l_th
     return math.sqrt((params.l_f + l_t) / (params.l_f * l_t * params.c_f)) / (2.0 * math.pi)

@@ -1,8 +1,8 @@
-"""``plant_open_loop``: drive the plant model open loop with the bridge voltage that the transfer functions say
-injects a wanted current, and report what the simulation actually did.
+"""``plant_open_loop``: drive the plant model open loop and report what the simulation actually did.
 
-The command is ``V_inv = (I_want + G_Th(jw0) V_Th) / G_inv(jw0)`` (eq. (4) solved for V_inv), applied with the
-same one-sample delay a controller board has (compensated by advancing its phase one period).
+The bridge voltage is the one the transfer functions say injects a wanted current:
+``V_inv = (I_want + G_Th(jw0) V_Th) / G_inv(jw0)`` (eq. (4) solved for V_inv), applied with the same one-sample
+delay a controller board has (compensated by advancing its phase one period).
 """
 
 from __future__ import annotations
@@ -27,6 +27,7 @@ def _phasor(samples: np.ndarray, t: np.ndarray, omega: float) -> complex:
 
 
 def main(argv: list[str] | None = None) -> int:
+    """Run the ``plant_open_loop`` executable: simulate, print wanted against simulated current; return 0."""
     parser = argparse.ArgumentParser(
         prog="plant_open_loop",
         description=__doc__.split("\n\n")[0].replace("``", ""),

@@ -161,7 +161,7 @@ class PlantNode(Node):
 
     @staticmethod
     def _check_node_parameter(name: str, value: Any) -> None:
-        """What the declared ranges cannot say (they are closed): the watchdog needs a time-out above 0."""
+        """Check what the declared ranges cannot say (they are closed): the watchdog needs a time-out above 0."""
         if name == "watchdog_timeout" and not value > 0.0:
             raise ParameterError(f"'watchdog_timeout' must be a positive number of seconds, got {value!r}")
 
@@ -300,6 +300,7 @@ class PlantNode(Node):
 
 
 def main(args: list[str] | None = None) -> int:
+    """Run the inverter_plant node until Ctrl-C or shutdown; return the exit code (2: it could not be built)."""
     return run_node(PlantNode, NODE_NAME, args)
 
 if __name__ == "__main__":

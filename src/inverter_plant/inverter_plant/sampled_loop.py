@@ -1,5 +1,6 @@
-"""The sampled-data current loop of a digital controller on this plant: the discrete plant, the closed loop, input
-sensitivity, margins.
+"""The sampled-data current loop of a digital controller on this plant.
+
+The discrete plant, the closed loop, input sensitivity, margins.
 
 :func:`discrete_plant` is the one discrete plant of the code base: :func:`inverter_plant.model.state_space`
 discretised exactly with a zero-order hold on ``v_inv`` at the control period, optionally with the one-sample
@@ -52,8 +53,9 @@ _HARMONIC_BAND = (0.8, 1.2, 161)  # from 0.8 h f0 to 1.2 h f0, 161 points (0.25 
 
 
 def frequency_grid(params: SystemParameters) -> np.ndarray:
-    """The frequency grid (Hz, sorted) on which S_i peaks and margins are evaluated."""
+    """Return the frequency grid (Hz, sorted) on which S_i peaks and margins are evaluated."""
     low, high, count = _HARMONIC_BAND
+    # Bands around harmonics 1..7; the log grid stops at 0.4999 / ts, just below Nyquist.
     bands = [np.linspace(low * h * params.f0, high * h * params.f0, count) for h in range(1, 8)]
     return np.unique(np.concatenate([np.logspace(0.0, math.log10(0.4999 / params.ts), _N_FREQ), *bands]))
 
@@ -69,7 +71,7 @@ def _zoh(a: np.ndarray, b: np.ndarray, ts: float) -> tuple[np.ndarray, np.ndarra
 
 def discrete_plant(params: SystemParameters, l_th: float = 0.0, r_th: float = 0.0, *,
                    outputs: Sequence[str] = OUTPUTS, delay: bool = False) -> control.StateSpace:
-    """The plant a digital controller sees: eqs. (1)-(3) sampled exactly with a zero-order hold at ``params.ts``.
+    """Return the plant a digital controller sees: eqs. (1)-(3) sampled exactly with a zero-order hold at ``params.ts``.
 
     Parameters
     ----------
@@ -136,7 +138,7 @@ def _check_controller(params: SystemParameters, controller: control.StateSpace) 
 
 def closed_loop(params: SystemParameters, controller: control.StateSpace, l_th: float = 0.0,
                 r_th: float = 0.0) -> control.StateSpace:
-    """The sampled loop: :func:`discrete_plant` with the computation delay, closed by a discrete controller.
+    """Close the sampled loop: :func:`discrete_plant` with the computation delay and a discrete controller.
 
     Parameters
     ----------

@@ -40,8 +40,9 @@ def van_loan(a: np.ndarray, b: np.ndarray, duration: float) -> tuple[np.ndarray,
 
 
 class ExactPropagator:
-    """Exact solution of ``dx/dt = A x + B [v_inv, v_th]`` over intervals where ``v_inv`` is constant and the grid
-    emf ``v_th`` is linear in time (given by its values at the two ends of the interval).
+    """Exact solution of ``dx/dt = A x + B [v_inv, v_th]`` over intervals of constant ``v_inv``.
+
+    Over each interval the grid emf ``v_th`` is linear in time (given by its values at the two ends).
 
     The piecewise-linear emf matters: holding it constant over a period would add a sawtooth of about
     ``w0 ts V / 2`` (3 V here) whose current ripple, sampled at the same phase every period, biases the sampled
@@ -161,12 +162,14 @@ class InverterPlant:
         self._blocked = ExactPropagator(system.A[1:, 1:], blocked_input, self.params.ts)
 
     def set_bridge_model(self, bridge_model: str) -> None:
+        """Select the bridge model (one of ``BRIDGE_MODELS``) for the following steps."""
         if bridge_model not in BRIDGE_MODELS:
             raise ParameterError(f"'bridge_model' must be one of {BRIDGE_MODELS}, got {bridge_model!r}")
         self.bridge_model = bridge_model
         self._intervals = INTERVALS[bridge_model]
 
     def set_trip_current(self, trip_current: float) -> None:
+        """Set the over-current trip level on ``|i_l|`` and ``|i_inv|`` (A, > 0)."""
         if not math.isfinite(trip_current) or trip_current <= 0.0:
             raise ParameterError(f"'trip_current' must be a positive number of amperes, got {trip_current!r}")
         self.trip_current = trip_current
@@ -193,12 +196,13 @@ class InverterPlant:
             self.trip_reason = reason
 
     def reset_trip(self) -> None:
+        """Clear the trip and its reason, so the bridge follows the commands again."""
         self.tripped = False
         self.trip_reason = ""
 
     # -- simulation ----------------------------------------------------------------------------------------
     def measure(self) -> Measurement:
-        """The samples at the current time ``t_k = k ts``."""
+        """Return the samples at the current time ``t_k = k ts``."""
         i_l, v_c, i_inv = self._x
         v_th = self.grid.value()
         c_l, c_c, c_i, d_th = self._pcc

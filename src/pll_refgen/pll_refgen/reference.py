@@ -34,7 +34,7 @@ class SetpointError(ValueError):
 
 
 def current_reference(p_ref: float, q_ref: float, theta: float, v_rms: float) -> float:
-    """The paper's ``i_ref`` in A, without limits or floors (the plain equation, for checks and plots).
+    """Return the paper's ``i_ref`` in A, without limits or floors (the plain equation, for checks and plots).
 
     Parameters
     ----------
@@ -132,7 +132,7 @@ class ReferenceGenerator:
         self._sqrt2_s = SQRT2 * math.hypot(p_ref, q_ref)
 
     def amplitude(self, v_rms: float) -> float:
-        """Current amplitude in A (peak) at the RMS voltage ``v_rms`` (V), with the voltage floor applied."""
+        """Return the current amplitude in A (peak) at the RMS voltage ``v_rms`` (V), with the voltage floor applied."""
         return self._sqrt2_s / (v_rms if v_rms > self.v_floor else self.v_floor)
 
     def i_ref(self, theta: float, v_rms: float) -> float:
@@ -140,7 +140,7 @@ class ReferenceGenerator:
         return self._sqrt2_s / (v_rms if v_rms > self.v_floor else self.v_floor) * math.sin(theta - self.phase_lag)
 
     def theta_next(self, theta: float, freq: float) -> float:
-        """The phase of the next sample in rad, in [0, 2 pi): ``theta + 2 pi freq Ts`` (``freq`` in Hz)."""
+        """Return the phase of the next sample in rad, in [0, 2 pi): ``theta + 2 pi freq Ts`` (``freq`` in Hz)."""
         return (theta + self._two_pi_ts * freq) % TWO_PI
 
     def i_ref_next(self, theta: float, v_rms: float, freq: float) -> float:

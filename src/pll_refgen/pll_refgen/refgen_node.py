@@ -95,7 +95,7 @@ class RefgenNode(Node):
 
     # -- parameters ----------------------------------------------------------------------------------------
     def _setpoint_after(self, parameters: list[Parameter]) -> tuple[float, float]:
-        """The (p_ref, q_ref) in force once ``parameters`` are applied."""
+        """Return the (p_ref, q_ref) in force once ``parameters`` are applied."""
         values = {"p_ref": self.reference.p_ref, "q_ref": self.reference.q_ref}
         for parameter in parameters:
             if parameter.name in values:
@@ -152,6 +152,7 @@ class RefgenNode(Node):
 
 
 def main(args: list[str] | None = None) -> int:
+    """Run the pll_refgen node until Ctrl-C or shutdown; return the exit code (2: it could not be built)."""
     return run_node(RefgenNode, NODE_NAME, args)
 
 if __name__ == "__main__":

@@ -179,8 +179,10 @@ class SogiPll:
     def from_settings(
         cls, settings: PllSettings, ts: float, f_nominal: float, v_nominal: float, theta0: float = 0.0
     ) -> SogiPll:
-        """A PLL tuned by ``settings`` (e.g. ``load_config().pll``) for the given sample period (s), nominal
-        frequency (Hz) and nominal RMS voltage (V)."""
+        """Build a PLL tuned by ``settings`` (e.g. ``load_config().pll``).
+
+        For the given sample period (s), nominal frequency (Hz) and nominal RMS voltage (V).
+        """
         return cls(ts, f_nominal, v_nominal, theta0=theta0, **settings.model_dump())
 
     def reset(self) -> None:
