@@ -9,7 +9,7 @@ Format (YAML)::
     c: [[...]]               # 1 x n, output v_inv (V)
     d: [[...]]               # 1 x m
     antiwindup: [[...], ...] # optional n x 1: x[k+1] += antiwindup (v_applied - v) (see runtime.py)
-    provenance: {...}        # free-form mapping: design-YAML hash, gamma, order, library versions, date
+    provenance: {...}        # free-form mapping: weights-YAML hash, gamma, order, library versions, date
 
 so that ``x[k+1] = a x[k] + b u[k]`` and ``v_inv[k] = c x[k] + d u[k]`` with ``u`` the named inputs of step k:
 ``e = i_ref - i_inv`` (A), ``i_ref`` (A), ``i_inv`` (A), ``v_pcc`` (V). A 1-DOF design has ``inputs: [e]``; a
@@ -40,7 +40,7 @@ PRESETS = {"hinf": "hinf_design.yaml", "hinf_paper": "hinf_paper_design.yaml"}
 
 
 def default_design_path(preset: str = "hinf") -> str:
-    """The shipped design file of ``preset`` (a key of :data:`PRESETS`)."""
+    """Return the path of the shipped design file of ``preset`` (a key of :data:`PRESETS`)."""
     return str(shipped_config("hinf_controller", PRESETS[preset]))
 
 
@@ -67,10 +67,11 @@ class Design:
 
     @property
     def order(self) -> int:
+        """Number of controller states n."""
         return int(self.a.shape[0])
 
     def to_statespace(self) -> control.StateSpace:
-        """The controller as a discrete python-control system (inputs named as in the file, output ``v_inv``)."""
+        """Return the controller as a discrete python-control system (inputs named as in the file, output ``v_inv``)."""
         return control.ss(self.a, self.b, self.c, self.d, self.ts, inputs=list(self.inputs), outputs="v_inv")
 
     @classmethod
@@ -136,7 +137,7 @@ def _shape(rows: Matrix | None) -> tuple[int, int] | None:
 
 
 def _shape_problems(shapes: dict[str, tuple[int, int] | None], inputs: tuple[str, ...]) -> list[str]:
-    """What is wrong with the matrix shapes (``None``: no antiwindup) of a design with ``inputs``."""
+    """List what is wrong with the matrix shapes (``None``: no antiwindup) of a design with ``inputs``."""
     n, m = shapes["a"][0], len(inputs)  # type: ignore[index]
     expected = {"a": (n, n), "b": (n, m), "c": (1, n), "d": (1, m), "antiwindup": (n, 1)}
     return [

@@ -48,13 +48,16 @@ class HinfNode(ControllerNode):
         )
 
     def compute(self, i_ref: float, sample: io.Measurement) -> float:
+        """Return the design's saturated command (V) for ``sample`` and ``i_ref`` (A)."""
         return self.controller.step(i_ref, sample.i_inv, sample.v_pcc)
 
     def follow(self, v_applied: float, i_ref: float, sample: io.Measurement) -> None:
+        """Track the active controller's command ``v_applied`` (V), so a swap to this one is bumpless."""
         self.controller.track(v_applied, i_ref, sample.i_inv, sample.v_pcc)
 
 
 def main(args: list[str] | None = None) -> int:
+    """Run the hinf_controller node until Ctrl-C or shutdown; return the exit code (2: it could not be built)."""
     return run_node(HinfNode, NODE_NAME, args)
 
 

@@ -115,7 +115,7 @@ class StateSpaceController:
         self.saturated = False
 
     def _applied(self, v: float, forced: float | None) -> float:
-        """What reaches the bridge: ``v`` saturated to +-v_limit, or the other controller's ``forced`` command."""
+        """Return what reaches the bridge: ``v`` saturated to +-v_limit, or another controller's ``forced`` command."""
         if forced is not None:
             return forced
         limit = self.v_limit
@@ -159,8 +159,10 @@ class StateSpaceController:
         return out if forced is None else v
 
     def step(self, i_ref: float, i_inv: float, v_pcc: float = 0.0) -> float:
-        """One control period: the saturated command ``v_inv`` in V from reference and grid current (A) and the PCC
-        voltage (V; read only by designs with a ``v_pcc`` input)."""
+        """Run one control period; return the saturated command ``v_inv`` in V.
+
+        From the reference and grid current (A) and the PCC voltage (V; read only by designs with a ``v_pcc`` input).
+        """
         return self._step(self._inputs(i_ref, i_inv, v_pcc), None)
 
     def track(self, v_applied: float, i_ref: float, i_inv: float, v_pcc: float = 0.0) -> float:

@@ -1,3 +1,5 @@
-"""H-infinity synthesis toolchain (ROS-free): uncertainty LFT, weights, generalised plant, synthesis with
-D-scales, reduction, discretisation, verification and export. Entry point: ``hinf_design`` (:mod:`.cli`);
-the whole run: :func:`.pipeline.run_design`."""
+"""H-infinity synthesis toolchain (ROS-free).
+
+Uncertainty LFT, weights, generalised plant, synthesis with D-scales, reduction, discretisation, verification and
+export. Entry point: ``hinf_design`` (:mod:`.cli`); the whole run: :func:`.pipeline.run_design`.
+"""

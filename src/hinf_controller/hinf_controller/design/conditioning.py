@@ -27,7 +27,7 @@ def balance(system: control.StateSpace) -> control.StateSpace:
 
 
 def time_scale(system: control.StateSpace, omega_n: float) -> control.StateSpace:
-    """The system in normalised frequency ``s_hat = s / omega_n``: ``A/omega_n``, ``B/omega_n``, C, D.
+    """Return the system in normalised frequency ``s_hat = s / omega_n``: ``A/omega_n``, ``B/omega_n``, C, D.
 
     Its frequency response at ``s_hat`` equals the original's at ``omega_n s_hat``; H-infinity norms are equal.
     """

@@ -20,8 +20,11 @@ class Footprint:
 
     @classmethod
     def of(cls, order: int, ts: float, clock_hz: float = 200e6) -> Footprint:
-        """Count for a dense realisation: n^2 + n (state update) + n + 1 (output) MACs; float32 coefficients,
-        state and a scratch copy of the state."""
+        """Count the cost of a dense realisation of ``order`` states at period ``ts`` (s) and ``clock_hz``.
+
+        n^2 + n (state update) + n + 1 (output) MACs; memory for the float32 coefficients, the state and a scratch
+        copy of the state.
+        """
         macs = order * order + 2 * order + 1
         memory = 4 * (order * order + 2 * order + 1) + 4 * 2 * order
         return cls(macs, memory, macs / (clock_hz * ts))
@@ -107,7 +110,7 @@ def float32_error_bound(design: Design, e: np.ndarray, states: np.ndarray, horiz
 
 
 def float32_error_scale(design: Design, e: np.ndarray, states: np.ndarray, horizon: int = 50000) -> float:
-    """Standard deviation (V) of the float32 output error under the standard rounding model.
+    """Estimate the standard deviation (V) of the float32 output error under the standard rounding model.
 
     Rounding errors as independent, zero-mean, uniform in +-eps32/2 relative per operation (Higham's model):
     per step and state at most ``(n + 3)`` of them of size ``|A||x| + |B||e|``, i.e. a standard deviation of

@@ -26,7 +26,7 @@ N_DELTA = 2
 
 
 def pade_delay(delay: float, order: int, inputs: str = "v_inv", outputs: str = "v_br") -> control.StateSpace:
-    """A Pade approximation of ``exp(-s delay)`` (delay in s) as a state-space system; order 0 is a wire."""
+    """Return a Pade approximation of ``exp(-s delay)`` (delay in s) as a state-space system; order 0 is a wire."""
     if delay < 0.0 or order < 0:
         raise ValueError(f"delay must be >= 0 s and the Pade order >= 0, got {delay!r} s, order {order!r}")
     if order == 0 or delay == 0.0:
@@ -36,8 +36,10 @@ def pade_delay(delay: float, order: int, inputs: str = "v_inv", outputs: str = "
 
 
 def filter_side(params: SystemParameters) -> control.StateSpace:
-    """:func:`inverter_plant.model.filter_branch` (eqs. (1), (3)) driven by the bridge voltage ``v_br`` after the
-    delay block: inputs ``v_br, i_inv``, output ``v_c``; states ``i_l, v_c``."""
+    """Return :func:`inverter_plant.model.filter_branch` (eqs. (1), (3)) driven by ``v_br`` after the delay block.
+
+    Inputs ``v_br`` (the bridge voltage), ``i_inv``; output ``v_c``; states ``i_l, v_c``.
+    """
     return control.ss(filter_branch(params), inputs=["v_br", "i_inv"], outputs="v_c")
 
 

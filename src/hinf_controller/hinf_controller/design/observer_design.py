@@ -1,5 +1,6 @@
-"""The robust default controller: an observer-based current controller with an internal model, tuned for the
-whole grid box (structured, fixed-order robust design).
+"""The robust default controller: an observer-based current controller with an internal model.
+
+It is tuned for the whole grid box (structured, fixed-order robust design).
 
 Structure (inputs ``i_ref``, ``i_inv`` (A), ``v_pcc`` (V); output ``v_inv`` (V)):
 
@@ -111,7 +112,7 @@ class ObserverGains:
 
 
 def filter_model(params: SystemParameters) -> control.StateSpace:
-    """The predictor's model: the LCL filter alone, ZOH-sampled at ``params.ts``, driven by the measured PCC voltage.
+    """Return the predictor's model: the LCL filter alone, ZOH-sampled at ``params.ts``, driven by the PCC voltage.
 
     ``L_g di_inv/dt = v_c - v_pcc - R_g i_inv``: with the PCC voltage as an input no grid impedance appears. That is
     the plant on a stiff grid (``L_Th = R_Th = 0``, where ``v_pcc = v_th``), so the model is
@@ -145,18 +146,19 @@ def _second_order(b1: float, b0: float, zeta: float, omega: float, ts: float) ->
 
 
 def _band_pass(omega: float, gain: float, zeta: float, ts: float) -> control.StateSpace:
-    """``gain 2 zeta omega s / (s^2 + 2 zeta omega s + omega^2)`` (gain ``gain``, zero phase at ``omega``),
-    prewarped Tustin at ``omega``."""
+    """Return the band-pass ``gain 2 zeta omega s / (s^2 + 2 zeta omega s + omega^2)``, prewarped Tustin at ``omega``.
+
+    Its gain at ``omega`` is ``gain``, its phase there zero.
+    """
     return _second_order(2.0 * zeta * omega * gain, 0.0, zeta, omega, ts)
 
 
 def build_design(params: SystemParameters, gains: ObserverGains, provenance: dict | None = None) -> Design:
-    """The discrete controller of ``gains`` as a :class:`Design` with inputs ``[i_ref, i_inv, v_pcc]``.
+    """Build the discrete controller of ``gains`` as a :class:`Design` with inputs ``[i_ref, i_inv, v_pcc]``.
 
     States ``[x_hat (i_l, v_c, i_inv), v_applied, resonators (2 each), band-passes (2 each; a harmonic one with
-    gain 0 is left out)]``. The design's
-    ``antiwindup`` column feeds the applied (saturated) command to the predictor, and conditions the resonators
-    with the realisable error (Hanus) so that saturation winds nothing up.
+    gain 0 is left out)]``. The design's ``antiwindup`` column feeds the applied (saturated) command to the
+    predictor, and conditions the resonators with the realisable error (Hanus) so that saturation winds nothing up.
     """
     ts, w0 = params.ts, params.omega0
     model = filter_model(params)
@@ -212,7 +214,7 @@ def build_design(params: SystemParameters, gains: ObserverGains, provenance: dic
 
 
 def tuning_grid(params: SystemParameters) -> np.ndarray:
-    """A coarse S_i grid for the search (Hz): 300 log-spaced points and 41 around each harmonic up to the 7th.
+    """Return a coarse S_i grid for the search (Hz): 300 log-spaced points and 41 around each harmonic up to the 7th.
 
     The shipped design is verified on the full :func:`inverter_plant.sampled_loop.frequency_grid`.
     """
@@ -268,8 +270,11 @@ def step_errors(params: SystemParameters, design: Design, l_th: float, r_th: flo
 
 def harmonic_error(params: SystemParameters, design: Design, l_th: float, harmonics_pu: dict[int, float],
                    r_th: float = 0.0) -> float:
-    """Steady RMS grid-current distortion (% of rated RMS) from grid-emf harmonics ``{h: amplitude / fundamental}``:
-    ``sqrt(sum_h |Y(j h w0)|^2 (a_h V_peak)^2 / 2)`` with ``Y`` the loop's emf-to-current admittance."""
+    """Return the steady RMS grid-current distortion (% of rated RMS) from grid-emf harmonics.
+
+    ``harmonics_pu`` is ``{h: amplitude / fundamental}``; the distortion is
+    ``sqrt(sum_h |Y(j h w0)|^2 (a_h V_peak)^2 / 2)`` with ``Y`` the loop's emf-to-current admittance.
+    """
     loop = closed_loop(params, design.to_statespace(), l_th, r_th)
     a_cl, b_th = np.asarray(loop.A), loop.B[:, LOOP_INPUTS.index("v_th")]
     out = loop.C[LOOP_OUTPUTS.index("i_inv")]
@@ -286,8 +291,9 @@ def tune(params: SystemParameters, start: ObserverGains, *, si_bound: float, l_t
          r_th_box: Sequence[float], l_th_perf: Sequence[float], harmonics_pu: dict[int, float] | None = None,
          restarts: int = 3, evaluations: int = 1500, seed: int = 1,
          progress: Callable[[str], None] = print) -> tuple[ObserverGains, dict]:
-    """Minimise the summed step errors and harmonic distortion (:func:`harmonic_error` for ``harmonics_pu``) at
-    ``l_th_perf`` subject to worst |S_i| <= ``si_bound`` on the box.
+    """Minimise the summed step errors and harmonic distortion at ``l_th_perf``, subject to |S_i| <= ``si_bound``.
+
+    The distortion is :func:`harmonic_error` for ``harmonics_pu``; the bound holds for the worst |S_i| on the box.
 
     The bound is a penalty ``30 (max|S_i| - si_bound)_+`` (an unstable point costs 100 + 1000 (radius - 1)).
     Nelder-Mead in log coordinates for positive gains; ``restarts`` perturbed restarts from the best point.
@@ -341,8 +347,11 @@ def tune(params: SystemParameters, start: ObserverGains, *, si_bound: float, l_t
 
 def design_figures(params: SystemParameters, design: Design, l_th_box: Sequence[float], r_th_box: Sequence[float],
                    l_th_perf: Sequence[float], harmonics_pu: dict[int, float]) -> dict:
-    """What the tuning weighs, on the full S_i grid: worst peak |S_i| and pole radius over the box, step errors
-    (reference, sag) and harmonic distortion (% of rated RMS) at each ``l_th_perf``."""
+    """Evaluate what the tuning weighs, on the full S_i grid.
+
+    The worst peak |S_i| and pole radius over the box, the step errors (reference, sag) and the harmonic distortion
+    (% of rated RMS) at each ``l_th_perf``.
+    """
     peak, radius = box_si_peak(params, design, l_th_box, r_th_box)
     return {"si_peak": float(peak), "pole_radius": float(radius),
             "step_errors_pct": {f"{l_value:g}": [float(e) for e in step_errors(params, design, l_value)]

@@ -84,8 +84,11 @@ def _robust_ok(params: SystemParameters, controller: control.StateSpace, box: Gr
 
 def _choose_order(config: DesignConfig, params: SystemParameters, box: GridBox, plant: control.StateSpace,
                   full: SynthesisResult) -> tuple[Reduction, float]:
-    """Smallest order whose reduced controller keeps gamma < 1 (or within 2 % of the full-order gamma if that is
-    already >= 1) and a stable sampled loop on a coarse 11 x 11 box grid (the final check uses the fine grid)."""
+    """Find the smallest order whose reduced controller keeps gamma and a stable sampled loop.
+
+    Gamma must stay < 1 (or within 2 % of the full-order gamma if that is already >= 1), and the loop stable on a
+    coarse 11 x 11 box grid (the final check uses the fine grid).
+    """
     bound = 1.0 if full.gamma < 1.0 else 1.02 * full.gamma
     _, split = hankel_values(full.controller, config.marginal_rad_s)
     orders = [config.order] if config.order else range(max(config.min_order, split.kept.nstates),

@@ -93,7 +93,7 @@ def _bisect(plant: control.StateSpace, gamma_max: float, rel_tol: float, back_of
 
 def synthesize(plant: control.StateSpace, omega_n: float, gamma_max: float = 1e3, rel_tol: float = 1e-3,
                back_off: float = 1.02, time_limit_s: float = 30.0) -> SynthesisResult:
-    """Verified sub-optimal H-infinity controller of the physical-time plant P (last input/output = u/y).
+    """Synthesise a verified sub-optimal H-infinity controller of the physical-time plant P (last input/output = u/y).
 
     Parameters
     ----------

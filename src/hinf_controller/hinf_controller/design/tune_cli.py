@@ -81,6 +81,7 @@ def _parser() -> argparse.ArgumentParser:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
+    """Run ``hinf_tune``: tune, write ``hinf_design.yaml`` and ``report.json``; return 0, or 2 for a bad input file."""
     args = _parser().parse_args(argv)
     try:
         config = load_tuning(args.config)

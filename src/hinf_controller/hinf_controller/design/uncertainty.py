@@ -36,7 +36,7 @@ class GridBox:
 
     @classmethod
     def from_parameters(cls, params: SystemParameters) -> GridBox:
-        """The box of Table I: centre and half-width of the ``l_th`` and ``r_th`` ranges, plus ``l_g``, ``r_g``."""
+        """Build the box of Table I: centre and half-width of the ``l_th`` and ``r_th`` ranges, ``l_g``, ``r_g``."""
         l_lo, l_hi = params.l_th_range
         r_lo, r_hi = params.r_th_range
         return cls(
@@ -66,7 +66,7 @@ class GridBox:
 
 
 def lft_m(box: GridBox) -> control.StateSpace:
-    """The paper's ``M`` as a proper 3x3 state-space system with one state.
+    """Return the paper's ``M`` as a proper 3x3 state-space system with one state.
 
     With ``x = L_T^N i + w_L w_L_in`` the improper ``-s w_L`` column becomes proper:
     ``dx/dt = u - R_T^N i - w_R w_R_in`` and ``i = (x - w_L w_L_in) / L_T^N``.

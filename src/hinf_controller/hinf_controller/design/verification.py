@@ -48,8 +48,10 @@ def tracking(params: SystemParameters, controller: control.StateSpace, l_th: flo
 
 def radius_map(params: SystemParameters, controller: control.StateSpace, box: GridBox,
                points: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """``(d_l, d_r, radius)``: pole radius of the sampled loop on a ``points x points`` grid of the Delta box;
-    radius[i, j] at ``d_l[i]``, ``d_r[j]``."""
+    """Map the pole radius of the sampled loop on a ``points x points`` grid of the Delta box.
+
+    Returns ``(d_l, d_r, radius)`` with ``radius[i, j]`` at ``d_l[i]``, ``d_r[j]``.
+    """
     d = np.linspace(-1.0, 1.0, points)
     radius = np.array([[pole_radius(params, controller, box.l_th(dl), box.r_th(dr)) for dr in d] for dl in d])
     return d, d, radius
