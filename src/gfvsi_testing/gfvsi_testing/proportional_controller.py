@@ -54,6 +54,7 @@ class ProportionalController(Node):
         self._pending.append(wire.MEASUREMENT.decode(message))
 
     def command(self, sample: io.Measurement) -> float:
+        """Return the command (V): ``v_pcc`` plus ``k_p`` times the error of ``i_l`` to the sine reference at ``t``."""
         i_ref = self.i_ref_amplitude * math.sin(2.0 * math.pi * self.frequency * sample.t)
         return sample.v_pcc + self.k_p * (i_ref - sample.i_l)
 
@@ -74,6 +75,7 @@ class ProportionalController(Node):
 
 
 def main(args: list[str] | None = None) -> int:
+    """Run the test-only proportional controller node until Ctrl-C or shutdown; return the exit code."""
     return run_node(ProportionalController, "proportional_controller", args)
 
 if __name__ == "__main__":

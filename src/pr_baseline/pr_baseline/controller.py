@@ -1,5 +1,7 @@
-"""Runtime PR current controller: P + resonators at w0, 3w0, 5w0, 7w0, PCC voltage feed-forward, optional
-capacitor-current active damping, output saturation with anti-windup.
+"""Runtime PR current controller.
+
+P + resonators at w0, 3w0, 5w0, 7w0, PCC voltage feed-forward, optional capacitor-current active damping, output
+saturation with anti-windup.
 
 Per step (samples of step k)::
 
@@ -27,7 +29,7 @@ from .resonator import biquad, discretise, resonator
 
 
 def resonator_bank(gains: PRGains, omega0: float, ts: float) -> list[control.TransferFunction]:
-    """The discrete resonators ``R_h(z)`` (orders with a zero gain are left out)."""
+    """Return the discrete resonators ``R_h(z)`` (orders with a zero gain are left out)."""
     return [
         discretise(resonator(h * omega0, gains.resonant_gains[h], gains.cutoff), ts, h * omega0, gains.discretisation)
         for h in HARMONICS
@@ -44,7 +46,7 @@ def feedback_controller(gains: PRGains, omega0: float, ts: float) -> control.Sta
 
 
 def linear_law(gains: PRGains, omega0: float, ts: float) -> control.StateSpace:
-    """The unsaturated control law ``v_inv = C(z) e + ff v_pcc - k_ad (i_l - i_inv)`` as a discrete LTI system.
+    """Return the unsaturated control law ``v_inv = C(z) e + ff v_pcc - k_ad (i_l - i_inv)`` as a discrete LTI system.
 
     Parameters
     ----------

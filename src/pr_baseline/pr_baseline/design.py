@@ -74,10 +74,11 @@ class Option:
 
     @property
     def stiff(self) -> LoopReport:
+        """The loop report at the stiff grid (``L_Th = 0``)."""
         return self.reports[0]
 
     def meets(self, spec: Spec) -> bool:
-        """Stable with PM >= spec and GM >= the floor at the stiff grid (the spec's GM: see :func:`design`)."""
+        """Return True if stable with PM >= spec and GM >= the floor at the stiff grid (the GM: see :func:`design`)."""
         return _acceptable(self.stiff, spec)
 
 
@@ -105,8 +106,11 @@ def _acceptable(report: LoopReport, spec: Spec) -> bool:
 
 
 def best_damping(params: SystemParameters, crossover_hz: float, spec: Spec) -> tuple[PRGains, LoopReport] | None:
-    """The damping gain from ``spec.damping_candidates`` with the largest stiff-grid PM among stable loops whose GM
-    reaches ``spec.gm_floor_db`` (or, if none does, among all stable loops)."""
+    """Pick the damping gain from ``spec.damping_candidates`` with the largest stiff-grid PM; None if none is stable.
+
+    The pick is among the stable loops whose GM reaches ``spec.gm_floor_db`` (or, if none does, among all stable
+    loops); it is returned with its loop report.
+    """
     stable = []
     for k in spec.damping_candidates:
         gains = gains_for(params, crossover_hz, k, spec)
@@ -120,8 +124,10 @@ def best_damping(params: SystemParameters, crossover_hz: float, spec: Spec) -> t
 def highest_crossover(
     params: SystemParameters, spec: Spec, damped: bool, progress: Progress | None = None
 ) -> PRGains | None:
-    """Bisection for the highest crossover (up to the spec's) that is stable with PM >= spec and GM >= the floor
-    at the stiff grid; ``None`` if not even ``spec.minimum_crossover_hz`` is."""
+    """Bisect for the highest crossover (up to the spec's) that is stable with PM >= spec and GM >= the floor.
+
+    All at the stiff grid; ``None`` if not even ``spec.minimum_crossover_hz`` is.
+    """
 
     def candidate(f_x: float) -> PRGains | None:
         if damped:

@@ -47,6 +47,7 @@ def _print_option(option: Option) -> None:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
+    """Run ``pr_design`` (design, or check a gains file); return 0, 1 if unstable at the stiff grid, 2 bad input."""
     args = _parser().parse_args(argv)
     if args.crossover <= 0 or args.pm <= 0 or any(value < 0 for value in args.l_th):
         _parser().error("--crossover and --pm must be > 0 and --l-th values >= 0")

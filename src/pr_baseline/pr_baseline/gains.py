@@ -53,17 +53,19 @@ class PRGains(ConfigModel):
         return {h: value.get(h, 0.0) for h in HARMONICS}
 
     def with_changes(self, **changes: Any) -> PRGains:
-        """A copy with some fields (attribute names) replaced, validated."""
+        """Return a copy with some fields (attribute names) replaced, validated."""
         return validate(self.model_dump() | changes, PRGains, "PRGains.with_changes", error=GainsError, by_name=True)
 
     def as_dict(self) -> dict[str, Any]:
-        """The gains as the content of a gains file (its keys)."""
+        """Return the gains as the content of a gains file (its keys)."""
         return self.model_dump(by_alias=True)
 
 
 def gains_from_dict(data: Any, where: str = "<dict>") -> PRGains:
-    """Validate a mapping (the YAML content) and return :class:`PRGains`; raises :class:`GainsError` naming every
-    bad key."""
+    """Validate a mapping (the YAML content) and return :class:`PRGains`.
+
+    Raises :class:`GainsError` naming every bad key.
+    """
     return validate(data, PRGains, where, error=GainsError)
 
 
@@ -72,12 +74,14 @@ PRESETS = {"pr": "pr.yaml", "pr_paper": "pr_paper.yaml"}
 
 
 def default_gains_path(preset: str = "pr") -> Path:
-    """The shipped gains file of ``preset`` (a key of :data:`PRESETS`)."""
+    """Return the path of the shipped gains file of ``preset`` (a key of :data:`PRESETS`)."""
     return shipped_config("pr_baseline", PRESETS[preset])
 
 
 def load_gains(path: str | Path | None = None) -> PRGains:
-    """Load and validate PR gains from ``path`` (the shipped ``config/pr.yaml`` if omitted); :class:`GainsError`
-    names the file, and the line and key of every problem."""
+    """Load and validate PR gains from ``path`` (the shipped ``config/pr.yaml`` if omitted).
+
+    :class:`GainsError` names the file, and the line and key of every problem.
+    """
     return load_model(path if path is not None else default_gains_path(), PRGains, "PR gains file", GainsError)
 

@@ -66,6 +66,7 @@ class LoopReport:
     crossover_hz: float
 
     def summary(self) -> str:
+        """Return one line: L_Th, stability, pole radius, damping, PM and GM with their frequencies, crossover."""
         m = self.margins
         return (
             f"L_Th = {self.l_th * 1e3:5.2f} mH: {'stable  ' if self.stable else 'UNSTABLE'} "
@@ -77,8 +78,9 @@ class LoopReport:
 
 
 def inner_plant(params: SystemParameters, gains: PRGains, l_th: float = 0.0, r_th: float = 0.0) -> control.StateSpace:
-    """``G_eff``: from the feedback command ``v_fb`` (the output of ``C(z)``) to ``i_inv``, with the feed-forward and
-    the active damping of :func:`.controller.linear_law` closed around the delayed plant.
+    """Return ``G_eff``: from the feedback command ``v_fb`` (the output of ``C(z)``) to ``i_inv``.
+
+    The feed-forward and the active damping of :func:`.controller.linear_law` are closed around the delayed plant.
 
     ``v_inv = v_fb + ff * v_pcc - k_ad * (i_l - i_inv)``: static gains on the measurements, so they close as gains.
     """
@@ -124,8 +126,10 @@ def margins(loop: control.StateSpace) -> Margins:
 
 
 def closed_loop_damping(poles: np.ndarray, ts: float, above_hz: float = 0.0) -> float:
-    """Smallest damping ratio of discrete poles mapped by ``s = ln(z) / ts``, among those with a natural frequency
-    above ``above_hz`` (Hz); poles at z = 0 are skipped. 1.0 if none is left."""
+    """Return the smallest damping ratio of discrete poles mapped by ``s = ln(z) / ts``; 1.0 if none is left.
+
+    Only poles with a natural frequency above ``above_hz`` (Hz) count; poles at z = 0 (|z| <= 1e-12) are skipped.
+    """
     z = np.asarray(poles, dtype=complex)
     z = z[np.abs(z) > 1e-12]
     s = np.log(z) / ts
@@ -134,8 +138,10 @@ def closed_loop_damping(poles: np.ndarray, ts: float, above_hz: float = 0.0) -> 
 
 
 def analyse(params: SystemParameters, gains: PRGains, l_th: float = 0.0, r_th: float = 0.0) -> LoopReport:
-    """Margins, closed-loop stability, damping and (lowest) crossover frequency of the PR current loop
-    at ``l_th`` (H), ``r_th`` (Ohm)."""
+    """Analyse the PR current loop at ``l_th`` (H), ``r_th`` (Ohm).
+
+    Margins, closed-loop stability, damping and (lowest) crossover frequency.
+    """
     loop = loop_gain(params, gains, l_th, r_th)
     poles = closed_loop(params, linear_law(gains, params.omega0, params.ts), l_th, r_th).poles()
     radius = float(np.max(np.abs(poles)))

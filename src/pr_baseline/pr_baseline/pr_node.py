@@ -46,13 +46,16 @@ class PrNode(ControllerNode):
         )
 
     def compute(self, i_ref: float, sample: io.Measurement) -> float:
+        """Return the PR controller's saturated command (V) for ``sample`` and ``i_ref`` (A)."""
         return self.controller.step(i_ref, sample.i_inv, sample.v_pcc, sample.i_l)
 
     def follow(self, v_applied: float, i_ref: float, sample: io.Measurement) -> None:
+        """Track the active controller's command ``v_applied`` (V), so a swap to this one is bumpless."""
         self.controller.track(v_applied, i_ref, sample.i_inv, sample.v_pcc, sample.i_l)
 
 
 def main(args: list[str] | None = None) -> int:
+    """Run the pr_baseline node until Ctrl-C or shutdown; return the exit code (2: it could not be built)."""
     return run_node(PrNode, NODE_NAME, args)
 
 

@@ -68,8 +68,10 @@ def discretise(system: control.TransferFunction, ts: float, omega_h: float, meth
 
 
 def biquad(system: control.TransferFunction) -> tuple[float, float, float, float, float]:
-    """``(b0, b1, b2, a1, a2)`` of a discrete second-order section
-    ``(b0 + b1 z^-1 + b2 z^-2) / (1 + a1 z^-1 + a2 z^-2)``."""
+    """Return ``(b0, b1, b2, a1, a2)`` of a discrete second-order section.
+
+    The section is ``(b0 + b1 z^-1 + b2 z^-2) / (1 + a1 z^-1 + a2 z^-2)``.
+    """
     num = np.asarray(system.num_list[0][0], dtype=float)
     den = np.asarray(system.den_list[0][0], dtype=float)
     if den.size != 3 or num.size > 3:
