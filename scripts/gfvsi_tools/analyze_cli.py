@@ -33,7 +33,7 @@ exit status: 0 report written, 1 a bag or scenario could not be analysed, 2 usag
 
 
 def build_parser() -> argparse.ArgumentParser:
-    """The command-line parser."""
+    """Build the command-line parser of ``analyze_bag``."""
     parser = argparse.ArgumentParser(
         prog="analyze_bag", description=DESCRIPTION, epilog=EPILOG, formatter_class=argparse.RawDescriptionHelpFormatter
     )

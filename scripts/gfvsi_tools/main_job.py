@@ -26,6 +26,7 @@ COMPARED = ("case3", "case4_weak_grid")
 
 
 def main(argv: list[str] | None = None) -> int:
+    """Run ``make run``: every job, its analysis and the comparisons; return 0, or 1 if a run or analysis failed."""
     parser = argparse.ArgumentParser(prog="make run", description=__doc__.split("\n\n")[1].replace("\n", " "))
     parser.add_argument("--out", type=Path, help="output folder (default: runs/<timestamp>)")
     parser.add_argument("--bridge", choices=("averaged", "switched"), default="averaged")

@@ -65,6 +65,7 @@ def _figure(params: SystemParameters, results: dict, path: Path) -> None:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
+    """Run ``loop_margins``: sweep L_Th per preset, write margins.json and .png; return 0, 2 if --out is unwritable."""
     parser = argparse.ArgumentParser(
         prog="loop_margins",
         description="Stability, peak input sensitivity |S_i|, gain/phase margins and slowest loop-mode damping of "

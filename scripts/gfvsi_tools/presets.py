@@ -1,5 +1,7 @@
-"""Controller presets: the names a scenario or ``--controller`` uses, the node that runs each, and the same
-controller as a ROS-free back-end (for the in-process loop) and as an LTI system (for loop analysis).
+"""Controller presets: the names a scenario or ``--controller`` uses and the node that runs each.
+
+Each preset is also available as a ROS-free back-end (for the in-process loop) and as an LTI system (for loop
+analysis).
 
 | preset       | node              | what                                                                       |
 | ------------ | ----------------- | -------------------------------------------------------------------------- |
@@ -57,7 +59,7 @@ class _Pr:
 
 
 def build_controller(preset: str, params: SystemParameters) -> _Hinf | _Pr:
-    """The preset's runtime controller, exactly as its node builds it (shipped files, saturation at V_dc)."""
+    """Build the preset's runtime controller exactly as its node does (shipped files, saturation at V_dc)."""
     _check(preset)
     if preset in HINF_PRESETS:
         design = load_design(default_design_path(preset), expected_ts=params.ts)
@@ -66,8 +68,11 @@ def build_controller(preset: str, params: SystemParameters) -> _Hinf | _Pr:
 
 
 def controller_system(preset: str, params: SystemParameters) -> control.StateSpace:
-    """The preset as a discrete LTI system (no saturation), output ``v_inv``, inputs named for
-    :func:`inverter_plant.sampled_loop.closed_loop` (``e``, ``i_ref``, ``i_inv``, ``v_pcc``, ``i_l``)."""
+    """Return the preset as a discrete LTI system (no saturation) with output ``v_inv``.
+
+    Its inputs are named for :func:`inverter_plant.sampled_loop.closed_loop` (``e``, ``i_ref``, ``i_inv``,
+    ``v_pcc``, ``i_l``).
+    """
     _check(preset)
     if preset in HINF_PRESETS:
         return load_design(default_design_path(preset), expected_ts=params.ts).to_statespace()

@@ -1,5 +1,7 @@
-"""Offline analysis of recorded gfvsi bags: tracking error, THD/TDD (IEC 61000-4-7, IEEE 519), P and Q, settling,
-trips and instability per scenario segment, with paper-style figures, ``report.md`` and ``summary.json``.
+"""Offline analysis of recorded gfvsi bags.
+
+Tracking error, THD/TDD (IEC 61000-4-7, IEEE 519), P and Q, settling, trips and instability per scenario segment,
+with paper-style figures, ``report.md`` and ``summary.json``.
 
 Typical use::
 

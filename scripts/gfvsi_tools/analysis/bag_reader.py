@@ -60,6 +60,7 @@ class TopicTable:
     columns: dict[str, np.ndarray]
 
     def __len__(self) -> int:
+        """Return the number of messages in the table."""
         return int(self.columns["step"].size)
 
 
@@ -157,7 +158,7 @@ def _parse_labels(label: str, topic: str, bag: Path, index: int) -> tuple[str, .
 
 
 def _read_tables(reader: AnyReader, bag: Path, names: dict[str, str]) -> dict[str, TopicTable]:
-    """The per-step topics ``names`` (name in the bag -> root-namespace name) as tables keyed by the latter."""
+    """Read the per-step topics ``names`` (name in the bag -> root-namespace name) as tables keyed by the latter."""
     topics = list(names.values())
     connections = [c for c in reader.connections if c.topic in names]
     for con in connections:
@@ -285,7 +286,7 @@ def read_run(path: str | Path, *, default_ts: float | None = None, namespace: st
 
 
 def _namespace(bag: Path, recorded: set[str], namespace: str | None) -> str:
-    """The namespace prefix of the graph in the bag (``""`` for the root namespace)."""
+    """Return the namespace prefix of the graph in the bag (``""`` for the root namespace)."""
     if namespace is not None:
         return namespace.rstrip("/")
     found = sorted(topic[: -len(MEASUREMENT)] for topic in recorded if topic.endswith(MEASUREMENT))

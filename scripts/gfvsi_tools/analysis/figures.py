@@ -113,7 +113,7 @@ def spectrum_figure(analysis: RunAnalysis, segment: SegmentResult, path: Path) -
 
 
 def overlay_figure(analyses: list[RunAnalysis], path: Path) -> Path:
-    """Runs on one time axis: i_inv (and the first run's i_ref), tracking error, per-cycle P."""
+    """Plot runs on one time axis: i_inv (and the first run's i_ref), tracking error, per-cycle P; return the path."""
     fig = Figure(figsize=(10, 8), layout="constrained")
     ax_i, ax_e, ax_p = fig.subplots(3, 1, sharex=True)
     first = analyses[0].run

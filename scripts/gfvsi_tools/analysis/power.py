@@ -35,6 +35,7 @@ class CyclePower:
     i_rms: np.ndarray
 
     def __len__(self) -> int:
+        """Return the number of whole cycles."""
         return int(self.t_start.size)
 
 

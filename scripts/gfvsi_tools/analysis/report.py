@@ -1,6 +1,7 @@
-"""Outputs of the analysis: ``summary.json`` (every number, keys documented in :data:`SEGMENT_KEYS` and
-:data:`RUN_KEYS`, also written into the file under ``key_docs``), ``report.md`` with tables and embedded figures, and a
-short console table.
+"""Outputs of the analysis: ``summary.json``, ``report.md`` and a short console table.
+
+``summary.json`` holds every number (keys documented in :data:`SEGMENT_KEYS` and :data:`RUN_KEYS`, also written into
+the file under ``key_docs``); ``report.md`` has tables and embedded figures.
 """
 
 from __future__ import annotations
@@ -88,7 +89,7 @@ def _pct_of(value: float | None, base: float) -> float | None:
 
 
 def segment_dict(analysis: RunAnalysis, segment: SegmentResult) -> dict[str, Any]:
-    """The ``summary.json`` entry of one segment (keys in :data:`SEGMENT_KEYS`)."""
+    """Return the ``summary.json`` entry of one segment (keys in :data:`SEGMENT_KEYS`)."""
     h = segment.harmonics
     rated_i = analysis.params.i_rated_rms
     rated_s = analysis.params.s_rated
@@ -157,7 +158,7 @@ def segment_dict(analysis: RunAnalysis, segment: SegmentResult) -> dict[str, Any
 
 
 def run_dict(analysis: RunAnalysis, figure_files: list[str]) -> dict[str, Any]:
-    """The ``summary.json`` entry of one run (keys in :data:`RUN_KEYS`)."""
+    """Return the ``summary.json`` entry of one run (keys in :data:`RUN_KEYS`)."""
     run = analysis.run
     return {
         "label": analysis.label,
@@ -186,7 +187,7 @@ def _fmt(value: Any, digits: int = 2, scale: float = 1.0) -> str:
 
 
 def console_table(summary: dict[str, Any]) -> str:
-    """A short fixed-width table of every run's segments."""
+    """Format a short fixed-width table of every run's segments."""
     head = (f"{'run':<14} {'seg':>3} {'t (s)':>15} {'e_rms A':>8} {'e_rms %':>7} {'THD %':>6} {'TDD %':>6} "
             f"{'519':>4} {'P kW':>7} {'Pref':>6} {'Q kvar':>7} {'Qref':>6} {'ts5 ms':>7} {'trip':>4}")
     lines = [head, "-" * len(head)]
