@@ -8,8 +8,8 @@ Per step k, exactly as over DDS (see :mod:`gfvsi_bringup.scenario_file` for when
     i_ref_k+1 from the PLL stepped on sample_k.v_pcc
     plant.advance(v_k-1)                              # one-sample computation delay
 
-so a run here equals the graph's bag step for step. Controllers are the :class:`gfvsi_tools.presets.Preset`
-back-ends: ``step(i_ref, sample) -> v_inv`` and ``track(v_applied, i_ref, sample)``.
+so a run here equals the graph's bag step for step. Controllers are the back-ends of
+:func:`gfvsi_tools.presets.build_controller`: ``step(i_ref, sample) -> v_inv`` and ``track(v_applied, i_ref, sample)``.
 """
 
 from __future__ import annotations

@@ -6,8 +6,8 @@ case4 no trip and its tails <= 0.2 %; the tracking limit of every segment (the l
 own state at the segment's start) below each controller's figure.
 
 The six runs are the root conftest's ``shipped_in_process`` (case4 with ``hinf`` is shared with test_weak_grid_graph).
-Marked slow: the tracking limit is the expensive part (the two limit tests took 167 s together on a shared 2-core
-machine; the six runs and their analysis about 2 s).
+Marked slow: the tracking limit is the expensive part (an interior-point solve per segment, see
+:mod:`gfvsi_tools.analysis.limit`); the six runs and their analysis cost little beside it.
 """
 
 from __future__ import annotations

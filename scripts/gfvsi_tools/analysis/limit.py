@@ -11,12 +11,13 @@ period was computed before it and cannot change. The limit is the bounded least-
 
     min || i_ref - i_inv - H dv ||   subject to  -V_dc <= v + dv <= V_dc,
 
-a convex box-constrained quadratic programme, solved by a log-barrier interior-point method with Newton steps on
-the dense normal equations (30-100 s for a 2 000-sample segment here); scipy's ``lsq_linear`` and L-BFGS-B solve
-the same problem but take longer on these ill-conditioned matrices (the sampled LCL has a sampling zero outside the unit
-circle, so ``H`` is nearly singular and no deadbeat shortcut exists). The solver may look ahead (it knows the whole
-reference and grid voltage), so the result is a lower bound for every controller, causal or not, that starts the
-segment from the same state; it never exceeds the run's own error (``dv = 0`` is feasible).
+a convex box-constrained quadratic programme, solved by a log-barrier interior-point method with Newton steps on the
+dense normal equations (one Cholesky factorisation of the segment's n x n matrix per Newton step); scipy's
+``lsq_linear`` and L-BFGS-B solve the same problem but take longer on these ill-conditioned matrices (the sampled
+LCL has a sampling zero outside the unit circle, so ``H`` is nearly singular and no deadbeat shortcut exists). The
+solver may look ahead (it knows the whole reference and grid voltage), so the result is a lower bound for every
+controller, causal or not, that starts the segment from the same state; it never exceeds the run's own error
+(``dv = 0`` is feasible).
 """
 
 from __future__ import annotations
@@ -85,16 +86,18 @@ def box_least_squares(matrix: np.ndarray, target: np.ndarray, lower: np.ndarray,
             except np.linalg.LinAlgError:
                 step = -np.linalg.lstsq(hessian, gradient, rcond=None)[0]
             decrease = float(gradient @ step)
-            if -decrease < 1e-14 * scale:
+            if -decrease < 1e-14 * scale:  # the Newton decrement is at round-off relative to the run's error
                 break
             down, up = step < 0, step > 0
             ratio = np.concatenate([-below[down] / step[down], above[up] / step[up]])
+            # Fraction to the boundary: go at most 99 % of the way to the nearest bound, staying strictly inside.
             t = min(1.0, 0.99 * float(ratio.min())) if ratio.size else 1.0
             current = barrier(x)
+            # Backtracking line search: halve the step until it gives at least 1/4 of the predicted decrease (Armijo).
             while t > 1e-12 and barrier(x + t * step) > current + 0.25 * t * decrease:
                 t *= 0.5
             x = x + t * step
-        mu *= 0.1
+        mu *= 0.1  # next barrier weight: ten times smaller, so the duality gap shrinks tenfold per outer round
     return x, max(objective(x), 0.0)
 
 
@@ -139,7 +142,7 @@ def tracking_limit(params: SystemParameters, i_ref: np.ndarray, i_inv: np.ndarra
 def segment_limit_pct(params: SystemParameters, t: np.ndarray, i_ref: np.ndarray, i_inv: np.ndarray,
                       v_inv: np.ndarray, t_start: float, t_end: float, l_th: float | None,
                       r_th: float | None) -> float | None:
-    """:func:`tracking_limit` of the samples ``t_start <= t < t_end`` of a run, in % of rated RMS current.
+    """Compute :func:`tracking_limit` of the samples ``t_start <= t < t_end`` of a run, in % of rated RMS current.
 
     ``v_inv[k]`` is the command computed at sample k (applied over the next period). None when the grid impedance
     is unknown or the segment has missing samples (a run without commands or references there).

@@ -1,6 +1,6 @@
 """Write synthetic gfvsi bags with rosbags, for tests and the benchmark.
 
-The layout is the graph's (``inverter_plant.interfaces``): each per-step topic is a
+The layout is the graph's (``gfvsi_interfaces.wire``): each per-step topic is a
 ``std_msgs/msg/Float64MultiArray`` with the field names in ``layout.dim[0].label``. As in a real run, the reference
 labelled step k is stamped one step early (pll_refgen publishes it from the samples of step k - 1).
 """

@@ -1,7 +1,8 @@
 """The lean per-step path of the lockstep nodes: an rclpy wait set plus ``take_message``, outside the executor.
 
-The stock executor costs about 90 us per delivered callback here; waiting on the per-step subscriptions directly
-and taking their messages costs a fraction of that. Everything else a node has (parameter services, timers) is
+The stock executor costs about 90 us per delivered callback (a one-off measurement on the development machine that
+no benchmark repeats); waiting on the per-step subscriptions directly and taking their messages costs a fraction of
+that. Everything else a node has (parameter services, timers) is
 still served by the executor, spun between steps.
 """
 

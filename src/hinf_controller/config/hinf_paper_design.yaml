@@ -1,8 +1,8 @@
 # The paper's H-infinity current controller (preset hinf_paper: 1-DOF, input e, the LFT box L_Th <= 0.53 mH; discrete, Ts = 50 us).
-# OUTPUT of `hinf_design --out DIR` from its input config/hinf_weights.yaml, copied here from DIR/design.yaml (path in
+# OUTPUT of `hinf_design --out DIR` from its input config/hinf_weights.yaml, copied here from DIR/hinf_design.yaml (path in
 # provenance made repo-relative); `provenance` records the weights file's hash, gamma, order, library versions.
 # test_hinf_node_design.py re-runs the pipeline and checks this file still is its output. Regenerate after changing
-# hinf_weights.yaml or the plant's system.yaml:  hinf_design --out /tmp/hinf && cp /tmp/hinf/design.yaml config/hinf_paper_design.yaml
+# hinf_weights.yaml or the plant's system.yaml:  hinf_design --out /tmp/hinf && cp /tmp/hinf/hinf_design.yaml config/hinf_paper_design.yaml
 ts: 5.0e-05
 inputs:
 - e
