@@ -30,8 +30,11 @@ class ScenarioError(ParameterError):
 
 
 def _as_double(value: Any) -> Any:
-    """An integer as a float: every numeric parameter a scenario may set is a ROS double, and rclpy refuses an
-    integer for one ("expected Type.DOUBLE got Type.INTEGER")."""
+    """Return an integer as a float, anything else as it is.
+
+    Every numeric parameter a scenario may set is a ROS double, and rclpy refuses an integer for one ("expected
+    Type.DOUBLE got Type.INTEGER").
+    """
     return float(value) if isinstance(value, int) and not isinstance(value, bool) else value
 
 
