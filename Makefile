@@ -10,6 +10,10 @@ PACKAGES := src/gfvsi_interfaces src/gfvsi_common src/inverter_plant src/pll_ref
 export AMENT_PREFIX_PATH := $(abspath $(VENV))
 export ROS_AUTOMATIC_DISCOVERY_RANGE := LOCALHOST
 export MPLBACKEND := Agg
+# One BLAS thread per process: the node processes and the numerics share two cores here, and BLAS threads fighting
+# for them made the tracking-limit solve 5x slower under load (118 s vs 600 s+ measured).
+export OPENBLAS_NUM_THREADS ?= 1
+export OMP_NUM_THREADS ?= 1
 
 .PHONY: run test test-fast bench soak lint build clean venv
 
