@@ -76,10 +76,6 @@ class ScenarioSpec(ConfigModel):
         if self.controller and self.controllers and self.controller != self.controllers[0]:
             raise ValueError(f"'controller' ({self.controller}) must be the first of 'controllers' "
                              f"({self.controllers}): that one is active at the start")
-        late = [e.t for e in self.events if self.duration is not None and e.t >= self.duration]
-        if late:
-            raise ValueError(f"events at t_s = {late} are at or after the end (duration_s = {self.duration}): they "
-                             "would never show in the data")
         return self
 
 

@@ -178,8 +178,10 @@ def load_scenario_file(
         if event.t < previous:
             problems.add(f"{event.t} s is before the previous event ({previous} s): keep events in time order",
                          "events", i, "t_s")
-        if event.t > spec.duration:
-            problems.add(f"{event.t} s is beyond the duration ({spec.duration} s)", "events", i, "t_s")
+        if event.t >= spec.duration:
+            # An event at the end would be logged as applied but never show in the data.
+            problems.add(f"{event.t} s is beyond the duration ({spec.duration} s): the run ends before it acts",
+                         "events", i, "t_s")
         if not _on_step(event.t, params.ts):
             problems.add(f"{event.t} s is not on a control step (Ts = {params.ts} s)", "events", i, "t_s")
         previous = event.t

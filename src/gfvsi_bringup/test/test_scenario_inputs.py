@@ -14,7 +14,7 @@ from gfvsi_bringup.scenario_file import load_scenario_file
 DATA = Path(__file__).resolve().parent / "data" / "scenarios"
 
 REFUSED = {
-    "at_duration.yaml": ":1: events at t_s = [0.05] are at or after the end (duration_s = 0.05)",
+    "at_duration.yaml": ":6: events[0].t_s: 0.05 s is beyond the duration (0.05 s): the run ends before it acts",
     "dup_key.yaml": ":6: key 't_s' appears again (first at line 6)",
     "harmonic_3.yaml": ":6: events[0]: unknown parameter 'inverter_plant.harmonic_3'",
     "harmonic_4_amplitude.yaml": ":6: events[0]: unknown parameter 'inverter_plant.harmonic_4_amplitude'",
