@@ -2,9 +2,11 @@
 
 from __future__ import annotations
 
+import contextlib
 import os
 import signal
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
+from dataclasses import dataclass
 from pathlib import Path
 
 import pytest
@@ -80,6 +82,32 @@ def _decode(record: type, message: object) -> tuple[float, ...]:
     return record._make(float(v) for v in message.data)  # type: ignore[attr-defined]
 
 
+@dataclass
+class Recording:
+    """A plant, a proportional controller and a recorder, matched and held at step 0 (see :func:`_recording`)."""
+
+    graph: Graph
+    client: GraphClient
+    watch: RecorderWatch
+    recorder: NodeProcess
+    plant: NodeProcess
+    controller: NodeProcess
+
+    def died(self) -> str | None:
+        return self.graph.first_death()
+
+
+@contextlib.contextmanager
+def _recording(tmp_path: Path, bag: Path, watchdog_s: float = 2.0) -> Iterator[Recording]:
+    # UDP only, as in the plant's graph test: a killed process would leave Fast DDS shared-memory files behind.
+    with Graph(tmp_path / "logs", udp_only=True) as graph:
+        recorder, plant, controller = _start(graph, bag, watchdog_s)
+        with GraphClient(graph.domain_id) as client:
+            watch = RecorderWatch(client)
+            _wait_matched(client, watch, graph.first_death)
+            yield Recording(graph, client, watch, recorder, plant, controller)
+
+
 def _steps(bag: Path) -> list[int]:
     """The steps of the measurements in a bag, in bag order."""
     return [int(_decode(io.Measurement, m).step) for m in _read(bag)[MEASUREMENT]]
@@ -87,23 +115,17 @@ def _steps(bag: Path) -> list[int]:
 
 def test_bag_holds_every_step_once_in_order_and_reads_after_sigterm(tmp_path: Path) -> None:
     bag = tmp_path / "run" / "bag"
-    # UDP only, as in the plant's graph test: a killed process would leave Fast DDS shared-memory files behind.
-    with Graph(tmp_path / "logs", udp_only=True) as graph:
-        recorder, _plant, _controller = _start(graph, bag)
-        died = graph.first_death
-        with GraphClient(graph.domain_id) as client:
-            watch = RecorderWatch(client)
-            _wait_matched(client, watch, died)
-            client.set_parameters("inverter_plant", {"run_until_step": N_STEPS})
-            client.spin_until(lambda: client.held_at(N_STEPS), 60.0, f"the plant to reach step {N_STEPS}", died)
-            client.spin_until(
-                lambda: watch["measurement"] == N_STEPS and watch["command"] == N_STEPS, 10.0,
-                f"the recorder to count {N_STEPS} measurements and commands", died,
-            )
-            assert watch["step"] == N_STEPS - 1
-            os.killpg(recorder.process.pid, signal.SIGTERM)
-            assert recorder.process.wait(10.0) == 0
-        graph.stop()  # SIGINT for the plant and the controller
+    with _recording(tmp_path, bag) as run:
+        client, watch = run.client, run.watch
+        client.set_parameters("inverter_plant", {"run_until_step": N_STEPS})
+        client.spin_until(lambda: client.held_at(N_STEPS), 60.0, f"the plant to reach step {N_STEPS}", run.died)
+        client.spin_until(
+            lambda: watch["measurement"] == N_STEPS and watch["command"] == N_STEPS, 10.0,
+            f"the recorder to count {N_STEPS} measurements and commands", run.died,
+        )
+        assert watch["step"] == N_STEPS - 1
+        os.killpg(run.recorder.process.pid, signal.SIGTERM)
+        assert run.recorder.process.wait(10.0) == 0
     assert (bag / "metadata.yaml").is_file()
 
     messages = _read(bag)
@@ -126,27 +148,23 @@ def test_bag_holds_every_step_once_in_order_and_reads_after_sigterm(tmp_path: Pa
 
 def test_bag_reads_after_a_watchdog_trip_and_sigint(tmp_path: Path) -> None:
     bag = tmp_path / "run" / "bag"
-    with Graph(tmp_path / "logs", udp_only=True) as graph:
-        recorder, plant, controller = _start(graph, bag, watchdog_s=1.0)
-        died = graph.first_death
-        with GraphClient(graph.domain_id) as client:
-            watch = RecorderWatch(client)
-            _wait_matched(client, watch, died)
-            client.set_parameters("inverter_plant", {"run_until_step": 1_000_000})
-            client.spin_until(lambda: watch["measurement"] >= 500, 30.0, "500 recorded measurements", died)
-            os.killpg(controller.process.pid, signal.SIGKILL)
-            controller.process.wait(10.0)
-            client.spin_until(lambda: client.status is not None and client.status.tripped == 1.0, 15.0, "the trip")
-            assert client.status is not None
-            stopped_at = client.status.step
-            # The plant publishes the sample of the step it stopped at, with tripped = 1, after the trip reason.
-            client.spin_until(
-                lambda: watch["step"] == stopped_at and watch["trip_reason"] >= 1, 10.0,
-                "the recorder to hold the trip reason and the tripped sample",
-            )
-            assert plant.alive()
-            os.killpg(recorder.process.pid, signal.SIGINT)
-            assert recorder.process.wait(10.0) == 0
+    with _recording(tmp_path, bag, watchdog_s=1.0) as run:
+        client, watch = run.client, run.watch
+        client.set_parameters("inverter_plant", {"run_until_step": 1_000_000})
+        client.spin_until(lambda: watch["measurement"] >= 500, 30.0, "500 recorded measurements", run.died)
+        os.killpg(run.controller.process.pid, signal.SIGKILL)
+        run.controller.process.wait(10.0)
+        client.spin_until(lambda: client.status is not None and client.status.tripped == 1.0, 15.0, "the trip")
+        assert client.status is not None
+        stopped_at = client.status.step
+        # The plant publishes the sample of the step it stopped at, with tripped = 1, after the trip reason.
+        client.spin_until(
+            lambda: watch["step"] == stopped_at and watch["trip_reason"] >= 1, 10.0,
+            "the recorder to hold the trip reason and the tripped sample",
+        )
+        assert run.plant.alive()
+        os.killpg(run.recorder.process.pid, signal.SIGINT)
+        assert run.recorder.process.wait(10.0) == 0
 
     messages = _read(bag)
     [reason] = messages[TRIP]
@@ -173,18 +191,14 @@ def test_bad_output_is_refused_before_anything_is_written(tmp_path: Path, output
 
 def test_a_sigkilled_recorder_loses_at_most_the_open_chunk_and_recover_bag_rebuilds_the_rest(tmp_path: Path) -> None:
     bag = tmp_path / "run" / "bag"
-    with Graph(tmp_path / "logs", udp_only=True) as graph:
-        recorder, _plant, _controller = _start(graph, bag)
-        died = graph.first_death
-        with GraphClient(graph.domain_id) as client:
-            watch = RecorderWatch(client)
-            _wait_matched(client, watch, died)
-            # Held at a gate with everything recorded, the recorder is idle and seals its chunk: nothing in memory.
-            client.run_to(N_STEPS, 60.0, died)
-            client.spin_until(lambda: watch["measurement"] == N_STEPS, 10.0, "every measurement recorded", died)
-            client.executor.spin_once(timeout_sec=0.3)
-            os.killpg(recorder.process.pid, signal.SIGKILL)
-            recorder.process.wait(10.0)
+    with _recording(tmp_path, bag) as run:
+        # Held at a gate with everything recorded, the recorder is idle and seals its chunk: nothing in memory.
+        run.client.run_to(N_STEPS, 60.0, run.died)
+        run.client.spin_until(lambda: run.watch["measurement"] == N_STEPS, 10.0, "every measurement recorded",
+                              run.died)
+        run.client.executor.spin_once(timeout_sec=0.3)
+        os.killpg(run.recorder.process.pid, signal.SIGKILL)
+        run.recorder.process.wait(10.0)
     assert not (bag / "metadata.yaml").exists()
     result = recover_bag(bag)
     assert result.damaged == bag.with_name("bag.damaged") and result.damaged.is_dir()
@@ -193,18 +207,14 @@ def test_a_sigkilled_recorder_loses_at_most_the_open_chunk_and_recover_bag_rebui
 
 def test_a_recorder_killed_while_the_plant_runs_keeps_every_step_but_the_last_quarter_second(tmp_path: Path) -> None:
     bag = tmp_path / "run" / "bag"
-    with Graph(tmp_path / "logs", udp_only=True) as graph:
-        recorder, _plant, _controller = _start(graph, bag)
-        died = graph.first_death
-        with GraphClient(graph.domain_id) as client:
-            watch = RecorderWatch(client)
-            _wait_matched(client, watch, died)
-            client.set_parameters("inverter_plant", {"run_until_step": 1_000_000})
-            target = 3 * round(CHUNK_SPAN_S / TS)  # three chunk spans: at least two sealed by time
-            client.spin_until(lambda: watch["measurement"] >= target, 120.0, f"{target} recorded measurements", died)
-            seen = int(watch["measurement"])  # the recorder holds at least this many when killed
-            os.killpg(recorder.process.pid, signal.SIGKILL)
-            recorder.process.wait(10.0)
+    with _recording(tmp_path, bag) as run:
+        run.client.set_parameters("inverter_plant", {"run_until_step": 1_000_000})
+        target = 3 * round(CHUNK_SPAN_S / TS)  # three chunk spans: at least two sealed by time
+        run.client.spin_until(lambda: run.watch["measurement"] >= target, 120.0, f"{target} recorded measurements",
+                              run.died)
+        seen = int(run.watch["measurement"])  # the recorder holds at least this many when killed
+        os.killpg(run.recorder.process.pid, signal.SIGKILL)
+        run.recorder.process.wait(10.0)
     recover_bag(bag)
     steps = _steps(bag)
     assert steps == list(range(len(steps)))  # a gap-free prefix of the run
