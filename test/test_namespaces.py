@@ -25,7 +25,7 @@ PARAMS = load_parameters()
 # Different set-points and lengths: a runner that saw the other run's recorder counts or set the other run's plant
 # would stop at the wrong step or record the wrong number of messages.
 RUNS = {"/inv1": (10450.0, 0.03), "/inv2": (5000.0, 0.02)}
-SCENARIO = """duration: {duration}
+SCENARIO = """duration_s: {duration}
 controller: pr
 initial:
   pll_refgen: {{p_ref: {p_ref}, q_ref: 0.0}}

@@ -18,6 +18,7 @@ from rosbags.highlevel import AnyReader
 from rosbags.typesys import Stores, get_typestore
 
 from gfvsi_bringup.graph_client import NOTICE_AFTER_S
+from gfvsi_bringup.processes import shm_files_in_use
 from gfvsi_bringup.runner import PROGRESS_STEPS, run_scenario
 from gfvsi_interfaces import schema as io
 from gfvsi_tools.analysis.pipeline import analyse_bag
@@ -185,7 +186,8 @@ def test_a_run_on_shared_memory_leaves_dev_shm_as_it_found_it_even_when_a_node_i
             runner.kill()
             runner.wait()
     assert runner.returncode == 1 and "node 'hinf_controller' died" in stderr
-    assert set(os.listdir("/dev/shm")) - before == set()
+    # Files another graph on this machine uses meanwhile may come and stay; none may be left that nobody uses.
+    assert set(os.listdir("/dev/shm")) - before - shm_files_in_use() == set()
     _recorded_steps(out)
 
 

@@ -271,7 +271,7 @@ def clean_shared_memory() -> list[str]:
                else [found, "shm", "clean"] if (found := shutil.which("fastdds")) else None)
     if command is not None:
         subprocess.run(command, capture_output=True, text=True, timeout=60, check=False)
-    mapped = _mapped_shm_files()
+    mapped = shm_files_in_use()
     removed = []
     for port in SHM_DIR.glob("fastrtps_port*"):
         if not port.name[len("fastrtps_port"):].isdigit():
@@ -287,13 +287,20 @@ def clean_shared_memory() -> list[str]:
     return removed
 
 
-def _mapped_shm_files() -> set[str]:
-    """Names of the /dev/shm files that some live process has mapped."""
+def shm_files_in_use() -> set[str]:
+    """Name the /dev/shm files that some live process has mapped or open (``/proc/<pid>/maps``, ``fd``)."""
     names = set()
-    for maps in Path("/proc").glob("[0-9]*/maps"):
+    prefix = str(SHM_DIR) + "/"
+    for process in Path("/proc").glob("[0-9]*"):
         with contextlib.suppress(OSError):
-            names.update(line.rsplit("/", 1)[1].strip() for line in maps.read_text().splitlines()
-                         if str(SHM_DIR) + "/" in line)
+            names.update(line.rsplit("/", 1)[1].strip() for line in (process / "maps").read_text().splitlines()
+                         if prefix in line)
+        with contextlib.suppress(OSError):
+            for fd in (process / "fd").iterdir():
+                with contextlib.suppress(OSError):
+                    target = os.readlink(fd)
+                    if target.startswith(prefix):
+                        names.add(target[len(prefix):])
     return names
 
 
