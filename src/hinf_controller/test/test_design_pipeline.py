@@ -19,6 +19,7 @@ from hinf_controller.design.config import DEFAULT_CONFIG
 from hinf_controller.design.export_c import float32_error_bound, float32_error_scale, simulate
 from hinf_controller.design_file import load_design
 from inverter_plant import load_parameters
+from inverter_plant.parameters import default_parameters_path
 from inverter_plant.sampled_loop import closed_loop
 
 PARAMS = load_parameters()
@@ -117,3 +118,19 @@ def test_bad_yaml_is_a_usage_error(tmp_path: Path, capsys: pytest.CaptureFixture
     config.write_text("w_s: 3\n")
     assert main(["--config", str(config), "--out", str(tmp_path / "out")]) == 2
     assert "w_s" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize(("plant", "problem"), [
+    ("negative", "l_f_h: must be > 0, got -0.002"),
+    ("missing", "cannot read the parameter file (No such file or directory)"),
+])
+def test_a_bad_plant_file_is_one_line_and_exit_2(tmp_path: Path, capsys: pytest.CaptureFixture[str], plant: str,
+                                                 problem: str) -> None:
+    plant_file = tmp_path / "plant.yaml"
+    if plant == "negative":
+        plant_file.write_text(default_parameters_path().read_text().replace("l_f_h: 2.0e-3", "l_f_h: -2.0e-3"))
+    weights = tmp_path / "weights.yaml"
+    weights.write_text(DEFAULT_CONFIG.read_text().replace("plant: null", f"plant: {plant_file}", 1))
+    assert main(["--config", str(weights), "--out", str(tmp_path / "out")]) == 2
+    err = capsys.readouterr().err
+    assert problem in err and "Traceback" not in err

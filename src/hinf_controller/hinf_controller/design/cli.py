@@ -6,6 +6,8 @@ import argparse
 import sys
 from pathlib import Path
 
+from gfvsi_common.config import ParameterError
+
 from .config import DEFAULT_CONFIG, DesignConfigError, load_design_config
 from .synthesis import SynthesisError
 from .timelimit import TimeLimitExceeded
@@ -69,6 +71,9 @@ def main(argv: list[str] | None = None) -> int:
     except (SynthesisError, TimeLimitExceeded) as error:
         print(f"hinf_design: synthesis failed: {error}", file=sys.stderr)
         return 1
+    except ParameterError as error:  # the plant file the weights name
+        print(f"hinf_design: {error}", file=sys.stderr)
+        return 2
     print(_table(run.report))
     print(f"  written to {args.out}")
     if run.failures:
