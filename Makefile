@@ -1,4 +1,6 @@
 # gfvsi: the README's two commands are `make run` and `make test`; both set up .venv on first use.
+# Test tiers: `make test` is the whole suite (what CI runs); `make test-fast` leaves out the tests marked
+# `graph` (node processes over DDS) and `slow` (the H-infinity synthesis, anything over ~2 s), for quick edits.
 PYTHON ?= python3.11
 VENV := .venv
 PY := $(VENV)/bin/python
@@ -9,7 +11,7 @@ export AMENT_PREFIX_PATH := $(abspath $(VENV))
 export ROS_AUTOMATIC_DISCOVERY_RANGE := LOCALHOST
 export MPLBACKEND := Agg
 
-.PHONY: run test bench lint build clean venv
+.PHONY: run test test-fast bench lint build clean venv
 
 venv: $(STAMP)
 
@@ -32,6 +34,9 @@ run: $(STAMP)
 
 test: $(STAMP)
 	$(PY) -m pytest
+
+test-fast: $(STAMP)
+	$(PY) -m pytest -m "not graph and not slow"
 
 bench: $(STAMP)
 	$(PY) scripts/bench.py
