@@ -79,6 +79,13 @@ def test_controller_node_closes_the_loop_over_dds(tmp_path: Path, name: str) -> 
         graph.start(name, module, {"min_readers": 3})
         with GraphClient(graph.domain_id, collect=True) as client:
             client.spin_until(lambda: client.held_at(0), 30.0, "the plant to hold at step 0", graph.first_death)
+            # Release the plant only once every endpoint is discovered: the controller publishes its first command
+            # only when its 3 readers have matched, and discovery (0-3 s, more under load) can outlast the plant's
+            # 2 s watchdog.
+            client.spin_until(lambda: client.node.count_subscribers(io.COMMAND_TOPIC) >= 3
+                              and client.node.count_subscribers(io.MEASUREMENT_TOPIC) >= 3
+                              and client.node.count_subscribers(io.REFERENCE_TOPIC) >= 2, 30.0,
+                              "every endpoint to be discovered", graph.first_death)
             client.run_to(N_STEPS, 60.0, graph.first_death)
             # The plant holds before step N having used command N - 2; command N - 1 answers measurement N - 1.
             client.spin_until(lambda: len(client.commands) >= N_STEPS and len(client.references) >= N_STEPS, 10.0,
