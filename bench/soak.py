@@ -26,12 +26,12 @@ def scenario(duration_s: float, event_period_s: float) -> dict:
     events = []
     for k, t in enumerate(x * event_period_s for x in range(1, int(duration_s / event_period_s))):
         if k % 2 == 0:
-            events.append({"t": round(t, 6), "node": "pll_refgen", "parameter": "p_ref",
+            events.append({"t_s": round(t, 6), "node": "pll_refgen", "parameter": "p_ref",
                            "value": 5225.0 if k % 4 == 0 else 10450.0})
         else:
-            events.append({"t": round(t, 6), "node": "inverter_plant", "parameter": "l_th",
+            events.append({"t_s": round(t, 6), "node": "inverter_plant", "parameter": "l_th",
                            "value": 5.3e-4 if k % 4 == 1 else 1.0e-4})
-    return {"duration": duration_s, "controller": "hinf", "warmup": 0.0,
+    return {"duration_s": duration_s, "controller": "hinf", "warmup_s": 0.0,
             "initial": {"inverter_plant": {"l_th": 1.0e-4}, "pll_refgen": {"p_ref": 10450.0, "q_ref": 0.0}},
             "events": events}
 
