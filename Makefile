@@ -45,7 +45,7 @@ test-fast: $(STAMP)
 bench: $(STAMP)
 	$(PY) bench/run.py
 
-# 60 s simulated through the graph with events every 0.5 s: no lost step, no memory growth (~15 min here).
+# 60 s simulated through the graph with events every 0.5 s: no lost step, no memory growth (~12 min here).
 soak: $(STAMP)
 	$(PY) bench/soak.py
 
