@@ -38,7 +38,13 @@ def test_case4_with_hinf_over_dds_rides_through_without_a_trip(tmp_path: Path, s
 
 def test_case6_swaps_pr_to_hinf_at_its_step_and_recovers(tmp_path: Path) -> None:
     scenario = SCENARIOS / "case6_swap.yaml"
-    result = run_scenario(scenario, tmp_path / "run", show=lambda _line: None, udp_only=True)
+    lines: list[str] = []
+    result = run_scenario(scenario, tmp_path / "run", show=lines.append, udp_only=True)
+    # The run log warns once, right after the jump, that the PR in charge runs outside its design box (the paper's
+    # L_Th <= 0.53 mH); the H-infinity design that takes over is designed for 4.6 mH: no second warning.
+    warnings = [i for i, line in enumerate(lines) if "warning:" in line]
+    assert len(warnings) == 1 and "L_Th = 4.6 mH" in lines[warnings[0]] and " pr " in lines[warnings[0]]
+    assert "l_th = 0.0046" in lines[warnings[0] - 1] and result.warnings == [lines[warnings[0]].split("warning: ")[1]]
     bag = read_run(result.bag)
     loaded = load_scenario_file(scenario)
     swap_step = round((0.15 + loaded.warmup) / PARAMS.ts)

@@ -6,7 +6,8 @@ plant runs to the step of the next event and holds; once the recorder holds ever
 the runner sets the event's parameters through the nodes' SetParameters services and releases the plant. The data
 recorded therefore depend only on the scenario, never on timing, and a rejected value stops the run with the node's
 reason. Every process is ended on completion, on Ctrl-C and when any of them dies; if the recorder died, its bag is
-rebuilt from the complete chunks (``recover_bag``) and the runner says how many steps it holds.
+rebuilt from the complete chunks (``recover_bag``) and the runner says how many steps it holds. When the grid leaves
+the box the controller in charge was designed for, the runner warns once as the run gets there.
 """
 
 from __future__ import annotations
@@ -29,6 +30,7 @@ from gfvsi_interfaces import schema as io
 from gfvsi_interfaces import wire
 from inverter_plant import load_parameters
 
+from .design_range import RangeWarning, range_warnings
 from .graph_client import GraphClient, GraphError
 from .nodes import CONTROLLER_NODES, NODES
 from .processes import DomainError, DomainLease, Graph, check_namespace
@@ -66,6 +68,7 @@ class RunResult:
     steps: int
     wall_s: float
     counts: dict[str, int] = field(default_factory=dict)
+    warnings: list[str] = field(default_factory=list)
 
     @property
     def steps_per_s(self) -> float:
@@ -167,6 +170,7 @@ def run_scenario(
                    "time_origin": scenario.warmup}
     show(f"run_scenario: {Path(scenario_file).name} with {' + '.join(scenario.controllers)}, {bridge} bridge, "
          f"{scenario.warmup} s warm-up + {scenario.duration} s = {n_steps} steps -> {run_dir}")
+    warnings = range_warnings(scenario, params)
 
     try:
         graph = Graph(run_dir / "logs", udp_only=udp_only, namespace=namespace, domain=domain).claim()
@@ -184,7 +188,7 @@ def run_scenario(
         try:
             with GraphClient(graph.domain_id, name="scenario_runner", namespace=namespace) as client:
                 try:
-                    result = _drive(client, graph, scenario, params.ts, controller_nodes, run_dir, show)
+                    result = _drive(client, graph, scenario, params.ts, controller_nodes, run_dir, show, warnings)
                 finally:
                     reached = client.status.step if client.status is not None else 0
         except GraphError as error:
@@ -223,8 +227,12 @@ def _drive(
     controller_nodes: list[str],
     run_dir: Path,
     show: Callable[[str], None],
+    warnings: list[RangeWarning],
 ) -> RunResult:
     n_steps = total_steps(scenario, ts)
+    warn_at: dict[int, list[str]] = {}
+    for warning in warnings:
+        warn_at.setdefault(event_step(warning.t_s + scenario.warmup, ts), []).append(warning.message)
     counts: dict[str, int] = {}
     reported_trip = False
 
@@ -262,6 +270,8 @@ def _drive(
     )
     _write_parameters(run_dir / "parameters.yaml", client, (PLANT, REFGEN, *controller_nodes))
     progress = _Progress(n_steps, ts, scenario.warmup, show)
+    for message in warn_at.get(0, []):
+        show(f"  warning: {message}")
     start = time.monotonic()
     for step, changes in _plan(scenario, ts):
         client.set_parameters(PLANT, {"run_until_step": step}, GATE_TIMEOUT_S, show)
@@ -276,12 +286,14 @@ def _drive(
             client.set_parameters(node, values, GATE_TIMEOUT_S, show)
             show(f"  t = {step * ts - scenario.warmup:.4f} s (step {step}): {node} " +
                  ", ".join(f"{key} = {value}" for key, value in values.items()))
+        for message in warn_at.get(step, []):
+            show(f"  warning: {message}")
         progress(step)
     wall = time.monotonic() - start
     exact = {name: counts.get(name) for name in ("measurement", "reference", "command")}
     if any(value != n_steps for value in exact.values()):
         raise GraphError(f"the recorder holds {exact} messages, expected exactly {n_steps} of each")
-    return RunResult(run_dir, run_dir / "bag", n_steps, wall, dict(counts))
+    return RunResult(run_dir, run_dir / "bag", n_steps, wall, dict(counts), [w.message for w in warnings])
 
 
 def _write_scenario(file: Path, scenario: Scenario, source: Path) -> None:

@@ -283,6 +283,13 @@ antiwindup:
 - - 7.252195203540686e-06
 - - 0.0
 - - 0.0
+design_box:
+  l_th_h:
+  - 0.0
+  - 0.005
+  r_th_ohm:
+  - 0.0
+  - 0.05
 provenance:
   structure: observer_internal_model
   gains:

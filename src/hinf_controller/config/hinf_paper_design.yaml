@@ -154,6 +154,13 @@ c:
   - -86.63830130226003
 d:
 - - -4.276147953205843
+design_box:
+  l_th_h:
+  - 0.0
+  - 0.00053
+  r_th_ohm:
+  - 0.0
+  - 0.05
 provenance:
   weights_yaml: src/hinf_controller/config/hinf_weights.yaml
   weights_yaml_sha256: 910c3187a5f36d3f12960218d9aa321a43725664a709312a6d2bee7f1585089e

@@ -9,6 +9,7 @@ Format (YAML)::
     c: [[...]]               # 1 x n, output v_inv (V)
     d: [[...]]               # 1 x m
     antiwindup: [[...], ...] # optional n x 1: x[k+1] += antiwindup (v_applied - v) (see runtime.py)
+    design_box: {l_th_h: [lo, hi], r_th_ohm: [lo, hi]}   # optional: the grid it was designed for (H, Ohm)
     provenance: {...}        # free-form mapping: weights-YAML hash, gamma, order, library versions, date
 
 so that ``x[k+1] = a x[k] + b u[k]`` and ``v_inv[k] = c x[k] + d u[k]`` with ``u`` the named inputs of step k:
@@ -30,6 +31,7 @@ import yaml
 from pydantic import Field, field_validator, model_validator
 
 from gfvsi_common.config import ConfigModel, ParameterError, load_model, shipped_config
+from gfvsi_common.design_box import DesignBox
 
 #: Signals a design may read, SI units: tracking error, reference and grid current (A), PCC voltage (V).
 INPUT_SIGNALS = ("e", "i_ref", "i_inv", "v_pcc")
@@ -53,7 +55,7 @@ class Design:
     """A discrete controller with one output, arrays of shapes (n, n), (n, m), (1, n), (1, m); ``ts`` in s.
 
     ``inputs`` names the m input columns (from :data:`INPUT_SIGNALS`); ``antiwindup`` (n, 1) or None (the runtime
-    then derives one).
+    then derives one); ``design_box`` the grid the design is for, None if the file does not say.
     """
 
     ts: float
@@ -64,6 +66,7 @@ class Design:
     provenance: dict[str, Any] = field(default_factory=dict)
     inputs: tuple[str, ...] = ("e",)
     antiwindup: np.ndarray | None = None
+    design_box: DesignBox | None = None
 
     @property
     def order(self) -> int:
@@ -76,7 +79,8 @@ class Design:
 
     @classmethod
     def from_statespace(cls, system: control.StateSpace, provenance: dict[str, Any] | None = None,
-                        inputs: tuple[str, ...] = ("e",), antiwindup: np.ndarray | None = None) -> Design:
+                        inputs: tuple[str, ...] = ("e",), antiwindup: np.ndarray | None = None,
+                        design_box: DesignBox | None = None) -> Design:
         """Wrap a discrete python-control system with one output; raises :class:`DesignFileError` if it is not one."""
         if not system.isdtime(strict=True):
             raise DesignFileError("the controller must be discrete-time (give it a sampling period)")
@@ -89,6 +93,7 @@ class Design:
             dict(provenance or {}),
             tuple(inputs),
             None if antiwindup is None else np.asarray(antiwindup, dtype=float).reshape(-1, 1),
+            design_box,
         )
         _check_shapes("<system>", design)
         return design
@@ -107,6 +112,7 @@ class DesignFile(ConfigModel):
     c: Matrix
     d: Matrix
     antiwindup: Matrix | None = None
+    design_box: DesignBox | None = None
     provenance: dict[str, Any] = Field(default_factory=dict)
 
     @field_validator("inputs")
@@ -175,7 +181,7 @@ def load_design(path: str | Path, expected_ts: float | None = None) -> Design:
     f = load_model(path, DesignFile, "design file", DesignFileError)
     antiwindup = None if f.antiwindup is None else np.array(f.antiwindup, dtype=float).reshape(_shape(f.antiwindup))
     design = Design(f.ts, *(np.array(rows, dtype=float).reshape(_shape(rows)) for rows in (f.a, f.b, f.c, f.d)),
-                    dict(f.provenance), tuple(f.inputs), antiwindup)
+                    dict(f.provenance), tuple(f.inputs), antiwindup, f.design_box)
     if expected_ts is not None and not math.isclose(design.ts, expected_ts, rel_tol=1e-9):
         raise DesignFileError(
             f"{where}: 'ts' is {design.ts!r} s but the plant's control period is {expected_ts!r} s; "
@@ -198,6 +204,8 @@ def save_design(path: str | Path, design: Design) -> Path:
     }
     if design.antiwindup is not None:
         data["antiwindup"] = design.antiwindup.tolist()
+    if design.design_box is not None:
+        data["design_box"] = design.design_box.as_dict()
     data["provenance"] = design.provenance
     file.parent.mkdir(parents=True, exist_ok=True)
     file.write_text(yaml.safe_dump(data, sort_keys=False))

@@ -8,7 +8,8 @@ from typing import Annotated, Any, Literal
 
 from pydantic import Field, field_validator
 
-from gfvsi_common.config import ConfigModel, FromList, ParameterError, load_model, shipped_config, validate
+from gfvsi_common.config import ConfigModel, ParameterError, load_model, shipped_config, validate
+from gfvsi_common.design_box import Range
 
 __all__ = ["HARMONIC_ORDERS", "Harmonic", "ParameterError", "SystemParameters", "default_parameters_path",
            "load_parameters", "parameters_from_dict"]
@@ -16,8 +17,6 @@ __all__ = ["HARMONIC_ORDERS", "Harmonic", "ParameterError", "SystemParameters", 
 HARMONIC_ORDERS = (3, 5, 7)
 
 Positive = Annotated[float, Field(gt=0.0)]
-#: [min, max] of a grid-impedance box, 0 <= min <= max
-Range = Annotated[tuple[float, float], FromList]
 
 
 class Harmonic(ConfigModel):
@@ -56,13 +55,6 @@ class SystemParameters(ConfigModel):
     r_th_range: Range = Field(alias="r_th_range_ohm")
     trip_current_pu: Positive = 2.0
     grid: GridSpec = Field(default_factory=GridSpec)
-
-    @field_validator("l_th_range", "r_th_range")
-    @classmethod
-    def _ordered(cls, value: tuple[float, float]) -> tuple[float, float]:
-        if not 0.0 <= value[0] <= value[1]:
-            raise ValueError(f"must be [min, max] with 0 <= min <= max, got {list(value)}")
-        return value
 
     @property
     def harmonics(self) -> dict[int, Harmonic]:

@@ -22,3 +22,6 @@ cutoff_rad_s: 5.0         # resonator cut-off omega_c (damping ratio omega_c / (
 discretisation: prewarp   # Tustin prewarped at each h * w0, so the peaks stay at their frequencies at 20 kHz
 active_damping_ohm: 20.0  # capacitor-current feedback v_inv -= k_ad (i_l - i_inv); 0 turns it off
 feedforward: true         # add the measured PCC voltage to the command
+# The grid these gains were designed and checked for (paper Table I); the runner warns when a run leaves it.
+# R_Th is checked at 0, the least damped end: resistance in series with L_Th only adds damping.
+design_box: {l_th_h: [0.0, 5.3e-4], r_th_ohm: [0.0, 0.05]}

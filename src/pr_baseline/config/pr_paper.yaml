@@ -20,3 +20,6 @@ cutoff_rad_s: 5.0
 discretisation: prewarp
 active_damping_ohm: 0.0
 feedforward: true
+# The grid these gains were designed and checked for (paper Table I); the runner warns when a run leaves it.
+# R_Th is checked at 0, the least damped end: resistance in series with L_Th only adds damping.
+design_box: {l_th_h: [0.0, 5.3e-4], r_th_ohm: [0.0, 0.05]}

@@ -8,6 +8,7 @@ from collections.abc import Sequence
 
 import yaml
 
+from gfvsi_common.design_box import DesignBox
 from inverter_plant import ParameterError, load_parameters
 
 from .design import Option, Spec, design
@@ -75,7 +76,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     for note in result.notes:
         print(f"note: {note}")
     if args.yaml:
-        print(yaml.safe_dump(result.recommended.gains.as_dict(), sort_keys=False), end="")
+        # R_Th is analysed at 0 only, the least damped end: resistance in series with L_Th only adds damping.
+        box = DesignBox(l_th_h=(0.0, max((0.0, *l_th))), r_th_ohm=params.r_th_range)
+        gains = result.recommended.gains.with_changes(design_box=box)
+        print(yaml.safe_dump(gains.as_dict(), sort_keys=False), end="")
     return 0 if result.recommended.stiff.stable else 1
 
 

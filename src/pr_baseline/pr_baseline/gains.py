@@ -8,6 +8,7 @@ from typing import Annotated, Any, Literal
 from pydantic import Field, field_validator
 
 from gfvsi_common.config import ConfigModel, ParameterError, load_model, shipped_config, validate
+from gfvsi_common.design_box import DesignBox
 
 from .resonator import METHODS
 
@@ -37,6 +38,8 @@ class PRGains(ConfigModel):
         0 = off; key ``active_damping_ohm``.
     feedforward : bool
         Add the measured PCC voltage to the command.
+    design_box : DesignBox or None
+        The grid the gains were designed and checked for (:mod:`gfvsi_common.design_box`); None if not said.
     """
 
     kp: float = Field(alias="kp_ohm", gt=0.0)
@@ -46,6 +49,7 @@ class PRGains(ConfigModel):
     discretisation: Literal[METHODS] = "prewarp"
     active_damping: float = Field(0.0, alias="active_damping_ohm", ge=0.0)
     feedforward: bool = True
+    design_box: DesignBox | None = None
 
     @field_validator("resonant_gains")
     @classmethod
@@ -58,7 +62,8 @@ class PRGains(ConfigModel):
 
     def as_dict(self) -> dict[str, Any]:
         """Return the gains as the content of a gains file (its keys)."""
-        return self.model_dump(by_alias=True)
+        data = self.model_dump(by_alias=True, exclude={"design_box"})
+        return data if self.design_box is None else data | {"design_box": self.design_box.as_dict()}
 
 
 def gains_from_dict(data: Any, where: str = "<dict>") -> PRGains:

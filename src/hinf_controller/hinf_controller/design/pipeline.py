@@ -17,6 +17,7 @@ import numpy as np
 import scipy
 import slycot
 
+from gfvsi_common.design_box import DesignBox
 from inverter_plant import SystemParameters, load_parameters, resonance_frequency
 from inverter_plant.margin_sweep import l_th_axis, margin_sweep
 from inverter_plant.sampled_loop import pole_radius
@@ -214,7 +215,8 @@ def run_design(config: DesignConfig, out: str | Path | None = None,
             "gamma": float(gamma_reduced), "gamma_unscaled": float(unscaled.gamma), "order": int(discrete.nstates),
             "libraries": _versions(), "date": datetime.datetime.now(datetime.UTC).isoformat(timespec="seconds"),
         }
-        design = Design.from_statespace(discrete, provenance)
+        design = Design.from_statespace(discrete, provenance,
+                                        design_box=DesignBox(l_th_h=box.l_th_range, r_th_ohm=box.r_th_range))
         save_design(directory / "hinf_design.yaml", design)
         write_c(design, directory)
     run = DesignRun(params, box, weights, full, reduction, discrete, tracks, radius, report, failures)

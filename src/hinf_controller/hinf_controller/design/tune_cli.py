@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import sys
 import time
@@ -13,6 +14,7 @@ from typing import Annotated
 from pydantic import Field, create_model
 
 from gfvsi_common.config import ConfigModel, load_model, shipped_config
+from gfvsi_common.design_box import DesignBox
 from inverter_plant import load_parameters
 
 from ..design_file import save_design
@@ -47,6 +49,12 @@ class Tuning(ConfigModel):
     def start_gains(self) -> ObserverGains:
         """:attr:`start` as the gains of :mod:`.observer_design`."""
         return ObserverGains(**self.start.model_dump())
+
+    @property
+    def design_box(self) -> DesignBox:
+        """The grid the tuning weighs: the span of :attr:`l_th_box` and :attr:`r_th_box`."""
+        return DesignBox(l_th_h=(min(self.l_th_box), max(self.l_th_box)),
+                         r_th_ohm=(min(self.r_th_box), max(self.r_th_box)))
 
 
 def load_tuning(path: str | Path | None = None) -> Tuning:
@@ -101,6 +109,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     source = args.config if args.config is not None else DEFAULT_TUNING
     design = build_design(params, gains, {"tuning_file": _repo_relative(str(source)), "figures": figures,
                                           "tuning_s": round(time.perf_counter() - started, 1)})
+    design = dataclasses.replace(design, design_box=config.design_box)
     args.out.mkdir(parents=True, exist_ok=True)
     save_design(args.out / "hinf_design.yaml", design)
     (args.out / "report.json").write_text(json.dumps({"figures": figures, "order": design.order}, indent=2))

@@ -1,0 +1,93 @@
+"""Where a scenario takes the grid outside the box the active controller was designed for.
+
+The plant accepts any grid impedance (an L_Th of 1 H, 1 900 times the paper's box, is a valid experiment), but the
+results there say nothing about the design. Each controller preset names its box in its design or gains file
+(``design_box``, :mod:`gfvsi_common.design_box`); :func:`range_warnings` plays the scenario's timeline (initial
+values, events, controller swaps) and returns one warning each time the controller in charge starts to run with a
+parameter outside its box (one that stays outside over several events is warned about once). The runner prints them
+as the run reaches them; the report lists them.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from gfvsi_common.design_box import BOUNDED, DesignBox
+from gfvsi_interfaces.schema import PLANT_NODE
+from hinf_controller.design_file import PRESETS as HINF_PRESETS
+from hinf_controller.design_file import default_design_path, load_design
+from inverter_plant import SystemParameters, load_parameters
+from inverter_plant.simulator import InverterPlant
+from pr_baseline.gains import default_gains_path, load_gains
+
+from .nodes import CONTROLLER_NODES
+from .scenario import Scenario
+
+__all__ = ["RangeWarning", "design_box", "range_warnings"]
+
+
+def design_box(preset: str) -> DesignBox | None:
+    """Return the grid box the shipped file of controller ``preset`` was designed for (None if it does not say)."""
+    if preset in HINF_PRESETS:
+        return load_design(default_design_path(preset)).design_box
+    return load_gains(default_gains_path(preset)).design_box
+
+
+@dataclass(frozen=True)
+class RangeWarning:
+    """Controller ``controller`` in charge while plant parameter ``parameter`` is ``value``, outside ``box``.
+
+    ``t_s`` is the scenario time it starts (s; ``-warmup`` for the initial values).
+    """
+
+    t_s: float
+    controller: str
+    parameter: str
+    value: float
+    box: DesignBox
+
+    @property
+    def message(self) -> str:
+        """One line for the run log and the report."""
+        return (f"t = {self.t_s:g} s: {self.box.show(self.parameter, self.value)} is outside the range "
+                f"{self.controller} was designed for ({self.box.range_text(self.parameter)}); its results from here "
+                "on are off its design")
+
+
+def range_warnings(scenario: Scenario, params: SystemParameters | None = None) -> list[RangeWarning]:
+    """List, in time order, each time the controller in charge starts to run with a grid parameter outside its box.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        A validated scenario (its ``controllers``, the first active, swapped by ``active`` events).
+    params : SystemParameters, optional
+        The plant's parameters (the shipped Table I if omitted); the grid starts at the plant's defaults.
+    """
+    plant = InverterPlant(params or load_parameters())
+    grid = {name: float(getattr(plant, name)) for name in BOUNDED}
+    node_preset = {CONTROLLER_NODES[preset]: preset for preset in scenario.controllers}
+    active = {preset: preset == scenario.controller for preset in scenario.controllers}
+    boxes = {preset: design_box(preset) for preset in scenario.controllers}
+    timeline = [(-scenario.warmup, [(node, name, value) for node, values in scenario.initial.items()
+                                    for name, value in values.items()])]
+    for event in scenario.events:
+        if timeline[-1][0] != event.t:
+            timeline.append((event.t, []))
+        timeline[-1][1].append((event.node, event.parameter, event.value))
+    warnings: list[RangeWarning] = []
+    outside: set[tuple[str, str]] = set()  # (preset, parameter) in charge and outside, warned about already
+    for t, changes in timeline:
+        for node, name, value in changes:
+            if node == PLANT_NODE and name in grid:
+                grid[name] = float(value)
+            elif node in node_preset and name == "active":
+                active[node_preset[node]] = bool(value)
+        for preset, box in boxes.items():
+            for name, value in grid.items():
+                if not active[preset] or box is None or box.contains(name, value):
+                    outside.discard((preset, name))
+                elif (preset, name) not in outside:
+                    outside.add((preset, name))
+                    warnings.append(RangeWarning(t, preset, name, value, box))
+    return warnings
