@@ -29,6 +29,7 @@ setup(
             'recorder = gfvsi_bringup.recorder:main',
             'record_bag = gfvsi_bringup.recorder:main',
             'recover_bag = gfvsi_bringup.recover:main',
+            'composed = gfvsi_bringup.composed:main',
         ],
     },
 )

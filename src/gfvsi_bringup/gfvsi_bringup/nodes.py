@@ -7,6 +7,7 @@ defaults in ``config/<node name>.params.yaml`` (``--ros-args --params-file``).
 
 from __future__ import annotations
 
+import importlib
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -20,12 +21,20 @@ __all__ = ["CONTROLLER_NODES", "NODES", "PRESETS", "NodeSpec"]
 
 @dataclass(frozen=True)
 class NodeSpec:
-    """A node of the graph: its name, the package and executable that run it, and that executable's module."""
+    """A node of the graph: its name, package, executable, that executable's module and the node's class in it.
+
+    ``composed`` builds several node classes in one process.
+    """
 
     name: str
     package: str
     executable: str
     module: str
+    node_class: str
+
+    def load(self) -> type:
+        """Import the node's class (rclpy and the node's algorithms load only here)."""
+        return getattr(importlib.import_module(self.module), self.node_class)
 
     @property
     def params_file(self) -> Path:
@@ -36,11 +45,11 @@ class NodeSpec:
 NODES = {
     spec.name: spec
     for spec in (
-        NodeSpec(io.PLANT_NODE, "inverter_plant", "plant_node", "inverter_plant.plant_node"),
-        NodeSpec(io.REFGEN_NODE, "pll_refgen", "refgen_node", "pll_refgen.refgen_node"),
-        NodeSpec(io.HINF_NODE, "hinf_controller", "hinf_node", "hinf_controller.hinf_node"),
-        NodeSpec(io.PR_NODE, "pr_baseline", "pr_node", "pr_baseline.pr_node"),
-        NodeSpec(io.RECORDER_NODE, "gfvsi_bringup", "recorder", "gfvsi_bringup.recorder"),
+        NodeSpec(io.PLANT_NODE, "inverter_plant", "plant_node", "inverter_plant.plant_node", "PlantNode"),
+        NodeSpec(io.REFGEN_NODE, "pll_refgen", "refgen_node", "pll_refgen.refgen_node", "RefgenNode"),
+        NodeSpec(io.HINF_NODE, "hinf_controller", "hinf_node", "hinf_controller.hinf_node", "HinfNode"),
+        NodeSpec(io.PR_NODE, "pr_baseline", "pr_node", "pr_baseline.pr_node", "PrNode"),
+        NodeSpec(io.RECORDER_NODE, "gfvsi_bringup", "recorder", "gfvsi_bringup.recorder", "BagRecorder"),
     )
 }
 #: controller preset -> the name of the node that runs it

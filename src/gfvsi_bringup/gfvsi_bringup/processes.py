@@ -200,13 +200,13 @@ class Graph:
         return graph_environment(self.domain_id, self.udp_only)
 
     def start(self, name: str, module: str, parameters: dict[str, object] | None = None,
-              params_file: Path | None = None) -> NodeProcess:
-        """Start ``python -m module --ros-args [-r __ns:=<namespace>] [--params-file F] [-p key:=value ...]``.
+              params_file: Path | None = None, arguments: tuple[str, ...] = ()) -> NodeProcess:
+        """Start ``python -m module [arguments] --ros-args [-r __ns:=<namespace>] [--params-file F] [-p k:=v ...]``.
 
         A ``parameters`` value overrides the file's under the ``/**`` key (later wins), not one under the node's
         own name, which rcl ranks above every ``-p``.
         """
-        command = [sys.executable, "-m", module, "--ros-args"]
+        command = [sys.executable, "-m", module, *arguments, "--ros-args"]
         if self.namespace:
             command += ["-r", f"__ns:={self.namespace}"]
         if params_file is not None:

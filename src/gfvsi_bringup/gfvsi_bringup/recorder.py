@@ -3,17 +3,18 @@
 ``python -m gfvsi_bringup.recorder --ros-args -p output:=runs/x/bag`` (or ``record_bag``) records until SIGINT,
 SIGTERM or an rclpy shutdown, then closes the bag (MCAP summary and ``metadata.yaml``) so it reads.
 
-Messages are taken raw (CDR with its encapsulation header, exactly what a rosbag2 bag stores) through the lean
-wait-set path of the lockstep nodes, so the recorder keeps up with thousands of messages per second; the per-step
-topics use the reliable keep-all QoS of their publishers, so none is dropped. Each message is stamped with its
-receive time (wall clock, ns, made strictly increasing so the bag's time order is the order of reception).
+Messages are taken raw (CDR with its encapsulation header, exactly what a rosbag2 bag stores) on the lean path of
+:class:`gfvsi_common.lockstep.LockstepExecutor`, so the recorder keeps up with thousands of messages per second;
+the per-step topics use the reliable keep-all QoS of their publishers, so none is dropped. Each message is stamped
+with its receive time (wall clock, ns, made strictly increasing so the bag's time order is the order of reception).
 
 Topics are resolved in the recorder's namespace (``-r __ns:=/inv1`` records ``/inv1/inverter/...`` and the plant's
 clock ``/inv1/clock``). ``/rosout`` is global, shared by every graph in the domain, so in a namespace only the lines
 of the graph's own nodes are recorded (their logger names start with the namespace, dotted: ``inv1.``); in the root
 namespace, every line. The recorder publishes its counts on ``recorder/status`` (latched,
 :class:`gfvsi_interfaces.schema.RecorderStatus`) at least every
-:data:`STATUS_PERIOD_S` while messages arrive and as soon as it is idle after a change, so a runner can wait until
+:data:`STATUS_PERIOD_S` while messages arrive and as soon as it is idle after a change (its timer ticks every
+:data:`gfvsi_common.lockstep.IDLE_S`), so a runner can wait until
 the bag holds exactly N messages of each per-step topic, and how many publishers each per-step topic has matched.
 
 Crash safety: the MCAP file is written in chunks, and the recorder seals the open chunk (writes it and flushes it to
@@ -27,22 +28,17 @@ from __future__ import annotations
 
 import argparse
 import contextlib
-import signal
 import sys
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
-from types import FrameType
 from typing import Any, Literal
 
-import rclpy
 from rcl_interfaces.msg import Log, ParameterDescriptor, ParameterType
-from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.serialization import deserialize_message
-from rclpy.signals import uninstall_signal_handlers
 from rclpy.subscription import Subscription
 from rclpy.utilities import remove_ros_args
 from rosbags.interfaces import Connection, Qos, QosDurability, QosHistory, QosLiveliness, QosReliability, QosTime
@@ -51,7 +47,7 @@ from rosbags.typesys import Stores, get_typestore
 from rosgraph_msgs.msg import Clock
 from std_msgs.msg import Float64MultiArray, String
 
-from gfvsi_common.lockstep import FastTake, run_node
+from gfvsi_common.lockstep import IDLE_S, fast_subscriptions, run_nodes
 from gfvsi_interfaces import schema as io
 from gfvsi_interfaces import wire
 
@@ -150,7 +146,6 @@ class BagRecorder(Node):
         self._unchecked = 0  # measurements since the chunk span was last checked
         self._last_measurement: bytes | None = None
         self._last_stamp = 0
-        self._stop_requested = False
         self._status_pub = self.create_publisher(Float64MultiArray, io.RECORDER_STATUS_TOPIC, wire.LATCHED_QOS)
 
         self.output.parent.mkdir(parents=True, exist_ok=True)
@@ -166,6 +161,11 @@ class BagRecorder(Node):
             self._subscriptions_recorded.append(self.create_subscription(
                 topic.message_type, topic.name, self._recorder_for(index, connection), topic.qos, raw=True
             ))
+        fast_subscriptions(self, self._subscriptions_recorded)
+        self._published_counts: list[int] = []
+        self._counts_at_tick: list[int] = []
+        self._last_status = -1.0
+        self.create_timer(IDLE_S, self._on_timer)
 
     def _recorder_for(self, index: int, connection: Connection) -> Callable[[bytes], None]:
         writer = self._writer
@@ -236,10 +236,6 @@ class BagRecorder(Node):
         prefix = namespace.replace("/", ".") + "."
         return lambda data: deserialize_message(data, Log).name.startswith(prefix)
 
-    def request_stop(self) -> None:
-        """End :meth:`run` after the messages in hand (safe to call from a signal handler)."""
-        self._stop_requested = True
-
     def status(self) -> io.RecorderStatus:
         """Return what the recorder holds now: the last step and time, the counts per topic, the publishers."""
         step, t = -1, float("nan")
@@ -254,30 +250,16 @@ class BagRecorder(Node):
     def _publish_status(self) -> None:
         self._status_pub.publish(wire.RECORDER_STATUS.encode(self.status()))
 
-    def run(self, executor: SingleThreadedExecutor) -> None:
-        """Record until shutdown or :meth:`request_stop`, then close the bag."""
-        fast = FastTake(self, self._subscriptions_recorded)
-        published_counts: list[int] = []
-        last_status = -1.0
-        try:
-            while rclpy.ok() and not self._stop_requested:
-                taken = fast.wait(0.05)
-                now = time.monotonic()
-                due = now - last_status >= STATUS_PERIOD_S
-                if due or (not taken and self.counts != published_counts):
-                    self._publish_status()
-                    published_counts, last_status = list(self.counts), now
-                if not taken:
-                    self.seal_chunk()  # idle (e.g. the plant holds at a gate): nothing in memory only
-                if due or not taken:
-                    executor.spin_once(timeout_sec=0.0)  # parameter services: when idle, else every 0.2 s
-        finally:
-            with contextlib.suppress(Exception):  # the context may be gone already; take what is still queued
-                fast.take_ready()
-            fast.close()
-            self.close_bag()
-            with contextlib.suppress(Exception):
-                self._publish_status()
+    def _on_timer(self) -> None:
+        """Publish the counts when due or idle after a change; seal the chunk when idle (e.g. at a gate)."""
+        now = time.monotonic()
+        idle = self.counts == self._counts_at_tick
+        self._counts_at_tick = list(self.counts)
+        if now - self._last_status >= STATUS_PERIOD_S or (idle and self.counts != self._published_counts):
+            self._publish_status()
+            self._published_counts, self._last_status = list(self.counts), now
+        if idle:
+            self.seal_chunk()  # nothing in memory only
 
     def close_bag(self) -> None:
         """Finalise the bag (idempotent): MCAP summary and footer, then ``metadata.yaml``."""
@@ -289,23 +271,11 @@ class BagRecorder(Node):
         print(f"{NODE_NAME}: closed {self.output} ({counts})", file=sys.stderr)
 
     def destroy_node(self) -> None:
-        """Finalise the bag (:meth:`close_bag`), then destroy the node."""
+        """Finalise the bag (:meth:`close_bag`), publish the final counts, then destroy the node."""
         self.close_bag()
+        with contextlib.suppress(Exception):  # the context may be gone already
+            self._publish_status()
         super().destroy_node()
-
-
-def _make_recorder() -> BagRecorder:
-    recorder = BagRecorder()
-
-    # Stop by flag, not by rclpy's handler (which also raises KeyboardInterrupt): an exception in the middle of a
-    # write would leave the chunk's index inconsistent. The loop notices the flag within 0.1 s.
-    def stop(_signum: int, _frame: FrameType | None) -> None:
-        recorder.request_stop()
-
-    uninstall_signal_handlers()
-    signal.signal(signal.SIGINT, stop)
-    signal.signal(signal.SIGTERM, stop)
-    return recorder
 
 
 def main(args: list[str] | None = None) -> int:
@@ -319,7 +289,7 @@ def main(args: list[str] | None = None) -> int:
         f"Counts are published on {io.RECORDER_STATUS_TOPIC} (labels {wire.RECORDER_STATUS.label}).",
     )
     parser.parse_args(remove_ros_args(argv)[1:])
-    return run_node(_make_recorder, NODE_NAME, argv)
+    return run_nodes([BagRecorder], NODE_NAME, argv)
 
 
 if __name__ == "__main__":

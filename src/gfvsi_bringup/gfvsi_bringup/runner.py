@@ -13,7 +13,9 @@ the box the controller in charge was designed for, the runner warns once as the 
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import datetime
+import json
 import signal
 import sys
 import time
@@ -39,7 +41,7 @@ from .scenario import Scenario, ScenarioError
 from .scenario_file import event_step, load_scenario_file, total_steps
 
 PLANT, REFGEN, RECORDER = io.PLANT_NODE, io.REFGEN_NODE, io.RECORDER_NODE
-PROGRESS_STEPS = 2000  # gate at least this often to report progress (0.1 s of simulated time)
+PROGRESS_STEPS = 20_000  # gate at least this often to report progress (1 s of simulated time)
 GATE_TIMEOUT_S = 600.0  # wall clock s a node may take to answer at a gate, the plant to reach the next gate
 
 
@@ -61,19 +63,25 @@ class OutputError(ValueError):
 
 @dataclass
 class RunResult:
-    """Where a completed run is and what it did."""
+    """Where a completed run is and what it did; times in s of wall clock.
+
+    ``sim_wall_s`` is the simulation proper (from the release at step 0 to the last step recorded), ``wall_s`` the
+    whole run (validation, start-up and discovery, simulation, shutdown).
+    """
 
     out: Path
     bag: Path
     steps: int
-    wall_s: float
+    sim_wall_s: float
     counts: dict[str, int] = field(default_factory=dict)
     warnings: list[str] = field(default_factory=list)
+    wall_s: float = 0.0
+    startup_s: float = 0.0
 
     @property
     def steps_per_s(self) -> float:
-        """Control steps run per second of wall-clock time."""
-        return self.steps / self.wall_s
+        """Control steps simulated per second of wall-clock time (``steps / sim_wall_s``)."""
+        return self.steps / self.sim_wall_s
 
 
 def _plan(scenario: Scenario, ts: float) -> list[tuple[int, dict[str, dict[str, Any]]]]:
@@ -111,6 +119,7 @@ def run_scenario(
     udp_only: bool = False,
     namespace: str = "",
     domain: DomainLease | None = None,
+    composed: bool = False,
 ) -> RunResult:
     """Run one scenario; see the module docstring.
 
@@ -132,6 +141,9 @@ def run_scenario(
     domain : DomainLease, optional
         Run in this domain, held by the caller, e.g. beside other runs in other namespaces
         (:func:`gfvsi_bringup.processes.claim_domain_id`); by default the run claims a free domain of its own.
+    composed : bool
+        Run every node in one process on one lockstep executor (:mod:`gfvsi_bringup.composed`) instead of one
+        process per node; the topics, parameters, gates and the bag are the same.
 
     Raises
     ------
@@ -140,6 +152,7 @@ def run_scenario(
     RunError
         A node died, rejected a value or did not answer; everything started has been ended.
     """
+    started = time.monotonic()
     params = load_parameters()
     scenario = load_scenario_file(scenario_file, controller, params)
     if bridge not in ("averaged", "switched"):
@@ -178,17 +191,26 @@ def run_scenario(
         raise RunError(str(error)) from error
     with graph:
         _write_scenario(run_dir / "scenario.yaml", scenario, Path(scenario_file))
-        recorder_process = graph.start(RECORDER, NODES[RECORDER].module, {"output": str(bag)})
-        graph.start(PLANT, NODES[PLANT].module, plant_start)
-        graph.start(REFGEN, NODES[REFGEN].module, {**initial.get(REFGEN, {}), "min_readers": 2 + extra})
+        starts = {RECORDER: {"output": str(bag)}, PLANT: plant_start,
+                  REFGEN: {**initial.get(REFGEN, {}), "min_readers": 2 + extra}}
         for i, (preset, node) in enumerate(zip(scenario.controllers, controller_nodes, strict=True)):
-            graph.start(node, NODES[node].module, {"active": i == 0, **initial.get(node, {}), "preset": preset,
-                                                   "min_readers": 3 + extra})
+            starts[node] = {"active": i == 0, **initial.get(node, {}), "preset": preset, "min_readers": 3 + extra}
+        if composed:
+            params_file = run_dir / "logs" / "composed.params.yaml"
+            ns = namespace.rstrip("/")
+            params_file.write_text(yaml.safe_dump({f"{ns}/{name}": {"ros__parameters": values}
+                                                   for name, values in starts.items()}, sort_keys=False))
+            recorder_process = graph.start("composed", "gfvsi_bringup.composed", params_file=params_file,
+                                           arguments=("--nodes", ",".join(starts)))
+        else:
+            processes = {name: graph.start(name, NODES[name].module, values) for name, values in starts.items()}
+            recorder_process = processes[RECORDER]
         failure, reached = None, 0
         try:
             with GraphClient(graph.domain_id, name="scenario_runner", namespace=namespace) as client:
                 try:
-                    result = _drive(client, graph, scenario, params.ts, controller_nodes, run_dir, show, warnings)
+                    result = _drive(client, graph, scenario, params.ts, controller_nodes, run_dir, show, warnings,
+                                    started)
                 finally:
                     reached = client.status.step if client.status is not None else 0
         except GraphError as error:
@@ -203,7 +225,23 @@ def run_scenario(
             raise RunError(f"{failure or 'the recorder failed'}\n{_recover(bag, code, reached, namespace)}")
         if failure is not None:
             raise RunError(failure)
+    result = dataclasses.replace(result, wall_s=time.monotonic() - started)
+    _write_run_record(run_dir / "run.json", result, composed=composed, bridge=bridge, scenario=scenario,
+                      ts=params.ts)
     return result
+
+
+def _write_run_record(file: Path, result: RunResult, *, composed: bool, bridge: str, scenario: Scenario,
+                      ts: float) -> None:
+    """Write ``run.json``: what ran, how long it took (s, wall clock) and the design-range warnings."""
+    record = {
+        "steps": result.steps, "wall_s": result.wall_s, "startup_s": result.startup_s,
+        "sim_wall_s": result.sim_wall_s, "steps_per_s": result.steps_per_s,
+        "realtime_factor": result.steps_per_s * ts, "composed": composed,
+        "bridge": bridge, "controller": "+".join(scenario.controllers), "warnings": result.warnings,
+        "bag": str(result.bag),
+    }
+    file.write_text(json.dumps(record, indent=2) + "\n")
 
 
 def _recover(bag: Path, code: int | None, reached: int, namespace: str) -> str:
@@ -228,6 +266,7 @@ def _drive(
     run_dir: Path,
     show: Callable[[str], None],
     warnings: list[RangeWarning],
+    started: float,
 ) -> RunResult:
     n_steps = total_steps(scenario, ts)
     warn_at: dict[int, list[str]] = {}
@@ -273,6 +312,8 @@ def _drive(
     for message in warn_at.get(0, []):
         show(f"  warning: {message}")
     start = time.monotonic()
+    startup = start - started
+    show(f"  started in {startup:.1f} s (processes, discovery, matching)")
     for step, changes in _plan(scenario, ts):
         client.set_parameters(PLANT, {"run_until_step": step}, GATE_TIMEOUT_S, show)
         client.spin_until(lambda step=step: client.held_at(step), GATE_TIMEOUT_S, f"the plant to reach step {step}",
@@ -293,7 +334,8 @@ def _drive(
     exact = {name: counts.get(name) for name in ("measurement", "reference", "command")}
     if any(value != n_steps for value in exact.values()):
         raise GraphError(f"the recorder holds {exact} messages, expected exactly {n_steps} of each")
-    return RunResult(run_dir, run_dir / "bag", n_steps, wall, dict(counts), [w.message for w in warnings])
+    return RunResult(run_dir, run_dir / "bag", n_steps, wall, dict(counts), [w.message for w in warnings],
+                     startup_s=startup)
 
 
 def _write_scenario(file: Path, scenario: Scenario, source: Path) -> None:
@@ -343,11 +385,15 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--out", type=Path, help="run directory (default: runs/<timestamp>-<scenario>-<controller>)")
     parser.add_argument("--namespace", default="", help="run the graph in this ROS namespace, e.g. /inv1 "
                         "(default: the root namespace)")
+    parser.add_argument("--composed", action="store_true",
+                        help="run every node in one process on one executor (faster; the same topics and bag) "
+                        "instead of one process per node")
     args = parser.parse_args(argv)
     signal.signal(signal.SIGTERM, _terminate)
     out = args.out or default_out(args.scenario, args.controller)
     try:
-        result = run_scenario(args.scenario, out, args.controller, args.bridge, namespace=args.namespace)
+        result = run_scenario(args.scenario, out, args.controller, args.bridge, namespace=args.namespace,
+                              composed=args.composed)
     except (ScenarioError, ParameterError) as error:
         print(f"run_scenario: invalid scenario: {error}", file=sys.stderr)
         return 2
@@ -357,8 +403,9 @@ def main(argv: list[str] | None = None) -> int:
     except RunError as error:
         print(f"run_scenario: the run failed: {error}", file=sys.stderr)
         return 1
-    print(f"run_scenario: {result.steps} steps in {result.wall_s:.1f} s ({result.steps_per_s:,.0f} steps/s); "
-          f"bag: {result.bag}")
+    print(f"run_scenario: {result.steps} steps simulated in {result.sim_wall_s:.1f} s ({result.steps_per_s:,.0f} "
+          f"steps/s) of {result.wall_s:.1f} s in all (start-up {result.startup_s:.1f} s); bag: {result.bag}, "
+          f"record: {result.out / 'run.json'}")
     return 0
 
 

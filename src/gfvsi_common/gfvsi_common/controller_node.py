@@ -11,11 +11,13 @@ Parameter ``active`` (default true) makes controllers swappable at run time:
 - inactive: publishes nothing; for step k it waits for the command of step k from the active controller (a
   command whose ``controller`` id is not its own) and tracks it, so that taking over later is bumpless.
 
-The output depends only on the messages' contents, never on their arrival order. Parameters are served between
-steps (the executor is spun only there), and a change of ``active`` takes effect once the node has handled every
-measurement it holds, or has waited ``_IDLE_S`` for a missing input (so a node can take over from a controller
-that died). Swapping both nodes while the plant holds at a gate therefore swaps exactly at the gate's step,
-however late either node is; swapping one node alone leaves both or neither publishing.
+The output depends only on the messages' contents, never on their arrival order. The node is a plain callback node
+(each message callback answers what it can), run on :class:`gfvsi_common.lockstep.LockstepExecutor`; a change of
+``active`` takes effect once the node has handled every measurement it holds, or when its idle timer finds that no
+input has come for ``_IDLE_S`` (so a node can take over from a controller that died). Swapping both nodes while the
+plant holds at a gate therefore swaps exactly at the gate's step, however late either node is; swapping one node
+alone leaves both or neither publishing. The first command is published only once ``min_readers`` readers have
+matched (volatile QoS: a reader that matches later misses what came before); until then measurements wait.
 """
 
 from __future__ import annotations
@@ -23,23 +25,20 @@ from __future__ import annotations
 from collections import deque
 from typing import Any
 
-import rclpy
 from rcl_interfaces.msg import ParameterType, SetParametersResult
-from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
+from rclpy.serialization import deserialize_message
 from std_msgs.msg import Float64MultiArray
 
 from gfvsi_interfaces import schema as io
 from gfvsi_interfaces import wire
 
 from .descriptors import describe, integer_range
-from .lockstep import FastTake, wait_for_readers
+from .lockstep import fast_subscriptions, readers_matched
 
 _BOOL, _INT, _STRING = ParameterType.PARAMETER_BOOL, ParameterType.PARAMETER_INTEGER, ParameterType.PARAMETER_STRING
-# Serve the parameter services at least every this many steps while the plant runs.
-_SPIN_EVERY = 100
-# s (wall clock) without a message after which the node counts as idle: parameters are served, a swap applies.
+# s (wall clock) without a message after which the node counts as idle: a requested swap applies.
 _IDLE_S = 0.05
 
 
@@ -76,8 +75,13 @@ class ControllerNode(Node):
         self._subscriptions_per_step = [
             self.create_subscription(Float64MultiArray, io.MEASUREMENT_TOPIC, self._on_measurement, wire.STEP_QOS),
             self.create_subscription(Float64MultiArray, io.REFERENCE_TOPIC, self._on_reference, wire.STEP_QOS),
-            self.create_subscription(Float64MultiArray, io.COMMAND_TOPIC, self._on_command, wire.STEP_QOS),
+            # raw: the active node only drains its own echoes, so they are not converted to messages
+            self.create_subscription(Float64MultiArray, io.COMMAND_TOPIC, self._on_command, wire.STEP_QOS, raw=True),
         ]
+        fast_subscriptions(self, self._subscriptions_per_step)
+        self._readers_matched = False
+        self._handled_since_tick = 0
+        self.create_timer(_IDLE_S, self._on_idle_timer)
 
     def declare_preset(self, presets: dict[str, str], default: str) -> str:
         """Declare the read-only ``preset`` parameter and return its value.
@@ -113,6 +117,8 @@ class ControllerNode(Node):
         for parameter in parameters:
             if parameter.name == "active":
                 self._requested_active = parameter.value
+        if self._requested_active != self.active and not self._measurements:
+            self._switch()  # e.g. at a gate: every measurement so far is answered
 
     def _switch(self) -> None:
         """Make the requested ``active`` the current one (between steps)."""
@@ -127,6 +133,8 @@ class ControllerNode(Node):
             self._measurements.append(wire.MEASUREMENT.decode(message))
         except io.LabelError as error:
             self.get_logger().error(f"ignored a measurement: {error}")
+            return
+        self._answer()
 
     def _on_reference(self, message: Float64MultiArray) -> None:
         try:
@@ -135,16 +143,20 @@ class ControllerNode(Node):
             self.get_logger().error(f"ignored a current reference: {error}")
             return
         self._references[reference.step] = reference.i_ref
+        self._answer()
 
-    def _on_command(self, message: Float64MultiArray) -> None:
+    def _on_command(self, data: bytes) -> None:
+        # Only an inactive node uses commands, and only the active controller's (its own are echoes).
+        if self.active:
+            return
         try:
-            command = wire.COMMAND.decode(message)
+            command = wire.COMMAND.decode(deserialize_message(data, Float64MultiArray))
         except io.LabelError as error:
             self.get_logger().error(f"ignored a voltage command: {error}")
             return
-        # Only an inactive node uses commands, and only the active controller's (its own are echoes).
-        if not self.active and command.controller != self.controller_id:
+        if command.controller != self.controller_id:
             self._commands[command.step] = command.v_inv
+            self._answer()
 
     @staticmethod
     def _drop_before(table: dict[int, float], step: int) -> None:
@@ -180,25 +192,20 @@ class ControllerNode(Node):
             handled += 1
         return handled
 
-    def run(self, executor: SingleThreadedExecutor) -> None:
-        """Answer measurements until shutdown; serves parameters when idle and every ``_SPIN_EVERY`` steps."""
-        wait_for_readers(self, self._publisher, self.min_readers, executor)
-        fast = FastTake(self, self._subscriptions_per_step)
-        since_spin = 0
-        try:
-            while rclpy.ok():
-                # The executor may take a message too; it lands in the same buffers.
-                idle = fast.wait(_IDLE_S) == 0
-                if idle:
-                    executor.spin_once(timeout_sec=0.0)
-                    since_spin = 0
-                since_spin += self._answer_ready()
-                if self._requested_active != self.active and (idle or not self._measurements):
-                    self._switch()
-                    since_spin += self._answer_ready()
-                if since_spin >= _SPIN_EVERY:
-                    executor.spin_once(timeout_sec=0.0)
-                    since_spin = 0
-        finally:
-            fast.close()
+    def _answer(self) -> None:
+        """Answer what the inputs allow; apply a requested swap once no measurement is left waiting."""
+        if not self._readers_matched:
+            return
+        self._handled_since_tick += self._answer_ready()
+        if self._requested_active != self.active and not self._measurements:
+            self._switch()
 
+    def _on_idle_timer(self) -> None:
+        if not self._readers_matched:
+            if not readers_matched(self, self._publisher, self.min_readers):
+                return
+            self._readers_matched = True
+        if self._handled_since_tick == 0 and self._requested_active != self.active:
+            self._switch()  # idle: an input is missing (e.g. the active controller died)
+        self._handled_since_tick = 0
+        self._answer()

@@ -1,18 +1,23 @@
-"""The lean per-step path of the lockstep nodes: an rclpy wait set plus ``take_message``, outside the executor.
+"""One executor for the lockstep nodes: the per-step topics on a lean wait set, everything else the stock way.
 
-The stock executor costs about 90 us per delivered callback (a one-off measurement on the development machine that
-no benchmark repeats); waiting on the per-step subscriptions directly and taking their messages costs a fraction of
-that. Everything else a node has (parameter services, timers) is
-still served by the executor, spun between steps.
+The graph's nodes are plain callback nodes: a subscription callback does the step's work and publishes, timers do
+what waits on the wall clock (a watchdog, a recorder's idle seal). They run under any rclpy executor, but the stock
+executor costs tens of microseconds per delivered message, several times the middleware itself. The
+:class:`LockstepExecutor` therefore waits on the per-step subscriptions of *all* its nodes on one wait set and takes
+their messages with ``take_message`` (:class:`FastTake`), calling the same callbacks, and spins the stock machinery
+(parameter services, timers, other subscriptions) only when idle and every :data:`SERVE_EVERY` messages. One node
+per process or several in one process (composed) run the same way, on one thread.
 """
 
 from __future__ import annotations
 
 import contextlib
+import signal
 import sys
 import time
 from collections.abc import Callable, Sequence
-from typing import Any, Protocol
+from types import FrameType
+from typing import Any
 
 import rclpy
 from rclpy.exceptions import ParameterException
@@ -20,7 +25,39 @@ from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.node import Node
 from rclpy.publisher import Publisher
+from rclpy.signals import uninstall_signal_handlers
 from rclpy.subscription import Subscription
+
+__all__ = ["IDLE_S", "SERVE_EVERY", "FastTake", "LockstepExecutor", "fast_subscriptions", "readers_matched",
+           "run_nodes"]
+
+#: s (wall clock) without a per-step message after which the executor serves everything else (at a gate, the
+#: runner's parameter request waits this long at most)
+IDLE_S = 0.01
+#: serve the stock executor (parameters, timers) at least every this many per-step messages
+SERVE_EVERY = 100
+_FAST = "_gfvsi_fast_subscriptions"
+
+
+def fast_subscriptions(node: Node, subscriptions: Sequence[Subscription]) -> None:
+    """Mark ``subscriptions`` of ``node`` as per-step: a :class:`LockstepExecutor` takes them on its lean path."""
+    setattr(node, _FAST, [*getattr(node, _FAST, []), *subscriptions])
+
+
+def readers_matched(node: Node, publisher: Publisher, count: int) -> bool:
+    """Whether ``publisher`` has matched ``count`` readers; logs once that the node waits for them.
+
+    The per-step topics are volatile: a reader that matches after a message was published never gets it, and a
+    reader seeing the writer does not mean the writer has matched the reader yet; only the writer's side can tell,
+    so each publishing node holds its first message until this is true.
+    """
+    if publisher.get_subscription_count() >= count:
+        return True
+    waiting = getattr(node, "_gfvsi_waiting_for", set())
+    if publisher.topic_name not in waiting:
+        node.get_logger().info(f"waiting for {count} reader(s) of {publisher.topic_name}")
+        node._gfvsi_waiting_for = waiting | {publisher.topic_name}  # type: ignore[attr-defined]
+    return False
 
 
 class FastTake:
@@ -28,14 +65,14 @@ class FastTake:
 
     Parameters
     ----------
-    node : rclpy.node.Node
+    context : rclpy.context.Context
     subscriptions : sequence of Subscription
         Created with ``node.create_subscription`` as usual; their callbacks receive the messages taken here,
         so a message is handled the same way whether the executor or this class takes it.
     """
 
-    def __init__(self, node: Node, subscriptions: Sequence[Subscription]) -> None:
-        self._context = node.context
+    def __init__(self, context: Any, subscriptions: Sequence[Subscription]) -> None:
+        self._context = context
         self._subscriptions = list(subscriptions)
         self._callbacks: list[Callable[[Any], None]] = [sub.callback for sub in self._subscriptions]
         self._wait_set = _rclpy.WaitSet(len(self._subscriptions), 0, 0, 0, 0, 0, self._context.handle)
@@ -75,7 +112,7 @@ class FastTake:
             self._wait_set.clear_entities()
             for sub in self._subscriptions:
                 self._wait_set.add_subscription(sub.handle)
-            # Wake at least every 0.1 s so a shutdown (Ctrl-C) is noticed.
+            # Wake at least every 0.1 s so a shutdown or a stop request is noticed.
             self._wait_set.wait(int(min(remaining, 0.1) * 1e9))
             taken = self.take_ready()
             if taken:
@@ -83,56 +120,81 @@ class FastTake:
         return 0
 
 
-def wait_for_readers(node: Node, publisher: Publisher, count: int, executor: SingleThreadedExecutor) -> None:
-    """Hold, serving the executor, until ``publisher`` has matched ``count`` readers.
+class LockstepExecutor(SingleThreadedExecutor):
+    """A single-threaded executor with a lean path for the per-step subscriptions of its nodes.
 
-    The per-step topics are volatile: a reader that matches after a message was published never gets it, and
-    a reader seeing the writer does not mean the writer has matched the reader yet; only the writer's side can
-    tell, so each publishing node waits here before its first message.
+    Subscriptions marked with :func:`fast_subscriptions` are waited on together and taken with ``take_message``;
+    the stock :meth:`spin_once` serves the rest when no per-step message came for :data:`IDLE_S` and at least every
+    :data:`SERVE_EVERY` messages. A message the stock path happens to take reaches the same callback.
     """
-    logged = False
-    while rclpy.ok() and publisher.get_subscription_count() < count:
-        if not logged:
-            node.get_logger().info(f"waiting for {count} reader(s) of {publisher.topic_name}")
-            logged = True
-        executor.spin_once(timeout_sec=0.02)
+
+    def __init__(self, *, context: Any = None) -> None:
+        super().__init__(context=context)
+        self._stop_requested = False
+
+    def request_stop(self) -> None:
+        """End :meth:`spin` after the messages in hand (safe to call from a signal handler)."""
+        self._stop_requested = True
+
+    def spin(self) -> None:
+        """Run the nodes until shutdown or :meth:`request_stop`."""
+        subscriptions = [sub for node in self.get_nodes() for sub in getattr(node, _FAST, [])]
+        fast = FastTake(self._context, subscriptions)
+        since_served = 0
+        try:
+            while self._context.ok() and not self._stop_requested:
+                taken = fast.wait(IDLE_S)
+                since_served += taken
+                if not taken or since_served >= SERVE_EVERY:
+                    self.spin_once(timeout_sec=0.0)
+                    since_served = 0
+        finally:
+            with contextlib.suppress(Exception):  # the context may be gone already; hand on what is queued
+                fast.take_ready()
+            fast.close()
 
 
-class LockstepNode(Protocol):
-    """A node with a lean per-step loop that spins ``executor`` between steps for everything else."""
+def run_nodes(makers: Sequence[Callable[[], Node]], name: str, args: list[str] | None = None) -> int:
+    """Run nodes on one :class:`LockstepExecutor` as a process's ``main``; return the exit code.
 
-    def run(self, executor: SingleThreadedExecutor) -> None:
-        """Run the per-step loop until shutdown, spinning ``executor`` between steps."""
-
-    def destroy_node(self) -> None:
-        """Destroy the node and what it holds (the rclpy ``Node`` method)."""
-
-
-def run_node(make_node: Callable[[], LockstepNode], name: str, args: list[str] | None = None) -> int:
-    """Run a lockstep node as its ``main``: init, build, run until Ctrl-C or shutdown, clean up; return the exit code.
-
-    A ``ValueError`` while building (a bad file, parameter or set-point) or a start-up value rclpy refuses (out of
-    its declared range, of the wrong type, e.g. from ``--params-file``) is printed and gives exit code 2.
+    Init, build every node, spin until SIGINT, SIGTERM or shutdown, destroy the nodes (in reverse order; a recorder
+    closes its bag there), shut down. The signals stop the loop between messages rather than raising inside a
+    callback, so no callback (e.g. a bag write) is cut in half. A ``ValueError`` while building (a bad file,
+    parameter or set-point) or a start-up value rclpy refuses (out of its declared range, of the wrong type) is
+    printed and gives exit code 2.
     """
     rclpy.init(args=args)
+    nodes: list[Node] = []
     try:
-        node = make_node()
+        for make in makers:
+            nodes.append(make())
     except (ValueError, ParameterException) as error:
         print(f"{name}: {error}", file=sys.stderr)
+        for node in reversed(nodes):
+            node.destroy_node()
         rclpy.try_shutdown()
         return 2
-    executor = SingleThreadedExecutor()
-    executor.add_node(node)
+    executor = LockstepExecutor()
+
+    def stop(_signum: int, _frame: FrameType | None) -> None:
+        executor.request_stop()
+
+    uninstall_signal_handlers()
+    signal.signal(signal.SIGINT, stop)
+    signal.signal(signal.SIGTERM, stop)
+    for node in nodes:
+        executor.add_node(node)
     try:
-        node.run(executor)
+        executor.spin()
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except _rclpy.RCLError:
-        # SIGTERM/SIGINT shut the context down under a running wait set: the end asked for, not a fault.
+        # A shutdown of the context under a running wait set: the end asked for, not a fault.
         if rclpy.ok():
             raise
     finally:
         executor.shutdown()
-        node.destroy_node()
+        for node in reversed(nodes):
+            node.destroy_node()
         rclpy.try_shutdown()
     return 0

@@ -28,7 +28,7 @@ def echo() -> None:
     node = rclpy.create_node("pingpong_echo")
     publisher = node.create_publisher(Float64MultiArray, PONG, wire.STEP_QOS)
     subscription = node.create_subscription(Float64MultiArray, PING, publisher.publish, wire.STEP_QOS)
-    fast = FastTake(node, [subscription])
+    fast = FastTake(node.context, [subscription])
     try:
         while rclpy.ok():
             fast.wait(0.1)
@@ -50,7 +50,7 @@ def ping(domain_id: int, round_trips: int, timeout: float = 30.0) -> float:
     subscription = node.create_subscription(
         Float64MultiArray, PONG, lambda message: received.append(wire.COMMAND.decode(message).step), wire.STEP_QOS
     )
-    fast = FastTake(node, [subscription])
+    fast = FastTake(node.context, [subscription])
     try:
         deadline = time.monotonic() + timeout
         while not (publisher.get_subscription_count() and subscription.get_publisher_count()):

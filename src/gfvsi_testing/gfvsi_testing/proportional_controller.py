@@ -14,13 +14,11 @@ import math
 import sys
 from typing import Any
 
-import rclpy
 from rcl_interfaces.msg import ParameterDescriptor, ParameterType
-from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from std_msgs.msg import Float64MultiArray
 
-from gfvsi_common.lockstep import FastTake, run_node, wait_for_readers
+from gfvsi_common.lockstep import IDLE_S, fast_subscriptions, readers_matched, run_nodes
 from gfvsi_interfaces import schema as io
 from gfvsi_interfaces import wire
 
@@ -49,34 +47,33 @@ class ProportionalController(Node):
         self._subscription = self.create_subscription(
             Float64MultiArray, io.MEASUREMENT_TOPIC, self._on_measurement, wire.STEP_QOS
         )
+        fast_subscriptions(self, [self._subscription])
+        self._readers_matched = False
+        self.create_timer(IDLE_S, self._answer)
 
     def _on_measurement(self, message: Float64MultiArray) -> None:
         self._pending.append(wire.MEASUREMENT.decode(message))
+        self._answer()
+
+    def _answer(self) -> None:
+        if not self._readers_matched:
+            if not readers_matched(self, self._publisher, self.min_readers):
+                return
+            self._readers_matched = True
+        for sample in self._pending:
+            command = io.Command(sample.step, sample.t, self.command(sample), -1.0)
+            self._publisher.publish(wire.COMMAND.encode(command))
+        self._pending.clear()
 
     def command(self, sample: io.Measurement) -> float:
         """Return the command (V): ``v_pcc`` plus ``k_p`` times the error of ``i_l`` to the sine reference at ``t``."""
         i_ref = self.i_ref_amplitude * math.sin(2.0 * math.pi * self.frequency * sample.t)
         return sample.v_pcc + self.k_p * (i_ref - sample.i_l)
 
-    def run(self, executor: SingleThreadedExecutor) -> None:
-        """Answer measurements until shutdown; parameters are served whenever no measurement is waiting."""
-        wait_for_readers(self, self._publisher, self.min_readers, executor)
-        fast = FastTake(self, [self._subscription])
-        try:
-            while rclpy.ok():
-                if not fast.wait(0.05):
-                    executor.spin_once(timeout_sec=0.0)
-                for sample in self._pending:
-                    command = io.Command(sample.step, sample.t, self.command(sample), -1.0)
-                    self._publisher.publish(wire.COMMAND.encode(command))
-                self._pending.clear()
-        finally:
-            fast.close()
-
 
 def main(args: list[str] | None = None) -> int:
     """Run the test-only proportional controller node until Ctrl-C or shutdown; return the exit code."""
-    return run_node(ProportionalController, "proportional_controller", args)
+    return run_nodes([ProportionalController], "proportional_controller", args)
 
 if __name__ == "__main__":
     sys.exit(main())

@@ -14,7 +14,7 @@ from typing import Any
 from rcl_interfaces.msg import ParameterDescriptor, ParameterType
 
 from gfvsi_common.controller_node import ControllerNode
-from gfvsi_common.lockstep import run_node
+from gfvsi_common.lockstep import run_nodes
 from gfvsi_interfaces import schema as io
 from inverter_plant import load_parameters
 
@@ -58,7 +58,7 @@ class HinfNode(ControllerNode):
 
 def main(args: list[str] | None = None) -> int:
     """Run the hinf_controller node until Ctrl-C or shutdown; return the exit code (2: it could not be built)."""
-    return run_node(HinfNode, NODE_NAME, args)
+    return run_nodes([HinfNode], NODE_NAME, args)
 
 
 if __name__ == "__main__":

@@ -11,6 +11,10 @@ The controller can therefore work on step k while the plant integrates with its 
 plant before step ``run_until_step`` (the scenario runner sets events there), a wall-clock watchdog trips the
 bridge when a command does not come, and ``inverter/sim_status`` (latched) says where the plant is.
 
+A callback node (see :mod:`gfvsi_common.lockstep`): the command callback advances the plant and publishes the next
+measurement; a timer starts it once its readers and a controller have matched and runs the watchdog; changing
+``run_until_step`` releases it.
+
 Every name is relative, so in a namespace (``-r __ns:=/inv1``) the topics, the ``~/reset_trip`` service and the
 simulated clock (:data:`gfvsi_interfaces.schema.CLOCK_TOPIC`) move with the graph.
 """
@@ -23,9 +27,7 @@ import sys
 import time
 from typing import Any
 
-import rclpy
 from rcl_interfaces.msg import ParameterType, SetParametersResult
-from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rosgraph_msgs.msg import Clock
@@ -33,7 +35,7 @@ from std_msgs.msg import Float64MultiArray, String
 from std_srvs.srv import Trigger
 
 from gfvsi_common.descriptors import describe, float_range, integer_range
-from gfvsi_common.lockstep import FastTake, run_node, wait_for_readers
+from gfvsi_common.lockstep import IDLE_S, fast_subscriptions, readers_matched, run_nodes
 from gfvsi_interfaces import schema as io
 from gfvsi_interfaces import wire
 
@@ -136,9 +138,18 @@ class PlantNode(Node):
         self._command_sub = self.create_subscription(
             Float64MultiArray, io.COMMAND_TOPIC, self._on_command, wire.STEP_QOS
         )
+        fast_subscriptions(self, [self._command_sub])
         self.create_service(Trigger, "~/reset_trip", self._on_reset_trip)
         self._stopped = False  # a watchdog trip ends the simulation: the controller is gone
         self._steps_per_s = 0.0
+        self._peers_matched = False
+        self._published = -1  # the last step whose measurement is out
+        self._waiting_since = 0.0  # time.monotonic() when the measurement of the current step went out
+        self._held_reported = False
+        self._logged_waiting = False
+        self._window_start, self._window_steps = time.monotonic(), 0
+        self._publish_status(held=self._held())
+        self.create_timer(IDLE_S, self._on_timer)
 
     # -- parameters ----------------------------------------------------------------------------------------
     def _declare_plant_parameters(self, params: Any) -> None:
@@ -187,6 +198,7 @@ class PlantNode(Node):
                 "clock_period_steps",
             ):
                 setattr(self, parameter.name, parameter.value)
+        self._advance()  # a new run_until_step releases the gate
 
     # -- callbacks -----------------------------------------------------------------------------------------
     def _on_command(self, message: Float64MultiArray) -> None:
@@ -196,6 +208,7 @@ class PlantNode(Node):
             self.get_logger().error(f"ignored a voltage command: {error}")
             return
         self._commands[command.step] = command.v_inv
+        self._advance()
 
     def _on_reset_trip(self, _request: Trigger.Request, response: Trigger.Response) -> Trigger.Response:
         if self._stopped:
@@ -224,88 +237,85 @@ class PlantNode(Node):
         self.get_logger().error(f"tripped: {self.plant.trip_reason}")
         self._trip_pub.publish(String(data=self.plant.trip_reason))
 
-    # -- the lockstep loop ---------------------------------------------------------------------------------
+    # -- the lockstep steps ---------------------------------------------------------------------------------
     def _held(self) -> bool:
         return self._stopped or 0 <= self.run_until_step <= self.plant.step_index
 
-    def _wait_for_peers(self, executor: SingleThreadedExecutor) -> None:
-        wait_for_readers(self, self._measurement_pub, self.min_readers, executor)
-        logged = False
-        while rclpy.ok() and not self._command_sub.get_publisher_count():
-            if not logged:
-                self.get_logger().info("waiting for a controller (a voltage command publisher)")
-                logged = True
-            executor.spin_once(timeout_sec=0.05)
-
-    def run(self, executor: SingleThreadedExecutor) -> None:
-        """Step until shutdown; serves parameters and services between steps and while held."""
-        fast = FastTake(self, [self._command_sub])
-        self._publish_status(held=self._held())
-        self._wait_for_peers(executor)
-        self.get_logger().info(f"running: ts = {self.ts * 1e6:.1f} us, bridge = {self.plant.bridge_model}")
-        held_reported = False
-        window_start, window_steps = time.monotonic(), 0
-        try:
-            while rclpy.ok():
-                if self._held():
-                    if not held_reported:
-                        self._publish_clock()
-                        self._publish_status(held=True)
-                        held_reported = True
-                    executor.spin_once(timeout_sec=0.05)
-                    window_start, window_steps = time.monotonic(), 0
-                    continue
-                if held_reported:
-                    self._publish_status(held=False)
-                    held_reported = False
-                self._step(fast)
-                window_steps += 1
-                if window_steps == 2000:
-                    now = time.monotonic()
-                    self._steps_per_s = window_steps / (now - window_start)
-                    window_start, window_steps = now, 0
-                if self.plant.step_index % 100 == 0:
-                    executor.spin_once(timeout_sec=0.0)
-        finally:
-            fast.close()
-
-    def _step(self, fast: FastTake) -> None:
-        plant = self.plant
-        step = plant.step_index
-        was_tripped = plant.tripped
-        self._measurement_pub.publish(wire.MEASUREMENT.encode(plant.measure()))
-        command = 0.0
-        if step > 0:
-            wanted = step - 1
-            deadline = time.monotonic() + self.watchdog_timeout
-            while wanted not in self._commands:
-                remaining = deadline - time.monotonic()
-                if remaining <= 0.0 or not rclpy.ok():
-                    break
-                fast.wait(remaining)
-            if wanted in self._commands:
-                command = self._commands.pop(wanted)
-                if self._commands:  # only after a duplicate or late command: drop what can no longer be used
-                    for stale in [s for s in self._commands if s < wanted]:
-                        del self._commands[stale]
-            elif rclpy.ok():
-                plant.trip(
-                    f"watchdog: no voltage command for step {wanted} within {self.watchdog_timeout:g} s (wall clock)"
-                )
-                self._stopped = True
-        plant.advance(command)
-        if plant.tripped and not was_tripped:
+    def _on_timer(self) -> None:
+        """Start once the readers and a controller have matched; trip the watchdog when a command is overdue."""
+        if not self._peers_matched:
+            if not readers_matched(self, self._measurement_pub, self.min_readers):
+                return
+            if not self._command_sub.get_publisher_count():
+                if not self._logged_waiting:
+                    self.get_logger().info("waiting for a controller (a voltage command publisher)")
+                    self._logged_waiting = True
+                return
+            self._peers_matched = True
+            self.get_logger().info(f"running: ts = {self.ts * 1e6:.1f} us, bridge = {self.plant.bridge_model}")
+            self._advance()
+        elif (not self._held() and self._published == self.plant.step_index > 0
+              and time.monotonic() - self._waiting_since > self.watchdog_timeout):
+            plant = self.plant
+            wanted = plant.step_index - 1
+            plant.trip(f"watchdog: no voltage command for step {wanted} within {self.watchdog_timeout:g} s (wall "
+                       "clock)")
+            self._stopped = True
+            plant.advance(0.0)
             self._report_trip()
-        if self._stopped:
             # One more sample so subscribers see tripped = 1, then hold for good.
             self._measurement_pub.publish(wire.MEASUREMENT.encode(plant.measure()))
-        if plant.step_index % self.clock_period_steps == 0:
-            self._publish_clock()
+            self._published = plant.step_index
+            if plant.step_index % self.clock_period_steps == 0:
+                self._publish_clock()
+            self._advance()
+
+    def _advance(self) -> None:
+        """Step while the commands allow: publish each step's measurement, integrate with the previous command."""
+        if not self._peers_matched:
+            return
+        plant, commands = self.plant, self._commands
+        while True:
+            if self._held():
+                if not self._held_reported:
+                    self._publish_clock()
+                    self._publish_status(held=True)
+                    self._held_reported = True
+                self._window_start, self._window_steps = time.monotonic(), 0
+                return
+            if self._held_reported:
+                self._publish_status(held=False)
+                self._held_reported = False
+            step = plant.step_index
+            if self._published < step:
+                self._measurement_pub.publish(wire.MEASUREMENT.encode(plant.measure()))
+                self._published = step
+                self._waiting_since = time.monotonic()
+            command = 0.0
+            if step > 0:
+                wanted = step - 1
+                if wanted not in commands:
+                    return  # the command callback comes back here
+                command = commands.pop(wanted)
+                if commands:  # only after a duplicate or late command: drop what can no longer be used
+                    for stale in [s for s in commands if s < wanted]:
+                        del commands[stale]
+            was_tripped = plant.tripped
+            plant.advance(command)
+            if plant.tripped and not was_tripped:
+                self._report_trip()
+            if plant.step_index % self.clock_period_steps == 0:
+                self._publish_clock()
+            self._window_steps += 1
+            if self._window_steps == 2000:
+                now = time.monotonic()
+                self._steps_per_s = self._window_steps / (now - self._window_start)
+                self._window_start, self._window_steps = now, 0
 
 
 def main(args: list[str] | None = None) -> int:
     """Run the inverter_plant node until Ctrl-C or shutdown; return the exit code (2: it could not be built)."""
-    return run_node(PlantNode, NODE_NAME, args)
+    return run_nodes([PlantNode], NODE_NAME, args)
 
 if __name__ == "__main__":
     sys.exit(main())

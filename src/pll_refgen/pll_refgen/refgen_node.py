@@ -3,7 +3,8 @@
 For every ``inverter/measurement`` of step k it steps :class:`SogiPll` with that sample's ``v_pcc`` and publishes
 one ``inverter/current_reference`` labelled step k + 1 (the graph's timing: the reference for step k + 1 is made
 from the samples of step k, the phase advanced by ``2 pi f Ts``), so a controller working on step k + 1 never waits
-for it. Step 0 has no reference; controllers treat it as zero.
+for it. Step 0 has no reference; controllers treat it as zero. A callback node (see :mod:`gfvsi_common.lockstep`): the
+first reference waits until ``min_readers`` readers have matched.
 
 Fields: ``step`` = k + 1, ``t`` = t_k + Ts in s, ``i_ref`` in A, ``theta`` = the PLL phase predicted for step
 k + 1 in rad [0, 2 pi), ``v_rms`` in V and ``freq`` in Hz (the PLL estimates from the sample of step k).
@@ -14,15 +15,13 @@ from __future__ import annotations
 import sys
 from typing import Any
 
-import rclpy
 from rcl_interfaces.msg import ParameterType, SetParametersResult
-from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from std_msgs.msg import Float64MultiArray
 
 from gfvsi_common.descriptors import describe, integer_range
-from gfvsi_common.lockstep import FastTake, run_node, wait_for_readers
+from gfvsi_common.lockstep import IDLE_S, fast_subscriptions, readers_matched, run_nodes
 from gfvsi_interfaces import schema as io
 from gfvsi_interfaces import wire
 from inverter_plant import load_parameters
@@ -34,9 +33,6 @@ from .sogi_pll import SogiPll
 NODE_NAME = io.REFGEN_NODE
 
 _DOUBLE, _INT, _STRING = ParameterType.PARAMETER_DOUBLE, ParameterType.PARAMETER_INTEGER, ParameterType.PARAMETER_STRING
-# Serve the parameter services at least every this many references while the plant runs.
-_SPIN_EVERY = 100
-
 
 _TUNING = (
     ("pll", "k", "SOGI gain (sqrt(2): damping 0.707)"),
@@ -92,6 +88,9 @@ class RefgenNode(Node):
         self._subscription = self.create_subscription(
             Float64MultiArray, io.MEASUREMENT_TOPIC, self._on_measurement, wire.STEP_QOS
         )
+        fast_subscriptions(self, [self._subscription])
+        self._readers_matched = False
+        self._matching_timer = self.create_timer(IDLE_S, self._check_readers)
 
     # -- parameters ----------------------------------------------------------------------------------------
     def _setpoint_after(self, parameters: list[Parameter]) -> tuple[float, float]:
@@ -118,6 +117,15 @@ class RefgenNode(Node):
             self._pending.append(wire.MEASUREMENT.decode(message))
         except io.LabelError as error:
             self.get_logger().error(f"ignored a measurement: {error}")
+            return
+        if self._readers_matched:
+            self._answer_pending()
+
+    def _check_readers(self) -> None:
+        if readers_matched(self, self._publisher, self.min_readers):
+            self._readers_matched = True
+            self._matching_timer.cancel()
+            self._answer_pending()
 
     def _answer_pending(self) -> int:
         """Step the PLL with every queued sample and publish its reference; returns how many were published."""
@@ -132,28 +140,10 @@ class RefgenNode(Node):
         self._pending.clear()
         return answered
 
-    def run(self, executor: SingleThreadedExecutor) -> None:
-        """Answer measurements until shutdown; serves parameters when idle and every ``_SPIN_EVERY`` steps."""
-        wait_for_readers(self, self._publisher, self.min_readers, executor)
-        fast = FastTake(self, [self._subscription])
-        since_spin = 0
-        try:
-            while rclpy.ok():
-                # The executor may take a measurement too; it lands in the same queue.
-                if fast.wait(0.05) == 0:
-                    executor.spin_once(timeout_sec=0.0)
-                    since_spin = 0
-                since_spin += self._answer_pending()
-                if since_spin >= _SPIN_EVERY:
-                    executor.spin_once(timeout_sec=0.0)
-                    since_spin = 0
-        finally:
-            fast.close()
-
 
 def main(args: list[str] | None = None) -> int:
     """Run the pll_refgen node until Ctrl-C or shutdown; return the exit code (2: it could not be built)."""
-    return run_node(RefgenNode, NODE_NAME, args)
+    return run_nodes([RefgenNode], NODE_NAME, args)
 
 if __name__ == "__main__":
     sys.exit(main())

@@ -1,0 +1,47 @@
+"""``run_scenario --composed``: every node in one process on one lockstep executor gives the very bag of one process
+per node — the same bytes on every per-step topic — and says in ``run.json`` how it ran."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+from rosbags.highlevel import AnyReader
+
+from gfvsi_bringup.runner import run_scenario
+from gfvsi_bringup.scenario import shipped_scenario
+from gfvsi_interfaces import schema as io
+
+pytestmark = pytest.mark.graph
+STEP_TOPICS = (io.MEASUREMENT_TOPIC, io.REFERENCE_TOPIC, io.COMMAND_TOPIC)
+
+
+def _messages(bag: Path) -> dict[str, list[bytes]]:
+    """The raw CDR of every message on each per-step topic, in the order written."""
+    with AnyReader([bag]) as reader:
+        found: dict[str, list[bytes]] = {f"/{topic}": [] for topic in STEP_TOPICS}
+        for connection, _stamp, data in reader.messages(
+                connections=[c for c in reader.connections if c.topic in found]):
+            found[connection.topic].append(bytes(data))
+    return found
+
+
+def test_composed_run_equals_the_separate_processes_byte_for_byte(tmp_path: Path) -> None:
+    # case6: two controllers, a grid-impedance jump and a PR -> H-infinity swap at a gate, so the parameters, the
+    # gates and the swap all act in both modes.
+    scenario = shipped_scenario("case6_swap.yaml")
+    separate = run_scenario(scenario, tmp_path / "separate", show=lambda _line: None)
+    composed = run_scenario(scenario, tmp_path / "composed", show=lambda _line: None, composed=True)
+    expected, got = _messages(separate.bag), _messages(composed.bag)
+    for topic in expected:
+        assert len(got[topic]) == len(expected[topic]) == separate.steps, topic
+        assert got[topic] == expected[topic], f"{topic} differs between the composed and the separate run"
+    assert sorted(p.name for p in (tmp_path / "composed" / "logs").glob("*.log")) == ["composed.log"]
+    for result, flag in ((separate, False), (composed, True)):
+        record = json.loads((result.out / "run.json").read_text())
+        assert record["composed"] is flag and record["steps"] == result.steps == separate.steps
+        assert record["controller"] == "pr+hinf" and record["bridge"] == "averaged"
+        assert record["steps_per_s"] == pytest.approx(record["steps"] / record["sim_wall_s"], rel=1e-12)
+        assert 0.0 < record["startup_s"] < record["wall_s"] and record["sim_wall_s"] < record["wall_s"]
+        assert len(record["warnings"]) == 1 and "pr was designed for" in record["warnings"][0]
