@@ -11,6 +11,9 @@ from pathlib import Path
 
 import pytest
 import rclpy
+import yaml
+from mcap.reader import make_reader
+from mcap_ros2.decoder import DecoderFactory
 from rclpy.context import Context
 from rclpy.parameter import Parameter
 from rosbags.highlevel import AnyReader
@@ -28,6 +31,7 @@ pytestmark = pytest.mark.graph
 
 N_STEPS = 2000
 TS = load_parameters().ts
+TS_NS = 50_000  # Table I: f_sw = 20 kHz
 # The bag's names of the graph topics (root namespace).
 MEASUREMENT, COMMAND, REFERENCE = "/" + io.MEASUREMENT_TOPIC, "/" + io.COMMAND_TOPIC, "/" + io.REFERENCE_TOPIC
 STATUS, TRIP = "/" + io.STATUS_TOPIC, "/" + io.TRIP_TOPIC
@@ -234,3 +238,59 @@ def test_a_changed_topics_list_is_refused(tmp_path: Path) -> None:
     finally:
         rclpy.try_shutdown(context=context)
     assert list(tmp_path.iterdir()) == []
+
+
+def _mcap_messages(bag: Path) -> dict[str, list[tuple[int, object]]]:
+    """(log time in ns, decoded message) per topic, read by the ``mcap`` reader with ``mcap-ros2-support`` decoding
+    (the schemas stored in the file, not rosbags' or rclpy's), in the file's log-time order."""
+    [path] = bag.glob("*.mcap")
+    out: dict[str, list[tuple[int, object]]] = {}
+    with path.open("rb") as stream:
+        reader = make_reader(stream, decoder_factories=[DecoderFactory()])
+        for _schema, channel, message, decoded in reader.iter_decoded_messages(log_time_order=True):
+            out.setdefault(channel.topic, []).append((message.log_time, decoded))
+    return out
+
+
+def test_every_message_is_stamped_with_the_simulated_time_of_its_step_and_reads_with_mcap_ros2(tmp_path: Path) -> None:
+    assert round(TS * 1e9) == TS_NS
+    bag = tmp_path / "run" / "bag"
+    with _recording(tmp_path, bag, watchdog_s=1.0) as run:
+        refgen = run.graph.start("refgen", "pll_refgen.refgen_node", {"p_ref": 5000.0})
+        run.client.spin_until(lambda: run.watch["reference_publishers"] >= 1, 30.0, "the recorder to match pll_refgen",
+                              run.died)
+        run.client.run_to(N_STEPS, 60.0, run.died)
+        # A trip as well, so the trip reason (a message without a step) is in the bag.
+        os.killpg(run.controller.process.pid, signal.SIGKILL)
+        run.controller.process.wait(10.0)
+        run.client.set_parameters("inverter_plant", {"run_until_step": N_STEPS + 100})
+        run.client.spin_until(lambda: run.watch["trip_reason"] >= 1, 15.0, "the trip reason recorded")
+        os.killpg(refgen.process.pid, signal.SIGTERM)
+        os.killpg(run.recorder.process.pid, signal.SIGTERM)
+        assert run.recorder.process.wait(10.0) == 0
+
+    messages = _mcap_messages(bag)
+    assert {topic: len(items) for topic, items in messages.items()} == \
+        {topic: len(items) for topic, items in _read(bag).items() if items}
+    # Each labelled array: step first; its bag time is step x Ts from step 0, exactly (integer ns).
+    for topic in (MEASUREMENT, REFERENCE, COMMAND, STATUS):
+        stamps = [(stamp, round(message.data[0])) for stamp, message in messages[topic]]
+        assert stamps and all(stamp == step * TS_NS for stamp, step in stamps), topic
+    steps = [round(message.data[0]) for _stamp, message in messages[MEASUREMENT]]
+    assert steps[:N_STEPS] == list(range(N_STEPS))
+    # The clock is stamped with its own time, which counts from step 0 too (a whole step; every 20 steps and at holds).
+    clock = [(stamp, m.clock.sec * 1_000_000_000 + m.clock.nanosec) for stamp, m in messages["/clock"]]
+    assert len(clock) >= N_STEPS // 20 and all(stamp == value and value % TS_NS == 0 for stamp, value in clock)
+    # Messages without a step come at the simulated time the graph had reached: within the run, not wall clock.
+    last_ns = steps[-1] * TS_NS
+    for topic in (TRIP, "/rosout"):
+        assert messages[topic] and all(0 <= stamp <= last_ns + TS_NS for stamp, _ in messages[topic]), topic
+    # metadata.yaml: rosbag2 Jazzy's version 9, its times those of the messages.
+    info = yaml.safe_load((bag / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
+    every = [stamp for items in messages.values() for stamp, _ in items]
+    assert info["version"] == 9 and info["storage_identifier"] == "mcap"
+    assert all(t["topic_metadata"]["type_description_hash"].startswith("RIHS01_")  # new in version 9
+               for t in info["topics_with_message_count"])
+    assert info["starting_time"]["nanoseconds_since_epoch"] == min(every) == 0
+    assert info["duration"]["nanoseconds"] == max(every) - min(every)
+    assert info["message_count"] == len(every)

@@ -5,5 +5,6 @@
 /**:
   ros__parameters:
     output: ""                  # bag directory to create, must not exist; required: "" is refused (read-only)
+    system_file: ""             # YAML with the Table I parameters (Ts of the bag timestamps); "": the shipped file (read-only)
     # What is recorded (names relative to the namespace); read-only, it only reports them: any other list is refused.
     # topics: [inverter/measurement, inverter/current_reference, inverter/voltage_command, inverter/sim_status, inverter/trip_reason, clock, /rosout]

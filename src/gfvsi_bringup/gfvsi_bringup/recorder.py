@@ -5,8 +5,9 @@ SIGTERM or an rclpy shutdown, then closes the bag (MCAP summary and ``metadata.y
 
 Messages are taken raw (CDR with its encapsulation header, exactly what a rosbag2 bag stores) through the lean
 wait-set path of the lockstep nodes, so the recorder keeps up with thousands of messages per second; the per-step
-topics use the reliable keep-all QoS of their publishers, so none is dropped. Each message is stamped with its
-receive time (wall clock, ns, made strictly increasing so the bag's time order is the order of reception).
+topics use the reliable keep-all QoS of their publishers, so none is dropped. Each message is stamped with the
+simulated time of its step, k Ts in ns from step 0 (:func:`bag_stamp_ns`, the ``clock`` topic's origin), so tools
+that plot by bag time show the simulation's time axis; the wall-clock receive time is not kept.
 
 Topics are resolved in the recorder's namespace (``-r __ns:=/inv1`` records ``/inv1/inverter/...`` and the plant's
 clock ``/inv1/clock``). ``/rosout`` is global, shared by every graph in the domain, so in a namespace only the lines
@@ -54,6 +55,7 @@ from std_msgs.msg import Float64MultiArray, String
 from gfvsi_common.lockstep import FastTake, run_node
 from gfvsi_interfaces import schema as io
 from gfvsi_interfaces import wire
+from inverter_plant import load_parameters
 
 NODE_NAME = io.RECORDER_NODE
 STATUS_PERIOD_S = 0.2
@@ -117,6 +119,36 @@ def _bag_qos(qos: QoSProfile) -> Qos:
     )
 
 
+def bag_stamp_ns(message_type: type, data: bytes, ts: float, latest_ns: int) -> int:
+    """Return the bag timestamp of a recorded message: the simulated time of its step, ns from step 0.
+
+    Parameters
+    ----------
+    message_type : type
+        The topic's message class.
+    data : bytes
+        The message, CDR-serialised.
+    ts : float
+        Control period Ts, s.
+    latest_ns : int
+        The latest simulated time stamped so far, ns.
+
+    Returns
+    -------
+    int
+        A labelled ``Float64MultiArray`` (``step`` first, :mod:`gfvsi_interfaces.schema`): its step's
+        ``sim_time_ns(step, ts)``; a ``Clock``: its time (the plant counts it the same way); anything else (the trip
+        reason, log lines): ``latest_ns``, the simulated time the graph had reached when it came.
+    """
+    if message_type is Float64MultiArray:
+        values = deserialize_message(data, Float64MultiArray).data
+        return io.sim_time_ns(round(values[0]), ts) if len(values) else latest_ns
+    if message_type is Clock:
+        clock = deserialize_message(data, Clock).clock
+        return clock.sec * 1_000_000_000 + clock.nanosec
+    return latest_ns
+
+
 class BagRecorder(Node):
     """Records :data:`TOPICS` into the MCAP bag at parameter ``output`` (a directory that must not exist yet).
 
@@ -140,8 +172,14 @@ class BagRecorder(Node):
         ).value
         if list(topics) != recorded:
             raise ValueError(f"parameter 'topics' only reports what is recorded, {recorded}; it cannot be changed")
+        system_file = self.declare_parameter(
+            "system_file", "", ParameterDescriptor(
+                type=string, read_only=True,
+                description="YAML with the Table I parameters (Ts for the bag timestamps); empty: the shipped file"),
+        ).value
         if not output:
             raise ValueError("parameter 'output' is required: the bag directory to create, e.g. runs/x/bag")
+        self._ts = load_parameters(system_file or None).ts
         self.output = Path(output)
         if self.output.exists():
             raise ValueError(f"output {self.output} exists already; give a new directory (bags are never overwritten)")
@@ -149,7 +187,7 @@ class BagRecorder(Node):
         self._chunk_start_t: float | None = None  # simulated time of the first measurement in the open chunk
         self._unchecked = 0  # measurements since the chunk span was last checked
         self._last_measurement: bytes | None = None
-        self._last_stamp = 0
+        self._latest_ns = 0  # simulated time of the latest step stamped, ns
         self._stop_requested = False
         self._status_pub = self.create_publisher(Float64MultiArray, io.RECORDER_STATUS_TOPIC, wire.LATCHED_QOS)
 
@@ -171,15 +209,14 @@ class BagRecorder(Node):
         writer = self._writer
         assert writer is not None
         write, counts, is_measurement = writer.write, self.counts, TOPICS[index].name == io.MEASUREMENT_TOPIC
+        message_type, ts = TOPICS[index].message_type, self._ts
         keep = self._own_log_line() if TOPICS[index].name == ROSOUT else None
 
         def record(data: bytes) -> None:
             if keep is not None and not keep(data):
                 return
-            stamp = time.time_ns()
-            if stamp <= self._last_stamp:
-                stamp = self._last_stamp + 1
-            self._last_stamp = stamp
+            stamp = bag_stamp_ns(message_type, data, ts, self._latest_ns)
+            self._latest_ns = max(self._latest_ns, stamp)
             write(connection, stamp, data)
             counts[index] += 1
             if is_measurement:

@@ -36,6 +36,7 @@ __all__ = [
     "Reference",
     "Status",
     "reorder",
+    "sim_time_ns",
 ]
 
 # Node names: parameters are set through them (scenario events, the runner), so they are part of the interface.
@@ -143,6 +144,27 @@ class RecorderStatus(NamedTuple):
 # The ``controller`` field of a command: which preset computed it.
 CONTROLLER_IDS = {"hinf": 0.0, "pr": 1.0, "hinf_paper": 2.0, "pr_paper": 3.0}
 CONTROLLER_NAMES = {int(value): name for name, value in CONTROLLER_IDS.items()}
+
+
+def sim_time_ns(step: int, ts: float) -> int:
+    """Return the simulated time of control step ``step``, ns from step 0 (the ``clock`` topic's origin).
+
+    The plant's ``clock`` and the recorder's bag timestamps both count this way, so a bag plotted by its timestamps
+    shows the simulation's time axis: t_k + warm-up = k Ts.
+
+    Parameters
+    ----------
+    step : int
+        Control step k (>= 0).
+    ts : float
+        Control period Ts, s.
+
+    Returns
+    -------
+    int
+        ``round(k Ts 1e9)``, ns.
+    """
+    return round(step * ts * 1e9)
 
 
 class LabelError(ValueError):

@@ -215,7 +215,7 @@ class PlantNode(Node):
         self._status_pub.publish(wire.STATUS.encode(status))
 
     def _publish_clock(self) -> None:
-        nanoseconds = round(self.plant.step_index * self.ts * 1e9)  # the ROS clock counts from step 0
+        nanoseconds = io.sim_time_ns(self.plant.step_index, self.ts)  # the ROS clock counts from step 0
         message = Clock()
         message.clock.sec, message.clock.nanosec = divmod(nanoseconds, 1_000_000_000)
         self._clock_pub.publish(message)
