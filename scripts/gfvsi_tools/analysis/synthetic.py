@@ -1,8 +1,8 @@
 """Write synthetic gfvsi bags with rosbags, for tests and the benchmark.
 
 The layout is the graph's (``gfvsi_interfaces.wire``): each per-step topic is a
-``std_msgs/msg/Float64MultiArray`` with the field names in ``layout.dim[0].label``. As in a real run, the reference
-labelled step k is stamped one step early (pll_refgen publishes it from the samples of step k - 1).
+``std_msgs/msg/Float64MultiArray`` with the field names in ``layout.dim[0].label``. As in a real run, every message
+is stamped with the simulated time of its step (``gfvsi_interfaces.schema.sim_time_ns``).
 """
 
 from __future__ import annotations
@@ -14,6 +14,8 @@ import numpy as np
 import yaml
 from rosbags.rosbag2 import StoragePlugin, Writer
 from rosbags.typesys import Stores, get_typestore
+
+from gfvsi_interfaces.schema import sim_time_ns
 
 from .bag_reader import ARRAY_TYPE, COMMAND, KNOWN_FIELDS, MEASUREMENT, REFERENCE
 
@@ -45,7 +47,7 @@ def write_topics(
     clock : bool
         Also write ``/clock`` at every step of the first topic.
     stamp_offset_steps : dict of str to int, optional
-        Per-topic shift of the bag timestamps, in steps (the reference defaults to -1).
+        Per-topic shift of the bag timestamps, in steps (none by default), for bags of other recorders.
 
     Returns
     -------
@@ -58,7 +60,7 @@ def write_topics(
     dim = typestore.types["std_msgs/msg/MultiArrayDimension"]
     clock_type = typestore.types["rosgraph_msgs/msg/Clock"]
     time_type = typestore.types["builtin_interfaces/msg/Time"]
-    offsets = {REFERENCE: -1} | (stamp_offset_steps or {})
+    offsets = stamp_offset_steps or {}
     path = Path(path)
     with Writer(path, version=9, storage_plugin=_STORAGE[storage]) as writer:
         clock_con = writer.add_connection("/clock", clock_type.__msgtype__, typestore=typestore) if clock else None
@@ -69,12 +71,12 @@ def write_topics(
             for row in values:
                 msg = array(layout=layout(dim=[dim(label=labels, size=row.size, stride=row.size)], data_offset=0),
                             data=row)
-                stamp = round((row[0] + offsets.get(topic, 0)) * ts * 1e9)
+                stamp = sim_time_ns(round(row[0]) + offsets.get(topic, 0), ts)
                 messages.append((max(stamp, 0), con, typestore.serialize_cdr(msg, ARRAY_TYPE)))
         if clock_con is not None and topics:
             _, values = next(iter(topics.values()))
             for row in np.atleast_2d(values) if len(values) else []:
-                ns = round(row[0] * ts * 1e9)
+                ns = sim_time_ns(round(row[0]), ts)
                 msg = clock_type(clock=time_type(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000))
                 messages.append((ns, clock_con, typestore.serialize_cdr(msg, clock_type.__msgtype__)))
         for stamp, con, raw in sorted(messages, key=lambda m: m[0]):

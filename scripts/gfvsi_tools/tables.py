@@ -1,0 +1,190 @@
+"""A recorded run as tables: one :class:`pandas.DataFrame` per topic, and ``bag_export`` to Parquet or CSV.
+
+A labelled topic (``std_msgs/Float64MultiArray`` with its field names in ``layout.dim[0].label``,
+:mod:`gfvsi_interfaces.schema`) becomes one column per label, in the label's order, one row per message, sorted by
+``step``; ``step`` is int64, the ``tripped`` flag bool, every other field float64 in SI units (the README's topic
+table). The other topics keep their bag time: ``clock`` has ``clock_ns`` (simulated time, ns from step 0),
+``inverter/trip_reason`` has ``bag_time_ns`` and ``reason``, ``/rosout`` has ``bag_time_ns``, ``stamp_ns`` (the
+node's clock, ns), ``level``, ``name``, ``msg``, ``file``, ``function``, ``line``. Topics without messages are left out.
+
+Typical use (a notebook)::
+
+    from gfvsi_tools import read_run
+    tables = read_run("runs/20260101-120000/case3-hinf")
+    tables["/inverter/measurement"].plot(x="t", y="i_inv")
+"""
+
+from __future__ import annotations
+
+import argparse
+import re
+import sys
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any, Literal, get_type_hints
+
+import numpy as np
+import pandas as pd
+from rosbags.highlevel import AnyReader, AnyReaderError
+from rosbags.typesys import Stores, get_typestore
+
+from gfvsi_interfaces import schema
+
+from .analysis.bag_reader import ARRAY_TYPE, BagFormatError, resolve_bag_path
+
+__all__ = ["FORMATS", "export_run", "main", "read_run", "table_file_name"]
+
+FORMATS = ("parquet", "csv")
+#: The record of each labelled topic, by its name relative to the graph's namespace; it gives the columns' dtypes.
+RECORDS: dict[str, type] = {
+    schema.MEASUREMENT_TOPIC: schema.Measurement,
+    schema.REFERENCE_TOPIC: schema.Reference,
+    schema.COMMAND_TOPIC: schema.Command,
+    schema.STATUS_TOPIC: schema.Status,
+}
+_DTYPES: dict[type, type] = {int: np.int64, bool: np.bool_, float: np.float64}
+
+
+def _dtype(topic: str, label: str) -> type:
+    """Return the column dtype of ``label`` on ``topic``: the schema record's annotation, float64 for others."""
+    record = next((r for name, r in RECORDS.items() if topic.endswith("/" + name)), None)
+    annotation = get_type_hints(record).get(label, float) if record is not None else float
+    return _DTYPES.get(annotation, np.float64)
+
+
+def _labelled(topic: str, rows: list[tuple[str, Any]], bag: Path) -> pd.DataFrame:
+    label = rows[0][0]
+    for index, (other, _data) in enumerate(rows):
+        if other != label:
+            raise BagFormatError(f"{bag}: {topic} labels change at message {index} ({label!r} -> {other!r}); "
+                                 "a table needs one layout per topic")
+    names = label.split(",") if label else []
+    if len(set(names)) != len(names) or "step" not in names:
+        raise BagFormatError(f"{bag}: {topic} is labelled {label!r}: the labels must be distinct and include step")
+    matrix = np.asarray([data for _label, data in rows], dtype=np.float64)
+    if matrix.ndim != 2 or matrix.shape[1] != len(names):
+        raise BagFormatError(f"{bag}: {topic} messages do not all hold {len(names)} values for the labels {label!r}")
+    frame = pd.DataFrame({name: matrix[:, j] for j, name in enumerate(names)})
+    frame["step"] = np.rint(frame["step"]).astype(np.int64)
+    for name in names:
+        dtype = _dtype(topic, name)
+        if dtype is np.bool_:
+            frame[name] = frame[name] > 0.5
+        elif dtype is np.int64 and name != "step":
+            frame[name] = np.rint(frame[name]).astype(np.int64)
+    return frame.sort_values("step", kind="stable", ignore_index=True)
+
+
+def _ns(stamp: Any) -> int:
+    return int(stamp.sec) * 1_000_000_000 + int(stamp.nanosec)
+
+
+#: Tables of the topics that are not labelled arrays: message type -> (bag time ns, message) -> row.
+_ROWS: dict[str, Callable[[int, Any], dict[str, Any]]] = {
+    "rosgraph_msgs/msg/Clock": lambda _stamp, m: {"clock_ns": _ns(m.clock)},
+    "std_msgs/msg/String": lambda stamp, m: {"bag_time_ns": stamp, "reason": str(m.data)},
+    "rcl_interfaces/msg/Log": lambda stamp, m: {
+        "bag_time_ns": stamp, "stamp_ns": _ns(m.stamp), "level": int(m.level), "name": str(m.name),
+        "msg": str(m.msg), "file": str(m.file), "function": str(m.function), "line": int(m.line)},
+}
+
+
+def read_run(path: str | Path) -> dict[str, pd.DataFrame]:
+    """Read every recorded topic of a run into a table.
+
+    Parameters
+    ----------
+    path : str or Path
+        A run directory holding ``bag/``, a bag directory, or its ``.mcap`` / ``.db3`` file.
+
+    Returns
+    -------
+    dict of str to pandas.DataFrame
+        Topic name as in the bag (``/inverter/measurement``, ``/inv1/clock``) -> its table (columns in the module
+        docstring), one row per message; only topics with messages.
+
+    Raises
+    ------
+    BagFormatError
+        If the path is not a readable bag, or a labelled topic changes its labels or sizes.
+    """
+    bag = resolve_bag_path(path)
+    typestore = get_typestore(Stores.ROS2_JAZZY)
+    labelled: dict[str, list[tuple[str, Any]]] = {}
+    other: dict[str, list[dict[str, Any]]] = {}
+    try:
+        with AnyReader([bag], default_typestore=typestore) as reader:
+            known = [c for c in reader.connections if c.msgtype == ARRAY_TYPE or c.msgtype in _ROWS]
+            for con, stamp, raw in reader.messages(connections=known):
+                msg = reader.deserialize(raw, con.msgtype)
+                if con.msgtype == ARRAY_TYPE:
+                    dims = msg.layout.dim
+                    labelled.setdefault(con.topic, []).append((dims[0].label if dims else "", msg.data))
+                else:
+                    other.setdefault(con.topic, []).append(_ROWS[con.msgtype](stamp, msg))
+    except (AnyReaderError, FileNotFoundError) as err:
+        raise BagFormatError(f"{bag}: not a readable rosbag2 bag: {err}") from err
+    tables = {topic: _labelled(topic, rows, bag) for topic, rows in labelled.items()}
+    tables |= {topic: pd.DataFrame(rows) for topic, rows in other.items()}
+    return dict(sorted(tables.items()))
+
+
+def table_file_name(topic: str, fmt: str) -> str:
+    """Return the file of a topic's table: ``/inv1/inverter/measurement`` -> ``inv1_inverter_measurement.<fmt>``."""
+    return re.sub(r"[^A-Za-z0-9_]+", "_", topic.strip("/")) + "." + fmt
+
+
+def export_run(path: str | Path, out_dir: str | Path, fmt: Literal["parquet", "csv"] = "parquet") -> list[Path]:
+    """Write one table file per topic of a run (:func:`read_run`) into ``out_dir``; return the files.
+
+    Parquet (pyarrow) keeps the dtypes; CSV has a header line of column names and no index column.
+
+    Raises
+    ------
+    BagFormatError
+        As :func:`read_run`.
+    ValueError
+        If ``fmt`` is not one of :data:`FORMATS`.
+    """
+    if fmt not in FORMATS:
+        raise ValueError(f"format {fmt!r} is not one of {', '.join(FORMATS)}")
+    tables = read_run(path)
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    files = []
+    names = [table_file_name(topic, fmt) for topic in tables]
+    if len(set(names)) != len(names):
+        raise BagFormatError(f"{path}: two topics map to one file name ({', '.join(names)})")
+    for (_topic, frame), name in zip(tables.items(), names, strict=True):
+        file = out / name
+        if fmt == "parquet":
+            frame.to_parquet(file, engine="pyarrow", index=False)
+        else:
+            frame.to_csv(file, index=False)
+        files.append(file)
+    return files
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Run ``bag_export``: exit 0 with the files written, 1 for a bag that cannot be read, 2 for bad usage."""
+    parser = argparse.ArgumentParser(
+        prog="bag_export",
+        description="Write one table per recorded topic of a gfvsi run (columns = the field labels, SI units; one "
+        "row per message, in step order) as Parquet or CSV.",
+    )
+    parser.add_argument("run", type=Path, help="run directory (holding bag/), bag directory or .mcap file")
+    parser.add_argument("--out", type=Path, required=True, help="directory for the tables (created if missing)")
+    parser.add_argument("--format", choices=FORMATS, default="parquet", help="file format (default: parquet)")
+    args = parser.parse_args(argv)
+    try:
+        files = export_run(args.run, args.out, args.format)
+    except BagFormatError as error:
+        print(f"bag_export: {error}", file=sys.stderr)
+        return 1
+    for file in files:
+        print(file)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
