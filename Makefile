@@ -15,7 +15,7 @@ export MPLBACKEND := Agg
 export OPENBLAS_NUM_THREADS ?= 1
 export OMP_NUM_THREADS ?= 1
 
-.PHONY: run test test-fast bench soak lint build clean venv
+.PHONY: run run-all test test-fast bench soak lint build clean venv
 
 venv: $(STAMP)
 
@@ -33,8 +33,12 @@ $(STAMP): requirements.txt requirements-dev.txt $(foreach p,$(PACKAGES),$(p)/set
 	$(PY) -m pip install --quiet --no-deps $(foreach p,$(PACKAGES),-e $(p)) -e scripts
 	@touch $@
 
+# make run RUN_DIR=runs/mine writes there instead of runs/<timestamp>/; run-all compares every controller preset.
 run: $(STAMP)
-	$(PY) -m gfvsi_tools.main_job
+	$(PY) -m gfvsi_tools.main_job $(if $(RUN_DIR),--out $(RUN_DIR))
+
+run-all: $(STAMP)
+	$(PY) -m gfvsi_tools.main_job --all $(if $(RUN_DIR),--out $(RUN_DIR))
 
 test: $(STAMP)
 	$(PY) -m pytest

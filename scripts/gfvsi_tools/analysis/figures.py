@@ -1,27 +1,68 @@
-"""PNG figures of an analysed run (paper Figs. 6-8 style) and an overlay of runs.
+"""PNG figures of an analysed run (paper Figs. 6-8 style), the overlay of a scenario's runs and the verdict bars.
 
-Figures are drawn on :class:`matplotlib.figure.Figure` objects and rendered with the Agg backend, so no GUI and no
-pyplot global state are involved.
+Time axes start at t = 0 (the scenario proper) unless the warm-up is asked for; each event is a dotted line labelled
+with what changed (``L_Th 0.53 mH``, ``150 % load``), trips a dashed red line; below the full view, a zoomed panel of
++-2 fundamental cycles around each event. Legends sit outside the data, every axis has its unit. Figures are drawn on
+:class:`matplotlib.figure.Figure` objects and rendered with the Agg backend: no GUI, no pyplot global state.
 """
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 from matplotlib.axes import Axes
-from matplotlib.figure import Figure
+from matplotlib.figure import Figure, SubFigure
 
+from .events import segment_text
 from .pipeline import RunAnalysis, SegmentResult
 
+__all__ = ["ZOOM_CYCLES", "overlay_figure", "overlay_plot", "power_figure", "spectrum_figure", "tracking_figure",
+           "tracking_plot", "verdict_figure"]
+
 DPI = 120
+#: Half-width of the zoomed panels around an event, fundamental cycles.
+ZOOM_CYCLES = 2.0
+_LEGEND: dict[str, Any] = {"loc": "upper left", "bbox_to_anchor": (1.01, 1.0), "borderaxespad": 0.0,
+                           "fontsize": "small"}
 
 
-def _mark_events(ax: Axes, analysis: RunAnalysis) -> None:
+@dataclass(frozen=True)
+class _Event:
+    t: float
+    text: str
+
+
+def _events(analysis: RunAnalysis, warmup: bool) -> list[_Event]:
+    """Return the event times with their labels; the end of the warm-up (t = 0) only when the warm-up is drawn."""
+    out = []
     for segment in analysis.segments[1:]:
-        ax.axvline(segment.t_start, color="0.5", linestyle=":", linewidth=1.0)
-    for trip in analysis.trips:
-        ax.axvline(trip.t, color="tab:red", linestyle="--", linewidth=1.0)
+        if segment.plan.events:
+            out.append(_Event(segment.t_start, segment_text(segment.plan, analysis.params.s_rated)))
+        elif warmup and not segment.plan.warmup:
+            out.append(_Event(segment.t_start, "t = 0 (end of warm-up)"))
+    return out
+
+
+def _shown(analysis: RunAnalysis, warmup: bool) -> np.ndarray:
+    """Mask of the samples drawn: from t = 0 unless the warm-up is asked for (a run without one starts at 0)."""
+    t = analysis.run.t
+    return np.ones(t.shape, dtype=bool) if warmup else t >= -0.5 * analysis.run.ts
+
+
+def _mark(ax: Axes, events: list[_Event], trips: list[float], label: bool) -> None:
+    for event in events:
+        ax.axvline(event.t, color="0.4", linestyle=":", linewidth=1.0)
+        if label:
+            ax.annotate(event.text, xy=(event.t, 1.0), xycoords=("data", "axes fraction"), xytext=(2, 2),
+                        textcoords="offset points", fontsize="small", rotation=20, ha="left", va="bottom")
+    for t in trips:
+        ax.axvline(t, color="tab:red", linestyle="--", linewidth=1.0)
+        if label:
+            ax.annotate("trip", xy=(t, 1.0), xycoords=("data", "axes fraction"), xytext=(2, 2),
+                        textcoords="offset points", fontsize="small", color="tab:red", ha="left", va="bottom")
 
 
 def _save(fig: Figure, path: Path) -> Path:
@@ -34,104 +75,213 @@ def _title(analysis: RunAnalysis) -> str:
     return f"{analysis.label} ({controller})"
 
 
-def tracking_figure(analysis: RunAnalysis, path: Path) -> Path:
-    """i_inv with i_ref (top) and the tracking error i_ref - i_inv (bottom), events dotted, trips dashed red."""
-    run = analysis.run
-    fig = Figure(figsize=(10, 6), layout="constrained")
-    ax_i, ax_e = fig.subplots(2, 1, sharex=True)
-    ax_i.plot(run.t, run.i_ref, color="tab:orange", linewidth=1.0, label="i_ref")
-    ax_i.plot(run.t, run.i_inv, color="tab:blue", linewidth=0.8, label="i_inv")
-    ax_i.set_ylabel("current (A)")
-    ax_i.legend(loc="upper right")
-    ax_i.set_title(f"{_title(analysis)}: output current and reference")
-    ax_e.plot(run.t, run.i_ref - run.i_inv, color="tab:green", linewidth=0.8)
-    ax_e.set_ylabel("tracking error i_ref - i_inv (A)")
-    ax_e.set_xlabel("time (s)")
-    for ax in (ax_i, ax_e):
-        _mark_events(ax, analysis)
+def _zoom_row(sub: SubFigure, analyses: list[RunAnalysis], events: list[_Event], reference: bool) -> None:
+    """One panel of +-ZOOM_CYCLES cycles around each event: i_inv of every run (and the first run's i_ref)."""
+    if not events:
+        return
+    half = ZOOM_CYCLES / analyses[0].params.f0
+    axes = np.atleast_1d(sub.subplots(1, len(events), sharey=True))
+    for ax, event in zip(axes, events, strict=True):
+        for i, analysis in enumerate(analyses):
+            run = analysis.run
+            near = (run.t >= event.t - half) & (run.t <= event.t + half)
+            if reference and i == 0:
+                ax.plot(1e3 * (run.t[near] - event.t), run.i_ref[near], color="k", linestyle="--", linewidth=0.8)
+            ax.plot(1e3 * (run.t[near] - event.t), run.i_inv[near], linewidth=0.8)
+        ax.axvline(0.0, color="0.4", linestyle=":", linewidth=1.0)
+        ax.set_title(f"{event.text} (t = {event.t:.3f} s)", fontsize="small")
+        ax.set_xlabel("time from event (ms)")
         ax.grid(True, alpha=0.3)
-    return _save(fig, path)
+    axes[0].set_ylabel("current (A)")
 
 
-def power_figure(analysis: RunAnalysis, path: Path) -> Path:
-    """Per-cycle P and Q with their set-points (top) and v_pcc (bottom)."""
+def tracking_plot(analysis: RunAnalysis, *, warmup: bool = False) -> Figure:
+    """Draw i_inv with i_ref and the tracking error over the run, and a zoom around each event; return the figure."""
     run = analysis.run
-    fig = Figure(figsize=(10, 6), layout="constrained")
+    shown = _shown(analysis, warmup)
+    events = _events(analysis, warmup)
+    fig = Figure(figsize=(12, 8.5 if events else 6), layout="constrained")
+    top, bottom = fig.subfigures(2, 1, height_ratios=[2.2, 1.0]) if events else (fig.subfigures(1, 1), None)
+    ax_i, ax_e = top.subplots(2, 1, sharex=True)
+    t = run.t[shown]
+    ax_i.plot(t, run.i_ref[shown], color="tab:orange", linewidth=1.0, label="i_ref")
+    ax_i.plot(t, run.i_inv[shown], color="tab:blue", linewidth=0.8, label="i_inv")
+    ax_i.set_ylabel("current (A)")
+    ax_i.legend(**_LEGEND)
+    ax_i.set_title(f"{_title(analysis)}: output current and reference", pad=28)
+    ax_e.plot(t, run.i_ref[shown] - run.i_inv[shown], color="tab:green", linewidth=0.8)
+    ax_e.set_ylabel("error i_ref - i_inv (A)")
+    ax_e.set_xlabel("time t (s)")
+    trips = [trip.t for trip in analysis.trips]
+    for ax, label in ((ax_i, True), (ax_e, False)):
+        _mark(ax, events, trips, label)
+        ax.grid(True, alpha=0.3)
+        ax.set_xlim(float(t[0]), float(t[-1] + run.ts))
+    if bottom is not None:
+        _zoom_row(bottom, [analysis], events, reference=True)
+    return fig
+
+
+def tracking_figure(analysis: RunAnalysis, path: Path, *, warmup: bool = False) -> Path:
+    """Write :func:`tracking_plot` to ``path`` (PNG); return the path."""
+    return _save(tracking_plot(analysis, warmup=warmup), path)
+
+
+def power_figure(analysis: RunAnalysis, path: Path, *, warmup: bool = False) -> Path:
+    """Per-cycle P and Q with their set-points (top) and v_pcc (bottom), from t = 0 unless ``warmup``."""
+    run = analysis.run
+    shown = _shown(analysis, warmup)
+    fig = Figure(figsize=(12, 6), layout="constrained")
     ax_p, ax_v = fig.subplots(2, 1, sharex=True)
+    first = True
     for segment in analysis.segments:
+        if segment.plan.warmup and not warmup:
+            continue
         pw = segment.power
         if len(pw):
-            ax_p.step(pw.t_start, pw.p_w / 1e3, where="post", color="tab:blue",
-                      label="P" if segment.plan.index == 0 else None)
-            ax_p.step(pw.t_start, pw.q_var / 1e3, where="post", color="tab:purple",
-                      label="Q" if segment.plan.index == 0 else None)
+            ax_p.step(pw.t_start, pw.p_w / 1e3, where="post", color="tab:blue", label="P" if first else None)
+            ax_p.step(pw.t_start, pw.q_var / 1e3, where="post", color="tab:purple", label="Q" if first else None)
         bounds = [segment.t_start, segment.t_end]
         if segment.plan.p_ref_w is not None:
             ax_p.plot(bounds, [segment.plan.p_ref_w / 1e3] * 2, color="tab:blue", linestyle="--", linewidth=1.0,
-                      label="P_ref" if segment.plan.index == 0 else None)
+                      label="P_ref" if first else None)
         if segment.plan.q_ref_var is not None:
             ax_p.plot(bounds, [segment.plan.q_ref_var / 1e3] * 2, color="tab:purple", linestyle="--", linewidth=1.0,
-                      label="Q_ref" if segment.plan.index == 0 else None)
-    ax_p.set_ylabel("P (kW), Q (kvar), per cycle")
-    ax_p.legend(loc="upper right")
-    ax_p.set_title(f"{_title(analysis)}: power output and PCC voltage")
-    ax_v.plot(run.t, run.v_pcc, color="tab:red", linewidth=0.8)
+                      label="Q_ref" if first else None)
+        first = False
+    ax_p.set_ylabel("P (kW), Q (kvar) per cycle")
+    ax_p.legend(**_LEGEND)
+    ax_p.set_title(f"{_title(analysis)}: power output and PCC voltage", pad=28)
+    t = run.t[shown]
+    ax_v.plot(t, run.v_pcc[shown], color="tab:red", linewidth=0.8)
     ax_v.set_ylabel("v_pcc (V)")
-    ax_v.set_xlabel("time (s)")
-    for ax in (ax_p, ax_v):
-        _mark_events(ax, analysis)
+    ax_v.set_xlabel("time t (s)")
+    events, trips = _events(analysis, warmup), [trip.t for trip in analysis.trips]
+    for ax, label in ((ax_p, True), (ax_v, False)):
+        _mark(ax, events, trips, label)
         ax.grid(True, alpha=0.3)
+        ax.set_xlim(float(t[0]), float(t[-1] + run.ts))
     return _save(fig, path)
 
 
 def spectrum_figure(analysis: RunAnalysis, segment: SegmentResult, path: Path) -> Path | None:
-    """Harmonic groups of a segment in % of rated current with the IEEE 519 limits; None without harmonic windows."""
+    """Harmonic groups of a segment in % of rated current with the IEEE 519 limits; None without harmonic windows.
+
+    The title says when a window is shorter than the IEC 61000-4-7 window (``window_cycles`` of the analysis
+    settings, 12 at 60 Hz): its groups are then not the standard's.
+    """
     if segment.harmonics is None:
         return None
     config = analysis.config
     orders = np.arange(1, config.max_order + 1)
     pct = 100.0 * segment.harmonics.groups_a[1:] / analysis.params.i_rated_rms
     limits = np.array([np.nan] + [config.harmonic_limit_pct(h) for h in orders[1:]])
-    fig = Figure(figsize=(10, 4.5), layout="constrained")
+    fig = Figure(figsize=(12, 4.8), layout="constrained")
     ax = fig.subplots()
     colours = ["tab:blue"] + ["tab:red" if p > lim else "tab:green" for p, lim in zip(pct[1:], limits[1:], strict=True)]
-    ax.bar(orders, np.maximum(pct, 1e-6), color=colours, width=0.7)
+    ax.bar(orders, np.maximum(pct, 1e-6), color=colours, width=0.7, label="harmonic group (red: over its limit)")
     ax.step(orders, limits, where="mid", color="k", linestyle="--", linewidth=1.0, label="IEEE 519 limit")
     ax.set_yscale("log")
     ax.set_ylim(1e-3, 200)
-    ax.set_xlabel("harmonic order h (f = h x 60 Hz)")
+    ax.set_xlabel(f"harmonic order h (f = h x {analysis.params.f0:g} Hz)")
     ax.set_ylabel("harmonic group current (% of rated RMS)")
     h = segment.harmonics
     thd = "n/a" if h.thd_pct is None else f"{h.thd_pct:.2f} %"
+    short = [w for w in segment.windows if not w.compliant]
+    iec = f"the IEC 61000-4-7 window of {config.window_cycles} cycles"
+    window = (f"short window ({' + '.join(str(w.cycles) for w in short)} cycles of {len(segment.windows)} "
+              f"window(s)): not {iec}, non-IEC" if short else f"{len(segment.windows)} x {iec}")
     ax.set_title(
-        f"{_title(analysis)}, segment {segment.plan.index} ({segment.t_start:.3f}-{segment.t_end:.3f} s): "
-        f"THD {thd}, TDD {h.tdd_pct:.2f} %, limits {'pass' if h.limits_pass else 'FAIL'}"
+        f"{_title(analysis)}, segment {segment.plan.index} ({segment_text(segment.plan, analysis.params.s_rated)}, "
+        f"{segment.t_start:.3f}-{segment.t_end:.3f} s): THD {thd}, TDD {h.tdd_pct:.2f} %, "
+        f"limits {'pass' if h.limits_pass else 'FAIL'}\n{window}"
     )
-    ax.legend(loc="upper right")
+    ax.legend(**_LEGEND)
     ax.grid(True, which="both", alpha=0.3)
     return _save(fig, path)
 
 
-def overlay_figure(analyses: list[RunAnalysis], path: Path) -> Path:
-    """Plot runs on one time axis: i_inv (and the first run's i_ref), tracking error, per-cycle P; return the path."""
-    fig = Figure(figsize=(10, 8), layout="constrained")
-    ax_i, ax_e, ax_p = fig.subplots(3, 1, sharex=True)
-    first = analyses[0].run
-    ax_i.plot(first.t, first.i_ref, color="k", linewidth=0.8, linestyle="--", label=f"i_ref ({analyses[0].label})")
+def overlay_plot(analyses: list[RunAnalysis], *, title: str | None = None, warmup: bool = False) -> Figure:
+    """Draw runs of one scenario on one time axis (i_inv, error, per-cycle P) with a zoom per event."""
+    first = analyses[0]
+    events = _events(first, warmup)
+    fig = Figure(figsize=(12, 10.5 if events else 8), layout="constrained")
+    top, bottom = fig.subfigures(2, 1, height_ratios=[3.0, 1.0]) if events else (fig.subfigures(1, 1), None)
+    ax_i, ax_e, ax_p = top.subplots(3, 1, sharex=True)
+    run0 = first.run
+    shown0 = _shown(first, warmup)
+    ax_i.plot(run0.t[shown0], run0.i_ref[shown0], color="k", linewidth=0.8, linestyle="--",
+              label=f"i_ref ({first.label})")
+    t_min, t_max = np.inf, -np.inf
     for analysis in analyses:
         run, name = analysis.run, _title(analysis)
-        ax_i.plot(run.t, run.i_inv, linewidth=0.8, label=f"i_inv {name}")
-        ax_e.plot(run.t, run.i_ref - run.i_inv, linewidth=0.8, label=name)
-        t_cyc = np.concatenate([s.power.t_start for s in analysis.segments])
-        p_cyc = np.concatenate([s.power.p_w for s in analysis.segments])
+        shown = _shown(analysis, warmup)
+        t = run.t[shown]
+        t_min, t_max = min(t_min, float(t[0])), max(t_max, float(t[-1] + run.ts))
+        ax_i.plot(t, run.i_inv[shown], linewidth=0.8, label=f"i_inv {name}")
+        ax_e.plot(t, run.i_ref[shown] - run.i_inv[shown], linewidth=0.8, label=name)
+        segments = [s for s in analysis.segments if warmup or not s.plan.warmup]
+        t_cyc = np.concatenate([s.power.t_start for s in segments]) if segments else np.zeros(0)
+        p_cyc = np.concatenate([s.power.p_w for s in segments]) if segments else np.zeros(0)
         ax_p.step(t_cyc, p_cyc / 1e3, where="post", label=name)
     ax_i.set_ylabel("current (A)")
-    ax_i.set_title("comparison: " + " vs ".join(a.label for a in analyses))
-    ax_e.set_ylabel("tracking error (A)")
+    ax_i.set_title((title or "comparison") + ": " + " vs ".join(_title(a) for a in analyses), pad=28)
+    ax_e.set_ylabel("error i_ref - i_inv (A)")
     ax_p.set_ylabel("P per cycle (kW)")
-    ax_p.set_xlabel("time (s)")
-    for ax in (ax_i, ax_e, ax_p):
-        _mark_events(ax, analyses[0])
+    ax_p.set_xlabel("time t (s)")
+    for ax, label in ((ax_i, True), (ax_e, False), (ax_p, False)):
+        _mark(ax, events, [trip.t for a in analyses for trip in a.trips], label)
         ax.grid(True, alpha=0.3)
-        ax.legend(loc="upper right", fontsize="small")
+        ax.legend(**_LEGEND)
+        ax.set_xlim(t_min, t_max)
+    if bottom is not None:
+        _zoom_row(bottom, analyses, events, reference=True)
+    return fig
+
+
+def overlay_figure(analyses: list[RunAnalysis], path: Path, *, title: str | None = None,
+                   warmup: bool = False) -> Path:
+    """Write :func:`overlay_plot` to ``path`` (PNG); return the path."""
+    return _save(overlay_plot(analyses, title=title, warmup=warmup), path)
+
+
+def verdict_figure(entries: list[dict[str, Any]], metrics: dict[str, str], path: Path, *,
+                   title: str | None = None) -> Path:
+    """Bar chart of a scenario's verdict entries: one panel per metric, a group of bars per segment.
+
+    Parameters
+    ----------
+    entries : list of dict
+        The scenario's entries of :attr:`gfvsi_tools.analysis.verdict.Comparison.verdict`.
+    metrics : dict of str to str
+        Metric -> meaning (panel order).
+    path : Path
+        PNG to write.
+    title : str, optional
+        Figure title (the scenario).
+    """
+    units = {"tracking_rms_pct": "RMS error (% rated)", "tracking_peak_a": "peak error (A)",
+             "settling_5pct_ms": "5 % settling (ms)", "thd_pct": "THD (%)", "tdd_pct": "TDD (%)"}
+    segments = list(dict.fromkeys(e["segment"]["event"] for e in entries))
+    controllers = list(dict.fromkeys(name for e in entries for name in e["values"]))
+    fig = Figure(figsize=(12, 2.3 * len(metrics) + 1.0), layout="constrained")
+    axes = np.atleast_1d(fig.subplots(len(metrics), 1, sharex=True))
+    width = 0.8 / max(len(controllers), 1)
+    x = np.arange(len(segments))
+    for ax, metric in zip(axes, metrics, strict=True):
+        rows = {e["segment"]["event"]: e for e in entries if e["metric"] == metric}
+        for j, name in enumerate(controllers):
+            values = [rows[s]["values"].get(name) if s in rows else None for s in segments]
+            heights = [np.nan if v is None else v for v in values]
+            ax.bar(x + (j - (len(controllers) - 1) / 2) * width, heights, width, label=name)
+        limits = [rows[s]["limit"] if s in rows else None for s in segments]
+        if any(v is not None for v in limits):
+            ax.scatter(x[[v is not None for v in limits]], [v for v in limits if v is not None], marker="_",
+                       s=600, color="k", zorder=3, label="physical limit")
+        ax.set_ylabel(units.get(metric, metric))
+        ax.grid(True, axis="y", alpha=0.3)
+        ax.legend(**_LEGEND)
+    axes[-1].set_xticks(x, segments, rotation=15, ha="right")
+    axes[-1].set_xlabel("segment (what started it)")
+    fig.suptitle(f"{title or 'comparison'}: verdict per segment (less is better; no bar: no value)")
     return _save(fig, path)
