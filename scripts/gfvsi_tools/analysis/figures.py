@@ -19,8 +19,8 @@ from matplotlib.figure import Figure, SubFigure
 from .events import segment_text
 from .pipeline import RunAnalysis, SegmentResult
 
-__all__ = ["ZOOM_CYCLES", "overlay_figure", "overlay_plot", "power_figure", "spectrum_figure", "tracking_figure",
-           "tracking_plot", "verdict_figure"]
+__all__ = ["ZOOM_CYCLES", "overlay_figure", "overlay_plot", "power_figure", "spectrum_figure", "spectrum_plot",
+           "tracking_figure", "tracking_plot", "verdict_figure"]
 
 DPI = 120
 #: Half-width of the zoomed panels around an event, fundamental cycles.
@@ -165,7 +165,13 @@ def power_figure(analysis: RunAnalysis, path: Path, *, warmup: bool = False) -> 
 
 
 def spectrum_figure(analysis: RunAnalysis, segment: SegmentResult, path: Path) -> Path | None:
-    """Harmonic groups of a segment in % of rated current with the IEEE 519 limits; None without harmonic windows.
+    """Write :func:`spectrum_plot` to ``path`` (PNG); return the path, or None without harmonic windows."""
+    fig = spectrum_plot(analysis, segment)
+    return None if fig is None else _save(fig, path)
+
+
+def spectrum_plot(analysis: RunAnalysis, segment: SegmentResult) -> Figure | None:
+    """Draw the harmonic groups of a segment in % of rated current with the IEEE 519 limits; None without windows.
 
     The title says when a window is shorter than the IEC 61000-4-7 window (``window_cycles`` of the analysis
     settings, 12 at 60 Hz): its groups are then not the standard's.
@@ -198,7 +204,7 @@ def spectrum_figure(analysis: RunAnalysis, segment: SegmentResult, path: Path) -
     )
     ax.legend(**_LEGEND)
     ax.grid(True, which="both", alpha=0.3)
-    return _save(fig, path)
+    return fig
 
 
 def overlay_plot(analyses: list[RunAnalysis], *, title: str | None = None, warmup: bool = False) -> Figure:
