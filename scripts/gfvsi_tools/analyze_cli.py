@@ -46,6 +46,7 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--limit", action="store_true",
                         help="also compute each segment's physical tracking limit (the least error any controller "
                              "could reach with the +-V_dc bridge; up to a minute or two per segment)")
+    parser.add_argument("--warmup", action="store_true", help="draw the warm-up (t < 0) in the figures too")
     parser.add_argument("--quiet", action="store_true", help="print only the summary table")
     return parser
 
@@ -76,7 +77,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             say(f"[{i}/{len(args.bags)}] reading and analysing {bag}")
             analyses.append(analyse_bag(bag, config=config, limit=args.limit))
         out = args.out or default_out_dir(args.bags)
-        files = build_report(analyses, out, progress=lambda m: say(f"  {m}"))
+        files = build_report(analyses, out, progress=lambda m: say(f"  {m}"), warmup=args.warmup)
     except (BagFormatError, ScenarioError, ConfigError) as err:
         print(f"analyze_bag: error: {err}", file=sys.stderr)
         return 1

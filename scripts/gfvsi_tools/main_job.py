@@ -57,7 +57,7 @@ def main(argv: list[str] | None = None) -> int:
             except BagFormatError as error:
                 print(f"make run: the bag of {name} could not be analysed: {error}", file=sys.stderr)
                 return 1
-            files = build_report([analysis], result.out / "analysis")
+            files = build_report([analysis], result.out / "analysis", warmup=args.warmup)
             print(files.console)
             runs.setdefault(case, {})[controller] = analysis
             run_dirs.setdefault(case, {})[controller] = str(result.out)

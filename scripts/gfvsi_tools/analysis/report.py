@@ -285,7 +285,8 @@ def _unique_labels(analyses: list[RunAnalysis]) -> list[str]:
 
 
 def build_report(
-    analyses: list[RunAnalysis], out_dir: str | Path, progress: Callable[[str], None] | None = None
+    analyses: list[RunAnalysis], out_dir: str | Path, progress: Callable[[str], None] | None = None, *,
+    warmup: bool = False,
 ) -> ReportFiles:
     """Write figures, ``summary.json`` and ``report.md`` for analysed runs into ``out_dir``.
 
@@ -297,6 +298,8 @@ def build_report(
         Created if missing; figures go to ``out_dir/figures``.
     progress : callable, optional
         Called with a short message before each figure.
+    warmup : bool
+        Draw the warm-up (t < 0) in the time plots too; by default they start at t = 0.
 
     Returns
     -------
@@ -313,8 +316,8 @@ def build_report(
     for analysis, label in zip(analyses, _unique_labels(analyses), strict=True):
         analysis.label = label
         say(f"figures for {label}")
-        files = [figures.tracking_figure(analysis, fig_dir / f"{label}_tracking.png"),
-                 figures.power_figure(analysis, fig_dir / f"{label}_power.png")]
+        files = [figures.tracking_figure(analysis, fig_dir / f"{label}_tracking.png", warmup=warmup),
+                 figures.power_figure(analysis, fig_dir / f"{label}_power.png", warmup=warmup)]
         for segment in analysis.segments:
             name = f"{label}_spectrum_seg{segment.plan.index}.png"
             spectrum = figures.spectrum_figure(analysis, segment, fig_dir / name)
@@ -325,7 +328,7 @@ def build_report(
     overlay = None
     if len(analyses) >= 2:
         say("overlay figure")
-        overlay_path = figures.overlay_figure(analyses, fig_dir / "overlay.png")
+        overlay_path = figures.overlay_figure(analyses, fig_dir / "overlay.png", warmup=warmup)
         written.append(overlay_path)
         overlay = str(overlay_path.relative_to(out))
     params = analyses[0].params

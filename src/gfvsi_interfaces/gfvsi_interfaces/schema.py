@@ -19,6 +19,7 @@ __all__ = [
     "COMMAND_TOPIC",
     "CONTROLLER_IDS",
     "CONTROLLER_NAMES",
+    "FIELD_UNITS",
     "HINF_NODE",
     "MEASUREMENT_TOPIC",
     "PLANT_NODE",
@@ -140,6 +141,14 @@ class RecorderStatus(NamedTuple):
     reference_publishers: float
     command_publishers: float
 
+
+#: SI unit of every field of the labelled records, by label ("" for counts, indices and flags); the README's topic
+#: table shows them (``test_wire_schema`` checks that it shows these).
+FIELD_UNITS: dict[str, str] = {
+    "step": "", "t": "s", "i_inv": "A", "v_pcc": "V", "i_l": "A", "v_c": "V", "v_th": "V", "l_th": "H", "r_th": "Ω",
+    "tripped": "", "i_ref": "A", "theta": "rad", "v_rms": "V", "freq": "Hz", "v_inv": "V", "controller": "",
+    "held": "", "steps_per_s": "1/s",
+}
 
 # The ``controller`` field of a command: which preset computed it.
 CONTROLLER_IDS = {"hinf": 0.0, "pr": 1.0, "hinf_paper": 2.0, "pr_paper": 3.0}
