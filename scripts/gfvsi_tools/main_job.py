@@ -36,7 +36,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--all", action="store_true", help=f"every preset ({', '.join(PRESETS)}), not only "
                         f"{', '.join(CLAIMED)}")
     parser.add_argument("--no-limit", action="store_true",
-                        help="leave out the physical limit (about 10 s per segment on this machine)")
+                        help="leave out the physical limit (about 3 min for the 14 segments on this machine)")
     parser.add_argument("--warmup", action="store_true", help="draw the warm-up (t < 0) in the figures too")
     args = parser.parse_args(argv)
     out = args.out or Path("runs") / datetime.datetime.now().strftime("%Y%m%d-%H%M%S")

@@ -103,7 +103,7 @@ def compare(runs: dict[str, dict[str, RunAnalysis]], *, limit: bool = True,
     limit : bool
         Compute the physical limit of each segment (:func:`gfvsi_tools.analysis.limit.segment_limit_pct`), from the
         state at the segment's start of the run with the least RMS error: a lower bound for that run, and the
-        yardstick of the best controller. 5-60 s per segment here; already computed limits are reused.
+        yardstick of the best controller. 5-30 s per segment here; already computed limits are reused.
     progress : callable, optional
         Called with a short message before each limit.
 
