@@ -2,10 +2,12 @@
 
 from __future__ import annotations
 
+import struct
 from array import array
 from typing import Generic, TypeVar
 
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.serialization import deserialize_message, serialize_message
 from std_msgs.msg import Float64MultiArray, MultiArrayDimension
 
 from .schema import Command, LabelError, Measurement, RecorderStatus, Reference, Status, reorder
@@ -44,6 +46,12 @@ class Layout(Generic[R]):
         self._message.layout.dim = [
             MultiArrayDimension(label=self.label, size=len(self.fields), stride=len(self.fields))
         ]
+        # The CDR of this layout's messages up to the values: the same bytes in every message (rclpy's
+        # serialisation of the layout), followed by the values as little-endian float64 (CDR_LE header).
+        self._message.data = array("d", [0.0] * len(self.fields))
+        cdr = serialize_message(self._message)
+        self._cdr_prefix = cdr[:len(cdr) - 8 * len(self.fields)]
+        self._cdr_size = len(cdr)
 
     def encode(self, record: R) -> Float64MultiArray:
         """Return the message holding ``record``.
@@ -73,6 +81,18 @@ class Layout(Generic[R]):
             values = reorder(label, data, self.fields)
         values[0] = int(values[0])
         return self.record._make(values)
+
+
+    def step_of(self, data: bytes) -> int:
+        """Return the ``step`` of a CDR-serialised message (e.g. one a recorder took raw).
+
+        A message of exactly this layout is read in place (its bytes start with the layout's own serialisation,
+        the values follow); any other is deserialised and decoded by label (:meth:`decode`), which raises
+        :class:`LabelError` if it has no ``step``.
+        """
+        if len(data) == self._cdr_size and data.startswith(self._cdr_prefix):
+            return round(struct.unpack_from("<d", data, len(self._cdr_prefix))[0])
+        return self.decode(deserialize_message(data, Float64MultiArray)).step
 
 
 MEASUREMENT = Layout(Measurement)

@@ -7,6 +7,7 @@ import subprocess
 import sys
 
 import pytest
+from rclpy.serialization import serialize_message
 from std_msgs.msg import Float64MultiArray, MultiArrayDimension
 
 from gfvsi_interfaces import schema as io
@@ -32,6 +33,22 @@ def test_fields_are_found_by_label_whatever_their_order() -> None:
     values = {"step": 4.0, "t": 2e-4, "v_inv": -12.0, "controller": 1.0}
     decoded = wire.COMMAND.decode(_message(",".join(order), [values[name] for name in order]))
     assert decoded == io.Command(4, 2e-4, -12.0, 1.0)
+
+
+@pytest.mark.parametrize("step", [0, 1, 7, 2**31 + 5, 2**53])
+def test_the_step_read_in_place_from_cdr_is_the_decoded_step(step: int) -> None:
+    # The recorder stamps each raw message by its step without deserialising it; the step must be the decoder's,
+    # exactly, for its own layout and, through the fallback, for a reordered label.
+    cases = ((wire.MEASUREMENT, SAMPLE._replace(step=step)), (wire.COMMAND, io.Command(step, 1.0, 2.0, 3.0)))
+    for layout, record in cases:
+        data = serialize_message(layout.encode(record))
+        assert layout.step_of(data) == layout.decode(layout.encode(record)).step == step
+    order = list(reversed(io.Command._fields))
+    values = {"step": float(step), "t": 2e-4, "v_inv": -12.0, "controller": 1.0}
+    reordered = serialize_message(_message(",".join(order), [values[name] for name in order]))
+    assert wire.COMMAND.step_of(reordered) == step
+    with pytest.raises(io.LabelError):
+        wire.COMMAND.step_of(serialize_message(_message("t,v_inv", [1.0, 2.0])))
 
 
 @pytest.mark.parametrize(("label", "data", "problem"), [
