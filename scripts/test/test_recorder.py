@@ -52,10 +52,11 @@ class RecorderWatch:
         return -1.0 if self.status is None else getattr(self.status, field)
 
 
-def _start(graph: Graph, bag: Path, watchdog_s: float = 2.0) -> tuple[NodeProcess, NodeProcess, NodeProcess]:
+def _start(graph: Graph, bag: Path, watchdog_s: float = 2.0,
+           measurement_readers: int = 2) -> tuple[NodeProcess, NodeProcess, NodeProcess]:
     recorder = graph.start("recorder", "gfvsi_bringup.recorder", {"output": str(bag)})
     plant = graph.start("plant", "inverter_plant.plant_node",
-                        {"run_until_step": 0, "watchdog_timeout": watchdog_s, "min_readers": 2})
+                        {"run_until_step": 0, "watchdog_timeout": watchdog_s, "min_readers": measurement_readers})
     controller = graph.start("controller", "gfvsi_testing.proportional_controller",
                              {"i_ref_amplitude": 30.0, "min_readers": 2})
     return recorder, plant, controller
@@ -102,10 +103,10 @@ class Recording:
 
 
 @contextlib.contextmanager
-def _recording(tmp_path: Path, bag: Path, watchdog_s: float = 2.0) -> Iterator[Recording]:
+def _recording(tmp_path: Path, bag: Path, watchdog_s: float = 2.0, measurement_readers: int = 2) -> Iterator[Recording]:
     # UDP only, as in the plant's graph test: a killed process would leave Fast DDS shared-memory files behind.
     with Graph(tmp_path / "logs", udp_only=True) as graph:
-        recorder, plant, controller = _start(graph, bag, watchdog_s)
+        recorder, plant, controller = _start(graph, bag, watchdog_s, measurement_readers)
         with GraphClient(graph.domain_id) as client:
             watch = RecorderWatch(client)
             _wait_matched(client, watch, graph.first_death)
@@ -255,7 +256,8 @@ def _mcap_messages(bag: Path) -> dict[str, list[tuple[int, object]]]:
 def test_every_message_is_stamped_with_the_simulated_time_of_its_step_and_reads_with_mcap_ros2(tmp_path: Path) -> None:
     assert round(TS * 1e9) == TS_NS
     bag = tmp_path / "run" / "bag"
-    with _recording(tmp_path, bag, watchdog_s=1.0) as run:
+    # The plant waits for pll_refgen's reader too (volatile topic: a reader matched late misses the first steps).
+    with _recording(tmp_path, bag, watchdog_s=1.0, measurement_readers=3) as run:
         refgen = run.graph.start("refgen", "pll_refgen.refgen_node", {"p_ref": 5000.0})
         run.client.spin_until(lambda: run.watch["reference_publishers"] >= 1, 30.0, "the recorder to match pll_refgen",
                               run.died)
