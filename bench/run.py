@@ -1,12 +1,17 @@
 """``make bench`` (``python bench/run.py``): speed figures of the models in process and of the lockstep graph over DDS.
 
-Each DDS figure is printed beside the bare two-process rclpy ping-pong measured in the same run, since absolute
-rates depend on how loaded the machine is.
+Absolute rates depend on how loaded the machine is, so each DDS figure is set against floors measured in the same
+run: the bare two-process rclpy ping-pong, and the graph's nodes without their work (``gfvsi_testing.floor_nodes``:
+the same topics, message sizes and executor, no physics, PLL, controller or bag) as four processes and in one
+process (with and without the recorder's subscriptions). The targets are ratios: the full graph in separate
+processes >= 0.9x the four-process floor, composed >= 0.75x the one-process floor with the recorder. Everything
+printed is also written to ``bench.json`` (``--json``).
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 import math
 import tempfile
 import time
@@ -57,11 +62,54 @@ def lockstep_over_dds(n_steps: int, log_dir: Path) -> dict[str, float]:
     return {"lockstep_steps_per_s": lockstep, "pingpong_round_trips_per_s": bare, "ratio": lockstep / bare}
 
 
+#: the floor layouts: name -> the roles of each process
+FLOORS = {
+    "four_processes": [["plant"], ["refgen"], ["controller"], ["recorder"]],
+    "one_process": [["plant", "refgen", "controller"]],
+    "one_process_with_recorder": [["plant", "refgen", "controller", "recorder"]],
+}
+TARGETS = {"separate": ("four_processes", 0.9), "composed": ("one_process_with_recorder", 0.75)}
+
+
+def floor(layout: list[list[str]], n_steps: int, log_dir: Path) -> float:
+    """Steps/s of the floor nodes in ``layout`` (a list of processes, each a list of roles)."""
+    readers = 3 if any("recorder" in roles for roles in layout) else 2
+    result = log_dir / "floor.json"
+    with Graph(log_dir) as graph:
+        for roles in layout:
+            graph.start("+".join(roles), "gfvsi_testing.floor_nodes",
+                        {"steps": n_steps, "readers": readers, "result_file": str(result)},
+                        arguments=("--nodes", ",".join(roles)))
+        deadline = time.monotonic() + 300.0
+        while not result.exists():
+            if graph.dead() or time.monotonic() > deadline:
+                raise RuntimeError(f"the floor {layout} did not finish: {graph.first_death() or 'timed out'}")
+            time.sleep(0.05)
+    return json.loads(result.read_text())["steps_per_s"]
+
+
+def graph_figures(n_floor_steps: int, tmp: Path) -> dict[str, object]:
+    """The floors, then CASE-3 through the full graph separate and composed, and their ratios (same run)."""
+    floors = {name: floor(layout, n_floor_steps, tmp / name) for name, layout in FLOORS.items()}
+    runs = {}
+    for mode in ("separate", "composed"):
+        run = run_scenario(shipped_scenario("case3.yaml"), tmp / mode, "hinf", show=lambda _: None,
+                           composed=mode == "composed")
+        runs[mode] = {"steps_per_s": run.steps_per_s, "startup_s": run.startup_s, "wall_s": run.wall_s,
+                      "sim_wall_s": run.sim_wall_s, "steps": run.steps}
+    ratios = {mode: {"floor": name, "ratio": runs[mode]["steps_per_s"] / floors[name], "target": target}
+              for mode, (name, target) in TARGETS.items()}
+    return {"floors_steps_per_s": floors, "case3_hinf": runs, "ratios": ratios}
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="bench", description=__doc__.split("\n\n")[0])
     parser.add_argument("--steps", type=int, default=10_000, help="lockstep steps over DDS (and ping-pongs)")
     parser.add_argument("--model-steps", type=int, default=40_000, help="plant steps in process per bridge")
+    parser.add_argument("--floor-steps", type=int, default=20_000, help="steps of each floor layout")
+    parser.add_argument("--json", type=Path, default=Path("bench.json"), help="where to write every figure")
     args = parser.parse_args(argv)
+    report: dict[str, object] = {}
     print("plant model in process:")
     for bridge in ("averaged", "switched"):
         result = plant_in_process(bridge, args.model_steps)
@@ -73,12 +121,19 @@ def main(argv: list[str] | None = None) -> int:
     print(f"  lockstep  {rate:>10,.0f} steps/s  ({rate / 20000:.3f}x real time)")
     print(f"  ping-pong {dds['pingpong_round_trips_per_s']:>10,.0f} round trips/s (bare rclpy, same run)")
     print(f"  lockstep / ping-pong = {dds['ratio']:.2f}")
+    report["lockstep_two_processes"] = dds
     with tempfile.TemporaryDirectory(prefix="gfvsi-bench-") as tmp:
-        print("CASE-3 through the full graph (plant, pll_refgen, H-infinity controller, recorder):")
-        for bridge in ("averaged", "switched"):
-            run = run_scenario(shipped_scenario("case3.yaml"), Path(tmp) / bridge, "hinf", bridge, show=lambda _: None)
-            print(f"  {bridge:<9} {run.steps_per_s:>10,.0f} steps/s  ({run.steps_per_s / 20000:.3f}x real time), "
-                  f"{run.steps} steps; ping-pong above: {dds['pingpong_round_trips_per_s']:,.0f} round trips/s")
+        print("CASE-3 (hinf, averaged bridge, recorded) through the full graph against the floors of this run:")
+        figures = graph_figures(args.floor_steps, Path(tmp))
+    report["graph"] = figures
+    for name, rate in figures["floors_steps_per_s"].items():
+        print(f"  floor {name:<26} {rate:>10,.0f} steps/s")
+    for mode, run in figures["case3_hinf"].items():
+        ratio = figures["ratios"][mode]
+        verdict = "meets" if ratio["ratio"] >= ratio["target"] else "BELOW"
+        print(f"  graph {mode:<26} {run['steps_per_s']:>10,.0f} steps/s ({run['steps_per_s'] / 20000:.3f}x real "
+              f"time), start-up {run['startup_s']:.1f} s of {run['wall_s']:.1f} s; {ratio['ratio']:.2f}x the "
+              f"{ratio['floor']} floor ({verdict} the {ratio['target']}x target)")
     for name, bench in (
         ("PLL + reference in process", bench_pll),
         ("H-infinity runtime controller", bench_runtime),
@@ -87,8 +142,12 @@ def main(argv: list[str] | None = None) -> int:
         ("bag recorder", bench_recorder),
         ("bag analysis of a 1 s bag", bench_analysis),
     ):
+        figures = bench()
+        report[name] = figures
         print(f"{name}: " + ", ".join(f"{k} = {v:,.4g}" if isinstance(v, float) else f"{k} = {v}"
-                                     for k, v in bench().items()))
+                                     for k, v in figures.items()))
+    args.json.write_text(json.dumps(report, indent=2) + "\n")
+    print(f"bench: every figure is in {args.json}")
     return 0
 
 

@@ -120,6 +120,7 @@ def run_scenario(
     namespace: str = "",
     domain: DomainLease | None = None,
     composed: bool = False,
+    on_gate: Callable[[int], None] | None = None,
 ) -> RunResult:
     """Run one scenario; see the module docstring.
 
@@ -144,6 +145,8 @@ def run_scenario(
     composed : bool
         Run every node in one process on one lockstep executor (:mod:`gfvsi_bringup.composed`) instead of one
         process per node; the topics, parameters, gates and the bag are the same.
+    on_gate : callable, optional
+        Receives the step of every gate the plant has reached (events, and at least every ``PROGRESS_STEPS``).
 
     Raises
     ------
@@ -210,7 +213,7 @@ def run_scenario(
             with GraphClient(graph.domain_id, name="scenario_runner", namespace=namespace) as client:
                 try:
                     result = _drive(client, graph, scenario, params.ts, controller_nodes, run_dir, show, warnings,
-                                    started)
+                                    started, on_gate)
                 finally:
                     reached = client.status.step if client.status is not None else 0
         except GraphError as error:
@@ -267,6 +270,7 @@ def _drive(
     show: Callable[[str], None],
     warnings: list[RangeWarning],
     started: float,
+    on_gate: Callable[[int], None] | None,
 ) -> RunResult:
     n_steps = total_steps(scenario, ts)
     warn_at: dict[int, list[str]] = {}
@@ -330,6 +334,8 @@ def _drive(
         for message in warn_at.get(step, []):
             show(f"  warning: {message}")
         progress(step)
+        if on_gate is not None:
+            on_gate(step)
     wall = time.monotonic() - start
     exact = {name: counts.get(name) for name in ("measurement", "reference", "command")}
     if any(value != n_steps for value in exact.values()):

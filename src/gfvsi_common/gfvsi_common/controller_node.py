@@ -28,7 +28,6 @@ from typing import Any
 from rcl_interfaces.msg import ParameterType, SetParametersResult
 from rclpy.node import Node
 from rclpy.parameter import Parameter
-from rclpy.serialization import deserialize_message
 from std_msgs.msg import Float64MultiArray
 
 from gfvsi_interfaces import schema as io
@@ -73,9 +72,11 @@ class ControllerNode(Node):
         self._references: dict[int, float] = {}
         self._commands: dict[int, float] = {}
         self._subscriptions_per_step = [
-            self.create_subscription(Float64MultiArray, io.MEASUREMENT_TOPIC, self._on_measurement, wire.STEP_QOS),
-            self.create_subscription(Float64MultiArray, io.REFERENCE_TOPIC, self._on_reference, wire.STEP_QOS),
-            # raw: the active node only drains its own echoes, so they are not converted to messages
+            # raw: the records are read from the CDR in place (wire.Layout.decode_raw), no rclpy message is built
+            self.create_subscription(Float64MultiArray, io.MEASUREMENT_TOPIC, self._on_measurement, wire.STEP_QOS,
+                                     raw=True),
+            self.create_subscription(Float64MultiArray, io.REFERENCE_TOPIC, self._on_reference, wire.STEP_QOS,
+                                     raw=True),
             self.create_subscription(Float64MultiArray, io.COMMAND_TOPIC, self._on_command, wire.STEP_QOS, raw=True),
         ]
         fast_subscriptions(self, self._subscriptions_per_step)
@@ -128,17 +129,17 @@ class ControllerNode(Node):
         self.get_logger().info(f"{'active: publishing' if self.active else 'inactive: tracking'} from {at}")
 
     # -- the per-step path ---------------------------------------------------------------------------------
-    def _on_measurement(self, message: Float64MultiArray) -> None:
+    def _on_measurement(self, data: bytes) -> None:
         try:
-            self._measurements.append(wire.MEASUREMENT.decode(message))
+            self._measurements.append(wire.MEASUREMENT.decode_raw(data))
         except io.LabelError as error:
             self.get_logger().error(f"ignored a measurement: {error}")
             return
         self._answer()
 
-    def _on_reference(self, message: Float64MultiArray) -> None:
+    def _on_reference(self, data: bytes) -> None:
         try:
-            reference = wire.REFERENCE.decode(message)
+            reference = wire.REFERENCE.decode_raw(data)
         except io.LabelError as error:
             self.get_logger().error(f"ignored a current reference: {error}")
             return
@@ -150,7 +151,7 @@ class ControllerNode(Node):
         if self.active:
             return
         try:
-            command = wire.COMMAND.decode(deserialize_message(data, Float64MultiArray))
+            command = wire.COMMAND.decode_raw(data)
         except io.LabelError as error:
             self.get_logger().error(f"ignored a voltage command: {error}")
             return

@@ -46,12 +46,17 @@ class Layout(Generic[R]):
         self._message.layout.dim = [
             MultiArrayDimension(label=self.label, size=len(self.fields), stride=len(self.fields))
         ]
-        # The CDR of this layout's messages up to the values: the same bytes in every message (rclpy's
-        # serialisation of the layout), followed by the values as little-endian float64 (CDR_LE header).
+        # Where rclpy's serialisation of this layout puts the label, and how long its messages are: a message of
+        # that length with that label there holds this layout's values as its last bytes, little-endian float64
+        # (CDR_LE). Padding bytes are not compared: rmw leaves them uninitialised.
         self._message.data = array("d", [0.0] * len(self.fields))
         cdr = serialize_message(self._message)
-        self._cdr_prefix = cdr[:len(cdr) - 8 * len(self.fields)]
+        self._cdr_header = cdr[:4]
+        self._cdr_label = self.label.encode()
+        self._cdr_label_at = cdr.index(self._cdr_label)
         self._cdr_size = len(cdr)
+        self._cdr_values_at = len(cdr) - 8 * len(self.fields)
+        self._values = struct.Struct(f"<{len(self.fields)}d")
 
     def encode(self, record: R) -> Float64MultiArray:
         """Return the message holding ``record``.
@@ -83,15 +88,32 @@ class Layout(Generic[R]):
         return self.record._make(values)
 
 
+    def _in_place(self, data: bytes) -> bool:
+        at = self._cdr_label_at
+        return (len(data) == self._cdr_size and data.startswith(self._cdr_header)
+                and data[at:at + len(self._cdr_label)] == self._cdr_label)
+
+    def decode_raw(self, data: bytes) -> R:
+        """Return the record a CDR-serialised message holds (a subscription with ``raw=True`` hands those over).
+
+        A message of exactly this layout is read in place, without building the rclpy message; any other is
+        deserialised and decoded by label (:meth:`decode`). Raises :class:`LabelError` as :meth:`decode` does.
+        """
+        if self._in_place(data):
+            values = list(self._values.unpack_from(data, self._cdr_values_at))
+            values[0] = int(values[0])
+            return self.record._make(values)
+        return self.decode(deserialize_message(data, Float64MultiArray))
+
     def step_of(self, data: bytes) -> int:
         """Return the ``step`` of a CDR-serialised message (e.g. one a recorder took raw).
 
-        A message of exactly this layout is read in place (its bytes start with the layout's own serialisation,
-        the values follow); any other is deserialised and decoded by label (:meth:`decode`), which raises
+        A message of exactly this layout (its length, header and label where this layout's serialisation has them)
+        is read in place; any other is deserialised and decoded by label (:meth:`decode`), which raises
         :class:`LabelError` if it has no ``step``.
         """
-        if len(data) == self._cdr_size and data.startswith(self._cdr_prefix):
-            return round(struct.unpack_from("<d", data, len(self._cdr_prefix))[0])
+        if self._in_place(data):
+            return round(struct.unpack_from("<d", data, self._cdr_values_at)[0])
         return self.decode(deserialize_message(data, Float64MultiArray)).step
 
 

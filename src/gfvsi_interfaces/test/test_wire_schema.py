@@ -36,17 +36,20 @@ def test_fields_are_found_by_label_whatever_their_order() -> None:
 
 
 @pytest.mark.parametrize("step", [0, 1, 7, 2**31 + 5, 2**53])
-def test_the_step_read_in_place_from_cdr_is_the_decoded_step(step: int) -> None:
+def test_records_read_in_place_from_cdr_are_the_decoded_records(step: int) -> None:
     # The recorder stamps each raw message by its step without deserialising it; the step must be the decoder's,
     # exactly, for its own layout and, through the fallback, for a reordered label.
     cases = ((wire.MEASUREMENT, SAMPLE._replace(step=step)), (wire.COMMAND, io.Command(step, 1.0, 2.0, 3.0)))
     for layout, record in cases:
         data = serialize_message(layout.encode(record))
         assert layout.step_of(data) == layout.decode(layout.encode(record)).step == step
+        decoded = layout.decode_raw(data)
+        assert decoded == record and type(decoded.step) is int
     order = list(reversed(io.Command._fields))
     values = {"step": float(step), "t": 2e-4, "v_inv": -12.0, "controller": 1.0}
     reordered = serialize_message(_message(",".join(order), [values[name] for name in order]))
     assert wire.COMMAND.step_of(reordered) == step
+    assert wire.COMMAND.decode_raw(reordered) == io.Command(step, 2e-4, -12.0, 1.0)
     with pytest.raises(io.LabelError):
         wire.COMMAND.step_of(serialize_message(_message("t,v_inv", [1.0, 2.0])))
 

@@ -1,11 +1,11 @@
 """The middleware floor of the lockstep graph: its nodes without their work, for ``make bench``.
 
 The same topics, QoS and message sizes as the graph and the same :class:`gfvsi_common.lockstep.LockstepExecutor`,
-but no physics, PLL, controller, label decoding or bag writing: the plant publishes a measurement-sized message and
-waits for the command of the previous step, pll_refgen answers each measurement with a reference, the controller
-each measurement and reference with a command, and the recorder takes the three topics raw and drops them. The
-rate this reaches is what the middleware and the executor allow; the graph's rate against it is the cost of the
-nodes' own work.
+but no physics, PLL, controller or bag writing (messages are taken raw, and only their step is read, in place): the
+plant publishes a measurement-sized message and waits for the command of the previous step, pll_refgen answers each
+measurement with a reference, the controller each measurement and reference with a command, and the recorder takes
+the three topics raw and drops them. The rate this reaches is what the middleware and the executor allow; the
+graph's rate against it is the cost of the nodes' own work.
 
 ``python -m gfvsi_testing.floor_nodes --nodes plant,refgen,controller[,recorder] --ros-args -p steps:=N
 -p result_file:=F -p readers:=R``: each node publishes only once its publisher has matched ``R`` readers (2
@@ -75,7 +75,7 @@ class FloorPlant(Node):
         self.result_file = self.declare_parameter("result_file", "").value
         self._publisher = self.create_publisher(Float64MultiArray, io.MEASUREMENT_TOPIC, wire.STEP_QOS)
         self._command_sub = self.create_subscription(Float64MultiArray, io.COMMAND_TOPIC, self._on_command,
-                                                     wire.STEP_QOS)
+                                                     wire.STEP_QOS, raw=True)
         fast_subscriptions(self, [self._command_sub])
         self._step, self._start = -1, 0.0
         self._timer = self.create_timer(IDLE_S, self._start_when_matched)
@@ -87,8 +87,8 @@ class FloorPlant(Node):
             self._start, self._step = time.perf_counter(), 0
             self._publisher.publish(wire.MEASUREMENT.encode(_MEASUREMENT))
 
-    def _on_command(self, message: Float64MultiArray) -> None:
-        if round(message.data[0]) != self._step:
+    def _on_command(self, data: bytes) -> None:
+        if wire.COMMAND.step_of(data) != self._step:
             return
         self._step += 1
         if self._step < self.steps:
@@ -103,11 +103,12 @@ class FloorRefgen(_Answering):
 
     def __init__(self, **kwargs: Any) -> None:
         super().__init__("floor_refgen", io.REFERENCE_TOPIC, 1, **kwargs)
-        sub = self.create_subscription(Float64MultiArray, io.MEASUREMENT_TOPIC, self._on_measurement, wire.STEP_QOS)
+        sub = self.create_subscription(Float64MultiArray, io.MEASUREMENT_TOPIC, self._on_measurement, wire.STEP_QOS,
+                                       raw=True)
         fast_subscriptions(self, [sub])
 
-    def _on_measurement(self, message: Float64MultiArray) -> None:
-        step = round(message.data[0])
+    def _on_measurement(self, data: bytes) -> None:
+        step = wire.MEASUREMENT.step_of(data)
         self.send(wire.REFERENCE.encode(io.Reference(step + 1, 0.0, 0.0, 0.0, 0.0, 0.0)))
 
 
@@ -116,8 +117,9 @@ class FloorController(_Answering):
 
     def __init__(self, **kwargs: Any) -> None:
         super().__init__("floor_controller", io.COMMAND_TOPIC, 1, **kwargs)
-        subs = [self.create_subscription(Float64MultiArray, io.MEASUREMENT_TOPIC, self._on_measurement, wire.STEP_QOS),
-                self.create_subscription(Float64MultiArray, io.REFERENCE_TOPIC, self._on_reference, wire.STEP_QOS)]
+        subs = [self.create_subscription(Float64MultiArray, topic, callback, wire.STEP_QOS, raw=True)
+                for topic, callback in ((io.MEASUREMENT_TOPIC, self._on_measurement),
+                                        (io.REFERENCE_TOPIC, self._on_reference))]
         fast_subscriptions(self, subs)
         self._measured: set[int] = set()
         self._referenced: set[int] = {0}
@@ -128,13 +130,13 @@ class FloorController(_Answering):
             self._referenced.discard(step)
             self.send(wire.COMMAND.encode(io.Command(step, 0.0, 0.0, 0.0)))
 
-    def _on_measurement(self, message: Float64MultiArray) -> None:
-        step = round(message.data[0])
+    def _on_measurement(self, data: bytes) -> None:
+        step = wire.MEASUREMENT.step_of(data)
         self._measured.add(step)
         self._answer(step)
 
-    def _on_reference(self, message: Float64MultiArray) -> None:
-        step = round(message.data[0])
+    def _on_reference(self, data: bytes) -> None:
+        step = wire.REFERENCE.step_of(data)
         self._referenced.add(step)
         self._answer(step)
 

@@ -136,7 +136,7 @@ class PlantNode(Node):
         self._trip_pub = self.create_publisher(String, io.TRIP_TOPIC, wire.LATCHED_QOS)
         self._commands: dict[int, float] = {}
         self._command_sub = self.create_subscription(
-            Float64MultiArray, io.COMMAND_TOPIC, self._on_command, wire.STEP_QOS
+            Float64MultiArray, io.COMMAND_TOPIC, self._on_command, wire.STEP_QOS, raw=True
         )
         fast_subscriptions(self, [self._command_sub])
         self.create_service(Trigger, "~/reset_trip", self._on_reset_trip)
@@ -201,9 +201,9 @@ class PlantNode(Node):
         self._advance()  # a new run_until_step releases the gate
 
     # -- callbacks -----------------------------------------------------------------------------------------
-    def _on_command(self, message: Float64MultiArray) -> None:
+    def _on_command(self, data: bytes) -> None:
         try:
-            command = wire.COMMAND.decode(message)
+            command = wire.COMMAND.decode_raw(data)
         except io.LabelError as error:
             self.get_logger().error(f"ignored a voltage command: {error}")
             return

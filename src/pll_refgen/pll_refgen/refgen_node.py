@@ -86,7 +86,7 @@ class RefgenNode(Node):
         self._publisher = self.create_publisher(Float64MultiArray, io.REFERENCE_TOPIC, wire.STEP_QOS)
         self._pending: list[io.Measurement] = []
         self._subscription = self.create_subscription(
-            Float64MultiArray, io.MEASUREMENT_TOPIC, self._on_measurement, wire.STEP_QOS
+            Float64MultiArray, io.MEASUREMENT_TOPIC, self._on_measurement, wire.STEP_QOS, raw=True
         )
         fast_subscriptions(self, [self._subscription])
         self._readers_matched = False
@@ -112,9 +112,9 @@ class RefgenNode(Node):
         self.reference.set_power(*self._setpoint_after(parameters))
 
     # -- the per-step path ---------------------------------------------------------------------------------
-    def _on_measurement(self, message: Float64MultiArray) -> None:
+    def _on_measurement(self, data: bytes) -> None:
         try:
-            self._pending.append(wire.MEASUREMENT.decode(message))
+            self._pending.append(wire.MEASUREMENT.decode_raw(data))
         except io.LabelError as error:
             self.get_logger().error(f"ignored a measurement: {error}")
             return
