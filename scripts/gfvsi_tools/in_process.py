@@ -26,7 +26,7 @@ from gfvsi_interfaces.schema import REFGEN_NODE as REFGEN
 from inverter_plant import SystemParameters, load_parameters
 from inverter_plant.plant_node import apply_plant_parameter
 from inverter_plant.simulator import InverterPlant
-from pll_refgen.config import load_config
+from pll_refgen.config import RefgenConfig, load_config
 from pll_refgen.reference import ReferenceGenerator
 from pll_refgen.sogi_pll import SogiPll
 
@@ -60,6 +60,7 @@ def simulate_scenario(
     params: SystemParameters | None = None,
     bridge: str = "averaged",
     duration: float | None = None,
+    refgen: RefgenConfig | None = None,
 ) -> InProcessRun:
     """Run ``scenario`` on the in-process loop.
 
@@ -74,6 +75,8 @@ def simulate_scenario(
     bridge : {'averaged', 'switched'}
     duration : float, optional
         Simulated time after t = 0 in s (the scenario's duration if omitted).
+    refgen : RefgenConfig, optional
+        PLL tuning and reference limits (the shipped ``pll.yaml`` if omitted).
 
     Returns
     -------
@@ -84,7 +87,7 @@ def simulate_scenario(
     ts = params.ts
     plant = InverterPlant(params, bridge_model=bridge)
     plant.time_origin = scenario.warmup
-    pll_settings = load_config()
+    pll_settings = refgen or load_config()
     pll = SogiPll.from_settings(pll_settings.pll, ts, params.f0, params.v_rms)
     reference = ReferenceGenerator(params, pll_settings.reference)
     backends = {name: build_controller(name, params) for name in names}
@@ -109,31 +112,44 @@ def simulate_scenario(
                 apply(node, parameter, value)
     events = _plan(scenario, ts)
     n_steps = total_steps(scenario, ts, duration)
-    out = {key: np.empty(n_steps) for key in ("t", "i_inv", "v_pcc", "i_ref", "v_inv", "i_l")}
-    tripped = np.zeros(n_steps, dtype=bool)
+    # Python lists per signal, made arrays once at the end: a numpy element write per signal and step would cost
+    # more than the controller step itself.
+    t, i_inv, v_pcc, i_l, i_ref_out, v_inv, tripped = [], [], [], [], [], [], []
     running: list[str] = []
     i_ref, held = 0.0, 0.0
+    current, others = "", []
     for k in range(n_steps):
-        for node, parameter, value in events.get(k, ()):
-            apply(node, parameter, value)
+        changes = events.get(k)
+        if changes or k == 0:
+            for node, parameter, value in changes or ():
+                apply(node, parameter, value)
+            chosen = [name for name in names if active[name]]
+            if len(chosen) != 1:
+                raise ValueError(f"step {k}: {len(chosen)} active controllers ({chosen}); exactly one must be active")
+            current = chosen[0]
+            backend = backends[current]
+            others = [backends[name] for name in names if name != current]
         sample = plant.measure()
-        chosen = [name for name in names if active[name]]
-        if len(chosen) != 1:
-            raise ValueError(f"step {k}: {len(chosen)} active controllers ({chosen}); exactly one must be active")
-        v = backends[chosen[0]].step(i_ref, sample)
-        for name in names:
-            if name != chosen[0]:
-                backends[name].track(v, i_ref, sample)
-        running.append(chosen[0])
-        out["t"][k], out["i_inv"][k], out["v_pcc"][k], out["i_l"][k] = sample.t, sample.i_inv, sample.v_pcc, sample.i_l
-        out["i_ref"][k], out["v_inv"][k], tripped[k] = i_ref, v, sample.tripped
+        v = backend.step(i_ref, sample)
+        for other in others:
+            other.track(v, i_ref, sample)
+        running.append(current)
+        t.append(sample.t)
+        i_inv.append(sample.i_inv)
+        v_pcc.append(sample.v_pcc)
+        i_l.append(sample.i_l)
+        i_ref_out.append(i_ref)
+        v_inv.append(v)
+        tripped.append(sample.tripped)
         theta, v_rms, freq = pll.step(sample.v_pcc)
         i_ref = reference.i_ref_next(theta, v_rms, freq)
         plant.advance(held)
         held = v
+    out = {key: np.array(values, dtype=float) for key, values in
+           (("t", t), ("i_inv", i_inv), ("v_pcc", v_pcc), ("i_l", i_l), ("i_ref", i_ref_out), ("v_inv", v_inv))}
     data = RunData(
         bag=Path(scenario.path or "in-process"), storage="in-process", step=np.arange(n_steps), t=out["t"], ts=ts,
         i_inv=out["i_inv"], v_pcc=out["v_pcc"], i_ref=out["i_ref"], v_inv=out["v_inv"], i_l=out["i_l"],
-        tripped=tripped, controller=names[0],
+        tripped=np.array(tripped, dtype=bool), controller=names[0],
     )
     return InProcessRun(data, running, plant.trip_reason)

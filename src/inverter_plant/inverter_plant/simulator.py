@@ -78,8 +78,17 @@ class ExactPropagator:
         self._beta = [(complex(row[0]), complex(row[1])) for row in beta]
 
     def period(self, x: list[float], v_inv: float, v_th0: float, v_th1: float) -> list[float]:
-        """State after one full control period."""
-        vector = (*x, v_inv, v_th0, v_th1 - v_th0)
+        """State after one full control period.
+
+        The three-state plant (every step of a run) has its dot products written out, summed left to right as the
+        general form does: the same numbers, about twice as fast.
+        """
+        dv_th = v_th1 - v_th0
+        if len(x) == 3:
+            x0, x1, x2 = x
+            return [m0 * x0 + m1 * x1 + m2 * x2 + m3 * v_inv + m4 * v_th0 + m5 * dv_th
+                    for m0, m1, m2, m3, m4, m5 in self._period]
+        vector = (*x, v_inv, v_th0, dv_th)
         return [sum(m * v for m, v in zip(row, vector, strict=True)) for row in self._period]
 
     def intervals(self, x: list[float], segments: list[tuple[float, float, float, float]]) -> list[float]:
