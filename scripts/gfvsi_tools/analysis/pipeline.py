@@ -56,6 +56,9 @@ class SegmentResult:
         Protection was tripped at any sample of the segment.
     v_inv_saturated_pct : float or None
         Share of steps with |v_inv| at the dc-bus limit, %.
+    tail_rms_pct : float or None
+        RMS |i_ref - i_inv| over the segment's last ``steady_cycles`` cycles (where the steady P and Q are taken), %
+        of rated RMS current: what is left once the event's transient has died out.
     tracking_limit_pct : float or None
         The least RMS error any controller could reach over the segment from the run's state at its start, % of
         rated RMS (:mod:`gfvsi_tools.analysis.limit`); None unless asked for, for the warm-up, or when the grid
@@ -81,6 +84,7 @@ class SegmentResult:
     oscillation: Oscillation
     tripped: bool
     v_inv_saturated_pct: float | None
+    tail_rms_pct: float | None = None
     tracking_limit_pct: float | None = None
 
 
@@ -140,6 +144,7 @@ def _segment(
     t, i_inv, v_pcc = run.t[index], run.i_inv[index], run.v_pcc[index]
     error = run.i_ref[index] - i_inv
     rms, peak, rms_pct, peak_pct = _tracking(error, params.i_rated_rms)
+    tail_pct = _tracking(error[-max(1, round(config.steady_cycles / (params.f0 * run.ts))):], params.i_rated_rms)[2]
     windows = analyse_windows(t, i_inv, params.f0, params.i_rated_rms, config)
     power = per_cycle_power(t, v_pcc, i_inv, params.f0)
     p_w, q_var = _steady(power.p_w, config.steady_cycles), _steady(power.q_var, config.steady_cycles)
@@ -187,6 +192,7 @@ def _segment(
         oscillation=oscillation,
         tripped=bool(np.any(run.tripped[index])),
         v_inv_saturated_pct=saturated,
+        tail_rms_pct=tail_pct,
     )
 
 
