@@ -320,7 +320,10 @@ def find_scenario_file(name: str, spec_file: Path) -> Path | None:
     path = Path(name)
     candidates = [path] if path.is_absolute() else [spec_file.parent / path, REPO_ROOT / path]
     if not path.is_absolute() and len(path.parts) == 1:
-        candidates.append(shipped_scenario(name if name.endswith(".yaml") else f"{name}.yaml"))
+        try:
+            candidates.append(shipped_scenario(name if name.endswith(".yaml") else f"{name}.yaml"))
+        except (OSError, LookupError):  # not in the source tree, and no colcon install to look in
+            pass
     return next((candidate.resolve() for candidate in candidates if candidate.is_file()), None)
 
 
