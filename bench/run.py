@@ -18,6 +18,7 @@ from bench_hinf_runtime import bench_runtime
 from bench_pll import bench_pll
 from bench_pr import bench_controller
 from bench_recorder import bench_recorder
+from bench_sweep import bench_loop_figures, bench_loop_throughput, bench_scr_boundary
 
 from gfvsi_bringup.graph_client import GraphClient
 from gfvsi_bringup.processes import Graph
@@ -86,6 +87,9 @@ def main(argv: list[str] | None = None) -> int:
         ("H-infinity design pipeline, s per stage", bench_pipeline),
         ("bag recorder", bench_recorder),
         ("bag analysis of a 1 s bag", bench_analysis),
+        ("sweep: in-process loop, steps/s per worker (target >= 50 000)", bench_loop_throughput),
+        ("sweep: loop figures per case, ms (target < 50)", bench_loop_figures),
+        ("sweep: scr_boundary.yaml end to end, s (target < 120 on 2 cores)", bench_scr_boundary),
     ):
         print(f"{name}: " + ", ".join(f"{k} = {v:,.4g}" if isinstance(v, float) else f"{k} = {v}"
                                      for k, v in bench().items()))

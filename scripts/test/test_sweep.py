@@ -190,3 +190,31 @@ def test_every_hinf_case_in_its_design_box_is_stable() -> None:
     for case in inside:
         figures = loop_figures(sweep, "hinf", case.values)
         assert figures["stable"] and figures["slowest_damping"] > 0.0 and math.isfinite(figures["si_peak"]), case
+
+
+@pytest.mark.slow
+def test_ctrl_c_keeps_the_finished_runs_and_the_rerun_continues(tmp_path: Path) -> None:
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    spec = small_spec(tmp_path, GRID.replace("n: 2", "n: 5"))
+    (tmp_path / "short.yaml").write_text(SCENARIO.replace("duration_s: 0.05", "duration_s: 0.5"))  # ~0.2 s a run
+    out = tmp_path / "out"
+    command = [sys.executable, "-m", "gfvsi_tools.sweep.cli", str(spec), "--out", str(out), "--workers", "1",
+               "--no-progress", "--no-figures"]
+    process = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    log = out / "cases.jsonl"
+    deadline = time.monotonic() + 120.0
+    while not (log.exists() and len(log.read_text().splitlines()) >= 3) and time.monotonic() < deadline:
+        time.sleep(0.02)
+    process.send_signal(signal.SIGINT)
+    _, stderr = process.communicate(timeout=60)
+    assert process.returncode == 130, stderr
+    saved = len(log.read_text().splitlines())
+    assert 3 <= saved < 20 and f"interrupted, {saved} of 20 runs saved" in stderr
+    rerun = subprocess.run(command, capture_output=True, text=True, timeout=300, check=False)
+    assert rerun.returncode == 0, rerun.stderr
+    assert f"{20 - saved} runs computed, {saved} reused" in rerun.stdout
+    assert len(pd.read_parquet(out / "results.parquet")) == 20

@@ -64,9 +64,13 @@ def _boundary_lines(summary: dict[str, Any]) -> list[str]:
             elif not found:
                 lines.append(f"    along {axis}: stable over the axis at all {len(entries)} combinations of the rest")
             else:
-                values = [e["boundary"] for e in found]
-                lines.append(f"    along {axis}: unstable at {len(found)} of {len(entries)} combinations of the "
-                             f"rest, from {min(values):.6g} to {max(values):.6g}")
+                start = [e for e in found if e["last_stable"] is None]
+                inside = [e["boundary"] for e in found if e["last_stable"] is not None]
+                text = (f"    along {axis}: of {len(entries)} combinations of the rest, {len(start)} unstable from the "
+                        "start")
+                if inside:
+                    text += f", {len(inside)} unstable from {min(inside):.6g} to {max(inside):.6g}"
+                lines.append(text + f", {len(entries) - len(found)} stable over the axis")
     return lines
 
 

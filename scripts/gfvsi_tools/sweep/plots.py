@@ -32,6 +32,7 @@ def _scaled(name: str, values: Any) -> Any:
 
 def _heat_maps(sweep: Sweep, frame: pd.DataFrame, path: Path) -> Path:
     import matplotlib.pyplot as plt
+    from matplotlib.colors import LogNorm
 
     x_axis, y_axis = list(sweep.axes)[:2]
     fixed = {name: sweep.axes[name][0] for name in list(sweep.axes)[2:]}
@@ -51,7 +52,9 @@ def _heat_maps(sweep: Sweep, frame: pd.DataFrame, path: Path) -> Path:
             values = grouped[metric].max() if how == "max" else grouped[metric].min()
             grid = np.array([[values.get((y, x), np.nan) for x in xs] for y in ys], dtype=float)
             axis = axes[row, column]
-            image = axis.pcolormesh(_scaled(x_axis, xs), _scaled(y_axis, ys), grid, shading="nearest",
+            positive = grid[np.isfinite(grid)]
+            norm = LogNorm() if metric == "rms_pct_max" and positive.size and positive.min() > 0.0 else None
+            image = axis.pcolormesh(_scaled(x_axis, xs), _scaled(y_axis, ys), grid, shading="nearest", norm=norm,
                                     cmap="viridis" if how == "min" else "magma")
             fig.colorbar(image, ax=axis)
             unstable = [(x, y) for x, y in itertools.product(xs, ys) if not stable.get((y, x), True)]
