@@ -33,7 +33,9 @@ LOOP_COLUMNS: dict[str, str] = {
               "of the run: all closed-loop poles inside the unit circle",
     "pole_radius": "largest closed-loop pole modulus (< 1: stable)",
     "si_peak": "peak input sensitivity |S_i| (1 / modulus margin); inf when unstable",
-    "slowest_damping": "damping ratio of the least damped loop mode (controller resonators left out); < 0: unstable",
+    "slowest_damping": "damping ratio of the least damped loop mode, the controller resonators' own poles left out "
+                       "(< 0: that mode is unstable; a loop can also be unstable through a resonator pole, see "
+                       "stable)",
     "gm_db": "gain margin of the loop broken at the bridge command, dB (-inf when unstable)",
     "pm_deg": "phase margin, deg (-inf when unstable)",
 }
