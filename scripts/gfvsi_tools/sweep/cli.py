@@ -77,7 +77,11 @@ def _boundary_lines(summary: dict[str, Any]) -> list[str]:
 def main(argv: Sequence[str] | None = None) -> int:
     """Run ``sweep``; return 0, 1 if a run failed, 2 for a bad SPEC or DIR, 130 when interrupted."""
     parser = argparse.ArgumentParser(
-        prog="sweep", description=__doc__.split("\n\n")[0].split(": ", 1)[1],
+        prog="sweep",
+        description="Run a scenario on the in-process loop (the nodes' plant, PLL, reference and controller code) over "
+                    "a grid and Monte-Carlo draws of the grid, the components and the PLL, with each controller preset "
+                    "of the SPEC; write results.parquet/.csv (one row per case and controller), summary.json "
+                    "(stability boundary along each axis, worst cases, percentiles) and figures to --out.",
         epilog="SPEC keys: scenario (a scenario YAML relative to the SPEC or the repository root, or a shipped name "
                "such as case3), controllers (presets), optional duration_s and bridge, grid (parameter: [values] or "
                "{start, stop, num}; full factorial) and/or monte_carlo {n, seed, draws: {parameter: {uniform: [lo, "

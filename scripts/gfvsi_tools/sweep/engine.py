@@ -229,7 +229,9 @@ def run_sweep(sweep: Sweep, out: Path, *, workers: int | None = None, dask_addre
     keys = [(controller, case.index) for controller in sweep.controllers for case in sweep.cases]
     tasks = [key for key in keys if key not in done]
     reused = len(keys) - len(tasks)
-    if dask_address or dask_local:
+    if not tasks:
+        runs: Iterator[tuple[Key, dict[str, Any]]] = iter(())
+    elif dask_address or dask_local:
         runs = _dask(sweep, tasks, dask_address, dask_local)
     else:
         count = workers or len(os.sched_getaffinity(0))

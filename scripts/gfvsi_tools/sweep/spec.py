@@ -107,8 +107,10 @@ class Parameter:
 PARAMETERS: dict[str, Parameter] = {p.name: p for p in (
     Parameter("l_th", "H", "grid", "l_th", 0.0, low_open=False),
     Parameter("r_th", "Ohm", "grid", "r_th", 0.0, low_open=False),
-    Parameter("grid_frequency", "Hz", "grid", "grid_frequency", *FREQUENCY_RANGE_HZ, low_open=False),
-    Parameter("grid_voltage_scale", "1", "grid", "grid_voltage_scale", *SCALE_RANGE, low_open=False),
+    Parameter("grid_frequency", "Hz", "grid", "grid_frequency", FREQUENCY_RANGE_HZ[0], FREQUENCY_RANGE_HZ[1],
+              low_open=False),
+    Parameter("grid_voltage_scale", "1", "grid", "grid_voltage_scale", SCALE_RANGE[0], SCALE_RANGE[1],
+              low_open=False),
     Parameter("l_f_scale", "1", "component", "l_f", 0.0),
     Parameter("l_g_scale", "1", "component", "l_g", 0.0),
     Parameter("c_f_scale", "1", "component", "c_f", 0.0),
@@ -349,15 +351,16 @@ def _check_values(problems: Problems, spec: _SweepFile, axes: dict[str, list[flo
     """Record every swept or drawn value outside its parameter's range, and PLL tunings the PLL refuses."""
     for name, values in axes.items():
         parameter = PARAMETERS[name]
-        bad = [v for v in values if not parameter.admits(v)]
-        if bad:
-            problems.add(f"values {bad} outside {parameter.describe_range()} {parameter.unit}", "grid", name)
+        outside = [v for v in values if not parameter.admits(v)]
+        if outside:
+            problems.add(f"values {outside} outside {parameter.describe_range()} {parameter.unit}", "grid", name)
     for name, column in draws.items():
         parameter = PARAMETERS[name]
-        bad = np.flatnonzero([not parameter.admits(float(v)) for v in column])
-        if bad.size:
-            problems.add(f"{bad.size} of {column.size} draws outside {parameter.describe_range()} {parameter.unit} "
-                         f"(draw {int(bad[0])}: {float(column[bad[0]]):g}); narrow the distribution",
+        refused_draws = np.flatnonzero([not parameter.admits(float(v)) for v in column])
+        if refused_draws.size:
+            first = int(refused_draws[0])
+            problems.add(f"{refused_draws.size} of {column.size} draws outside {parameter.describe_range()} "
+                         f"{parameter.unit} (draw {first}: {float(column[first]):g}); narrow the distribution",
                          "monte_carlo", "draws", name)
     pll_names = [name for name in (*axes, *draws) if PARAMETERS[name].kind == "pll"]
     refused: dict[str, str] = {}
@@ -366,8 +369,8 @@ def _check_values(problems: Problems, spec: _SweepFile, axes: dict[str, list[flo
         try:
             SogiPll.from_settings(settings, params.ts, params.f0, params.v_rms)
         except ValueError as error:
-            values = ", ".join(f"{n} = {case.values[n]:g}" for n in pll_names)
-            refused.setdefault(str(error), f"case {case.index} ({values})")
+            tuning = ", ".join(f"{n} = {case.values[n]:g}" for n in pll_names)
+            refused.setdefault(str(error), f"case {case.index} ({tuning})")
     for message, where in refused.items():
         problems.add(f"{where}: {message}", "grid" if any(n in axes for n in pll_names) else "monte_carlo")
 
