@@ -49,7 +49,7 @@ test-fast: $(STAMP)
 bench: $(STAMP)
 	$(PY) bench/run.py
 
-# 60 s simulated through the graph with events every 0.5 s: no lost step, no memory growth (~12 min here).
+# 60 s simulated through the composed graph with events every 0.5 s: no lost step, RSS growth <= 10 %.
 soak: $(STAMP)
 	$(PY) bench/soak.py
 

@@ -35,6 +35,14 @@ def test_a_shipped_scenario_name_resolves_and_arguments_pass_through() -> None:
 def test_empty_arguments_leave_the_runner_defaults() -> None:
     [process] = scenario_processes("case3.yaml")
     assert "--controller" not in process.arguments and "--out" not in process.arguments
+    assert "--composed" not in process.arguments
+
+
+def test_composed_true_runs_the_graph_in_one_process_and_a_typo_is_refused() -> None:
+    assert scenario_processes("case3.yaml", composed="true")[0].arguments[-1] == "--composed"
+    assert "--composed" not in scenario_processes("case3.yaml", composed="False")[0].arguments
+    with pytest.raises(ValueError, match="composed:= must be true or false"):
+        scenario_processes("case3.yaml", composed="yes")
 
 
 @pytest.mark.parametrize("name", ["case1.yaml", "case6_swap.yaml"])

@@ -85,3 +85,26 @@ def test_cli_without_scenario_analyses_one_segment(tmp_path, capsys):
     assert len(only["segments"]) == 1 and only["segments"][0]["p_ref_w"] is None
     assert any("no scenario.yaml" in note for note in only["notes"])
     assert "bare" in capsys.readouterr().out
+
+
+def test_a_run_off_its_design_box_is_named_in_the_report(tmp_path):
+    # The same run twice: on the paper's box, and with L_Th at 4.6 mH from t = 0.05 s, outside the PR's design box
+    # (L_Th <= 0.53 mH) but not the default H-infinity's (5 mH): only the PR run warns, once, at 0.05 s.
+    runs = {}
+    for controller, name in ((1, "pr"), (0, "hinf")):
+        run = _run(tmp_path, f"weak_{name}", 2.0, controller, scenario=False)
+        write_scenario(run, {
+            "duration_s": 0.3, "controller": name,
+            "initial": {"pll_refgen": {"p_ref": 5500.0, "q_ref": 0.0}, "inverter_plant": {"l_th": 1.0e-4}},
+            "events": [{"t_s": 0.05, "node": "inverter_plant", "parameter": "l_th", "value": 4.6e-3}],
+        })
+        runs[name] = analyse_bag(run / "bag")
+    (warning,) = runs["pr"].design_warnings
+    assert (warning.t_s, warning.parameter, warning.value) == (0.05, "l_th", 4.6e-3)
+    assert runs["hinf"].design_warnings == []
+    files = build_report([runs["pr"], runs["hinf"]], tmp_path / "out")
+    summary = {r["label"]: r for r in json.loads(files.summary_json.read_text())["runs"]}
+    assert summary["weak_pr"]["design_warnings"] == [warning.message] and summary["weak_hinf"]["design_warnings"] == []
+    report = files.report_md.read_text()
+    assert report.count("**Off its design**") == 1 and "L_Th = 4.6 mH is outside the range pr was designed" in report
+    assert f"weak_pr: warning: {warning.message}" in files.console

@@ -7,6 +7,7 @@ from pathlib import Path
 
 import numpy as np
 
+from gfvsi_bringup.design_range import RangeWarning, range_warnings
 from gfvsi_bringup.scenario import Scenario, SegmentPlan, find_scenario, load_scenario, plan_segments
 from inverter_plant import SystemParameters, load_parameters
 
@@ -100,6 +101,8 @@ class RunAnalysis:
     segments: list[SegmentResult]
     trips: list[Trip]
     notes: list[str] = field(default_factory=list)
+    #: where the grid left the box the controller in charge was designed for (gfvsi_bringup.design_range)
+    design_warnings: list[RangeWarning] = field(default_factory=list)
 
     @property
     def controller(self) -> str | None:
@@ -261,6 +264,7 @@ def analyse_run(
         segments=segments,
         trips=trips,
         notes=notes,
+        design_warnings=range_warnings(scenario) if scenario is not None and scenario.controllers else [],
     )
 
 

@@ -32,6 +32,7 @@ RUN_KEYS: dict[str, str] = {
     "unstable": "a growing oscillation was detected in some segment",
     "trips": "list of {step, t, reason}: protection trips (first tripped step)",
     "notes": "remarks on the data and the analysis",
+    "design_warnings": "where the grid left the box the controller in charge was designed for, one line each",
     "figures": "figure files, relative to the output directory",
     "segments": "list of per-segment results (keys in key_docs.segment)",
 }
@@ -173,6 +174,7 @@ def run_dict(analysis: RunAnalysis, figure_files: list[str]) -> dict[str, Any]:
         "unstable": analysis.unstable,
         "trips": [{"step": tr.step, "t": tr.t, "reason": tr.reason} for tr in analysis.trips],
         "notes": analysis.notes,
+        "design_warnings": [w.message for w in analysis.design_warnings],
         "figures": figure_files,
         "segments": [segment_dict(analysis, s) for s in analysis.segments],
     }
@@ -204,6 +206,8 @@ def console_table(summary: dict[str, Any]) -> str:
             lines.append(f"{run['label']}: UNSTABLE (growing oscillation)")
         for trip in run["trips"]:
             lines.append(f"{run['label']}: TRIP at step {trip['step']} (t = {trip['t']:.5f} s): {trip['reason']}")
+        for warning in run["design_warnings"]:
+            lines.append(f"{run['label']}: warning: {warning}")
     return "\n".join(lines)
 
 
@@ -214,6 +218,8 @@ def _markdown_run(run: dict[str, Any]) -> list[str]:
     lines.append("")
     for note in run["notes"]:
         lines.append(f"- Note: {note}")
+    for warning in run["design_warnings"]:
+        lines.append(f"- **Off its design**: {warning}")
     for trip in run["trips"]:
         lines.append(f"- **Trip** at step {trip['step']} (t = {trip['t']:.5f} s): {trip['reason']}")
     if run["unstable"]:

@@ -203,6 +203,10 @@ def _verdict_line(scenario: str, by_controller: dict[str, RunAnalysis], entries:
             parts.append(f"{name} unstable {where} ({first.oscillation.description})")
         for trip in analysis.trips:
             parts.append(f"{name} tripped at t = {trip.t:.4f} s ({trip.reason})")
+        for warning in analysis.design_warnings:
+            parts.append(f"{name} off its design from t = {warning.t_s:g} s "
+                         f"({warning.box.show(warning.parameter, warning.value)}, designed for "
+                         f"{warning.box.range_text(warning.parameter)})")
     return f"{scenario}: " + "; ".join(parts)
 
 

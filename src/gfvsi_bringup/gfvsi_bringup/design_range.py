@@ -10,13 +10,14 @@ as the run reaches them; the report lists them.
 
 from __future__ import annotations
 
+import functools
+import inspect
 from dataclasses import dataclass
 
 from gfvsi_common.design_box import BOUNDED, DesignBox
 from gfvsi_interfaces.schema import PLANT_NODE
 from hinf_controller.design_file import PRESETS as HINF_PRESETS
 from hinf_controller.design_file import default_design_path, load_design
-from inverter_plant import SystemParameters, load_parameters
 from inverter_plant.simulator import InverterPlant
 from pr_baseline.gains import default_gains_path, load_gains
 
@@ -26,8 +27,12 @@ from .scenario import Scenario
 __all__ = ["RangeWarning", "design_box", "range_warnings"]
 
 
+@functools.cache
 def design_box(preset: str) -> DesignBox | None:
-    """Return the grid box the shipped file of controller ``preset`` was designed for (None if it does not say)."""
+    """Return the grid box the shipped file of controller ``preset`` was designed for (None if it does not say).
+
+    Read once per process (the shipped files do not change while it runs).
+    """
     if preset in HINF_PRESETS:
         return load_design(default_design_path(preset)).design_box
     return load_gains(default_gains_path(preset)).design_box
@@ -54,18 +59,18 @@ class RangeWarning:
                 "on are off its design")
 
 
-def range_warnings(scenario: Scenario, params: SystemParameters | None = None) -> list[RangeWarning]:
+def range_warnings(scenario: Scenario) -> list[RangeWarning]:
     """List, in time order, each time the controller in charge starts to run with a grid parameter outside its box.
+
+    The grid starts at the plant's defaults (:class:`inverter_plant.simulator.InverterPlant`).
 
     Parameters
     ----------
     scenario : Scenario
         A validated scenario (its ``controllers``, the first active, swapped by ``active`` events).
-    params : SystemParameters, optional
-        The plant's parameters (the shipped Table I if omitted); the grid starts at the plant's defaults.
     """
-    plant = InverterPlant(params or load_parameters())
-    grid = {name: float(getattr(plant, name)) for name in BOUNDED}
+    defaults = inspect.signature(InverterPlant).parameters  # the plant's grid before any parameter is set
+    grid = {name: float(defaults[name].default) for name in BOUNDED}
     node_preset = {CONTROLLER_NODES[preset]: preset for preset in scenario.controllers}
     active = {preset: preset == scenario.controller for preset in scenario.controllers}
     boxes = {preset: design_box(preset) for preset in scenario.controllers}

@@ -26,6 +26,7 @@ ARGUMENTS = {
     "out": ("", "run directory (default: runs/<timestamp>-<scenario>-<controller>)"),
     "bridge": ("averaged", "bridge model: averaged or switched"),
     "namespace": ("", "ROS namespace of the whole graph, e.g. /inv1"),
+    "composed": ("false", "true: every node in one process on one lockstep executor (faster, the same bag)"),
 }
 
 
@@ -45,12 +46,19 @@ def resolve_scenario(scenario: str) -> Path:
 
 
 def scenario_processes(scenario: str, controller: str = "", out: str = "", bridge: str = "averaged",
-                       namespace: str = "") -> list[LaunchProcess]:
-    """Return the processes that run ``scenario`` with recording (the values of :data:`ARGUMENTS`)."""
+                       namespace: str = "", composed: str = "false") -> list[LaunchProcess]:
+    """Return the processes that run ``scenario`` with recording (the values of :data:`ARGUMENTS`).
+
+    Raises ``ValueError`` if ``composed`` is not ``true`` or ``false``.
+    """
+    if composed.lower() not in ("true", "false"):
+        raise ValueError(f"composed:= must be true or false, got {composed!r}")
     arguments = [str(resolve_scenario(scenario)), "--bridge", bridge]
     for flag, value in (("--controller", controller), ("--out", out), ("--namespace", namespace)):
         if value:
             arguments += [flag, value]
+    if composed.lower() == "true":
+        arguments.append("--composed")
     return [LaunchProcess(PACKAGE, EXECUTABLE, tuple(arguments))]
 
 

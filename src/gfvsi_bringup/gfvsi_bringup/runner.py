@@ -186,7 +186,7 @@ def run_scenario(
                    "time_origin": scenario.warmup}
     show(f"run_scenario: {Path(scenario_file).name} with {' + '.join(scenario.controllers)}, {bridge} bridge, "
          f"{scenario.warmup} s warm-up + {scenario.duration} s = {n_steps} steps -> {run_dir}")
-    warnings = range_warnings(scenario, params)
+    warnings = range_warnings(scenario)
 
     try:
         graph = Graph(run_dir / "logs", udp_only=udp_only, namespace=namespace, domain=domain).claim()
