@@ -23,15 +23,17 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Literal
+from typing import TYPE_CHECKING, Any, Literal
 
-import control
 import numpy as np
 import yaml
 from pydantic import Field, field_validator, model_validator
 
 from gfvsi_common.config import ConfigModel, ParameterError, load_model, shipped_config
 from gfvsi_common.design_box import DesignBox
+
+if TYPE_CHECKING:
+    import control
 
 #: Signals a design may read, SI units: tracking error, reference and grid current (A), PCC voltage (V).
 INPUT_SIGNALS = ("e", "i_ref", "i_inv", "v_pcc")
@@ -75,6 +77,8 @@ class Design:
 
     def to_statespace(self) -> control.StateSpace:
         """Return the controller as a discrete python-control system (inputs named as in the file, output ``v_inv``)."""
+        import control  # here, not at the top: the node runs the arrays, and control takes ~1 s to load
+
         return control.ss(self.a, self.b, self.c, self.d, self.ts, inputs=list(self.inputs), outputs="v_inv")
 
     @classmethod

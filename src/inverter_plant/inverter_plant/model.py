@@ -13,11 +13,14 @@ the Thevenin impedance, ``v_pcc = v_th + L_Th di_inv/dt + R_Th i_inv``.
 from __future__ import annotations
 
 import math
+from typing import TYPE_CHECKING
 
-import control
 import numpy as np
 
 from .parameters import ParameterError, SystemParameters
+
+if TYPE_CHECKING:
+    import control
 
 STATES = ("i_l", "v_c", "i_inv")
 INPUTS = ("v_inv", "v_th")
@@ -47,6 +50,17 @@ def state_space(params: SystemParameters, l_th: float = 0.0, r_th: float = 0.0) 
     control.StateSpace
         States ``i_l, v_c, i_inv``; inputs ``v_inv, v_th``; outputs ``i_inv, v_pcc, i_l, v_c``.
     """
+    import control  # here, not at the top: the plant node needs only matrices(), and control takes ~1 s to load
+
+    return control.ss(*matrices(params, l_th, r_th), states=list(STATES), inputs=list(INPUTS), outputs=list(OUTPUTS))
+
+
+def matrices(params: SystemParameters, l_th: float = 0.0,
+             r_th: float = 0.0) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Return the matrices ``(A, B, C, D)`` of :func:`state_space`, shapes (3, 3), (3, 2), (4, 3), (4, 2).
+
+    States, inputs and output rows in the order of :data:`STATES`, :data:`INPUTS`, :data:`OUTPUTS`; SI units.
+    """
     check_grid_impedance(l_th, r_th)
     l_t = params.l_g + l_th
     r_t = params.r_g + r_th
@@ -68,7 +82,7 @@ def state_space(params: SystemParameters, l_th: float = 0.0, r_th: float = 0.0) 
         ]
     )
     d = np.array([[0.0, 0.0], [0.0, 1.0 - share], [0.0, 0.0], [0.0, 0.0]])
-    return control.ss(a, b, c, d, states=list(STATES), inputs=list(INPUTS), outputs=list(OUTPUTS))
+    return a, b, c, d
 
 
 def filter_branch(params: SystemParameters) -> control.StateSpace:
@@ -92,6 +106,8 @@ def filter_branch(params: SystemParameters) -> control.StateSpace:
     a = full.A[np.ix_(kept, kept)]
     b = np.column_stack([full.B[kept, INPUTS.index("v_inv")], full.A[kept, STATES.index("i_inv")]])
     c = np.array([[0.0, 1.0]])
+    import control
+
     return control.ss(a, b, c, np.zeros((1, 2)), states=["i_l", "v_c"], inputs=["v_inv", "i_inv"], outputs="v_c")
 
 
@@ -108,6 +124,8 @@ def transfer_functions(
     z_t = np.array([params.l_g + l_th, params.r_g + r_th])
     s_c = np.array([params.c_f, 0.0])
     den = np.polyadd(np.polymul(s_c, np.polymul(z_f, z_t)), np.polyadd(z_f, z_t))
+    import control
+
     g_inv = control.tf([1.0], den, inputs="v_inv", outputs="i_inv")
     g_th = control.tf(np.polyadd(np.polymul(s_c, z_f), [1.0]), den, inputs="v_th", outputs="i_inv")
     return g_inv, g_th

@@ -19,7 +19,7 @@ from gfvsi_interfaces.schema import Measurement
 
 from .bridge import BRIDGE_MODELS, INTERVALS
 from .grid import GridSource
-from .model import INPUTS, OUTPUTS, check_grid_impedance, state_space
+from .model import INPUTS, OUTPUTS, check_grid_impedance, matrices
 from .parameters import ParameterError, SystemParameters
 
 
@@ -161,14 +161,14 @@ class InverterPlant:
     def set_grid_impedance(self, l_th: float, r_th: float) -> None:
         """Change L_Th (H) and R_Th (Ohm); the states carry over, so currents and voltage stay continuous."""
         check_grid_impedance(l_th, r_th)
-        system = state_space(self.params, l_th, r_th)
+        a, b, c, d = matrices(self.params, l_th, r_th)
         self.l_th, self.r_th = l_th, r_th
         pcc = OUTPUTS.index("v_pcc")  # the model's output row: v_pcc = c . [i_l, v_c, i_inv] + d v_th
-        self._pcc = (*(float(v) for v in system.C[pcc]), float(system.D[pcc, INPUTS.index("v_th")]))
-        self._full = ExactPropagator(system.A, system.B, self.params.ts)
+        self._pcc = (*(float(v) for v in c[pcc]), float(d[pcc, INPUTS.index("v_th")]))
+        self._full = ExactPropagator(a, b, self.params.ts)
         # Bridge blocked and i_l = 0: states (v_c, i_inv) with the grid emf as the only input.
-        blocked_input = np.column_stack([np.zeros(2), system.B[1:, 1]])
-        self._blocked = ExactPropagator(system.A[1:, 1:], blocked_input, self.params.ts)
+        blocked_input = np.column_stack([np.zeros(2), b[1:, 1]])
+        self._blocked = ExactPropagator(a[1:, 1:], blocked_input, self.params.ts)
 
     def set_bridge_model(self, bridge_model: str) -> None:
         """Select the bridge model (one of ``BRIDGE_MODELS``) for the following steps."""

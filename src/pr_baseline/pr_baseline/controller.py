@@ -20,12 +20,15 @@ so those zeros lie inside the unit circle and the states stay bounded: no wind-u
 from __future__ import annotations
 
 import math
+from typing import TYPE_CHECKING
 
-import control
 import numpy as np
 
 from .gains import HARMONICS, PRGains
 from .resonator import biquad, discretise, resonator
+
+if TYPE_CHECKING:
+    import control
 
 
 def resonator_bank(gains: PRGains, omega0: float, ts: float) -> list[control.TransferFunction]:
@@ -39,6 +42,8 @@ def resonator_bank(gains: PRGains, omega0: float, ts: float) -> list[control.Tra
 
 def feedback_controller(gains: PRGains, omega0: float, ts: float) -> control.StateSpace:
     """``C(z) = kp + sum_h R_h(z)`` from the error ``e`` (A) to the feedback part of ``v_inv`` (V)."""
+    import control  # here, not at the top: reading the gains must not cost control's ~1 s import
+
     total = control.ss([], [], [], [[gains.kp]], ts)
     for section in resonator_bank(gains, omega0, ts):
         total = total + control.ss(section)
@@ -68,6 +73,8 @@ def linear_law(gains: PRGains, omega0: float, ts: float) -> control.StateSpace:
     k = gains.active_damping
     b = np.hstack([np.asarray(c_fb.B), np.zeros((c_fb.nstates, 3))])
     d = np.array([[float(c_fb.D[0, 0]), ff, -k, k]])
+    import control
+
     return control.ss(c_fb.A, b, c_fb.C, d, ts, inputs=["e", "v_pcc", "i_l", "i_inv"], outputs="v_inv")
 
 
@@ -99,6 +106,8 @@ class PRController:
         self._a2 = [s[4] for s in sections]
         self._n = len(sections)
         self._feedthrough = gains.kp + sum(self._b0)
+        import control
+
         zeros = control.zeros(feedback_controller(gains, omega0, ts)) if self._n else np.array([])
         if zeros.size and np.max(np.abs(zeros)) >= 1.0:
             raise ValueError(

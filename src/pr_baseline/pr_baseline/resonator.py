@@ -13,10 +13,13 @@ discrete ``(2 / Ts) arctan(w Ts / 2)``, which pulls the peak below ``omega_h``; 
 from __future__ import annotations
 
 import math
+from typing import TYPE_CHECKING
 
-import control
 import numpy as np
 from scipy.optimize import minimize_scalar
+
+if TYPE_CHECKING:
+    import control
 
 METHODS = ("prewarp", "tustin", "impulse")
 
@@ -35,6 +38,8 @@ def resonator(omega_h: float, gain: float, cutoff: float) -> control.TransferFun
     """
     if not (omega_h > 0 and cutoff > 0 and gain >= 0):
         raise ValueError(f"resonator needs omega_h > 0, cutoff > 0, gain >= 0; got {omega_h}, {cutoff}, {gain}")
+    import control  # here, not at the top: loading the gains (METHODS) must not cost control's ~1 s import
+
     return control.tf([2.0 * gain * cutoff, 0.0], [1.0, 2.0 * cutoff, omega_h**2])
 
 
@@ -57,6 +62,8 @@ def discretise(system: control.TransferFunction, ts: float, omega_h: float, meth
     control.TransferFunction
         Discrete second-order section with sampling period ``ts``.
     """
+    import control
+
     if method == "prewarp":
         return control.sample_system(system, ts, method="tustin", prewarp_frequency=omega_h)
     if method == "tustin":
