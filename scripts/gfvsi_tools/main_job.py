@@ -1,7 +1,8 @@
 """``make run``: the main job, and its verdict.
 
 Runs the paper's CASE-1, CASE-2 and CASE-3 and the weak-grid case4 (L_Th to 4.6 mH, SCR 3) with the H-infinity and
-PR presets (every preset with ``--all``, ``make run-all``) through the real node graph, records each to
+PR presets (every preset with ``--all``, ``make run-all``) through the real node graph (its nodes composed in one
+process on one executor, the messages over DDS; ``--separate`` for one process per node), records each to
 ``<out>/<case>-<controller>/bag``, analyses every bag (report.md, summary.json, figures in its ``analysis/``) and
 compares the controllers of each case, segment by segment against the physical limit, in ``<out>/comparison/``
 (report.md, summary.json with the ``verdict``, figures). Ends with the verdict lines.
@@ -38,6 +39,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--no-limit", action="store_true",
                         help="leave out the physical limit (about 3 min for the 14 segments on this machine)")
     parser.add_argument("--warmup", action="store_true", help="draw the warm-up (t < 0) in the figures too")
+    parser.add_argument("--separate", action="store_true",
+                        help="one process per node (default: each graph composed in one process; the same bags)")
     args = parser.parse_args(argv)
     out = args.out or Path("runs") / datetime.datetime.now().strftime("%Y%m%d-%H%M%S")
     controllers = PRESETS if args.all else CLAIMED
@@ -47,7 +50,8 @@ def main(argv: list[str] | None = None) -> int:
         for controller in controllers:
             name = f"{case}-{controller}"
             try:
-                result = run_scenario(SCENARIOS / f"{case}.yaml", out / name, controller, args.bridge)
+                result = run_scenario(SCENARIOS / f"{case}.yaml", out / name, controller, args.bridge,
+                                      composed=not args.separate)
             except RunError as error:
                 print(f"make run: {name} failed: {error}", file=sys.stderr)
                 return 1

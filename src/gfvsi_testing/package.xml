@@ -9,6 +9,8 @@
 
   <exec_depend>gfvsi_interfaces</exec_depend>
   <exec_depend>gfvsi_common</exec_depend>
+  <exec_depend>inverter_plant</exec_depend>
+  <exec_depend>gfvsi_bringup</exec_depend>
   <exec_depend>rclpy</exec_depend>
   <exec_depend>rcl_interfaces</exec_depend>
   <exec_depend>std_msgs</exec_depend>

@@ -15,6 +15,7 @@ import contextlib
 import signal
 import sys
 import time
+import traceback
 from collections.abc import Callable, Sequence
 from types import FrameType
 from typing import Any
@@ -184,6 +185,7 @@ def run_nodes(makers: Sequence[Callable[[], Node]], name: str, args: list[str] |
     signal.signal(signal.SIGTERM, stop)
     for node in nodes:
         executor.add_node(node)
+    code = 0
     try:
         executor.spin()
     except (KeyboardInterrupt, ExternalShutdownException):
@@ -192,9 +194,28 @@ def run_nodes(makers: Sequence[Callable[[], Node]], name: str, args: list[str] |
         # A shutdown of the context under a running wait set: the end asked for, not a fault.
         if rclpy.ok():
             raise
+    except Exception as error:
+        # Several nodes may share the process: name the one whose callback raised, after the traceback.
+        traceback.print_exc()
+        culprit = _raising_node(error, nodes)
+        print(f"{name}: node '{culprit}' raised {type(error).__name__}: {error}" if culprit else
+              f"{name}: {type(error).__name__}: {error}", file=sys.stderr, flush=True)
+        code = 1
     finally:
         executor.shutdown()
         for node in reversed(nodes):
             node.destroy_node()
         rclpy.try_shutdown()
-    return 0
+    return code
+
+
+def _raising_node(error: BaseException, nodes: Sequence[Node]) -> str | None:
+    """Return the name of the innermost of ``nodes`` whose method is on ``error``'s traceback, if any."""
+    found = None
+    tb = error.__traceback__
+    while tb is not None:
+        owner = tb.tb_frame.f_locals.get("self")
+        if any(owner is node for node in nodes):
+            found = owner.get_name()
+        tb = tb.tb_next
+    return found

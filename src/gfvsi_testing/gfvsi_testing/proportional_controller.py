@@ -38,6 +38,11 @@ class ProportionalController(Node):
         self.frequency = self.declare_parameter(
             "frequency", 60.0, ParameterDescriptor(type=double, description="reference frequency, Hz")
         ).value
+        self.fail_at_step = self.declare_parameter(
+            "fail_at_step", -1, ParameterDescriptor(type=ParameterType.PARAMETER_INTEGER,
+                                                    description="raise in the measurement callback of this step "
+                                                    "(a fault for the tests); -1: never")
+        ).value
         self.min_readers = self.declare_parameter(
             "min_readers", 1, ParameterDescriptor(type=ParameterType.PARAMETER_INTEGER, read_only=True,
                                                   description="publish only once this many readers have matched")
@@ -61,6 +66,8 @@ class ProportionalController(Node):
                 return
             self._readers_matched = True
         for sample in self._pending:
+            if sample.step == self.fail_at_step:
+                raise RuntimeError(f"injected fault at step {sample.step} (fail_at_step)")
             command = io.Command(sample.step, sample.t, self.command(sample), -1.0)
             self._publisher.publish(wire.COMMAND.encode(command))
         self._pending.clear()
