@@ -35,7 +35,7 @@ from inverter_plant import load_parameters
 from .design_range import RangeWarning, range_warnings
 from .graph_client import GraphClient, GraphError
 from .nodes import CONTROLLER_NODES, NODES
-from .processes import DomainError, DomainLease, Graph, check_namespace
+from .processes import DomainError, DomainLease, Graph, NodeProcess, check_namespace
 from .recover import RecoveryError, recover_bag
 from .scenario import Scenario, ScenarioError
 from .scenario_file import event_step, load_scenario_file, total_steps
@@ -198,19 +198,12 @@ def run_scenario(
                   REFGEN: {**initial.get(REFGEN, {}), "min_readers": 2 + extra}}
         for i, (preset, node) in enumerate(zip(scenario.controllers, controller_nodes, strict=True)):
             starts[node] = {"active": i == 0, **initial.get(node, {}), "preset": preset, "min_readers": 3 + extra}
-        if composed:
-            params_file = run_dir / "logs" / "composed.params.yaml"
-            ns = namespace.rstrip("/")
-            params_file.write_text(yaml.safe_dump({f"{ns}/{name}": {"ros__parameters": values}
-                                                   for name, values in starts.items()}, sort_keys=False))
-            recorder_process = graph.start("composed", "gfvsi_bringup.composed", params_file=params_file,
-                                           arguments=("--nodes", ",".join(starts)))
-        else:
-            processes = {name: graph.start(name, NODES[name].module, values) for name, values in starts.items()}
-            recorder_process = processes[RECORDER]
-        failure, reached = None, 0
+        failure, reached, recorder_process = None, 0, None
         try:
+            # The runner's participant first: the nodes' first discovery announcements then find it (joining
+            # after them, it waited up to 3.6 s for the next round, measured).
             with GraphClient(graph.domain_id, name="scenario_runner", namespace=namespace) as client:
+                recorder_process = _start_nodes(graph, starts, composed, run_dir, namespace)
                 try:
                     result = _drive(client, graph, scenario, params.ts, controller_nodes, run_dir, show, warnings,
                                     started, on_gate)
@@ -223,6 +216,8 @@ def run_scenario(
             failure = f"interrupted ({how}); the bag holds what was recorded so far"
         finally:
             graph.stop()
+        if recorder_process is None:  # nothing was started
+            raise RunError(failure or "the graph could not be started")
         code = recorder_process.process.returncode
         if code != 0:
             raise RunError(f"{failure or 'the recorder failed'}\n{_recover(bag, code, reached, namespace)}")
@@ -245,6 +240,20 @@ def _write_run_record(file: Path, result: RunResult, *, composed: bool, bridge: 
         "bag": str(result.bag),
     }
     file.write_text(json.dumps(record, indent=2) + "\n")
+
+
+def _start_nodes(graph: Graph, starts: dict[str, dict[str, Any]], composed: bool, run_dir: Path,
+                 namespace: str) -> NodeProcess:
+    """Start the nodes with their start-up parameters, one process each or all in one; return the recorder's."""
+    if composed:
+        params_file = run_dir / "logs" / "composed.params.yaml"
+        ns = namespace.rstrip("/")
+        params_file.write_text(yaml.safe_dump({f"{ns}/{name}": {"ros__parameters": values}
+                                               for name, values in starts.items()}, sort_keys=False))
+        return graph.start("composed", "gfvsi_bringup.composed", params_file=params_file,
+                           arguments=("--nodes", ",".join(starts)))
+    processes = {name: graph.start(name, NODES[name].module, values) for name, values in starts.items()}
+    return processes[RECORDER]
 
 
 def _recover(bag: Path, code: int | None, reached: int, namespace: str) -> str:
