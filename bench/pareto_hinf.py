@@ -1,0 +1,149 @@
+"""The H-infinity issue's Pareto trade-off: what each |S_i| bound of the default design's tuning costs in the scenarios.
+
+For every ``--si-bounds`` value: ``hinf_controller.design.observer_design.tune`` from the shipped start gains with
+that bound (the tuning file's box, performance points and harmonics; ``--evaluations`` and ``--restarts`` per bound),
+then the design's loop figures (peak |S_i| and pole radius over the box, full frequency grid) and, on the in-process
+loop (``gfvsi_tools.in_process.simulate_scenario``, the nodes' own code), every segment's RMS tracking error, tail (last
+two cycles), TDD and trip flag on CASE-1, CASE-3, case4 and case5, beside ``pr`` on the same scenarios. The shipped
+design itself is the first row (``shipped``). ``--gains FILE.json`` (a ``{"gains": {...}}`` of ObserverGains fields)
+adds a row without tuning.
+
+    .venv/bin/python bench/pareto_hinf.py --out /tmp/pareto                   # 1.6 1.7 1.8 2.0, ~4 min per bound
+    .venv/bin/python bench/pareto_hinf.py --out /tmp/pareto --si-bounds 1.8 --evaluations 600 --restarts 1
+
+Writes ``DIR/<row>.json`` (gains, figures, segments) and prints the table. One process, one core: set
+``OPENBLAS_NUM_THREADS=1``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from collections.abc import Sequence
+from dataclasses import asdict
+from pathlib import Path
+
+import numpy as np
+
+import gfvsi_tools.in_process as in_process
+from gfvsi_bringup.scenario import shipped_scenario
+from gfvsi_bringup.scenario_file import load_scenario_file
+from gfvsi_tools.analysis.pipeline import analyse_run
+from gfvsi_tools.presets import build_controller
+from hinf_controller.design.observer_design import ObserverGains, box_si_peak, build_design, design_figures, tune
+from hinf_controller.design.tune_cli import load_tuning
+from hinf_controller.design_file import Design
+from hinf_controller.runtime import StateSpaceController
+from inverter_plant import SystemParameters, load_parameters
+
+CASES = ("case1", "case3", "case4_weak_grid", "case5_distorted_grid")
+TAIL_S = 2.0 / 60.0
+
+
+class _Candidate:
+    """A ``build_controller`` back-end for a design that is not shipped (the same adapter as preset ``hinf``)."""
+
+    def __init__(self, design: Design, params: SystemParameters) -> None:
+        self.controller = StateSpaceController(design, v_limit=params.v_dc)
+
+    def step(self, i_ref: float, sample) -> float:
+        return self.controller.step(i_ref, sample.i_inv, sample.v_pcc)
+
+    def track(self, v_applied: float, i_ref: float, sample) -> None:
+        self.controller.track(v_applied, i_ref, sample.i_inv, sample.v_pcc)
+
+
+def segments(params: SystemParameters, case: str, preset: str, design: Design | None = None) -> list[dict]:
+    """Per segment after the warm-up: RMS error %, tail %, TDD %, saturation %, tripped (``design`` replaces hinf)."""
+    def chosen(name: str, p: SystemParameters) -> object:
+        return _Candidate(design, p) if design is not None and name == "hinf" else build_controller(name, p)
+
+    saved = in_process.build_controller
+    in_process.build_controller = chosen
+    try:
+        scenario = load_scenario_file(shipped_scenario(f"{case}.yaml"), preset)
+        run = in_process.simulate_scenario(scenario, params=params).data
+    finally:
+        in_process.build_controller = saved
+    rows = []
+    for segment in analyse_run(run, scenario, params=params).segments:
+        if segment.plan.warmup:
+            continue
+        tail = (run.t >= segment.t_end - TAIL_S - 1e-9) & (run.t < segment.t_end - 1e-9)
+        error = run.i_ref[tail] - run.i_inv[tail]
+        rows.append({"t": round(segment.t_start, 4), "rms": segment.tracking_rms_pct,
+                     "tail": 100.0 * float(np.sqrt(np.mean(error**2))) / params.i_rated_rms,
+                     "tdd": None if segment.harmonics is None else segment.harmonics.tdd_pct,
+                     "saturated": segment.v_inv_saturated_pct, "tripped": bool(segment.tripped)})
+    return rows
+
+
+def measure(params: SystemParameters, gains: ObserverGains | None) -> dict:
+    """Loop figures and scenario segments of ``gains`` (None: preset ``pr``)."""
+    if gains is None:
+        return {case: segments(params, case, "pr") for case in CASES}
+    tuning = load_tuning()
+    design = build_design(params, gains)
+    figures = design_figures(params, design, tuning.l_th_box, tuning.r_th_box, tuning.l_th_perf,
+                             tuning.harmonics_pu)
+    fine = box_si_peak(params, design, list(np.linspace(0.0, 5.0e-3, 21)), [0.0, 0.025, 0.05])
+    return {"gains": asdict(gains), "order": design.order, "figures": figures, "si_peak_21x3": fine[0]} | {
+        case: segments(params, case, "hinf", design) for case in CASES}
+
+
+def _row(name: str, result: dict, pr: dict) -> str:
+    def joined(case: str, key: str = "rms") -> str:
+        return " / ".join(f"{row[key]:.2f}" for row in result[case])
+
+    ratio = max(h["rms"] / p["rms"] for h, p in zip(result["case1"], pr["case1"], strict=True) if p["rms"] > 0)
+    case3_wins = all(h["rms"] <= p["rms"] for h, p in zip(result["case3"], pr["case3"], strict=True))
+    tails = max(row["tail"] for case in ("case3", "case4_weak_grid") for row in result[case])
+    trips = any(row["tripped"] for case in CASES for row in result[case])
+    return (f"| {name} | {result['si_peak_21x3']:.3f} | {result['order']} | {joined('case4_weak_grid')} | "
+            f"{joined('case1')} (x{ratio:.2f}) | {joined('case3')} ({'<= pr' if case3_wins else 'loses'}) | "
+            f"{tails:.3f} | {joined('case5_distorted_grid', 'tdd')} | {'yes' if trips else 'no'} |")
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Tune each bound, measure, write DIR/<row>.json and print the table."""
+    parser = argparse.ArgumentParser(prog="pareto_hinf", description=__doc__.split("\n\n")[0])
+    parser.add_argument("--out", required=True, type=Path)
+    parser.add_argument("--si-bounds", type=float, nargs="*", default=[1.6, 1.7, 1.8, 2.0])
+    parser.add_argument("--evaluations", type=int, default=1200)
+    parser.add_argument("--restarts", type=int, default=2)
+    parser.add_argument("--gains", type=Path, nargs="*", default=[])
+    args = parser.parse_args(argv)
+    args.out.mkdir(parents=True, exist_ok=True)
+    params, tuning = load_parameters(), load_tuning()
+    pr = measure(params, None)
+    rows = {"shipped": measure(params, tuning.start_gains)}
+    for path in args.gains:
+        rows[path.stem] = measure(params, ObserverGains(**json.loads(path.read_text())["gains"]))
+    for bound in args.si_bounds:
+        started = time.perf_counter()
+        gains, _ = tune(params, tuning.start_gains, si_bound=bound, l_th_box=tuning.l_th_box,
+                        r_th_box=tuning.r_th_box, l_th_perf=tuning.l_th_perf, harmonics_pu=tuning.harmonics_pu,
+                        restarts=args.restarts, evaluations=args.evaluations, seed=tuning.seed,
+                        progress=lambda _: None)
+        rows[f"si_bound {bound:g}"] = measure(params, gains) | {"tuning_s": time.perf_counter() - started}
+        print(f"pareto_hinf: si_bound {bound:g} tuned in {time.perf_counter() - started:.0f} s", file=sys.stderr)
+    (args.out / "pr.json").write_text(json.dumps(pr, indent=1))
+    for name, result in rows.items():
+        (args.out / f"{name.replace(' ', '_')}.json").write_text(json.dumps(result, indent=1))
+    print("| row | peak \\|S_i\\| (21x3) | order | case4 RMS % per segment | CASE-1 (max hinf/pr) | CASE-3 | "
+          "max tail case3/case4 % | case5 TDD % | trip |")
+    print("| --- | --- | --- | --- | --- | --- | --- | --- | --- |")
+    def listed(case: str, key: str = "rms") -> str:
+        return " / ".join(f"{row[key]:.2f}" for row in pr[case])
+
+    print(f"| pr | - | - | {listed('case4_weak_grid')} | {listed('case1')} | {listed('case3')} | - | "
+          f"{listed('case5_distorted_grid', 'tdd')} | - |")
+    for name, result in rows.items():
+        print(_row(name, result, pr))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
