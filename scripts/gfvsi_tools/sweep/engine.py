@@ -155,13 +155,17 @@ def _pool(sweep: Sweep, tasks: list[Key], workers: int) -> Iterator[tuple[Key, d
             finished, _ = wait(pending, return_when=FIRST_COMPLETED)
             for future in finished:
                 key = pending.pop(future)
-                try:
-                    row = future.result()
-                except Exception as error:
-                    raise SweepCaseError(f"{_describe(sweep, key)}: {type(error).__name__}: {error}") from error
-                yield key, row
+                yield key, _row(sweep, key, future)
     finally:
         executor.shutdown(wait=True, cancel_futures=True)
+
+
+def _row(sweep: Sweep, key: Key, future: Any) -> dict[str, Any]:
+    """Return the row a finished future (local pool or Dask) holds; a case that raised names itself."""
+    try:
+        return future.result()
+    except Exception as error:
+        raise SweepCaseError(f"{_describe(sweep, key)}: {type(error).__name__}: {error}") from error
 
 
 def _dask(sweep: Sweep, tasks: list[Key], address: str | None, local_workers: int | None
@@ -178,11 +182,7 @@ def _dask(sweep: Sweep, tasks: list[Key], address: str | None, local_workers: in
         futures = {client.submit(_dask_task, shared, *key, pure=False): key for key in tasks}
         for future in as_completed(futures):
             key = futures[future]
-            try:
-                row = future.result()
-            except Exception as error:
-                raise SweepCaseError(f"{_describe(sweep, key)}: {type(error).__name__}: {error}") from error
-            yield key, row
+            yield key, _row(sweep, key, future)
     finally:
         client.close()
         if cluster is not None:
