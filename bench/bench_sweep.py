@@ -2,7 +2,8 @@
 shipped ``scr_boundary`` SPEC end to end on every core of this machine.
 
 Targets: >= 50 000 simulated steps/s per worker on the averaged bridge with the PLL and the controller in the loop;
-the stability/margin figures of a case in < 50 ms; ``scr_boundary.yaml`` (252 runs) in < 2 minutes on 2 cores.
+the stability/margin figures of a case in < 50 ms; ``scr_boundary.yaml`` (205 cases, 820 runs) in < 2 minutes on
+2 cores.
 Absolute rates depend on what else the machine runs: the load average is printed beside them.
 """
 

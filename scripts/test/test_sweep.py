@@ -186,7 +186,7 @@ def test_every_hinf_case_in_its_design_box_is_stable() -> None:
     box_l, box_r = max(tuning.l_th_box), max(tuning.r_th_box)
     sweep = load_sweep(SHIPPED / "scr_boundary.yaml")
     inside = [c for c in sweep.cases if c.values["l_th"] <= box_l and c.values["r_th"] <= box_r]
-    assert len(inside) == 11 * 3  # 0 to 5 mH in 0.5 mH steps, three R_Th
+    assert len(inside) == 21 * 5  # 0 to 5 mH in 0.25 mH steps, five R_Th
     for case in inside:
         figures = loop_figures(sweep, "hinf", case.values)
         assert figures["stable"] and figures["slowest_damping"] > 0.0 and math.isfinite(figures["si_peak"]), case
