@@ -138,13 +138,21 @@ def test_an_interrupted_sweep_resumes_without_recomputing(tmp_path: Path) -> Non
 
 
 @pytest.mark.slow
-def test_one_worker_two_workers_and_a_local_dask_cluster_give_the_same_results(tmp_path: Path) -> None:
+def test_one_worker_two_workers_a_local_and_a_remote_dask_cluster_give_the_same_results(tmp_path: Path) -> None:
     spec = small_spec(tmp_path, GRID)
     for name, extra in (("one", ["--workers", "1"]), ("two", ["--workers", "2"]), ("dask", ["--dask-local", "2"])):
         assert main([str(spec), "--out", str(tmp_path / name), "--no-progress", *extra]) == 0
-    one, two, dask = (pd.read_parquet(tmp_path / name / "results.parquet") for name in ("one", "two", "dask"))
+    # --dask ADDRESS: a scheduler and workers the sweep did not start (as on a cluster), reached by address
+    from distributed import LocalCluster
+
+    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cluster:
+        address = cluster.scheduler_address
+        assert main([str(spec), "--out", str(tmp_path / "remote"), "--no-progress", "--dask", address]) == 0
+    one, two, dask, remote = (pd.read_parquet(tmp_path / name / "results.parquet")
+                              for name in ("one", "two", "dask", "remote"))
     pd.testing.assert_frame_equal(one, two, check_exact=True)
     pd.testing.assert_frame_equal(one, dask, check_exact=True)
+    pd.testing.assert_frame_equal(one, remote, check_exact=True)
     assert list(one.columns[:5]) == ["controller", "case", "draw", "l_th", "c_f_scale"]
     assert {"stable", "si_peak", "slowest_damping", "rms_pct_max", "tail_pct_max", "peak_error_a", "thd_pct_max",
             "tdd_pct_max", "tripped", "seg0_rms_pct", "seg1_tail_pct"} <= set(one.columns)
