@@ -14,7 +14,7 @@ Parameter ``active`` (default true) makes controllers swappable at run time:
 The output depends only on the messages' contents, never on their arrival order. The node is a plain callback node
 (each message callback answers what it can), run on :class:`gfvsi_common.lockstep.LockstepExecutor`; a change of
 ``active`` takes effect once the node has handled every measurement it holds, or when its idle timer finds that no
-input has come for ``_IDLE_S`` (so a node can take over from a controller that died). Swapping both nodes while the
+input has come for ``_SWAP_IDLE_S`` (so a node can take over from a controller that died). Swapping both nodes while the
 plant holds at a gate therefore swaps exactly at the gate's step, however late either node is; swapping one node
 alone leaves both or neither publishing. The first command is published only once ``min_readers`` readers have
 matched (volatile QoS: a reader that matches later misses what came before); until then measurements wait.
@@ -37,8 +37,9 @@ from .descriptors import describe, integer_range
 from .lockstep import fast_subscriptions, readers_matched
 
 _BOOL, _INT, _STRING = ParameterType.PARAMETER_BOOL, ParameterType.PARAMETER_INTEGER, ParameterType.PARAMETER_STRING
-# s (wall clock) without a message after which the node counts as idle: a requested swap applies.
-_IDLE_S = 0.05
+# s (wall clock) without a message after which a requested swap applies although an input is missing; longer than
+# the executor's own idle wait (gfvsi_common.lockstep.IDLE_S), so a merely late command is not taken for a dead one.
+_SWAP_IDLE_S = 0.05
 
 
 class ControllerNode(Node):
@@ -82,7 +83,7 @@ class ControllerNode(Node):
         fast_subscriptions(self, self._subscriptions_per_step)
         self._readers_matched = False
         self._handled_since_tick = 0
-        self.create_timer(_IDLE_S, self._on_idle_timer)
+        self.create_timer(_SWAP_IDLE_S, self._on_idle_timer)
 
     def declare_preset(self, presets: dict[str, str], default: str) -> str:
         """Declare the read-only ``preset`` parameter and return its value.
