@@ -1,7 +1,8 @@
 """H-bridge models: the averaged bridge and unipolar sinusoidal PWM with a symmetric triangular carrier.
 
-Both turn the voltage command held over one switching period ``ts`` into a sequence of constant-voltage
-sub-intervals ``((duration, v_inv), ...)``; the plant integrates its linear model exactly over each one.
+The averaged bridge applies the saturated command over the whole switching period ``ts``; unipolar PWM turns it
+into constant-voltage sub-intervals ``((duration, v_inv), ...)``, two pulses at fixed centres, which the plant
+integrates in closed form.
 """
 
 from __future__ import annotations
@@ -12,11 +13,6 @@ BRIDGE_MODELS = ("averaged", "switched")
 def saturate(v_command: float, v_dc: float) -> float:
     """Clip the command to what the bridge can produce, ``[-v_dc, v_dc]`` (V)."""
     return max(-v_dc, min(v_dc, v_command))
-
-
-def averaged_intervals(v_command: float, v_dc: float, ts: float) -> tuple[tuple[float, float], ...]:
-    """Averaged bridge: the saturated command over the whole period (the switching-cycle average, eqs. (1)-(3))."""
-    return ((ts, saturate(v_command, v_dc)),)
 
 
 def unipolar_intervals(v_command: float, v_dc: float, ts: float) -> tuple[tuple[float, float], ...]:
@@ -33,13 +29,19 @@ def unipolar_intervals(v_command: float, v_dc: float, ts: float) -> tuple[tuple[
         Five intervals ``0, +-v_dc, 0, +-v_dc, 0`` whose durations sum to ``ts`` (zero-length ones are kept so the
         pattern always has the same shape).
     """
-    m = saturate(v_command, v_dc) / v_dc
-    level = v_dc if m >= 0.0 else -v_dc
-    m = abs(m)
-    edge = 0.25 * ts * (1.0 - m)  # zero state at each end of the period
-    pulse = 0.5 * ts * m
+    level, pulse = unipolar_pulse(v_command, v_dc, ts)
+    edge = 0.25 * ts - 0.5 * pulse  # zero state at each end of the period
     middle = ts - 2.0 * edge - 2.0 * pulse  # both legs on: zero state around the carrier valley
     return ((edge, 0.0), (pulse, level), (middle, 0.0), (pulse, level), (edge, 0.0))
 
 
-INTERVALS = {"averaged": averaged_intervals, "switched": unipolar_intervals}
+def unipolar_pulse(v_command: float, v_dc: float, ts: float) -> tuple[float, float]:
+    """Level (V, ``+-v_dc``) and width (s, ``|m| ts / 2``) of each of the two pulses of :func:`unipolar_intervals`.
+
+    The pulses are centred at ``ts / 4`` and ``3 ts / 4`` whatever the command, which is what lets the plant
+    integrate a PWM period in closed form (:meth:`inverter_plant.simulator.ExactPropagator.pwm_period`).
+    """
+    m = saturate(v_command, v_dc) / v_dc
+    return (v_dc if m >= 0.0 else -v_dc), 0.5 * ts * abs(m)
+
+

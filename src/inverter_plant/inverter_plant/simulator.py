@@ -1,9 +1,9 @@
 """Sampled-data simulation of the VSI plant: exact integration of eqs. (1)-(3) between bridge events.
 
 One call of :meth:`InverterPlant.advance` moves the plant over one control period ``ts``. The bridge turns the
-command into constant-voltage sub-intervals (one for the averaged bridge, five for unipolar PWM); over each the
-linear model is integrated exactly (zero-order hold on ``v_inv`` and on the grid emf, the emf taken at the middle
-of the sub-interval, which removes the half-interval lag a start-of-interval sample would add).
+command into constant-voltage sub-intervals (one for the averaged bridge, two pulses and three zero states for
+unipolar PWM); the linear model is integrated exactly over them, with the grid emf linear between the period's
+two ends (:class:`ExactPropagator`).
 """
 
 from __future__ import annotations
@@ -17,7 +17,7 @@ import scipy.optimize
 
 from gfvsi_interfaces.schema import Measurement
 
-from .bridge import BRIDGE_MODELS, INTERVALS
+from .bridge import BRIDGE_MODELS, saturate, unipolar_pulse
 from .grid import GridSource
 from .model import INPUTS, OUTPUTS, check_grid_impedance, matrices
 from .parameters import ParameterError, SystemParameters
@@ -40,17 +40,20 @@ def van_loan(a: np.ndarray, b: np.ndarray, duration: float) -> tuple[np.ndarray,
 
 
 class ExactPropagator:
-    """Exact solution of ``dx/dt = A x + B [v_inv, v_th]`` over intervals of constant ``v_inv``.
+    """Exact solution of ``dx/dt = A x + B [v_inv, v_th]`` over one control period, for both bridges.
 
-    Over each interval the grid emf ``v_th`` is linear in time (given by its values at the two ends).
+    Over the period the grid emf ``v_th`` is linear in time (given by its values at the two ends).
 
     The piecewise-linear emf matters: holding it constant over a period would add a sawtooth of about
     ``w0 ts V / 2`` (3 V here) whose current ripple, sampled at the same phase every period, biases the sampled
     fundamental by about 0.2 %. The chord error of a 60 Hz sine over 50 us is below 0.02 V.
 
-    The full control period uses precomputed matrices (:func:`van_loan`); intervals of other lengths (PWM
-    sub-intervals) use the modal form ``A = V diag(lambda) V^-1``, in which every mode has a closed-form solution.
-    The model is lossy (``R_f, R_T > 0``), so no eigenvalue is zero and the three modes are distinct.
+    The averaged bridge holds ``v_inv`` over the period: precomputed matrices (:func:`van_loan`). The unipolar
+    PWM bridge applies two pulses of ``+-v_dc``, of width ``w`` and centred at ``ts/4`` and ``3 ts/4``
+    (:func:`~inverter_plant.bridge.unipolar_intervals`); by superposition its period is the averaged one with
+    ``v_inv = 0`` plus the pulses' response, which in the modal form ``A = V diag(lambda) V^-1`` is, per mode,
+    ``(exp(3 lambda ts/4) + exp(lambda ts/4)) 2 sinh(lambda w/2) / lambda`` times the mode's input weight:
+    one ``sinh`` per mode depends on the command. The model is lossy (``R_f, R_T > 0``), so no eigenvalue is zero.
 
     Parameters
     ----------
@@ -70,15 +73,14 @@ class ExactPropagator:
             [*row_phi, *row_g0, row_g1[1]] for row_phi, row_g0, row_g1 in zip(phi, gamma0, gamma1, strict=True)
         ]
         eigenvalues, vectors = np.linalg.eig(self.a)
-        inverse = np.linalg.inv(vectors)
-        beta = inverse @ self.b
-        self._lam = [complex(v) for v in eigenvalues]
-        self._vec = [[complex(v) for v in row] for row in vectors]
-        self._inv = [[complex(v) for v in row] for row in inverse]
-        self._beta = [(complex(row[0]), complex(row[1])) for row in beta]
+        weights = np.linalg.solve(vectors, self.b[:, 0])  # the modes' share of v_inv
+        placement = np.exp(0.75 * eigenvalues * ts) + np.exp(0.25 * eigenvalues * ts)
+        pulses = vectors * (2.0 * weights * placement / eigenvalues)  # column j: state response per sinh of mode j
+        self._half_lambda = [complex(v) / 2.0 for v in eigenvalues]
+        self._pulses = [[complex(v) for v in row] for row in pulses]
 
     def period(self, x: list[float], v_inv: float, v_th0: float, v_th1: float) -> list[float]:
-        """State after one full control period.
+        """State after one full control period of constant ``v_inv``.
 
         The three-state plant (every step of a run) has its dot products written out, summed left to right as the
         general form does: the same numbers, about twice as fast.
@@ -91,24 +93,14 @@ class ExactPropagator:
         vector = (*x, v_inv, v_th0, dv_th)
         return [sum(m * v for m, v in zip(row, vector, strict=True)) for row in self._period]
 
-    def intervals(self, x: list[float], segments: list[tuple[float, float, float, float]]) -> list[float]:
-        """State after consecutive ``(duration, v_inv, v_th0, v_th1)`` segments (zero durations are skipped)."""
-        z = [sum(m * v for m, v in zip(row, x, strict=True)) for row in self._inv]
-        for duration, v_inv, v_th0, v_th1 in segments:
-            if duration <= 0.0:
-                continue
-            for j, lam in enumerate(self._lam):
-                arg = lam * duration
-                decay = cmath.exp(arg)
-                if abs(arg) > 1e-4:
-                    hold = (decay - 1.0) / lam
-                    ramp = (decay - 1.0 - arg) / (lam * arg)
-                else:  # series of the two integrals, avoiding the cancellation in decay - 1 - arg
-                    hold = duration * (1.0 + arg / 2.0 + arg * arg / 6.0)
-                    ramp = duration * (0.5 + arg / 6.0 + arg * arg / 24.0)
-                b_inv, b_th = self._beta[j]
-                z[j] = decay * z[j] + hold * (b_inv * v_inv + b_th * v_th0) + ramp * b_th * (v_th1 - v_th0)
-        return [sum(m * v for m, v in zip(row, z, strict=True)).real for row in self._vec]
+    def pwm_period(self, x: list[float], level: float, width: float, v_th0: float, v_th1: float) -> list[float]:
+        """State after one period of unipolar PWM: pulses of ``level`` (V) and ``width`` (s) at ``ts/4``, ``3 ts/4``."""
+        after = self.period(x, 0.0, v_th0, v_th1)
+        if width <= 0.0:
+            return after
+        s0, s1, s2 = (cmath.sinh(h * width) for h in self._half_lambda)
+        return [v + level * (p0 * s0 + p1 * s1 + p2 * s2).real for v, (p0, p1, p2) in zip(after, self._pulses,
+                                                                                          strict=True)]
 
     def span(self, x: list[float], duration: float, v_inv: float, v_th0: float, v_th1: float) -> list[float]:
         """State after one interval of any length, from its matrix exponential (slow: rare paths and checks)."""
@@ -147,6 +139,7 @@ class InverterPlant:
         trip_current: float | None = None,
     ) -> None:
         self.params = params
+        self._ts, self._v_dc = params.ts, params.v_dc
         self.grid = GridSource(params.v_rms, params.f0, harmonics=dict(params.harmonics))
         self.step_index = 0
         self.time_origin = 0.0  # s; > 0 puts a warm-up before t = 0 (step 0 is at t = -time_origin)
@@ -175,7 +168,7 @@ class InverterPlant:
         if bridge_model not in BRIDGE_MODELS:
             raise ParameterError(f"'bridge_model' must be one of {BRIDGE_MODELS}, got {bridge_model!r}")
         self.bridge_model = bridge_model
-        self._intervals = INTERVALS[bridge_model]
+        self._switched = bridge_model == "switched"
 
     def set_trip_current(self, trip_current: float) -> None:
         """Set the over-current trip level on ``|i_l|`` and ``|i_inv|`` (A, > 0)."""
@@ -195,7 +188,7 @@ class InverterPlant:
     @property
     def time(self) -> float:
         """Simulation time of the current sample, s: ``step_index ts - time_origin``."""
-        return self.step_index * self.params.ts - self.time_origin
+        return self.step_index * self._ts - self.time_origin
 
     # -- protection ----------------------------------------------------------------------------------------
     def trip(self, reason: str) -> None:
@@ -226,23 +219,16 @@ class InverterPlant:
         The command is ignored while tripped. The one-sample computation delay of a digital controller is the
         caller's business (see :func:`inverter_plant.closed_loop.simulate`).
         """
-        ts = self.params.ts
+        ts, v_dc, grid = self._ts, self._v_dc, self.grid
+        v_th0, v_th1 = grid.value(), grid.value(ts)
         if self.tripped:
-            self._advance_blocked(ts)
-        elif self.bridge_model == "averaged":
-            ((_, v_inv),) = self._intervals(v_command, self.params.v_dc, ts)
-            self._x = self._full.period(self._x, v_inv, self.grid.value(), self.grid.value(ts))
+            self._advance_blocked(ts, v_th0, v_th1)
+        elif self._switched:
+            level, width = unipolar_pulse(v_command, v_dc, ts)
+            self._x = self._full.pwm_period(self._x, level, width, v_th0, v_th1)
         else:
-            segments = []
-            start = 0.0
-            v_th0 = self.grid.value()
-            for duration, v_inv in self._intervals(v_command, self.params.v_dc, ts):
-                v_th1 = self.grid.value(start + duration)
-                segments.append((duration, v_inv, v_th0, v_th1))
-                start += duration
-                v_th0 = v_th1
-            self._x = self._full.intervals(self._x, segments)
-        self.grid.advance(ts)
+            self._x = self._full.period(self._x, saturate(v_command, v_dc), v_th0, v_th1)
+        grid.advance(ts)
         self.step_index += 1
         peak = max(abs(self._x[0]), abs(self._x[2]))
         if peak > self.trip_current and not self.tripped:
@@ -250,8 +236,7 @@ class InverterPlant:
                 f"over-current: |i| = {peak:.1f} A > trip_current {self.trip_current:.1f} A at step {self.step_index}"
             )
 
-    def _advance_blocked(self, ts: float) -> None:
-        v_th0, v_th1 = self.grid.value(), self.grid.value(ts)
+    def _advance_blocked(self, ts: float, v_th0: float, v_th1: float) -> None:
         i_l = self._x[0]
         if i_l != 0.0:
             clamp = -math.copysign(self.params.v_dc, i_l)  # the diodes conduct against the current

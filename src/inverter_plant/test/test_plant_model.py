@@ -10,7 +10,9 @@ import numpy as np
 import pytest
 
 from inverter_plant import load_parameters, resonance_frequency, state_space, transfer_functions
-from inverter_plant.bridge import unipolar_intervals
+from inverter_plant.bridge import unipolar_intervals, unipolar_pulse
+from inverter_plant.grid import GridSource
+from inverter_plant.parameters import Harmonic
 from inverter_plant.sampled_loop import discrete_plant
 from inverter_plant.simulator import ExactPropagator, InverterPlant
 
@@ -76,18 +78,26 @@ def test_resonance_of_the_discrete_model_matches_the_formula(l_th: float, f_expe
     assert f_model == pytest.approx(f_formula, rel=0.01)
 
 
-def test_modal_sub_intervals_equal_the_matrix_exponential() -> None:
+def test_closed_form_periods_equal_the_matrix_exponential_interval_by_interval() -> None:
     system = state_space(P, 3e-4, 0.02)
     propagator = ExactPropagator(system.A, system.B, TS)
     rng = np.random.default_rng(1)
     x = [12.0, 250.0, -8.0]
-    for duration in (1e-9, 3.1e-6, 17.3e-6, TS):
-        v_inv, v_th0, v_th1 = rng.uniform(-500, 500, 3)
-        modal = propagator.intervals(x, [(duration, v_inv, v_th0, v_th1)])
-        reference = propagator.span(x, duration, v_inv, v_th0, v_th1)
-        assert modal == pytest.approx(reference, rel=1e-10, abs=1e-9)
     full = propagator.period(x, 100.0, 20.0, 30.0)
     assert full == pytest.approx(propagator.span(x, TS, 100.0, 20.0, 30.0), rel=1e-12, abs=1e-10)
+    # PWM: the five constant-voltage intervals one after the other, each from its own matrix exponential, the emf
+    # on the period's chord; the closed form must give the same state (1e-10: rounding of the exponentials).
+    for v_command in (-700.0, -420.0, -3.0, 0.0, 1e-6, 77.0, 399.0, 700.0):
+        v_th0, v_th1 = rng.uniform(-340.0, 340.0, 2)
+        reference, start = list(x), 0.0
+        for duration, level in unipolar_intervals(v_command, P.v_dc, TS):
+            chord = [v_th0 + (v_th1 - v_th0) * t / TS for t in (start, start + duration)]
+            if duration > 0.0:
+                reference = propagator.span(reference, duration, level, *chord)
+            start += duration
+        level, width = unipolar_pulse(v_command, P.v_dc, TS)
+        closed = propagator.pwm_period(x, level, width, v_th0, v_th1)
+        assert closed == pytest.approx(reference, rel=1e-10, abs=1e-9)
 
 
 def test_unipolar_pwm_intervals_average_to_the_command() -> None:
@@ -136,14 +146,14 @@ def test_switching_ripple_at_twice_fsw_is_what_the_lcl_attenuation_predicts() ->
         for a, b in itertools.pairwise(points):
             if any(abs(a - m * TS / fine) < 1e-15 for m in range(fine)):
                 i_fine.append(x[2])
-            start_s, end_s, level = _interval_at(edges[-5:], t_k - t0 + 0.5 * (a + b))
-            # The plant interpolates the emf linearly between switching instants; so does this finer run.
-            v_s, v_e = (V_TH * math.sin(W0 * (t0 + edge)) for edge in (start_s, end_s))
+            *_, level = _interval_at(edges[-5:], t_k - t0 + 0.5 * (a + b))
+            # The plant takes the emf on its chord over the period; so does this finer run.
+            v_s, v_e = (V_TH * math.sin(W0 * (t_k + edge)) for edge in (0.0, TS))
 
-            def emf(tau: float, v_s: float = v_s, v_e: float = v_e, s0: float = start_s, s1: float = end_s) -> float:
-                return v_s + (v_e - v_s) * (tau - s0) / (s1 - s0)
+            def emf(tau: float, v_s: float = v_s, v_e: float = v_e) -> float:
+                return v_s + (v_e - v_s) * tau / TS
 
-            x = propagator.intervals(x, [(b - a, level, emf(t_k - t0 + a), emf(t_k - t0 + b))])
+            x = propagator.span(x, b - a, level, emf(a), emf(b))
         plant.advance(command)
         assert x == pytest.approx(list(plant.state), rel=1e-9, abs=1e-9)  # the fine run is the plant's run
     period = STEPS_PER_3_CYCLES * TS
@@ -218,3 +228,31 @@ def test_over_current_trips_and_the_blocked_bridge_brings_i_l_to_zero() -> None:
     assert abs(plant.state[1]) < P.v_dc
     plant.reset_trip()
     assert not plant.tripped and plant.trip_reason == ""
+
+
+def test_grid_emf_equals_its_formula_through_setting_changes_and_advances() -> None:
+    """The kept emf (now and one period ahead) must be the waveform itself after every setter and advance."""
+    grid = GridSource(240.0, 60.0, harmonics={5: Harmonic(amplitude=0.04, phase=0.3)})
+    theta, scale, frequency, harmonics = 0.0, 1.0, 60.0, {5: (0.04, 0.3)}
+
+    def expected(delay: float) -> float:
+        phase = theta + 2.0 * math.pi * frequency * delay
+        v = math.sin(phase) + sum(a * math.sin(h * phase + p) for h, (a, p) in harmonics.items())
+        return math.sqrt(2.0) * 240.0 * scale * v
+
+    for k in range(400):
+        if k == 100:
+            grid.set_scale(scale := 0.8)
+        if k == 150:
+            grid.set_harmonic(3, 0.05, -1.0)
+            harmonics[3] = (0.05, -1.0)
+        if k == 200:
+            grid.set_frequency(frequency := 59.5)
+        assert grid.value() == pytest.approx(expected(0.0), abs=1e-9)  # V; phase rounding ~1e-13 rad
+        assert grid.value(TS) == pytest.approx(expected(TS), abs=1e-9)
+        dt = TS if k % 3 else 0.7 * TS  # the advance either takes over the value asked ahead or evaluates anew
+        grid.advance(dt)
+        theta += 2.0 * math.pi * frequency * dt
+    assert grid.scale == 0.8 and grid.frequency == 59.5 and grid.harmonics[3].amplitude == 0.05
+    with pytest.raises(TypeError):
+        grid.harmonics[3] = Harmonic()  # read-only: only set_harmonic changes the waveform
