@@ -182,7 +182,7 @@ class ControllerNode(Node):
                 break
             if self.active:
                 v_inv = self.compute(i_ref, sample)
-                self._publisher.publish(wire.COMMAND.encode(io.Command(step, sample.t, v_inv, self.controller_id)))
+                self._publisher.publish(wire.COMMAND.serialize(io.Command(step, sample.t, v_inv, self.controller_id)))
             elif step in commands:
                 self.follow(commands.pop(step), i_ref, sample)
                 self._drop_before(commands, step)

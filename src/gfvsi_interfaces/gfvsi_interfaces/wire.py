@@ -57,6 +57,8 @@ class Layout(Generic[R]):
         self._cdr_size = len(cdr)
         self._cdr_values_at = len(cdr) - 8 * len(self.fields)
         self._values = struct.Struct(f"<{len(self.fields)}d")
+        self._cdr_template = _zero_padding(cdr, self._message, self._cdr_label_at, self._cdr_label,
+                                           self._cdr_values_at)
 
     def encode(self, record: R) -> Float64MultiArray:
         """Return the message holding ``record``.
@@ -67,6 +69,17 @@ class Layout(Generic[R]):
             raise LabelError(f"{len(record)} values for the {len(self.fields)} fields {self.label}")
         self._message.data = array("d", record)
         return self._message
+
+    def serialize(self, record: R) -> bytes:
+        """Return the CDR bytes of the message holding ``record``, ready for ``publish`` (rclpy publishes bytes raw).
+
+        rclpy's own serialisation of this layout with the values written in place: the same bytes a message object
+        would be serialised to (the padding aside), without building and converting one (~8 us a message here).
+        """
+        if len(record) != len(self.fields):
+            raise LabelError(f"{len(record)} values for the {len(self.fields)} fields {self.label}")
+        self._values.pack_into(self._cdr_template, self._cdr_values_at, *record)
+        return bytes(self._cdr_template)
 
     def decode(self, message: Float64MultiArray) -> R:
         """Return the record a message holds, its fields found by label.
@@ -115,6 +128,28 @@ class Layout(Generic[R]):
         if self._in_place(data):
             return round(struct.unpack_from("<d", data, self._cdr_values_at)[0])
         return self.decode(deserialize_message(data, Float64MultiArray)).step
+
+
+def _zero_padding(cdr: bytes, message: Float64MultiArray, label_at: int, label: bytes, values_at: int) -> bytearray:
+    """Return ``cdr`` (one labelled dimension) with its two alignment gaps set to zero.
+
+    rmw leaves padding uninitialised, so two processes would otherwise publish different bytes for equal messages
+    (and record different bags). CDR aligns to the payload's start, after the 4-byte encapsulation header: after the
+    label's terminating NUL up to 4 bytes for the dimension's ``size`` and ``stride`` and the array's
+    ``data_offset`` and length (four uint32), and after those up to 8 bytes for the float64 values.
+    """
+    template = bytearray(cdr)
+    label_end = label_at + len(label) + 1
+    uint32s_at = 4 + -(-(label_end - 4) // 4) * 4
+    gaps = (range(label_end, uint32s_at), range(uint32s_at + 16, values_at))
+    if not 0 <= values_at - (uint32s_at + 16) < 8:
+        raise RuntimeError(f"unexpected CDR layout for {label.decode()!r}: values at byte {values_at}")
+    for gap in gaps:
+        for i in gap:
+            template[i] = 0
+    if deserialize_message(bytes(template), Float64MultiArray) != message:
+        raise RuntimeError(f"zeroing the CDR padding of {label.decode()!r} changed the message")
+    return template
 
 
 MEASUREMENT = Layout(Measurement)

@@ -7,7 +7,7 @@ import subprocess
 import sys
 
 import pytest
-from rclpy.serialization import serialize_message
+from rclpy.serialization import deserialize_message, serialize_message
 from std_msgs.msg import Float64MultiArray, MultiArrayDimension
 
 from gfvsi_interfaces import schema as io
@@ -52,6 +52,36 @@ def test_records_read_in_place_from_cdr_are_the_decoded_records(step: int) -> No
     assert wire.COMMAND.decode_raw(reordered) == io.Command(step, 2e-4, -12.0, 1.0)
     with pytest.raises(io.LabelError):
         wire.COMMAND.step_of(serialize_message(_message("t,v_inv", [1.0, 2.0])))
+
+
+def test_serialized_records_are_the_messages_rclpy_would_publish() -> None:
+    # The nodes publish these bytes raw: they must deserialise to exactly the message encode() builds (so every
+    # reader, rclpy or the bag, sees the same message) and read back in place to the record, whatever came before.
+    cases = [(wire.MEASUREMENT, SAMPLE), (wire.MEASUREMENT, SAMPLE._replace(step=2**53, tripped=True, v_pcc=-1e300)),
+             (wire.REFERENCE, io.Reference(3, 1.5e-4, -63.2, 6.1, 239.9, 60.01)),
+             (wire.COMMAND, io.Command(4, 2e-4, 401.5, 1.0)), (wire.COMMAND, io.Command(5, 2.5e-4, -0.0, 0.0))]
+    for layout, record in cases:
+        data = layout.serialize(record)
+        assert isinstance(data, bytes) and len(data) == len(serialize_message(layout.encode(record)))
+        assert deserialize_message(data, Float64MultiArray) == layout.encode(record)
+        assert layout.decode_raw(data) == record
+    with pytest.raises(io.LabelError, match="3 values for the 4 fields"):
+        wire.COMMAND.serialize((1, 0.0, 0.0))
+
+
+def test_serialized_records_are_the_same_bytes_in_every_process() -> None:
+    # rmw leaves CDR padding uninitialised; the template's is zeroed, so a composed and a separate run (or two
+    # machines) publish, and record, identical bytes for identical records.
+    script = ("from gfvsi_interfaces import wire; from gfvsi_interfaces import schema as io; "
+              "print(wire.MEASUREMENT.serialize(io.Measurement(3, 1.5e-4, 1, 2, 3, 4, 5, 6, 7, False)).hex(), "
+              "wire.REFERENCE.serialize(io.Reference(3, 1.5e-4, 1, 2, 3, 4)).hex(), "
+              "wire.COMMAND.serialize(io.Command(3, 1.5e-4, 1, 0)).hex())")
+    outputs = {subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, check=True).stdout
+               for _ in range(2)}
+    here = " ".join(layout.serialize(record).hex() for layout, record in (
+        (wire.MEASUREMENT, io.Measurement(3, 1.5e-4, 1, 2, 3, 4, 5, 6, 7, False)),
+        (wire.REFERENCE, io.Reference(3, 1.5e-4, 1, 2, 3, 4)), (wire.COMMAND, io.Command(3, 1.5e-4, 1, 0))))
+    assert outputs == {here + "\n"}
 
 
 @pytest.mark.parametrize(("label", "data", "problem"), [

@@ -264,7 +264,7 @@ class PlantNode(Node):
             plant.advance(0.0)
             self._report_trip()
             # One more sample so subscribers see tripped = 1, then hold for good.
-            self._measurement_pub.publish(wire.MEASUREMENT.encode(plant.measure()))
+            self._measurement_pub.publish(wire.MEASUREMENT.serialize(plant.measure()))
             self._published = plant.step_index
             if plant.step_index % self.clock_period_steps == 0:
                 self._publish_clock()
@@ -288,7 +288,7 @@ class PlantNode(Node):
                 self._held_reported = False
             step = plant.step_index
             if self._published < step:
-                self._measurement_pub.publish(wire.MEASUREMENT.encode(plant.measure()))
+                self._measurement_pub.publish(wire.MEASUREMENT.serialize(plant.measure()))
                 self._published = step
                 self._waiting_since = time.monotonic()
             command = 0.0

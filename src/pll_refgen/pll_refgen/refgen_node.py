@@ -135,7 +135,7 @@ class RefgenNode(Node):
             theta, v_rms, freq = step_pll(sample.v_pcc)
             record = io.Reference(sample.step + 1, sample.t + self.ts, reference.i_ref_next(theta, v_rms, freq),
                                   reference.theta_next(theta, freq), v_rms, freq)
-            self._publisher.publish(wire.REFERENCE.encode(record))
+            self._publisher.publish(wire.REFERENCE.serialize(record))
         answered = len(self._pending)
         self._pending.clear()
         return answered
