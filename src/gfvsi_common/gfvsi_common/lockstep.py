@@ -80,22 +80,30 @@ class FastTake:
         self._handles = contextlib.ExitStack()
         for sub in self._subscriptions:
             self._handles.enter_context(sub.handle)
+        self._takes = [(sub.handle.take_message, sub.msg_type, sub.raw, callback)
+                       for sub, callback in zip(self._subscriptions, self._callbacks, strict=True)]
 
     def close(self) -> None:
         """Release the subscription handles held since construction."""
         self._handles.close()
 
     def take_ready(self) -> int:
-        """Take every message already queued, without waiting; returns how many were taken."""
+        """Take every message already queued, without waiting; returns how many were taken.
+
+        Round robin, one message per subscription per round, until a round finds none: a callback's publication
+        usually reaches a later subscription of the same round (in one process the middleware delivers it at once),
+        and a subscription is not asked again just to learn that it is empty.
+        """
         taken = 0
-        for sub, callback in zip(self._subscriptions, self._callbacks, strict=True):
-            while True:
-                result = sub.handle.take_message(sub.msg_type, sub.raw)
-                if result is None:
-                    break
-                callback(result[0])
-                taken += 1
-        return taken
+        while True:
+            before = taken
+            for take, msg_type, raw, callback in self._takes:
+                result = take(msg_type, raw)
+                if result is not None:
+                    callback(result[0])
+                    taken += 1
+            if taken == before:
+                return taken
 
     def wait(self, timeout: float) -> int:
         """Wait up to ``timeout`` seconds (wall clock) for messages, take them; returns how many were taken.
