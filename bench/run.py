@@ -4,8 +4,10 @@ Absolute rates depend on how loaded the machine is, so each DDS figure is set ag
 run: the bare two-process rclpy ping-pong, and the graph's nodes without their work (``gfvsi_testing.floor_nodes``:
 the same topics, message sizes and executor, no physics, PLL, controller or bag) as four processes and in one
 process (with and without the recorder's subscriptions). The targets are ratios: the full graph in separate
-processes >= 0.9x the four-process floor, composed >= 0.75x the one-process floor with the recorder. Everything
-printed is also written to ``bench.json`` (``--json``).
+processes >= 0.9x the four-process floor, composed >= 0.75x the one-process floor with the recorder. The floor
+nodes publish message objects, as when the targets were set; the graph's nodes publish CDR bytes, so the bench
+also runs the floors that way (``*_bytes``) and gives each ratio against those too, for reading, without a target.
+Everything printed is also written to ``bench.json`` (``--json``).
 """
 
 from __future__ import annotations
@@ -63,23 +65,29 @@ def lockstep_over_dds(n_steps: int, log_dir: Path) -> dict[str, float]:
     return {"lockstep_steps_per_s": lockstep, "pingpong_round_trips_per_s": bare, "ratio": lockstep / bare}
 
 
-#: the floor layouts: name -> the roles of each process
+#: the floor layouts: name -> the roles of each process, and whether the nodes publish CDR bytes
 FLOORS = {
-    "four_processes": [["plant"], ["refgen"], ["controller"], ["recorder"]],
-    "one_process": [["plant", "refgen", "controller"]],
-    "one_process_with_recorder": [["plant", "refgen", "controller", "recorder"]],
+    "four_processes": ([["plant"], ["refgen"], ["controller"], ["recorder"]], False),
+    "one_process": ([["plant", "refgen", "controller"]], False),
+    "one_process_with_recorder": ([["plant", "refgen", "controller", "recorder"]], False),
+    # For reading the ratios, no target: the graph's nodes publish bytes (gfvsi_interfaces.wire.Layout.serialize),
+    # which saves rclpy's message conversion; the floors above convert, as when the targets were set.
+    "four_processes_bytes": ([["plant"], ["refgen"], ["controller"], ["recorder"]], True),
+    "one_process_with_recorder_bytes": ([["plant", "refgen", "controller", "recorder"]], True),
 }
 TARGETS = {"separate": ("four_processes", 0.9), "composed": ("one_process_with_recorder", 0.75)}
+MODEL_TARGETS = {"averaged": 200_000, "switched": 50_000}  # steps/s of the plant model in process
 
 
-def floor(layout: list[list[str]], n_steps: int, log_dir: Path) -> float:
+def floor(layout: list[list[str]], n_steps: int, log_dir: Path, publish_bytes: bool = False) -> float:
     """Steps/s of the floor nodes in ``layout`` (a list of processes, each a list of roles)."""
     readers = 3 if any("recorder" in roles for roles in layout) else 2
     result = log_dir / "floor.json"
     with Graph(log_dir) as graph:
         for roles in layout:
             graph.start("+".join(roles), "gfvsi_testing.floor_nodes",
-                        {"steps": n_steps, "readers": readers, "result_file": str(result)},
+                        {"steps": n_steps, "readers": readers, "result_file": str(result),
+                         "publish_bytes": publish_bytes},
                         arguments=("--nodes", ",".join(roles)))
         deadline = time.monotonic() + 300.0
         while not result.exists():
@@ -91,14 +99,16 @@ def floor(layout: list[list[str]], n_steps: int, log_dir: Path) -> float:
 
 def graph_figures(n_floor_steps: int, tmp: Path) -> dict[str, object]:
     """The floors, then CASE-3 through the full graph separate and composed, and their ratios (same run)."""
-    floors = {name: floor(layout, n_floor_steps, tmp / name) for name, layout in FLOORS.items()}
+    floors = {name: floor(layout, n_floor_steps, tmp / name, publish_bytes)
+              for name, (layout, publish_bytes) in FLOORS.items()}
     runs = {}
     for mode in ("separate", "composed"):
         run = run_scenario(shipped_scenario("case3.yaml"), tmp / mode, "hinf", show=lambda _: None,
                            composed=mode == "composed")
         runs[mode] = {"steps_per_s": run.steps_per_s, "startup_s": run.startup_s, "wall_s": run.wall_s,
                       "sim_wall_s": run.sim_wall_s, "steps": run.steps}
-    ratios = {mode: {"floor": name, "ratio": runs[mode]["steps_per_s"] / floors[name], "target": target}
+    ratios = {mode: {"floor": name, "ratio": runs[mode]["steps_per_s"] / floors[name], "target": target,
+                     "ratio_to_bytes_floor": runs[mode]["steps_per_s"] / floors[f"{name}_bytes"]}
               for mode, (name, target) in TARGETS.items()}
     return {"floors_steps_per_s": floors, "case3_hinf": runs, "ratios": ratios}
 
@@ -112,9 +122,12 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     report: dict[str, object] = {}
     print("plant model in process:")
-    for bridge in ("averaged", "switched"):
+    for bridge, target in MODEL_TARGETS.items():
         result = plant_in_process(bridge, args.model_steps)
-        print(f"  {bridge:<9} {result['steps_per_s']:>10,.0f} steps/s  ({result['realtime_factor']:.2f}x real time)")
+        report[f"plant_model_{bridge}"] = {**result, "target_steps_per_s": target}
+        verdict = "meets" if result["steps_per_s"] >= target else "BELOW"
+        print(f"  {bridge:<9} {result['steps_per_s']:>10,.0f} steps/s  ({result['realtime_factor']:.2f}x real time; "
+              f"{verdict} the {target:,} target)")
     with tempfile.TemporaryDirectory(prefix="gfvsi-bench-") as tmp:
         print(f"lockstep over DDS, {args.steps} steps (plant + proportional controller, two processes):")
         dds = lockstep_over_dds(args.steps, Path(tmp))
@@ -134,7 +147,8 @@ def main(argv: list[str] | None = None) -> int:
         verdict = "meets" if ratio["ratio"] >= ratio["target"] else "BELOW"
         print(f"  graph {mode:<26} {run['steps_per_s']:>10,.0f} steps/s ({run['steps_per_s'] / 20000:.3f}x real "
               f"time), start-up {run['startup_s']:.1f} s of {run['wall_s']:.1f} s; {ratio['ratio']:.2f}x the "
-              f"{ratio['floor']} floor ({verdict} the {ratio['target']}x target)")
+              f"{ratio['floor']} floor ({verdict} the {ratio['target']}x target; "
+              f"{ratio['ratio_to_bytes_floor']:.2f}x its _bytes variant)")
     for name, bench in (
         ("PLL + reference in process", bench_pll),
         ("H-infinity runtime controller", bench_runtime),

@@ -11,7 +11,9 @@ graph's rate against it is the cost of the nodes' own work.
 -p result_file:=F -p readers:=R``: each node publishes only once its publisher has matched ``R`` readers (2
 without the recorder, 3 with; the controller's and pll_refgen's topics have one reader less, since the plant does
 not read the reference and the controller not its own command), and the plant runs ``steps`` steps and writes
-``{"steps_per_s": ...}`` to ``result_file``.
+``{"steps_per_s": ...}`` to ``result_file``. ``-p publish_bytes:=true`` publishes the messages as CDR bytes
+(:meth:`gfvsi_interfaces.wire.Layout.serialize`, as the graph's nodes do) instead of message objects, which rclpy
+converts (the floor the speed targets are set against).
 """
 
 from __future__ import annotations
@@ -20,6 +22,7 @@ import argparse
 import json
 import sys
 import time
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -36,6 +39,13 @@ __all__ = ["ROLES", "main"]
 _MEASUREMENT = io.Measurement(0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, False)
 
 
+def _packer(node: Node) -> Callable[[wire.Layout, Any], Float64MultiArray | bytes]:
+    """How ``node`` turns a record into what it publishes: a message object, or its CDR bytes."""
+    if node.declare_parameter("publish_bytes", False).value:
+        return lambda layout, record: layout.serialize(record)
+    return lambda layout, record: layout.encode(record)
+
+
 class _Answering(Node):
     """A floor node whose answers wait until its publisher has matched its readers."""
 
@@ -43,7 +53,8 @@ class _Answering(Node):
         super().__init__(name, **kwargs)
         self.readers = self.declare_parameter("readers", 3).value - readers_less
         self._publisher = self.create_publisher(Float64MultiArray, topic, wire.STEP_QOS)
-        self._held: list[Float64MultiArray] = []
+        self._pack = _packer(self)
+        self._held: list[Float64MultiArray | bytes] = []
         self._matched = False
         self._timer = self.create_timer(IDLE_S, self._check)
 
@@ -55,10 +66,12 @@ class _Answering(Node):
                 self._publisher.publish(message)
             self._held.clear()
 
-    def send(self, message: Float64MultiArray) -> None:
+    def send(self, message: Float64MultiArray | bytes) -> None:
         """Publish ``message`` (a copy, if it must wait for the readers)."""
         if self._matched:
             self._publisher.publish(message)
+        elif isinstance(message, bytes):
+            self._held.append(message)
         else:
             copy = Float64MultiArray()
             copy.layout, copy.data = message.layout, message.data
@@ -73,6 +86,7 @@ class FloorPlant(Node):
         self.steps = self.declare_parameter("steps", 10_000).value
         self.readers = self.declare_parameter("readers", 3).value
         self.result_file = self.declare_parameter("result_file", "").value
+        self._pack = _packer(self)
         self._publisher = self.create_publisher(Float64MultiArray, io.MEASUREMENT_TOPIC, wire.STEP_QOS)
         self._command_sub = self.create_subscription(Float64MultiArray, io.COMMAND_TOPIC, self._on_command,
                                                      wire.STEP_QOS, raw=True)
@@ -85,14 +99,14 @@ class FloorPlant(Node):
                 and self._step < 0):
             self._timer.cancel()
             self._start, self._step = time.perf_counter(), 0
-            self._publisher.publish(wire.MEASUREMENT.encode(_MEASUREMENT))
+            self._publisher.publish(self._pack(wire.MEASUREMENT, _MEASUREMENT))
 
     def _on_command(self, data: bytes) -> None:
         if wire.COMMAND.step_of(data) != self._step:
             return
         self._step += 1
         if self._step < self.steps:
-            self._publisher.publish(wire.MEASUREMENT.encode(_MEASUREMENT._replace(step=self._step)))
+            self._publisher.publish(self._pack(wire.MEASUREMENT, _MEASUREMENT._replace(step=self._step)))
         elif self.result_file:
             rate = self.steps / (time.perf_counter() - self._start)
             Path(self.result_file).write_text(json.dumps({"steps_per_s": rate}))
@@ -109,7 +123,7 @@ class FloorRefgen(_Answering):
 
     def _on_measurement(self, data: bytes) -> None:
         step = wire.MEASUREMENT.step_of(data)
-        self.send(wire.REFERENCE.encode(io.Reference(step + 1, 0.0, 0.0, 0.0, 0.0, 0.0)))
+        self.send(self._pack(wire.REFERENCE, io.Reference(step + 1, 0.0, 0.0, 0.0, 0.0, 0.0)))
 
 
 class FloorController(_Answering):
@@ -128,7 +142,7 @@ class FloorController(_Answering):
         if step in self._measured and step in self._referenced:
             self._measured.discard(step)
             self._referenced.discard(step)
-            self.send(wire.COMMAND.encode(io.Command(step, 0.0, 0.0, 0.0)))
+            self.send(self._pack(wire.COMMAND, io.Command(step, 0.0, 0.0, 0.0)))
 
     def _on_measurement(self, data: bytes) -> None:
         step = wire.MEASUREMENT.step_of(data)
