@@ -6,6 +6,7 @@ through its standard SetParameters service, and can collect the per-step measure
 
 from __future__ import annotations
 
+import os
 import time
 from collections.abc import Callable
 from typing import Any
@@ -20,6 +21,8 @@ from std_msgs.msg import Float64MultiArray, String
 
 from gfvsi_interfaces import schema as io
 from gfvsi_interfaces import wire
+
+from .processes import PROFILES_VARIABLE, discovery_profile
 
 # s (wall clock) of waiting after which spin_until says what it waits for, and how often it says so again.
 NOTICE_AFTER_S = 5.0
@@ -46,6 +49,9 @@ class GraphClient:
 
     def __init__(self, domain_id: int, collect: bool = False, name: str = "graph_client",
                  namespace: str = "") -> None:
+        # The graph's discovery profile for this process too, if its first participant is still to come (Fast DDS
+        # reads the variable once): with it, nodes that start after this client are found at once.
+        os.environ.setdefault(PROFILES_VARIABLE, str(discovery_profile()))
         self.context = Context()
         rclpy.init(context=self.context, domain_id=domain_id)
         self.node = rclpy.create_node(name, namespace=namespace, context=self.context)

@@ -25,6 +25,8 @@ from typing import IO
 from rclpy.exceptions import InvalidNamespaceException
 from rclpy.validate_namespace import validate_namespace
 
+from gfvsi_common.config import shipped_config
+
 SHM_DIR = Path("/dev/shm")
 
 
@@ -101,14 +103,28 @@ def check_namespace(namespace: str) -> None:
             raise ValueError(str(error)) from None
 
 
+#: Fast DDS reads its default profile from this variable once, when a process creates its first participant
+PROFILES_VARIABLE = "FASTRTPS_DEFAULT_PROFILES_FILE"
+
+
+def discovery_profile() -> Path:
+    """Return the shipped Fast DDS profile with which a graph's participants find each other at once at start-up.
+
+    See ``config/fastdds_discovery.xml``: each participant announces itself every 100 ms for its first 5 s.
+    """
+    return shipped_config("gfvsi_bringup", "fastdds_discovery.xml")
+
+
 def graph_environment(domain_id: int, udp_only: bool = False) -> dict[str, str]:
     """Return the environment for node processes of one graph: its domain, discovery on this host only.
 
+    Fast DDS gets :func:`discovery_profile` unless ``FASTRTPS_DEFAULT_PROFILES_FILE`` names a profile already.
     ``udp_only`` disables Fast DDS shared memory, whose files a SIGKILLed process would leave in /dev/shm.
     """
     env = dict(os.environ)
     env["ROS_DOMAIN_ID"] = str(domain_id)
     env["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
+    env.setdefault(PROFILES_VARIABLE, str(discovery_profile()))
     env.setdefault("RMW_IMPLEMENTATION", "rmw_fastrtps_cpp")
     env.setdefault("AMENT_PREFIX_PATH", sys.prefix)
     env["PYTHONUNBUFFERED"] = "1"
