@@ -87,6 +87,12 @@ class ObserverGains:
         Damping of the harmonic resonators.
     observer_q : float
         Process-to-measurement noise ratio of the predictor's Kalman gain (A^2 / A^2 per state).
+    l_ff : float
+        Reference feed-forward inductance, H: ``v_inv += l_ff (i_ref[k] - i_ref[k-1]) / Ts``, the voltage the
+        filter inductors need for the reference's own rate of change, so that a set-point step does not wait for
+        the resonator to build it up. It reads ``i_ref`` alone (the second degree of freedom): the feedback from
+        ``i_inv`` and ``v_pcc``, hence S_i and the closed-loop poles, do not depend on it. 0 (the default) leaves
+        it out, with its state.
     """
 
     kp: float
@@ -109,6 +115,7 @@ class ObserverGains:
     phi_r7: float
     zeta_h: float
     observer_q: float
+    l_ff: float = 0.0
 
 
 def filter_model(params: SystemParameters) -> control.StateSpace:
@@ -157,8 +164,10 @@ def build_design(params: SystemParameters, gains: ObserverGains, provenance: dic
     """Build the discrete controller of ``gains`` as a :class:`Design` with inputs ``[i_ref, i_inv, v_pcc]``.
 
     States ``[x_hat (i_l, v_c, i_inv), v_applied, resonators (2 each), band-passes (2 each; a harmonic one with
-    gain 0 is left out)]``. The design's ``antiwindup`` column feeds the applied (saturated) command to the
-    predictor, and conditions the resonators with the realisable error (Hanus) so that saturation winds nothing up.
+    gain 0 is left out), i_ref[k-1] (only if l_ff != 0)]``. The design's ``antiwindup`` column feeds the applied
+    (saturated) command to the predictor, and conditions the resonators with the realisable error (Hanus) so that
+    saturation winds nothing up; the reference delay is not conditioned (it holds the raw previous reference, so
+    the feed-forward asks for the reference's own slope, not for a catch-up after a saturated step).
     """
     ts, w0 = params.ts, params.omega0
     model = filter_model(params)
@@ -174,7 +183,7 @@ def build_design(params: SystemParameters, gains: ObserverGains, provenance: dic
     band_passes = [_band_pass(h * w0, gain, zeta, ts) for h, gain, zeta in (
         (1, gains.g_bp, gains.zeta_bp), (3, gains.g_bp3, gains.zeta_bph), (5, gains.g_bp5, gains.zeta_bph),
         (7, gains.g_bp7, gains.zeta_bph)) if h == 1 or gain != 0.0]
-    n = 4 + 2 * len(sections) + 2 * len(band_passes)
+    n = 4 + 2 * len(sections) + 2 * len(band_passes) + (gains.l_ff != 0.0)
     a, b, c, d = np.zeros((n, n)), np.zeros((n, 3)), np.zeros((1, n)), np.zeros((1, 3))
     # predictor: x_hat+ = phi x_hat + gam_v v_applied + gam_p v_pcc + L (i_inv - c x_hat)
     a[:3, :3], a[:3, 3] = phi - l_obs @ c_obs, gam[:, 0]
@@ -202,6 +211,10 @@ def build_design(params: SystemParameters, gains: ObserverGains, provenance: dic
         c[0, i:i + 2] = np.asarray(section.C)[0]
         d[0, 2] += float(section.D[0, 0])
         i += 2
+    if gains.l_ff != 0.0:  # reference feed-forward l_ff (i_ref[k] - i_ref[k-1]) / ts; the last state is i_ref[k-1]
+        b[i, 0] = 1.0
+        c[0, i] = -gains.l_ff / ts
+        d[0, 0] += gains.l_ff / ts
     # the applied command of this step is the next state of "v_applied"
     a[3], b[3] = c[0], d[0]
     antiwindup[3, 0] = 1.0
@@ -305,8 +318,8 @@ def tune(params: SystemParameters, start: ObserverGains, *, si_bound: float, l_t
         ``si_peak``, ``pole_radius`` and the step errors at each ``l_th_perf``.
     """
     names = [f.name for f in fields(ObserverGains)]
-    positive = {"kp", "zeta_bp", "zeta_bph", "k_r1", "k_r3", "k_r5", "k_r7", "observer_q", "zeta_h"}
-    fixed = {"zeta_h"}
+    positive = {"kp", "zeta_bp", "zeta_bph", "k_r1", "k_r3", "k_r5", "k_r7", "observer_q", "zeta_h", "l_ff"}
+    fixed = {"zeta_h"} | ({"l_ff"} if start.l_ff == 0.0 else set())  # a start without feed-forward keeps none
     free = [name for name in names if name not in fixed]
     grid = tuning_grid(params)
 

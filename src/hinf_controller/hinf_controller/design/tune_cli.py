@@ -8,6 +8,7 @@ import json
 import sys
 import time
 from collections.abc import Sequence
+from dataclasses import MISSING, fields
 from pathlib import Path
 from typing import Annotated
 
@@ -26,9 +27,9 @@ DEFAULT_TUNING = shipped_config("hinf_controller", "hinf_tuning.yaml")
 NonNegative = Annotated[float, Field(ge=0.0)]
 Points = Annotated[list[NonNegative], Field(min_length=1)]
 
-#: The start gains: every field of ObserverGains, a number each.
-StartGains = create_model("StartGains", __base__=ConfigModel,
-                          **{name: (float, ...) for name in ObserverGains.__dataclass_fields__})
+#: The start gains: every field of ObserverGains, a number each (required unless the field has a default, l_ff).
+StartGains = create_model("StartGains", __base__=ConfigModel, **{
+    f.name: (float, ... if f.default is MISSING else f.default) for f in fields(ObserverGains)})
 
 
 class Tuning(ConfigModel):
