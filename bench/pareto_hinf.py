@@ -126,6 +126,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         gains, _ = tune(params, tuning.start_gains, si_bound=bound, l_th_box=tuning.l_th_box,
                         r_th_box=tuning.r_th_box, l_th_perf=tuning.l_th_perf, harmonics_pu=tuning.harmonics_pu,
                         restarts=args.restarts, evaluations=args.evaluations, seed=tuning.seed,
+                        sag_weight=tuning.sag_weight,
                         progress=lambda _: None)
         rows[f"si_bound {bound:g}"] = measure(params, gains) | {"tuning_s": time.perf_counter() - started}
         print(f"pareto_hinf: si_bound {bound:g} tuned in {time.perf_counter() - started:.0f} s", file=sys.stderr)

@@ -91,3 +91,17 @@ def test_the_limit_is_below_every_controller(results: dict, case: str) -> None:
                                       plan.l_th_h, plan.r_th_ohm)
             print(f"  {case} {preset} t = {row['t']:.2f} s: limit {limit:.4f} %, run {row['rms']:.4f} %")
             assert limit is not None and limit <= row["rms"] * (1.0 + 1e-9)
+
+
+def test_case4_hinf_within_three_percent(results: dict) -> None:
+    """The weak-grid target of the H-infinity issue: every case4 segment within 3 % of rated RMS."""
+    assert max(row["rms"] for row in results[("case4_weak_grid", "hinf")]) <= 3.0
+
+
+def test_case1_hinf_at_most_pr_but_in_the_sag(results: dict) -> None:
+    """With the reference feed-forward (l_ff) the set-point steps of CASE-1 (0 -> full, 150 %, back to rated with the
+    voltage, no load) are tracked at least as well as by pr. The 20 % sag (t = 0.12 s) is not: pr rejects it with a
+    unit v_pcc feed-forward that the S_i bound over the weak-grid box does not allow here (about 1.3 x pr)."""
+    for h, p in zip(results[("case1", "hinf")], results[("case1", "pr")], strict=True):
+        if abs(h["t"] - 0.12) > 1e-9:
+            assert h["rms"] <= p["rms"], f"case1 segment at {h['t']} s"

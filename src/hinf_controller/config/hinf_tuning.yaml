@@ -1,8 +1,9 @@
 # Tuning of the default robust controller (hinf_controller.design.observer_design): the INPUT of `hinf_tune`, whose
 # output is config/hinf_design.yaml. SI units, a key's suffix names its unit (_h, _ohm, _pu). The structure is fixed
 # (observer/predictor, virtual active damping, internal model at w0, harmonic resonators, band-pass PCC
-# feed-forward); `hinf_tune` moves the gains from `start` to minimise the tracking error of the linear loop after a
-# +50 % reference step and a 20 % grid-voltage sag at `l_th_perf_h`, subject to max |S_i| <= si_bound over the whole
+# feed-forward, reference feed-forward l_ff); `hinf_tune` moves the gains from `start` to minimise the tracking error
+# of the linear loop after a +50 % reference step and a 20 % grid-voltage sag (weighed sag_weight times) at
+# `l_th_perf_h`, subject to max |S_i| <= si_bound over the whole
 # box `l_th_box_h` x `r_th_box_ohm`. Every problem of the file is reported at once.
 
 plant: null                 # path to an inverter_plant system YAML; null = the shipped Table I
@@ -15,26 +16,33 @@ harmonics_pu: {3: 0.045, 5: 0.04, 7: 0.03}   # grid-emf distortion weighed by th
 restarts: 2
 evaluations: 1200           # Nelder-Mead evaluations per start
 seed: 1
+sag_weight: 6.0             # each sag error counts 6 times, the reference step once: the reference feed-forward l_ff
+                            # carries the set-point steps, so the feedback is spent on grid disturbances (CASE-1 sag,
+                            # case4's L_Th jump); 1 (the default) weighs them alike
 
 start:                      # the search's starting point (ObserverGains fields). These are the shipped design's
                             # gains, the end of the last search: `hinf_tune --no-search` rebuilds that file exactly.
-  kp: 6.8035145657537
-  k_ad: 7.88256785909633
-  k_vc: 0.10545531235293532
-  k_ig: -0.19200441910367175
-  g_ff: 0.3287839101297049
-  g_bp: 0.4365552364858768
-  zeta_bp: 0.3442706677744585
+                            # Last search: one Nelder-Mead run (1500 evaluations, sag_weight 6) from the previous
+                            # gains with l_ff = 2.4 mH (L_f + L_g), then g_bp3/5/7 (each < 0.005 V/V) set to 0, which
+                            # drops their six states; bench/pareto_hinf.py measures the result on the scenarios.
+  kp: 6.978342037449256
+  k_ad: 7.853933544555453
+  k_vc: 0.1412609208797914
+  k_ig: 0.0004994079186363655
+  g_ff: 0.3735958979155954
+  g_bp: 0.6261092707797931
+  zeta_bp: 0.778166395780123
   g_bp3: 0.0
   g_bp5: 0.0
   g_bp7: 0.0
-  zeta_bph: 0.05
-  k_r1: 2435.81073338732
-  k_r3: 0.3242839319261367
-  k_r5: 2.8952214544323955
-  k_r7: 1.0817646639816187
-  phi_r3: 0.09803735173650295
-  phi_r5: 1.2003528489629771
-  phi_r7: 1.5119430231551
+  zeta_bph: 0.12159916865160324
+  k_r1: 1248.4100074155945
+  k_r3: 0.5335068819539396
+  k_r5: 4.854548972466252
+  k_r7: 1.1544284602570105
+  phi_r3: 0.1478157428588683
+  phi_r5: 1.2312355323196418
+  phi_r7: 1.1925973527268368
   zeta_h: 0.01
-  observer_q: 110173.06049975337
+  observer_q: 357974190.5177496
+  l_ff: 0.002273790206291892

@@ -8,25 +8,37 @@ gives zero steady-state error for any ``l_ff``.
 
 from __future__ import annotations
 
-from dataclasses import replace
+from dataclasses import asdict, replace
+from pathlib import Path
 
 import numpy as np
 import pytest
 
-from hinf_controller.design.observer_design import build_design
-from hinf_controller.design.tune_cli import load_tuning
+from hinf_controller.design.observer_design import ObserverGains, build_design
+from hinf_controller.design.tune_cli import DEFAULT_TUNING, load_tuning
 from inverter_plant import load_parameters
 from inverter_plant.sampled_loop import LOOP_INPUTS, LOOP_OUTPUTS, closed_loop, input_sensitivity
 
 PARAMS = load_parameters()
-GAINS = load_tuning().start_gains
-L_FF = 1.2e-3  # H, half the filter's L_f + L_g
+SHIPPED = load_tuning().start_gains
+L_FF = SHIPPED.l_ff or 1.2e-3  # H: the shipped tuning's feed-forward
+GAINS = replace(SHIPPED, l_ff=0.0)  # the same design without it
 
 
-def test_a_tuning_start_without_l_ff_has_none() -> None:
+def test_gains_that_do_not_name_l_ff_have_none() -> None:
     """An ObserverGains (or tuning file) that does not name l_ff builds the design it always did: no extra state."""
-    assert GAINS.l_ff == 0.0
+    assert ObserverGains(**{k: v for k, v in asdict(SHIPPED).items() if k != "l_ff"}) == GAINS
     assert build_design(PARAMS, replace(GAINS, l_ff=L_FF)).order == build_design(PARAMS, GAINS).order + 1
+
+
+def test_tuning_file_sag_weight_defaults_to_one_and_must_be_positive(tmp_path: Path) -> None:
+    text = Path(DEFAULT_TUNING).read_text()
+    without = "\n".join(line for line in text.splitlines() if not line.startswith("sag_weight:"))
+    (tmp_path / "without.yaml").write_text(without)
+    assert load_tuning(tmp_path / "without.yaml").sag_weight == 1.0
+    (tmp_path / "zero.yaml").write_text(without.replace("seed: 1", "seed: 1\nsag_weight: 0.0"))
+    with pytest.raises(ValueError, match="sag_weight"):
+        load_tuning(tmp_path / "zero.yaml")
 
 
 def test_feedforward_is_the_scaled_reference_difference() -> None:

@@ -302,11 +302,15 @@ def harmonic_error(params: SystemParameters, design: Design, l_th: float, harmon
 
 def tune(params: SystemParameters, start: ObserverGains, *, si_bound: float, l_th_box: Sequence[float],
          r_th_box: Sequence[float], l_th_perf: Sequence[float], harmonics_pu: dict[int, float] | None = None,
-         restarts: int = 3, evaluations: int = 1500, seed: int = 1,
+         restarts: int = 3, evaluations: int = 1500, seed: int = 1, sag_weight: float = 1.0,
          progress: Callable[[str], None] = print) -> tuple[ObserverGains, dict]:
     """Minimise the summed step errors and harmonic distortion at ``l_th_perf``, subject to |S_i| <= ``si_bound``.
 
     The distortion is :func:`harmonic_error` for ``harmonics_pu``; the bound holds for the worst |S_i| on the box.
+    Each sag error counts ``sag_weight`` times (the reference step once): with a reference feed-forward
+    (``l_ff``) the reference path no longer needs the feedback, which can then be spent on grid disturbances.
+    A harmonic band-pass gain (``g_bp3``, ``g_bp5``, ``g_bp7``) or ``l_ff`` that starts at 0 stays 0: its states
+    are left out of the design, and the search does not bring them back for a negligible gain.
 
     The bound is a penalty ``30 (max|S_i| - si_bound)_+`` (an unstable point costs 100 + 1000 (radius - 1)).
     Nelder-Mead in log coordinates for positive gains; ``restarts`` perturbed restarts from the best point.
@@ -319,7 +323,7 @@ def tune(params: SystemParameters, start: ObserverGains, *, si_bound: float, l_t
     """
     names = [f.name for f in fields(ObserverGains)]
     positive = {"kp", "zeta_bp", "zeta_bph", "k_r1", "k_r3", "k_r5", "k_r7", "observer_q", "zeta_h", "l_ff"}
-    fixed = {"zeta_h"} | ({"l_ff"} if start.l_ff == 0.0 else set())  # a start without feed-forward keeps none
+    fixed = {"zeta_h"} | {name for name in ("g_bp3", "g_bp5", "g_bp7", "l_ff") if getattr(start, name) == 0.0}
     free = [name for name in names if name not in fixed]
     grid = tuning_grid(params)
 
@@ -335,7 +339,8 @@ def tune(params: SystemParameters, start: ObserverGains, *, si_bound: float, l_t
         peak, radius = box_si_peak(params, design, l_th_box, r_th_box, grid)
         if not math.isfinite(peak):
             return 100.0 + 1000.0 * (radius - 1.0)
-        errors = [e for l_value in l_th_perf for e in step_errors(params, design, l_value)]
+        errors = [reference + sag_weight * sag
+                  for reference, sag in (step_errors(params, design, l_value) for l_value in l_th_perf)]
         distortion = [harmonic_error(params, design, l_value, harmonics) for l_value in l_th_perf]
         return sum(errors) + sum(distortion) + 30.0 * max(0.0, peak - si_bound)
 
