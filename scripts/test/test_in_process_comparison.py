@@ -1,9 +1,10 @@
 """The default H-infinity design against PR with active damping on the in-process loop (no ROS; the same plant, PLL,
 reference and controller code as the nodes), per scenario segment, with the physical limit of each segment.
 
-Targets (the H-infinity issue): CASE-3 and case4 ``hinf`` <= ``pr`` in every segment; CASE-1 <= 1.5 x ``pr``;
-case4 no trip and its tails <= 0.2 %; the tracking limit of every segment (the least error reachable from the run's
-own state at the segment's start) below each controller's figure.
+Targets (the H-infinity issue): CASE-3 and case4 ``hinf`` <= ``pr`` in every segment; CASE-1 <= 1.5 x ``pr``, and
+<= ``pr`` in every segment but the 20 % sag; case4 within 3 %, no trip and its tails <= 0.2 %; the tracking limit of
+every segment (the least error reachable from the run's own state at the segment's start) below each controller's
+figure.
 
 The six runs are the root conftest's ``shipped_in_process`` (case4 with ``hinf`` is shared with test_weak_grid_graph).
 Marked slow: the tracking limit is the expensive part (an interior-point solve per segment, see
