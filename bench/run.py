@@ -36,16 +36,20 @@ from inverter_plant import load_parameters
 from inverter_plant.simulator import InverterPlant
 
 
-def plant_in_process(bridge: str, n_steps: int) -> dict[str, float]:
+def plant_in_process(bridge: str, n_steps: int, repeats: int = 3) -> dict[str, float]:
+    """Steps/s of the plant model alone, the best of ``repeats`` runs of ``n_steps`` (as ``timeit`` advises: the
+    slower runs measure what else the machine was doing)."""
     params = load_parameters()
-    plant = InverterPlant(params, l_th=1e-4, bridge_model=bridge)
     omega, ts = params.omega0, params.ts
-    start = time.perf_counter()
-    for k in range(n_steps):
-        plant.measure()
-        plant.advance(350.0 * math.sin(omega * k * ts))
-    seconds = time.perf_counter() - start
-    return {"steps_per_s": n_steps / seconds, "realtime_factor": n_steps * ts / seconds}
+    best = math.inf
+    for _ in range(repeats):
+        plant = InverterPlant(params, l_th=1e-4, bridge_model=bridge)
+        start = time.perf_counter()
+        for k in range(n_steps):
+            plant.measure()
+            plant.advance(350.0 * math.sin(omega * k * ts))
+        best = min(best, time.perf_counter() - start)
+    return {"steps_per_s": n_steps / best, "realtime_factor": n_steps * ts / best, "repeats": repeats}
 
 
 def lockstep_over_dds(n_steps: int, log_dir: Path) -> dict[str, float]:
