@@ -43,7 +43,7 @@ import numpy as np
 from pydantic import Field, field_validator, model_validator
 
 from gfvsi_bringup.nodes import PRESETS
-from gfvsi_bringup.scenario import Scenario, ScenarioError, shipped_scenario
+from gfvsi_bringup.scenario import Scenario, ScenarioError, resolve_scenario
 from gfvsi_bringup.scenario_file import load_scenario_file
 from gfvsi_common.config import ConfigModel, FromList, ParameterError, Problems, read_document, validate
 from gfvsi_interfaces.schema import PLANT_NODE
@@ -322,10 +322,7 @@ def find_scenario_file(name: str, spec_file: Path) -> Path | None:
     path = Path(name)
     candidates = [path] if path.is_absolute() else [spec_file.parent / path, REPO_ROOT / path]
     if not path.is_absolute() and len(path.parts) == 1:
-        try:
-            candidates.append(shipped_scenario(name if name.endswith(".yaml") else f"{name}.yaml"))
-        except (OSError, LookupError):  # not in the source tree, and no colcon install to look in
-            pass
+        candidates.append(resolve_scenario(name))
     return next((candidate.resolve() for candidate in candidates if candidate.is_file()), None)
 
 

@@ -10,10 +10,9 @@ itself.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from pathlib import Path
 from typing import Any
 
-from .scenario import shipped_scenario
+from .scenario import resolve_scenario
 
 __all__ = ["ARGUMENTS", "LaunchProcess", "generate", "scenario_processes"]
 
@@ -37,12 +36,6 @@ class LaunchProcess:
     package: str
     executable: str
     arguments: tuple[str, ...]
-
-
-def resolve_scenario(scenario: str) -> Path:
-    """Return a scenario path as given, or the shipped ``scenarios/<name>`` when no such file exists."""
-    path = Path(scenario)
-    return path if path.exists() else shipped_scenario(scenario)
 
 
 def scenario_processes(scenario: str, controller: str = "", out: str = "", bridge: str = "averaged",

@@ -37,7 +37,7 @@ from .graph_client import GraphClient, GraphError
 from .nodes import CONTROLLER_NODES, NODES
 from .processes import DomainError, DomainLease, Graph, NodeProcess, check_namespace
 from .recover import RecoveryError, recover_bag
-from .scenario import Scenario, ScenarioError
+from .scenario import Scenario, ScenarioError, resolve_scenario
 from .scenario_file import event_step, load_scenario_file, total_steps
 
 PLANT, REFGEN, RECORDER = io.PLANT_NODE, io.REFGEN_NODE, io.RECORDER_NODE
@@ -393,7 +393,9 @@ def main(argv: list[str] | None = None) -> int:
         "case4_weak_grid.yaml, case5_distorted_grid.yaml, case6_swap.yaml. "
         "Exit status: 0 done, 1 the run failed (the reason is printed), 2 invalid scenario or arguments.",
     )
-    parser.add_argument("scenario", type=Path, help="scenario YAML (duration, controller, initial, events)")
+    parser.add_argument("scenario", type=resolve_scenario,
+                        help="scenario YAML (duration, controller, initial, events): a path, or a shipped "
+                        "scenario's name such as case3")
     parser.add_argument("--controller", choices=sorted(CONTROLLER_NODES), help="override the scenario's controller")
     parser.add_argument("--bridge", choices=("averaged", "switched"), default="averaged",
                         help="bridge model (default: averaged)")

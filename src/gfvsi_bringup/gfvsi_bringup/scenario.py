@@ -25,6 +25,22 @@ def shipped_scenario(name: str) -> Path:
     return shipped_config("gfvsi_bringup", name, folder="scenarios")
 
 
+def resolve_scenario(scenario: str | Path) -> Path:
+    """Return a scenario path as given, or the shipped ``scenarios/<name>[.yaml]`` when no such file exists.
+
+    ``case3``, ``case3.yaml`` and ``src/gfvsi_bringup/scenarios/case3.yaml`` name the same file; a path that exists
+    nowhere is returned as given, so that reading it reports it.
+    """
+    path = Path(scenario)
+    if path.exists() or len(path.parts) != 1:
+        return path
+    try:
+        shipped = shipped_scenario(path.name if path.suffix == ".yaml" else f"{path.name}.yaml")
+    except (OSError, LookupError):  # not in the source tree, and no colcon install to look in
+        return path
+    return shipped if shipped.is_file() else path
+
+
 class ScenarioError(ParameterError):
     """A scenario file is malformed; the message names the file, the line and the bad key."""
 

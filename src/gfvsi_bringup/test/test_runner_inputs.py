@@ -9,7 +9,7 @@ from pathlib import Path
 import pytest
 
 from gfvsi_bringup.runner import main
-from gfvsi_bringup.scenario import shipped_scenario
+from gfvsi_bringup.scenario import resolve_scenario, shipped_scenario
 
 CASE3 = str(shipped_scenario("case3.yaml"))
 
@@ -39,3 +39,19 @@ def test_a_file_where_the_domain_locks_go_is_named(tmp_path: Path, monkeypatch: 
     err = capsys.readouterr().err
     assert f"cannot use {tmp_path / 'gfvsi-domains'} for the ROS domain locks" in err
     assert not (tmp_path / "run" / "scenario.yaml").exists()  # nothing written before the domain was claimed
+
+
+def test_a_shipped_scenario_is_named_with_or_without_its_suffix(tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+                                                                 ) -> None:
+    monkeypatch.chdir(tmp_path)  # no case3.yaml here: the names resolve to the shipped file
+    assert resolve_scenario("case3") == resolve_scenario("case3.yaml") == shipped_scenario("case3.yaml")
+    (tmp_path / "case3.yaml").write_text("a local file of that name wins\n")
+    assert resolve_scenario("case3.yaml") == Path("case3.yaml")
+    assert resolve_scenario("no_such_case") == Path("no_such_case")  # left for the reader to report
+    assert resolve_scenario("sub/case3.yaml") == Path("sub/case3.yaml")  # a path is never replaced
+
+
+def test_an_unknown_scenario_name_is_refused_with_exit_2(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["case9_no_such", "--out", str(tmp_path / "run")]) == 2
+    err = capsys.readouterr().err
+    assert "case9_no_such" in err and "cannot read the scenario" in err and "Traceback" not in err
