@@ -19,6 +19,12 @@ seed: 1
 sag_weight: 6.0             # each sag error counts 6 times, the reference step once: the reference feed-forward l_ff
                             # carries the set-point steps, so the feedback is spent on grid disturbances (CASE-1 sag,
                             # case4's L_Th jump); 1 (the default) weighs them alike
+zeta_floor: 0.0             # > 0: penalise 300 (zeta_floor - zeta_min)_+, zeta_min the damping ratio of the least
+                            # damped non-resonator closed-loop mode over the box (the LCL resonance: 0.081 at 1820 Hz
+                            # for these gains). Its ringing after case5's load step fails IEEE 519's 0.15 % limit at
+                            # the even orders near it (group 24: 0.46 %). Off: passing needs zeta >= ~0.15 and
+                            # little or low-passed l_ff (tau_ff), which costs case4 (3.7-4.0 %) and CASE-1
+                            # (README, the IEEE 519 individual limits)
 
 start:                      # the search's starting point (ObserverGains fields). These are the shipped design's
                             # gains, the end of the last search: `hinf_tune --no-search` rebuilds that file exactly.

@@ -46,8 +46,8 @@ from inverter_plant.sampled_loop import (
 
 from ..design_file import Design
 
-__all__ = ["HARMONICS", "ObserverGains", "box_si_peak", "build_design", "design_figures", "harmonic_error",
-           "step_errors", "tune"]
+__all__ = ["HARMONICS", "ObserverGains", "box_damping", "box_si_peak", "build_design", "design_figures",
+           "harmonic_error", "modal_damping", "step_errors", "tune"]
 
 HARMONICS = (1, 3, 5, 7)
 INPUTS = ("i_ref", "i_inv", "v_pcc")
@@ -93,6 +93,12 @@ class ObserverGains:
         the resonator to build it up. It reads ``i_ref`` alone (the second degree of freedom): the feedback from
         ``i_inv`` and ``v_pcc``, hence S_i and the closed-loop poles, do not depend on it. 0 (the default) leaves
         it out, with its state.
+    tau_ff : float
+        Time constant (s) of a first-order low-pass on that feed-forward: ``v_ff[k] = a v_ff[k-1] + (1 - a) l_ff
+        (i_ref[k] - i_ref[k-1]) / Ts``, ``a = exp(-Ts / tau_ff)``. A set-point jump then asks for the volts over a
+        few samples instead of one, which kicks the LCL resonance less (its ringing after a load step is what fails
+        IEEE 519's even-order limits near it). Outside the loop too; 0 (the default) leaves it out, with its
+        state.
     """
 
     kp: float
@@ -116,6 +122,7 @@ class ObserverGains:
     zeta_h: float
     observer_q: float
     l_ff: float = 0.0
+    tau_ff: float = 0.0
 
 
 def filter_model(params: SystemParameters) -> control.StateSpace:
@@ -164,10 +171,11 @@ def build_design(params: SystemParameters, gains: ObserverGains, provenance: dic
     """Build the discrete controller of ``gains`` as a :class:`Design` with inputs ``[i_ref, i_inv, v_pcc]``.
 
     States ``[x_hat (i_l, v_c, i_inv), v_applied, resonators (2 each), band-passes (2 each; a harmonic one with
-    gain 0 is left out), i_ref[k-1] (only if l_ff != 0)]``. The design's ``antiwindup`` column feeds the applied
-    (saturated) command to the predictor, and conditions the resonators with the realisable error (Hanus) so that
-    saturation winds nothing up; the reference delay is not conditioned (it holds the raw previous reference, so
-    the feed-forward asks for the reference's own slope, not for a catch-up after a saturated step).
+    gain 0 is left out), i_ref[k-1] (only if l_ff != 0), v_ff[k-1] (only if l_ff and tau_ff != 0)]``. The design's
+    ``antiwindup`` column feeds the applied (saturated) command to the predictor, and conditions the resonators
+    with the realisable error (Hanus) so that saturation winds nothing up; the reference delay (and the
+    feed-forward's low-pass) is not conditioned (it holds the raw previous reference, so the feed-forward asks for
+    the reference's own slope, not for a catch-up after a saturated step).
     """
     ts, w0 = params.ts, params.omega0
     model = filter_model(params)
@@ -183,7 +191,8 @@ def build_design(params: SystemParameters, gains: ObserverGains, provenance: dic
     band_passes = [_band_pass(h * w0, gain, zeta, ts) for h, gain, zeta in (
         (1, gains.g_bp, gains.zeta_bp), (3, gains.g_bp3, gains.zeta_bph), (5, gains.g_bp5, gains.zeta_bph),
         (7, gains.g_bp7, gains.zeta_bph)) if h == 1 or gain != 0.0]
-    n = 4 + 2 * len(sections) + 2 * len(band_passes) + (gains.l_ff != 0.0)
+    filtered = gains.l_ff != 0.0 and gains.tau_ff != 0.0
+    n = 4 + 2 * len(sections) + 2 * len(band_passes) + (gains.l_ff != 0.0) + filtered
     a, b, c, d = np.zeros((n, n)), np.zeros((n, 3)), np.zeros((1, n)), np.zeros((1, 3))
     # predictor: x_hat+ = phi x_hat + gam_v v_applied + gam_p v_pcc + L (i_inv - c x_hat)
     a[:3, :3], a[:3, 3] = phi - l_obs @ c_obs, gam[:, 0]
@@ -211,10 +220,15 @@ def build_design(params: SystemParameters, gains: ObserverGains, provenance: dic
         c[0, i:i + 2] = np.asarray(section.C)[0]
         d[0, 2] += float(section.D[0, 0])
         i += 2
-    if gains.l_ff != 0.0:  # reference feed-forward l_ff (i_ref[k] - i_ref[k-1]) / ts; the last state is i_ref[k-1]
+    if gains.l_ff != 0.0:  # reference feed-forward l_ff (i_ref[k] - i_ref[k-1]) / ts; state i is i_ref[k-1]
         b[i, 0] = 1.0
-        c[0, i] = -gains.l_ff / ts
-        d[0, 0] += gains.l_ff / ts
+        pole = math.exp(-ts / gains.tau_ff) if filtered else 0.0
+        gain = (1.0 - pole) * gains.l_ff / ts
+        c[0, i] = -gain
+        d[0, 0] += gain
+        if filtered:  # low-passed: state i + 1 is v_ff[k-1]
+            a[i + 1, i + 1], a[i + 1, i], b[i + 1, 0] = pole, -gain, gain
+            c[0, i + 1] = pole
     # the applied command of this step is the next state of "v_applied"
     a[3], b[3] = c[0], d[0]
     antiwindup[3, 0] = 1.0
@@ -222,7 +236,9 @@ def build_design(params: SystemParameters, gains: ObserverGains, provenance: dic
         rows = slice(4 + 2 * j, 6 + 2 * j)
         antiwindup[rows, 0] = b[rows, 0] / feedthrough_e
     system = control.ss(a, b, c, d, ts, inputs=list(INPUTS), outputs="v_inv")
-    record = {"structure": "observer_internal_model", "gains": asdict(gains)} | dict(provenance or {})
+    # tau_ff at its default is left out of the record: the files written before it existed are rebuilt as they were
+    recorded = {k: v for k, v in asdict(gains).items() if k != "tau_ff" or v != 0.0}
+    record = {"structure": "observer_internal_model", "gains": recorded} | dict(provenance or {})
     return Design.from_statespace(system, record, inputs=INPUTS, antiwindup=antiwindup)
 
 
@@ -250,6 +266,41 @@ def box_si_peak(params: SystemParameters, design: Design, l_th: Sequence[float],
                 return math.inf, radius
             worst = max(worst, float(np.max(np.abs(input_sensitivity(params, system, l_value, r_value, f_hz)[1]))))
     return worst, radius
+
+
+def modal_damping(params: SystemParameters, design: Design, l_th: float, r_th: float = 0.0,
+                  band: float = 0.15) -> tuple[float, float]:
+    """``(damping ratio, frequency in Hz)`` of the least damped closed-loop mode that is not a resonator's own.
+
+    The modes are ``s = log(z) / Ts`` of the eigenvalues ``z`` of :func:`inverter_plant.sampled_loop.closed_loop`;
+    a mode within ``band`` (relative) of ``h f0`` for ``h`` in :data:`HARMONICS` belongs to the internal model or
+    the harmonic resonators (lightly damped by design) and is left out. What remains is, in practice, the LCL
+    resonance as the loop leaves it (a step excites it: it rings at its own frequency, between the harmonics).
+    """
+    z = np.linalg.eigvals(np.asarray(closed_loop(params, design.to_statespace(), l_th, r_th).A)).astype(complex)
+    z = z[(np.abs(z) > 1e-12) & (z.imag >= 0.0)]
+    s = np.log(z) / params.ts
+    f_hz = s.imag / (2.0 * math.pi)
+    zeta = -s.real / np.abs(s)
+    own = np.zeros(s.size, dtype=bool)
+    for h in HARMONICS:
+        own |= np.abs(f_hz - h * params.f0) <= band * h * params.f0
+    if own.all():
+        return 1.0, 0.0
+    index = int(np.argmin(np.where(own, np.inf, zeta)))
+    return float(zeta[index]), float(f_hz[index])
+
+
+def box_damping(params: SystemParameters, design: Design, l_th: Sequence[float],
+                r_th: Sequence[float]) -> tuple[float, float, float]:
+    """``(damping ratio, Hz, L_Th)`` of the least damped non-resonator mode (:func:`modal_damping`) over the grid."""
+    worst = (math.inf, 0.0, 0.0)
+    for l_value in l_th:
+        for r_value in r_th:
+            zeta, f_hz = modal_damping(params, design, l_value, r_value)
+            if zeta < worst[0]:
+                worst = (zeta, f_hz, float(l_value))
+    return worst
 
 
 def step_errors(params: SystemParameters, design: Design, l_th: float, r_th: float = 0.0,
@@ -303,16 +354,20 @@ def harmonic_error(params: SystemParameters, design: Design, l_th: float, harmon
 def tune(params: SystemParameters, start: ObserverGains, *, si_bound: float, l_th_box: Sequence[float],
          r_th_box: Sequence[float], l_th_perf: Sequence[float], harmonics_pu: dict[int, float] | None = None,
          restarts: int = 3, evaluations: int = 1500, seed: int = 1, sag_weight: float = 1.0,
-         progress: Callable[[str], None] = print) -> tuple[ObserverGains, dict]:
+         zeta_floor: float = 0.0, progress: Callable[[str], None] = print) -> tuple[ObserverGains, dict]:
     """Minimise the summed step errors and harmonic distortion at ``l_th_perf``, subject to |S_i| <= ``si_bound``.
 
     The distortion is :func:`harmonic_error` for ``harmonics_pu``; the bound holds for the worst |S_i| on the box.
     Each sag error counts ``sag_weight`` times (the reference step once): with a reference feed-forward
     (``l_ff``) the reference path no longer needs the feedback, which can then be spent on grid disturbances.
     A harmonic band-pass gain (``g_bp3``, ``g_bp5``, ``g_bp7``) or ``l_ff`` that starts at 0 stays 0: its states
-    are left out of the design, and the search does not bring them back for a negligible gain.
+    are left out of the design, and the search does not bring them back for a negligible gain. ``tau_ff`` is
+    not searched (the step errors, blind to the ringing it avoids, would only drive it to 0).
 
     The bound is a penalty ``30 (max|S_i| - si_bound)_+`` (an unstable point costs 100 + 1000 (radius - 1)).
+    ``zeta_floor`` > 0 adds ``300 (zeta_floor - zeta_min)_+``, ``zeta_min`` the damping ratio of the least damped
+    non-resonator closed-loop mode over the box (:func:`box_damping`): a step excites the LCL resonance the loop
+    leaves, and a lightly damped one rings long enough to fail the IEEE 519 limit at its (even) harmonic order.
     Nelder-Mead in log coordinates for positive gains; ``restarts`` perturbed restarts from the best point.
 
     Returns
@@ -323,7 +378,7 @@ def tune(params: SystemParameters, start: ObserverGains, *, si_bound: float, l_t
     """
     names = [f.name for f in fields(ObserverGains)]
     positive = {"kp", "zeta_bp", "zeta_bph", "k_r1", "k_r3", "k_r5", "k_r7", "observer_q", "zeta_h", "l_ff"}
-    fixed = {"zeta_h"} | {name for name in ("g_bp3", "g_bp5", "g_bp7", "l_ff") if getattr(start, name) == 0.0}
+    fixed = {"zeta_h", "tau_ff"} | {name for name in ("g_bp3", "g_bp5", "g_bp7", "l_ff") if getattr(start, name) == 0.0}
     free = [name for name in names if name not in fixed]
     grid = tuning_grid(params)
 
@@ -342,7 +397,10 @@ def tune(params: SystemParameters, start: ObserverGains, *, si_bound: float, l_t
         errors = [reference + sag_weight * sag
                   for reference, sag in (step_errors(params, design, l_value) for l_value in l_th_perf)]
         distortion = [harmonic_error(params, design, l_value, harmonics) for l_value in l_th_perf]
-        return sum(errors) + sum(distortion) + 30.0 * max(0.0, peak - si_bound)
+        damping = 0.0
+        if zeta_floor > 0.0:
+            damping = 300.0 * max(0.0, zeta_floor - box_damping(params, design, l_th_box, r_th_box)[0])
+        return sum(errors) + sum(distortion) + 30.0 * max(0.0, peak - si_bound) + damping
 
     harmonics = dict(harmonics_pu or {})
     x0 = np.array([math.log10(getattr(start, n)) if n in positive else getattr(start, n) for n in free])

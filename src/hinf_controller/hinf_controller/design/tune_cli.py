@@ -27,7 +27,7 @@ DEFAULT_TUNING = shipped_config("hinf_controller", "hinf_tuning.yaml")
 NonNegative = Annotated[float, Field(ge=0.0)]
 Points = Annotated[list[NonNegative], Field(min_length=1)]
 
-#: The start gains: every field of ObserverGains, a number each (required unless the field has a default, l_ff).
+#: The start gains: every field of ObserverGains, a number each (required unless the field has a default: l_ff, tau_ff).
 StartGains = create_model("StartGains", __base__=ConfigModel, **{
     f.name: (float, ... if f.default is MISSING else f.default) for f in fields(ObserverGains)})
 
@@ -45,6 +45,7 @@ class Tuning(ConfigModel):
     evaluations: int = Field(ge=1)
     seed: int
     sag_weight: float = Field(1.0, gt=0.0)
+    zeta_floor: float = Field(0.0, ge=0.0, lt=1.0)
     start: StartGains  # type: ignore[valid-type]
 
     @property
@@ -108,7 +109,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         gains, figures = tune(params, config.start_gains, si_bound=config.si_bound, l_th_box=config.l_th_box,
                               r_th_box=config.r_th_box, l_th_perf=config.l_th_perf, harmonics_pu=config.harmonics_pu,
                               restarts=config.restarts, evaluations=config.evaluations, seed=config.seed,
-                              sag_weight=config.sag_weight)
+                              sag_weight=config.sag_weight, zeta_floor=config.zeta_floor)
     source = args.config if args.config is not None else DEFAULT_TUNING
     design = build_design(params, gains, {"tuning_file": _repo_relative(str(source)), "figures": figures,
                                           "tuning_s": round(time.perf_counter() - started, 1)})
