@@ -4,9 +4,11 @@ For every ``--si-bounds`` value: ``hinf_controller.design.observer_design.tune``
 that bound (the tuning file's box, performance points and harmonics; ``--evaluations`` and ``--restarts`` per bound),
 then the design's loop figures (peak |S_i| and pole radius over the box, full frequency grid) and, on the in-process
 loop (``gfvsi_tools.in_process.simulate_scenario``, the nodes' own code), every segment's RMS tracking error, tail (last
-two cycles), TDD and trip flag on CASE-1, CASE-3, case4 and case5, beside ``pr`` on the same scenarios. The shipped
-design itself is the first row (``shipped``). ``--gains FILE.json`` (a ``{"gains": {...}}`` of ObserverGains fields)
-adds a row without tuning.
+two cycles), TDD, IEEE 519 individual-limit verdict and trip flag on CASE-1, CASE-3, case4 and case5, beside ``pr``
+on the same scenarios, and the damping ratio of the least damped non-resonator closed-loop mode over the box
+(``box_damping``: the LCL resonance that rings after a load step). ``--zeta-floor`` adds that floor to the tuning.
+The shipped design itself is the first row (``shipped``). ``--gains FILE.json`` (a ``{"gains": {...}}`` of
+ObserverGains fields) adds a row without tuning.
 
     .venv/bin/python bench/pareto_hinf.py --out /tmp/pareto                   # 1.6 1.7 1.8 2.0, ~4 min per bound
     .venv/bin/python bench/pareto_hinf.py --out /tmp/pareto --si-bounds 1.8 --evaluations 600 --restarts 1
@@ -32,7 +34,14 @@ from gfvsi_bringup.scenario import shipped_scenario
 from gfvsi_bringup.scenario_file import load_scenario_file
 from gfvsi_tools.analysis.pipeline import analyse_run
 from gfvsi_tools.presets import build_controller
-from hinf_controller.design.observer_design import ObserverGains, box_si_peak, build_design, design_figures, tune
+from hinf_controller.design.observer_design import (
+    ObserverGains,
+    box_damping,
+    box_si_peak,
+    build_design,
+    design_figures,
+    tune,
+)
 from hinf_controller.design.tune_cli import load_tuning
 from hinf_controller.design_file import Design
 from hinf_controller.runtime import StateSpaceController
@@ -76,6 +85,7 @@ def segments(params: SystemParameters, case: str, preset: str, design: Design | 
         rows.append({"t": round(segment.t_start, 4), "rms": segment.tracking_rms_pct,
                      "tail": 100.0 * float(np.sqrt(np.mean(error**2))) / params.i_rated_rms,
                      "tdd": None if segment.harmonics is None else segment.harmonics.tdd_pct,
+                     "limits_pass": None if segment.harmonics is None else bool(segment.harmonics.limits_pass),
                      "saturated": segment.v_inv_saturated_pct, "tripped": bool(segment.tripped)})
     return rows
 
@@ -89,7 +99,9 @@ def measure(params: SystemParameters, gains: ObserverGains | None) -> dict:
     figures = design_figures(params, design, tuning.l_th_box, tuning.r_th_box, tuning.l_th_perf,
                              tuning.harmonics_pu)
     fine = box_si_peak(params, design, list(np.linspace(0.0, 5.0e-3, 21)), [0.0, 0.025, 0.05])
-    return {"gains": asdict(gains), "order": design.order, "figures": figures, "si_peak_21x3": fine[0]} | {
+    damping = box_damping(params, design, list(np.linspace(0.0, 5.0e-3, 21)), [0.0, 0.025, 0.05])
+    return {"gains": asdict(gains), "order": design.order, "figures": figures, "si_peak_21x3": fine[0],
+            "zeta_min_21x3": damping[0], "zeta_min_hz": damping[1]} | {
         case: segments(params, case, "hinf", design) for case in CASES}
 
 
@@ -101,9 +113,18 @@ def _row(name: str, result: dict, pr: dict) -> str:
     case3_wins = all(h["rms"] <= p["rms"] for h, p in zip(result["case3"], pr["case3"], strict=True))
     tails = max(row["tail"] for case in ("case3", "case4_weak_grid") for row in result[case])
     trips = any(row["tripped"] for case in CASES for row in result[case])
-    return (f"| {name} | {result['si_peak_21x3']:.3f} | {result['order']} | {joined('case4_weak_grid')} | "
-            f"{joined('case1')} (x{ratio:.2f}) | {joined('case3')} ({'<= pr' if case3_wins else 'loses'}) | "
-            f"{tails:.3f} | {joined('case5_distorted_grid', 'tdd')} | {'yes' if trips else 'no'} |")
+    zeta = f"{result['zeta_min_21x3']:.3f} ({result['zeta_min_hz']:.0f} Hz)" if "zeta_min_21x3" in result else "-"
+    return (f"| {name} | {result['si_peak_21x3']:.3f} | {zeta} | {result['order']} | "
+            f"{joined('case4_weak_grid')} | {joined('case1')} (x{ratio:.2f}) | "
+            f"{joined('case3')} ({'<= pr' if case3_wins else 'loses'}) | {tails:.3f} | "
+            f"{joined('case5_distorted_grid', 'tdd')} | {_verdicts(result, 'case5_distorted_grid')} | "
+            f"{_verdicts(result, 'case4_weak_grid')} | {'yes' if trips else 'no'} |")
+
+
+def _verdicts(result: dict, case: str) -> str:
+    """IEEE 519 individual limits per segment: pass, FAIL, or - (no harmonic window)."""
+    return " / ".join("-" if row["limits_pass"] is None else "pass" if row["limits_pass"] else "FAIL"
+                      for row in result[case])
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -114,6 +135,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--evaluations", type=int, default=1200)
     parser.add_argument("--restarts", type=int, default=2)
     parser.add_argument("--gains", type=Path, nargs="*", default=[])
+    parser.add_argument("--zeta-floor", type=float, default=None,
+                        help="damping floor of the tuning (default: the tuning file's zeta_floor)")
     args = parser.parse_args(argv)
     args.out.mkdir(parents=True, exist_ok=True)
     params, tuning = load_parameters(), load_tuning()
@@ -127,20 +150,22 @@ def main(argv: Sequence[str] | None = None) -> int:
                         r_th_box=tuning.r_th_box, l_th_perf=tuning.l_th_perf, harmonics_pu=tuning.harmonics_pu,
                         restarts=args.restarts, evaluations=args.evaluations, seed=tuning.seed,
                         sag_weight=tuning.sag_weight,
+                        zeta_floor=tuning.zeta_floor if args.zeta_floor is None else args.zeta_floor,
                         progress=lambda _: None)
         rows[f"si_bound {bound:g}"] = measure(params, gains) | {"tuning_s": time.perf_counter() - started}
         print(f"pareto_hinf: si_bound {bound:g} tuned in {time.perf_counter() - started:.0f} s", file=sys.stderr)
     (args.out / "pr.json").write_text(json.dumps(pr, indent=1))
     for name, result in rows.items():
         (args.out / f"{name.replace(' ', '_')}.json").write_text(json.dumps(result, indent=1))
-    print("| row | peak \\|S_i\\| (21x3) | order | case4 RMS % per segment | CASE-1 (max hinf/pr) | CASE-3 | "
-          "max tail case3/case4 % | case5 TDD % | trip |")
-    print("| --- | --- | --- | --- | --- | --- | --- | --- | --- |")
+    print("| row | peak \\|S_i\\| (21x3) | min zeta (21x3) | order | case4 RMS % per segment | CASE-1 (max hinf/pr) | "
+          "CASE-3 | max tail case3/case4 % | case5 TDD % | case5 IEEE 519 | case4 IEEE 519 | trip |")
+    print("| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |")
     def listed(case: str, key: str = "rms") -> str:
         return " / ".join(f"{row[key]:.2f}" for row in pr[case])
 
-    print(f"| pr | - | - | {listed('case4_weak_grid')} | {listed('case1')} | {listed('case3')} | - | "
-          f"{listed('case5_distorted_grid', 'tdd')} | - |")
+    print(f"| pr | - | - | - | {listed('case4_weak_grid')} | {listed('case1')} | {listed('case3')} | - | "
+          f"{listed('case5_distorted_grid', 'tdd')} | {_verdicts(pr, 'case5_distorted_grid')} | "
+          f"{_verdicts(pr, 'case4_weak_grid')} | - |")
     for name, result in rows.items():
         print(_row(name, result, pr))
     return 0
