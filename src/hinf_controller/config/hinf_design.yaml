@@ -1,8 +1,8 @@
 # Default current controller (preset hinf): the robust observer-based design of
 # hinf_controller.design.observer_design, tuned for L_Th in [0, 5 mH] x R_Th in [0, 0.05 Ohm]; discrete, Ts = 50 us;
 # inputs i_ref, i_inv (A) and v_pcc (V). Written by `hinf_tune --out DIR` from config/hinf_tuning.yaml and copied
-# here from DIR/design.yaml; `provenance` holds the gains and the figures the tuning weighs.
-# Rebuild exactly:  hinf_tune --out /tmp/tune --no-search && cp /tmp/tune/design.yaml config/hinf_design.yaml
+# here from DIR/hinf_design.yaml; `provenance` holds the gains and the figures the tuning weighs.
+# Rebuild exactly:  hinf_tune --out /tmp/tune --no-search && cp /tmp/tune/hinf_design.yaml config/hinf_design.yaml
 # (test_default_design_robustness.py checks the file against its gains and verifies it over the box.)
 ts: 5.0e-05
 inputs:
