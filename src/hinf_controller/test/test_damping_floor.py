@@ -9,13 +9,12 @@ from __future__ import annotations
 
 import math
 from dataclasses import replace
-from pathlib import Path
 
 import numpy as np
 import pytest
 
 from hinf_controller.design.observer_design import box_damping, build_design, modal_damping, tune
-from hinf_controller.design.tune_cli import DEFAULT_TUNING, load_tuning
+from hinf_controller.design.tune_cli import load_tuning
 from inverter_plant import load_parameters
 from inverter_plant.sampled_loop import closed_loop, input_sensitivity
 
@@ -40,16 +39,6 @@ def test_box_damping_is_the_worst_point() -> None:
     zeta, f_hz, l_worst = box_damping(PARAMS, design, l_th, [0.0, 0.05])
     assert zeta == min(modal_damping(PARAMS, design, lv, rv)[0] for lv in l_th for rv in (0.0, 0.05))
     assert l_worst in l_th and f_hz > 0.0
-
-
-def test_tuning_file_zeta_floor_defaults_to_zero_and_must_be_below_one(tmp_path: Path) -> None:
-    text = Path(DEFAULT_TUNING).read_text()
-    without = "\n".join(line for line in text.splitlines() if not line.startswith("zeta_floor:"))
-    (tmp_path / "without.yaml").write_text(without)
-    assert load_tuning(tmp_path / "without.yaml").zeta_floor == 0.0
-    (tmp_path / "one.yaml").write_text(without.replace("seed: 1", "seed: 1\nzeta_floor: 1.0"))
-    with pytest.raises(ValueError, match="zeta_floor"):
-        load_tuning(tmp_path / "one.yaml")
 
 
 @pytest.mark.slow

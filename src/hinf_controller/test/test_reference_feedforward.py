@@ -31,14 +31,17 @@ def test_gains_that_do_not_name_l_ff_have_none() -> None:
     assert build_design(PARAMS, replace(GAINS, l_ff=L_FF)).order == build_design(PARAMS, GAINS).order + 1
 
 
-def test_tuning_file_sag_weight_defaults_to_one_and_must_be_positive(tmp_path: Path) -> None:
+@pytest.mark.parametrize(("key", "default", "refused"), [("sag_weight", 1.0, 0.0), ("zeta_floor", 0.0, 1.0)])
+def test_optional_tuning_keys_default_and_are_range_checked(tmp_path: Path, key: str, default: float,
+                                                           refused: float) -> None:
+    """A tuning file without ``key`` tunes as before the key existed; an out-of-range value is refused by name."""
     text = Path(DEFAULT_TUNING).read_text()
-    without = "\n".join(line for line in text.splitlines() if not line.startswith("sag_weight:"))
+    without = "\n".join(line for line in text.splitlines() if not line.startswith(f"{key}:"))
     (tmp_path / "without.yaml").write_text(without)
-    assert load_tuning(tmp_path / "without.yaml").sag_weight == 1.0
-    (tmp_path / "zero.yaml").write_text(without.replace("seed: 1", "seed: 1\nsag_weight: 0.0"))
-    with pytest.raises(ValueError, match="sag_weight"):
-        load_tuning(tmp_path / "zero.yaml")
+    assert getattr(load_tuning(tmp_path / "without.yaml"), key) == default
+    (tmp_path / "refused.yaml").write_text(without.replace("seed: 1", f"seed: 1\n{key}: {refused}"))
+    with pytest.raises(ValueError, match=key):
+        load_tuning(tmp_path / "refused.yaml")
 
 
 def test_feedforward_is_the_scaled_reference_difference() -> None:
