@@ -389,8 +389,8 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(
         prog="run_scenario",
         description=__doc__.split("\n\n")[1].replace("\n", " "),
-        epilog="Scenario files: src/gfvsi_bringup/scenarios/case1.yaml .. case3.yaml (the paper's CASE-1..3), "
-        "case4_weak_grid.yaml, case5_distorted_grid.yaml, case6_swap.yaml. "
+        epilog="Shipped scenarios, by name or path (src/gfvsi_bringup/scenarios/): case1 .. case3 (the paper's "
+        "CASE-1..3), case4_weak_grid, case5_distorted_grid, case6_swap. "
         "Exit status: 0 done, 1 the run failed (the reason is printed), 2 invalid scenario or arguments.",
     )
     parser.add_argument("scenario", type=resolve_scenario,

@@ -75,13 +75,11 @@ class FastTake:
     def __init__(self, context: Any, subscriptions: Sequence[Subscription]) -> None:
         self._context = context
         self._subscriptions = list(subscriptions)
-        self._callbacks: list[Callable[[Any], None]] = [sub.callback for sub in self._subscriptions]
         self._wait_set = _rclpy.WaitSet(len(self._subscriptions), 0, 0, 0, 0, 0, self._context.handle)
         self._handles = contextlib.ExitStack()
         for sub in self._subscriptions:
             self._handles.enter_context(sub.handle)
-        self._takes = [(sub.handle.take_message, sub.msg_type, sub.raw, callback)
-                       for sub, callback in zip(self._subscriptions, self._callbacks, strict=True)]
+        self._takes = [(sub.handle.take_message, sub.msg_type, sub.raw, sub.callback) for sub in self._subscriptions]
 
     def close(self) -> None:
         """Release the subscription handles held since construction."""
