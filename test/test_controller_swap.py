@@ -87,7 +87,14 @@ def test_swap_from_hinf_to_pr_at_rated_power_is_bumpless(tmp_path: Path) -> None
                               "a command per measurement", graph.first_death)
             client.executor.spin_once(timeout_sec=0.2)  # a second command for any step would show up here
 
-    # One command per step, from H-infinity before the gate and from PR after it.
+    # One command per step, from H-infinity before the gate and from PR after it. DDS keeps each writer's order,
+    # not the order between two writers as a third reader receives them (a UDP sample lost on the way to this
+    # client is resent at the writer's next heartbeat, after the other writer's newer ones): each controller's
+    # commands in step order, and then, by step, exactly one per step.
+    for controller in (HINF_ID, PR_ID):
+        steps = [c.step for c in commands if c.controller == controller]
+        assert steps == sorted(steps), f"controller {controller}'s commands out of their own order"
+    commands = sorted(commands, key=lambda c: c.step)
     assert [c.step for c in commands] == list(range(END_STEP))
     assert [c.controller for c in commands] == [HINF_ID] * SWAP_STEP + [PR_ID] * (END_STEP - SWAP_STEP)
     i_inv = np.array([m.i_inv for m in client.measurements])

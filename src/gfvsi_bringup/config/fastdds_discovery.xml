@@ -5,6 +5,8 @@
   3 s as usual. Measured here with ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST: a participant that joins after an
   existing one's first announcements is found only at that one's next periodic announcement, 2.3-3.6 s later; with
   this profile, within 0.1 s while the existing one is in its first 5 s, which covers the start of every node.
+  Writers send a heartbeat every 50 ms instead of 3 s: a sample lost on UDP is resent at the next heartbeat, and
+  at a gate, when traffic stops, a 3 s wait outlasted the plant's 2 s watchdog.
   A FASTRTPS_DEFAULT_PROFILES_FILE of your own replaces this one (processes.graph_environment).
 -->
 <dds xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
@@ -21,5 +23,10 @@
         </builtin>
       </rtps>
     </participant>
+    <data_writer profile_name="gfvsi_writer" is_default_profile="true">
+      <times>
+        <heartbeatPeriod><sec>0</sec><nanosec>50000000</nanosec></heartbeatPeriod>
+      </times>
+    </data_writer>
   </profiles>
 </dds>

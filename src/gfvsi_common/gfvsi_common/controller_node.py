@@ -22,6 +22,7 @@ matched (volatile QoS: a reader that matches later misses what came before); unt
 
 from __future__ import annotations
 
+import time
 from collections import deque
 from typing import Any
 
@@ -34,12 +35,16 @@ from gfvsi_interfaces import schema as io
 from gfvsi_interfaces import wire
 
 from .descriptors import describe, integer_range
-from .lockstep import fast_subscriptions, readers_matched
+from .lockstep import fast_subscriptions, readers_matched, take_all
 
 _BOOL, _INT, _STRING = ParameterType.PARAMETER_BOOL, ParameterType.PARAMETER_INTEGER, ParameterType.PARAMETER_STRING
-# s (wall clock) without a message after which a requested swap applies although an input is missing; longer than
-# the executor's own idle wait (gfvsi_common.lockstep.IDLE_S), so a merely late command is not taken for a dead one.
-_SWAP_IDLE_S = 0.05
+# s (wall clock) without a message after which a requested swap applies although an input is missing (the active
+# controller died). A command lost on UDP just before a gate, when traffic stops, comes at the writer's next
+# heartbeat (50 ms with gfvsi_bringup's discovery profile, 3 s without); the old 50 ms wait took such a late command
+# for a dead controller and answered old steps itself (test_controller_swap under load). Below the plant's 2 s
+# watchdog, so a takeover from a dead controller still comes in time.
+_SWAP_IDLE_S = 0.5
+_TICK_S = 0.05  # s: the idle timer's period (the readers check before the first command, the idle swap)
 
 
 class ControllerNode(Node):
@@ -82,8 +87,8 @@ class ControllerNode(Node):
         ]
         fast_subscriptions(self, self._subscriptions_per_step)
         self._readers_matched = False
-        self._handled_since_tick = 0
-        self.create_timer(_SWAP_IDLE_S, self._on_idle_timer)
+        self._last_handled = time.monotonic()
+        self.create_timer(_TICK_S, self._on_idle_timer)
 
     def declare_preset(self, presets: dict[str, str], default: str) -> str:
         """Declare the read-only ``preset`` parameter and return its value.
@@ -118,6 +123,9 @@ class ControllerNode(Node):
     def _apply_parameters(self, parameters: list[Parameter]) -> None:
         for parameter in parameters:
             if parameter.name == "active":
+                # Everything delivered before the request is handled in the old role first: "no measurement
+                # waiting" below must mean none delivered either, not only none taken yet.
+                take_all(self._subscriptions_per_step)
                 self._requested_active = parameter.value
         if self._requested_active != self.active and not self._measurements:
             self._switch()  # e.g. at a gate: every measurement so far is answered
@@ -198,7 +206,8 @@ class ControllerNode(Node):
         """Answer what the inputs allow; apply a requested swap once no measurement is left waiting."""
         if not self._readers_matched:
             return
-        self._handled_since_tick += self._answer_ready()
+        if self._answer_ready():
+            self._last_handled = time.monotonic()
         if self._requested_active != self.active and not self._measurements:
             self._switch()
 
@@ -207,7 +216,7 @@ class ControllerNode(Node):
             if not readers_matched(self, self._publisher, self.min_readers):
                 return
             self._readers_matched = True
-        if self._handled_since_tick == 0 and self._requested_active != self.active:
+        if self._requested_active != self.active and time.monotonic() - self._last_handled >= _SWAP_IDLE_S:
             self._switch()  # idle: an input is missing (e.g. the active controller died)
-        self._handled_since_tick = 0
+            self._last_handled = time.monotonic()
         self._answer()

@@ -5,13 +5,14 @@ what waits on the wall clock (a watchdog, a recorder's idle seal). They run unde
 executor costs tens of microseconds per delivered message, several times the middleware itself. The
 :class:`LockstepExecutor` therefore waits on the per-step subscriptions of *all* its nodes on one wait set and takes
 their messages with ``take_message`` (:class:`FastTake`), calling the same callbacks, and spins the stock machinery
-(parameter services, timers, other subscriptions) only when idle and every :data:`SERVE_EVERY` messages. One node
+(parameter services, timers, other subscriptions) only when idle and every :data:`SERVE_PERIOD_S`. One node
 per process or several in one process (composed) run the same way, on one thread.
 """
 
 from __future__ import annotations
 
 import contextlib
+import math
 import signal
 import sys
 import time
@@ -29,14 +30,16 @@ from rclpy.publisher import Publisher
 from rclpy.signals import uninstall_signal_handlers
 from rclpy.subscription import Subscription
 
-__all__ = ["IDLE_S", "SERVE_EVERY", "FastTake", "LockstepExecutor", "fast_subscriptions", "readers_matched",
-           "run_nodes"]
+__all__ = ["IDLE_S", "SERVE_PERIOD_S", "FastTake", "LockstepExecutor", "fast_subscriptions", "readers_matched",
+           "run_nodes", "take_all"]
 
 #: s (wall clock) without a per-step message after which the executor serves everything else (at a gate, the
 #: runner's parameter request waits this long at most)
 IDLE_S = 0.01
-#: serve the stock executor (parameters, timers) at least every this many per-step messages
-SERVE_EVERY = 100
+#: s (wall clock): serve the stock executor (parameters, timers, a stop request) at least this often while busy.
+#: A stock spin_once costs ~0.5 ms with a graph's services and timers: every 100 messages, as before, cost a third
+#: of a composed run.
+SERVE_PERIOD_S = 0.02
 _FAST = "_gfvsi_fast_subscriptions"
 
 
@@ -59,6 +62,21 @@ def readers_matched(node: Node, publisher: Publisher, count: int) -> bool:
         node.get_logger().info(f"waiting for {count} reader(s) of {publisher.topic_name}")
         node._gfvsi_waiting_for = waiting | {publisher.topic_name}  # type: ignore[attr-defined]
     return False
+
+
+def take_all(subscriptions: Sequence[Subscription]) -> int:
+    """Hand every message already delivered to ``subscriptions`` to their callbacks; returns how many.
+
+    For a callback that decides on what has arrived so far (a controller's swap at a gate): the executor's rounds
+    leave messages queued between them, this takes them now, on the executor's thread.
+    """
+    taken = 0
+    for sub in subscriptions:
+        with sub.handle:
+            while (result := sub.handle.take_message(sub.msg_type, sub.raw)) is not None:
+                sub.callback(result[0])
+                taken += 1
+    return taken
 
 
 class FastTake:
@@ -85,12 +103,14 @@ class FastTake:
         """Release the subscription handles held since construction."""
         self._handles.close()
 
-    def take_ready(self) -> int:
-        """Take every message already queued, without waiting; returns how many were taken.
+    def take_ready(self, until: float = math.inf) -> int:
+        """Take the messages already queued, without waiting; returns how many were taken.
 
-        Round robin, one message per subscription per round, until a round finds none: a callback's publication
-        usually reaches a later subscription of the same round (in one process the middleware delivers it at once),
-        and a subscription is not asked again just to learn that it is empty.
+        Round robin, one message per subscription per round, until a round finds none or ``time.monotonic()``
+        passes ``until`` (so the executor serves parameters and timers in between, however busy the topics are): a
+        callback's publication usually reaches a later subscription of the same round (in one process the
+        middleware delivers it at once), and a subscription is not asked again just to learn that it is empty.
+        A node that must hold its whole backlog before deciding something takes it itself (:func:`take_all`).
         """
         taken = 0
         while True:
@@ -100,15 +120,16 @@ class FastTake:
                 if result is not None:
                     callback(result[0])
                     taken += 1
-            if taken == before:
+            if taken == before or time.monotonic() >= until:
                 return taken
 
-    def wait(self, timeout: float) -> int:
+    def wait(self, timeout: float, until: float = math.inf) -> int:
         """Wait up to ``timeout`` seconds (wall clock) for messages, take them; returns how many were taken.
 
-        Returns 0 on time-out or when the context is shutting down (check ``context.ok()``).
+        Taking stops at ``until`` (:meth:`take_ready`). Returns 0 on time-out or when the context is shutting down
+        (check ``context.ok()``).
         """
-        taken = self.take_ready()
+        taken = self.take_ready(until)
         if taken:
             return taken
         deadline = time.monotonic() + timeout
@@ -121,7 +142,7 @@ class FastTake:
                 self._wait_set.add_subscription(sub.handle)
             # Wake at least every 0.1 s so a shutdown or a stop request is noticed.
             self._wait_set.wait(int(min(remaining, 0.1) * 1e9))
-            taken = self.take_ready()
+            taken = self.take_ready(until)
             if taken:
                 return taken
         return 0
@@ -132,7 +153,7 @@ class LockstepExecutor(SingleThreadedExecutor):
 
     Subscriptions marked with :func:`fast_subscriptions` are waited on together and taken with ``take_message``;
     the stock :meth:`spin_once` serves the rest when no per-step message came for :data:`IDLE_S` and at least every
-    :data:`SERVE_EVERY` messages. A message the stock path happens to take reaches the same callback.
+    :data:`SERVE_PERIOD_S`. A message the stock path happens to take reaches the same callback.
     """
 
     def __init__(self, *, context: Any = None) -> None:
@@ -147,14 +168,13 @@ class LockstepExecutor(SingleThreadedExecutor):
         """Run the nodes until shutdown or :meth:`request_stop`."""
         subscriptions = [sub for node in self.get_nodes() for sub in getattr(node, _FAST, [])]
         fast = FastTake(self._context, subscriptions)
-        since_served = 0
+        served = time.monotonic()
         try:
             while self._context.ok() and not self._stop_requested:
-                taken = fast.wait(IDLE_S)
-                since_served += taken
-                if not taken or since_served >= SERVE_EVERY:
+                taken = fast.wait(IDLE_S, served + SERVE_PERIOD_S)
+                if not taken or time.monotonic() - served >= SERVE_PERIOD_S:
                     self.spin_once(timeout_sec=0.0)
-                    since_served = 0
+                    served = time.monotonic()
         finally:
             with contextlib.suppress(Exception):  # the context may be gone already; hand on what is queued
                 fast.take_ready()
