@@ -87,7 +87,7 @@ class ControllerNode(Node):
         ]
         fast_subscriptions(self, self._subscriptions_per_step)
         self._readers_matched = False
-        self._last_handled = time.monotonic()
+        self._last_progress = time.monotonic()
         self.create_timer(_TICK_S, self._on_idle_timer)
 
     def declare_preset(self, presets: dict[str, str], default: str) -> str:
@@ -127,6 +127,7 @@ class ControllerNode(Node):
                 # waiting" below must mean none delivered either, not only none taken yet.
                 take_all(self._subscriptions_per_step)
                 self._requested_active = parameter.value
+                self._last_progress = time.monotonic()  # the idle swap counts from the request, not from before
         if self._requested_active != self.active and not self._measurements:
             self._switch()  # e.g. at a gate: every measurement so far is answered
 
@@ -207,7 +208,7 @@ class ControllerNode(Node):
         if not self._readers_matched:
             return
         if self._answer_ready():
-            self._last_handled = time.monotonic()
+            self._last_progress = time.monotonic()
         if self._requested_active != self.active and not self._measurements:
             self._switch()
 
@@ -216,7 +217,7 @@ class ControllerNode(Node):
             if not readers_matched(self, self._publisher, self.min_readers):
                 return
             self._readers_matched = True
-        if self._requested_active != self.active and time.monotonic() - self._last_handled >= _SWAP_IDLE_S:
+        if self._requested_active != self.active and time.monotonic() - self._last_progress >= _SWAP_IDLE_S:
             self._switch()  # idle: an input is missing (e.g. the active controller died)
-            self._last_handled = time.monotonic()
+            self._last_progress = time.monotonic()
         self._answer()
