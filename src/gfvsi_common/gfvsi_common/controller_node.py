@@ -13,11 +13,13 @@ Parameter ``active`` (default true) makes controllers swappable at run time:
 
 The output depends only on the messages' contents, never on their arrival order. The node is a plain callback node
 (each message callback answers what it can), run on :class:`gfvsi_common.lockstep.LockstepExecutor`; a change of
-``active`` takes effect once the node has handled every measurement it holds, or when its idle timer finds that no
-input has come for ``_SWAP_IDLE_S`` (so a node can take over from a controller that died). Swapping both nodes while the
-plant holds at a gate therefore swaps exactly at the gate's step, however late either node is; swapping one node
-alone leaves both or neither publishing. The first command is published only once ``min_readers`` readers have
-matched (volatile QoS: a reader that matches later misses what came before); until then measurements wait.
+``active`` takes effect once the node has taken and handled every measurement delivered to it, or when its idle
+timer finds no progress for ``_SWAP_IDLE_S`` after the request (so a node can take over from a controller that
+died). Swapping both nodes while the plant holds at a gate therefore swaps at the gate's step however late either
+node is, as long as what was sent before the gate has been delivered (a message lost on UDP and not yet resent is
+not); swapping one node alone leaves both or neither publishing. The first command is published only once
+``min_readers`` readers have matched (volatile QoS: a reader that matches later misses what came before); until
+then measurements wait.
 """
 
 from __future__ import annotations
