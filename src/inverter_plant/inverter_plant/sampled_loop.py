@@ -181,8 +181,16 @@ def pole_radius(params: SystemParameters, controller: control.StateSpace, l_th: 
 
 
 def _frequency_response(a: np.ndarray, b: np.ndarray, c: np.ndarray, d: np.ndarray, z: np.ndarray) -> np.ndarray:
-    """``C (zI - A)^-1 B + D`` at every ``z``, shape (len(z), p, m), by one eigendecomposition."""
+    """``C (zI - A)^-1 B + D`` at every ``z``, shape (len(z), p, m), by one eigendecomposition.
+
+    A defective ``A`` (nearly dependent eigenvectors: a chain of delays is a Jordan block at 0) is solved at every
+    ``z`` instead, where the modal sum would be wrong.
+    """
     lam, v = np.linalg.eig(a)
+    if np.linalg.cond(v) > 1e8:
+        n = a.shape[0]
+        x = np.linalg.solve(z[:, None, None] * np.eye(n)[None] - a[None], np.broadcast_to(b, (z.size, *b.shape)))
+        return np.einsum("pi,fim->fpm", c, x) + d[None]
     vb, cv = np.linalg.solve(v, b), c @ v
     return np.einsum("pi,fi,im->fpm", cv, 1.0 / (z[:, None] - lam[None, :]), vb) + d[None]
 

@@ -99,6 +99,12 @@ class ObserverGains:
         few samples instead of one, which kicks the LCL resonance less (its ringing after a load step is what fails
         IEEE 519's even-order limits near it). Outside the loop too; 0 (the default) leaves it out, with its
         state.
+    ff_taps : tuple of float
+        Shape of that feed-forward over M samples (an FIR on the reference's differences):
+        ``v_ff[k] = l_ff / Ts sum_m ff_taps[m] (i_ref[k-m] - i_ref[k-m-1])``, M - 1 more states (the reference's
+        delay line). Taps that sum to 1 keep ``l_ff``'s low-frequency inductance; spread over half a period of
+        the LCL resonance they move the current without ringing it (:func:`.feedforward.shaped_taps`). Empty (the
+        default) is the single tap ``(1.0,)``. Not with ``tau_ff``.
     """
 
     kp: float
@@ -123,6 +129,13 @@ class ObserverGains:
     observer_q: float
     l_ff: float = 0.0
     tau_ff: float = 0.0
+    ff_taps: tuple[float, ...] = ()
+
+    def __post_init__(self) -> None:
+        """Hold ``ff_taps`` as a tuple of floats (a YAML or JSON list stays hashable and comparable)."""
+        object.__setattr__(self, "ff_taps", tuple(float(w) for w in self.ff_taps))
+        if self.ff_taps and self.tau_ff != 0.0:
+            raise ValueError("ff_taps and tau_ff both shape the reference feed-forward: give one of them")
 
 
 def filter_model(params: SystemParameters) -> control.StateSpace:
@@ -171,11 +184,12 @@ def build_design(params: SystemParameters, gains: ObserverGains, provenance: dic
     """Build the discrete controller of ``gains`` as a :class:`Design` with inputs ``[i_ref, i_inv, v_pcc]``.
 
     States ``[x_hat (i_l, v_c, i_inv), v_applied, resonators (2 each), band-passes (2 each; a harmonic one with
-    gain 0 is left out), i_ref[k-1] (only if l_ff != 0), v_ff[k-1] (only if l_ff and tau_ff != 0)]``. The design's
+    gain 0 is left out), i_ref[k-1] (only if l_ff != 0), v_ff[k-1] (only if l_ff and tau_ff != 0) or
+    i_ref[k-2] .. i_ref[k-M] (M ff_taps)]``. The design's
     ``antiwindup`` column feeds the applied (saturated) command to the predictor, and conditions the resonators
     with the realisable error (Hanus) so that saturation winds nothing up; the reference delay (and the
     feed-forward's low-pass) is not conditioned (it holds the raw previous reference, so the feed-forward asks for
-    the reference's own slope, not for a catch-up after a saturated step).
+    the reference's own slope, not for a catch-up after a saturated step), nor is its delay line.
     """
     ts, w0 = params.ts, params.omega0
     model = filter_model(params)
@@ -192,7 +206,8 @@ def build_design(params: SystemParameters, gains: ObserverGains, provenance: dic
         (1, gains.g_bp, gains.zeta_bp), (3, gains.g_bp3, gains.zeta_bph), (5, gains.g_bp5, gains.zeta_bph),
         (7, gains.g_bp7, gains.zeta_bph)) if h == 1 or gain != 0.0]
     filtered = gains.l_ff != 0.0 and gains.tau_ff != 0.0
-    n = 4 + 2 * len(sections) + 2 * len(band_passes) + (gains.l_ff != 0.0) + filtered
+    taps = gains.ff_taps if gains.l_ff != 0.0 else ()
+    n = 4 + 2 * len(sections) + 2 * len(band_passes) + (gains.l_ff != 0.0) + filtered + max(len(taps) - 1, 0)
     a, b, c, d = np.zeros((n, n)), np.zeros((n, 3)), np.zeros((1, n)), np.zeros((1, 3))
     # predictor: x_hat+ = phi x_hat + gam_v v_applied + gam_p v_pcc + L (i_inv - c x_hat)
     a[:3, :3], a[:3, 3] = phi - l_obs @ c_obs, gam[:, 0]
@@ -229,6 +244,12 @@ def build_design(params: SystemParameters, gains: ObserverGains, provenance: dic
         if filtered:  # low-passed: state i + 1 is v_ff[k-1]
             a[i + 1, i + 1], a[i + 1, i], b[i + 1, 0] = pole, -gain, gain
             c[0, i + 1] = pole
+        if taps:  # shaped: states i .. i + M - 1 are r[k-1] .. r[k-M], h[j] the coefficient of r[k-j]
+            h = np.diff(np.concatenate([[0.0], taps, [0.0]]))
+            d[0, 0] += gain * (h[0] - 1.0)
+            c[0, i:i + len(taps)] = gain * h[1:]
+            for j in range(1, len(taps)):
+                a[i + j, i + j - 1] = 1.0
     # the applied command of this step is the next state of "v_applied"
     a[3], b[3] = c[0], d[0]
     antiwindup[3, 0] = 1.0
@@ -236,8 +257,9 @@ def build_design(params: SystemParameters, gains: ObserverGains, provenance: dic
         rows = slice(4 + 2 * j, 6 + 2 * j)
         antiwindup[rows, 0] = b[rows, 0] / feedthrough_e
     system = control.ss(a, b, c, d, ts, inputs=list(INPUTS), outputs="v_inv")
-    # tau_ff at its default is left out of the record: the files written before it existed are rebuilt as they were
-    recorded = {k: v for k, v in asdict(gains).items() if k != "tau_ff" or v != 0.0}
+    # tau_ff and ff_taps at their defaults are left out of the record: older files are rebuilt as they were
+    recorded = {k: list(v) if k == "ff_taps" else v for k, v in asdict(gains).items()
+                if (k, v) not in (("tau_ff", 0.0), ("ff_taps", ()))}
     record = {"structure": "observer_internal_model", "gains": recorded} | dict(provenance or {})
     return Design.from_statespace(system, record, inputs=INPUTS, antiwindup=antiwindup)
 
@@ -303,13 +325,33 @@ def box_damping(params: SystemParameters, design: Design, l_th: Sequence[float],
     return worst
 
 
+def _transient(a: np.ndarray, x0: np.ndarray, out: np.ndarray, n_steps: int, *,
+               iterate: bool | None = None) -> np.ndarray:
+    """``out A^k x0`` for ``k = 0 .. n_steps - 1``: one eigendecomposition, or ``n_steps`` products.
+
+    The products when ``iterate`` is True, or (None) when ``A`` is defective (its eigenvectors nearly dependent:
+    a chain of delays, as a shaped feed-forward's, is a Jordan block at 0) and the modal sum would be wrong.
+    """
+    lam, vec = np.linalg.eig(a)
+    if iterate is None:
+        iterate = np.linalg.cond(vec) > 1e8
+    if iterate:
+        x, values = np.asarray(x0, dtype=complex), np.empty(n_steps, dtype=complex)
+        for step in range(n_steps):
+            values[step] = out @ x
+            x = a @ x
+        return values
+    coefficients = np.linalg.solve(vec, x0)
+    return ((out @ vec) * coefficients) @ (lam[:, None] ** np.arange(n_steps)[None, :])
+
+
 def step_errors(params: SystemParameters, design: Design, l_th: float, r_th: float = 0.0,
                 duration_s: float = 0.09, ref_step_pu: float = 0.5, sag_pu: float = 0.2) -> tuple[float, float]:
     """RMS tracking error (% of rated RMS) of the linear loop after a reference and a grid-voltage step.
 
     From steady state: ``i_ref`` gains ``ref_step_pu`` of the rated peak (a sinusoid at w0), or the grid emf loses
     ``sag_pu`` of its nominal peak; the error over ``duration_s``. Computed in closed form: the steady-state
-    sinusoid plus the transient ``A_cl^k (x_0 - x_ss)`` by one eigendecomposition.
+    sinusoid plus the transient ``A_cl^k (x_0 - x_ss)`` (:func:`_transient`).
     """
     loop = closed_loop(params, design.to_statespace(), l_th, r_th)
     a_cl, error_row = np.asarray(loop.A), LOOP_OUTPUTS.index("e")
@@ -317,7 +359,6 @@ def step_errors(params: SystemParameters, design: Design, l_th: float, r_th: flo
     n_steps = round(duration_s / params.ts)
     k = np.arange(n_steps)
     z = np.exp(1j * params.omega0 * params.ts)
-    lam, vec = np.linalg.eig(a_cl)
     results = []
     for name, amplitude in (("i_ref", ref_step_pu * params.i_rated_peak),
                             ("v_th", -sag_pu * params.v_rms * math.sqrt(2.0))):
@@ -325,9 +366,7 @@ def step_errors(params: SystemParameters, design: Design, l_th: float, r_th: flo
         phasor = amplitude * np.exp(0.3j) / 1j  # u_k = amplitude sin(w0 k ts + 0.3)
         x_ss = np.linalg.solve(z * np.eye(a_cl.shape[0]) - a_cl, column) * phasor
         steady = (out @ x_ss + direct * phasor) * z**k
-        coefficients = np.linalg.solve(vec, -x_ss)
-        transient = ((out @ vec) * coefficients) @ (lam[:, None] ** k[None, :])
-        error = np.real(steady + transient)
+        error = np.real(steady + _transient(a_cl, -x_ss, out, n_steps))
         results.append(100.0 * float(np.sqrt(np.mean(error**2))) / params.i_rated_rms)
     return results[0], results[1]
 
@@ -361,8 +400,8 @@ def tune(params: SystemParameters, start: ObserverGains, *, si_bound: float, l_t
     Each sag error counts ``sag_weight`` times (the reference step once): with a reference feed-forward
     (``l_ff``) the reference path no longer needs the feedback, which can then be spent on grid disturbances.
     A harmonic band-pass gain (``g_bp3``, ``g_bp5``, ``g_bp7``) or ``l_ff`` that starts at 0 stays 0: its states
-    are left out of the design, and the search does not bring them back for a negligible gain. ``tau_ff`` is
-    not searched (the step errors, blind to the ringing it avoids, would only drive it to 0).
+    are left out of the design, and the search does not bring them back for a negligible gain. ``tau_ff`` and
+    ``ff_taps`` are not searched (the step errors, blind to the ringing they avoid, would only undo them).
 
     The bound is a penalty ``30 (max|S_i| - si_bound)_+`` (an unstable point costs 100 + 1000 (radius - 1)).
     ``zeta_floor`` > 0 adds ``300 (zeta_floor - zeta_min)_+``, ``zeta_min`` the damping ratio of the least damped
@@ -378,7 +417,8 @@ def tune(params: SystemParameters, start: ObserverGains, *, si_bound: float, l_t
     """
     names = [f.name for f in fields(ObserverGains)]
     positive = {"kp", "zeta_bp", "zeta_bph", "k_r1", "k_r3", "k_r5", "k_r7", "observer_q", "zeta_h", "l_ff"}
-    fixed = {"zeta_h", "tau_ff"} | {name for name in ("g_bp3", "g_bp5", "g_bp7", "l_ff") if getattr(start, name) == 0.0}
+    fixed = {"zeta_h", "tau_ff", "ff_taps"} | {
+        name for name in ("g_bp3", "g_bp5", "g_bp7", "l_ff") if getattr(start, name) == 0.0}
     free = [name for name in names if name not in fixed]
     grid = tuning_grid(params)
 

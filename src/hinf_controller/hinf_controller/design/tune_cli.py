@@ -27,9 +27,11 @@ DEFAULT_TUNING = shipped_config("hinf_controller", "hinf_tuning.yaml")
 NonNegative = Annotated[float, Field(ge=0.0)]
 Points = Annotated[list[NonNegative], Field(min_length=1)]
 
-#: The start gains: every field of ObserverGains, a number each (required unless the field has a default: l_ff, tau_ff).
+#: The start gains: every field of ObserverGains, a number each (required unless the field has a default: l_ff,
+#: tau_ff), but ff_taps, a list of numbers (default empty).
 StartGains = create_model("StartGains", __base__=ConfigModel, **{
-    f.name: (float, ... if f.default is MISSING else f.default) for f in fields(ObserverGains)})
+    f.name: (list[float], []) if f.name == "ff_taps" else (float, ... if f.default is MISSING else f.default)
+    for f in fields(ObserverGains)})
 
 
 class Tuning(ConfigModel):

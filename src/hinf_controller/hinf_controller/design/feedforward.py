@@ -1,0 +1,106 @@
+"""Shaping the reference feed-forward of the observer design so that a set-point step does not ring the LCL filter.
+
+``l_ff (i_ref[k] - i_ref[k-1]) / Ts`` in one sample is an impulse: it moves the inverter-side current at once and
+leaves the LCL resonance to carry it over to the grid side, ringing (1.5-1.8 kHz on a stiff grid, where the loop
+damps it least). Spread over ``M`` samples with taps ``w`` (``ObserverGains.ff_taps``),
+``v_ff[k] = l_ff / Ts sum_m w_m (i_ref[k-m] - i_ref[k-m-1])``, the feed-forward can move the current without
+exciting that mode, as a posicast / zero-vibration input shaper does, while keeping its low-frequency inductance
+(``sum w = 1``). The feed-forward is outside the loop, so the taps change no |S_i| and no closed-loop pole.
+
+:func:`shaped_taps` chooses the taps by linear least squares on the sampled loop
+(:func:`inverter_plant.sampled_loop.closed_loop`): after reference steps (sinusoids switched on at several phases),
+the tracking error everywhere on an L_Th grid plus the grid current's content above ``highpass_hz`` where the grid
+is stiff. The loop's response is linear in the taps and a tap ``m`` is tap 0 delayed by ``m`` samples, so one
+design with the single tap and one without the feed-forward give every column.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import replace
+
+import numpy as np
+import scipy.signal
+
+from inverter_plant import SystemParameters
+from inverter_plant.sampled_loop import LOOP_INPUTS, LOOP_OUTPUTS, closed_loop
+
+from .observer_design import ObserverGains, build_design
+
+__all__ = ["shaped_taps", "step_responses"]
+
+
+def step_responses(params: SystemParameters, gains: ObserverGains, l_th: float, r_th: float, horizon_s: float,
+                   phases: int) -> tuple[np.ndarray, np.ndarray]:
+    """``(e, i_inv)``, each shape (phases, n): the loop's response to ``sin(w0 t + phi)`` switched on at t = 0, A.
+
+    From rest, for ``phi = pi j / phases``; ``e = i_ref - i_inv``. Superposed on any steady state this is the
+    response to a step of the reference's amplitude (the internal model makes the steady state the same).
+    """
+    loop = closed_loop(params, build_design(params, gains).to_statespace(), l_th, r_th)
+    a, b, c, d = (np.asarray(m) for m in (loop.A, loop.B, loop.C, loop.D))
+    column = LOOP_INPUTS.index("i_ref")
+    rows = [LOOP_OUTPUTS.index("e"), LOOP_OUTPUTS.index("i_inv")]
+    t = np.arange(round(horizon_s / params.ts)) * params.ts
+    out = np.empty((2, phases, t.size))
+    for j in range(phases):
+        u = np.sin(params.omega0 * t + math.pi * j / phases)
+        _, y, _ = scipy.signal.dlsim((a, b[:, [column]], c[rows], d[rows][:, [column]], params.ts), u)
+        out[:, j] = y.T
+    return out[0], out[1]
+
+
+def shaped_taps(params: SystemParameters, gains: ObserverGains, *, n_taps: int = 12, ring_weight: float = 2.0,
+                weak_weight: float = 2.0, ridge: float = 10.0,
+                l_th: Sequence[float] = (0.0, 1.25e-4, 2.65e-4, 5.0e-4, 1.0e-3, 2.0e-3, 4.6e-3),
+                r_th: float = 0.025, stiff_below_h: float = 5.1e-4, weak_from_h: float = 1.9e-3,
+                horizon_s: float = 0.03, highpass_hz: float = 1000.0, phases: int = 8) -> tuple[float, ...]:
+    """Taps of the reference feed-forward of ``gains`` (its feedback and ``l_ff``) that minimise ringing and error.
+
+    Minimises, over the reference steps of :func:`step_responses` at every ``l_th`` (H; ``r_th`` Ohm),
+    ``sum |w_e e|^2 + sum |ring_weight HP(i_inv)|^2 + ridge^2 |w|^2`` subject to ``sum w = 1``: ``w_e`` is
+    ``weak_weight`` from ``weak_from_h`` on, else 1; the ringing term (``HP``: 4th-order Butterworth high-pass at
+    ``highpass_hz``) counts only below ``stiff_below_h``, where the loop leaves the LCL resonance lightly damped;
+    the ridge keeps the taps small, so that a large step does not ask the bridge for more than it has.
+
+    Returns
+    -------
+    tuple of float, length ``n_taps``
+        ``ObserverGains.ff_taps``; they sum to 1.
+
+    Raises
+    ------
+    ValueError
+        ``gains`` has no feed-forward (``l_ff`` = 0) or shapes it with ``tau_ff``, or ``n_taps`` < 1.
+    """
+    if gains.l_ff == 0.0 or gains.tau_ff != 0.0:
+        raise ValueError("shaped_taps needs gains with a reference feed-forward (l_ff > 0) and no tau_ff low-pass")
+    if n_taps < 1:
+        raise ValueError(f"n_taps must be at least 1, not {n_taps}")
+    if n_taps == 1:
+        return (1.0,)
+    highpass = scipy.signal.butter(4, highpass_hz, "highpass", fs=1.0 / params.ts, output="sos")
+    base_rows, tap_rows = [], []
+    for l_value in l_th:
+        weights = (weak_weight if l_value >= weak_from_h else 1.0, ring_weight if l_value <= stiff_below_h else 0.0)
+        without = step_responses(params, replace(gains, l_ff=0.0, ff_taps=()), l_value, r_th, horizon_s, phases)
+        single = step_responses(params, replace(gains, ff_taps=()), l_value, r_th, horizon_s, phases)
+        for weight, signal0, signal1, filtered in ((weights[0], without[0], single[0], False),
+                                                    (weights[1], without[1], single[1], True)):
+            if weight == 0.0:
+                continue
+            if filtered:
+                signal0, signal1 = (scipy.signal.sosfilt(highpass, s, axis=1) for s in (signal0, signal1))
+            delta = signal1 - signal0  # the response to tap 0; tap m is it delayed by m samples
+            columns = np.stack([np.pad(delta, ((0, 0), (m, 0)))[:, :delta.shape[1]] for m in range(n_taps)], axis=-1)
+            base_rows.append(weight * signal0.ravel())
+            tap_rows.append(weight * columns.reshape(-1, n_taps))
+    matrix = np.vstack([*tap_rows, ridge * np.eye(n_taps)])
+    rhs = -np.concatenate([*base_rows, np.zeros(n_taps)])
+    # sum w = 1: w = e_last + N v with N the differences to the last tap
+    null = np.vstack([np.eye(n_taps - 1), -np.ones((1, n_taps - 1))])
+    last = np.zeros(n_taps)
+    last[-1] = 1.0
+    v, *_ = np.linalg.lstsq(matrix @ null, rhs - matrix @ last, rcond=None)
+    return tuple(float(w) for w in last + null @ v)
