@@ -8,7 +8,8 @@ two cycles), TDD, IEEE 519 individual-limit verdict and trip flag on CASE-1, CAS
 on the same scenarios, and the damping ratio of the least damped non-resonator closed-loop mode over the box
 (``box_damping``: the LCL resonance that rings after a load step). ``--zeta-floor`` adds that floor to the tuning.
 The shipped design itself is the first row (``shipped``). ``--gains FILE.json`` (a ``{"gains": {...}}`` of
-ObserverGains fields) adds a row without tuning.
+ObserverGains fields) adds a row without tuning; ``--shaped-ff W ...`` a row per weak-grid weight ``W`` of the shipped
+gains with their feed-forward shaped (``hinf_controller.design.feedforward.shaped_taps``).
 
     .venv/bin/python bench/pareto_hinf.py --out /tmp/pareto                   # 1.6 1.7 1.8 2.0, ~4 min per bound
     .venv/bin/python bench/pareto_hinf.py --out /tmp/pareto --si-bounds 1.8 --evaluations 600 --restarts 1
@@ -24,7 +25,7 @@ import json
 import sys
 import time
 from collections.abc import Sequence
-from dataclasses import asdict
+from dataclasses import asdict, replace
 from pathlib import Path
 
 import numpy as np
@@ -34,6 +35,7 @@ from gfvsi_bringup.scenario import shipped_scenario
 from gfvsi_bringup.scenario_file import load_scenario_file
 from gfvsi_tools.analysis.pipeline import analyse_run
 from gfvsi_tools.presets import build_controller
+from hinf_controller.design.feedforward import shaped_taps
 from hinf_controller.design.observer_design import (
     ObserverGains,
     box_damping,
@@ -135,6 +137,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--evaluations", type=int, default=1200)
     parser.add_argument("--restarts", type=int, default=2)
     parser.add_argument("--gains", type=Path, nargs="*", default=[])
+    parser.add_argument("--shaped-ff", type=float, nargs="*", default=[], metavar="WEAK_WEIGHT",
+                        help="rows of the shipped gains with shaped_taps(weak_weight=W) feed-forward taps")
     parser.add_argument("--zeta-floor", type=float, default=None,
                         help="damping floor of the tuning (default: the tuning file's zeta_floor)")
     args = parser.parse_args(argv)
@@ -144,6 +148,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     rows = {"shipped": measure(params, tuning.start_gains)}
     for path in args.gains:
         rows[path.stem] = measure(params, ObserverGains(**json.loads(path.read_text())["gains"]))
+    for weight in args.shaped_ff:
+        shipped = replace(tuning.start_gains, ff_taps=())
+        rows[f"shaped_ff {weight:g}"] = measure(params, replace(
+            shipped, ff_taps=shaped_taps(params, shipped, weak_weight=weight)))
     for bound in args.si_bounds:
         started = time.perf_counter()
         gains, _ = tune(params, tuning.start_gains, si_bound=bound, l_th_box=tuning.l_th_box,
