@@ -159,6 +159,7 @@ def main(argv: Sequence[str] | None = None) -> int:
                         restarts=args.restarts, evaluations=args.evaluations, seed=tuning.seed,
                         sag_weight=tuning.sag_weight,
                         zeta_floor=tuning.zeta_floor if args.zeta_floor is None else args.zeta_floor,
+                        si_weight=tuning.si_weight,
                         progress=lambda _: None)
         rows[f"si_bound {bound:g}"] = measure(params, gains) | {"tuning_s": time.perf_counter() - started}
         print(f"pareto_hinf: si_bound {bound:g} tuned in {time.perf_counter() - started:.0f} s", file=sys.stderr)

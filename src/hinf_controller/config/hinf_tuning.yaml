@@ -9,6 +9,8 @@
 plant: null                 # path to an inverter_plant system YAML; null = the shipped Table I
 
 si_bound: 1.95              # worst-case peak |S_i| over the box (1 / modulus margin); 2.0 is the ceiling, 1.6 the target
+si_weight: 30.0             # slope of the penalty si_weight (max |S_i| - si_bound)_+: raise it for a bound the search
+                            # must keep (at 30 the error terms win: bounds 1.85 and 1.75 both end at |S_i| 2.085)
 l_th_box_h: [0.0, 2.5e-4, 5.0e-4, 1.0e-3, 1.5e-3, 2.0e-3, 3.0e-3, 4.0e-3, 5.0e-3]   # the design box, SCR >= ~2.9
 r_th_box_ohm: [0.0, 0.05]
 l_th_perf_h: [1.0e-4, 4.6e-3]   # where the step errors are measured (stiff, SCR 3)

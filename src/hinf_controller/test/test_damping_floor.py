@@ -13,7 +13,14 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from hinf_controller.design.observer_design import box_damping, build_design, modal_damping, tune
+from hinf_controller.design.observer_design import (
+    box_damping,
+    box_si_peak,
+    build_design,
+    modal_damping,
+    tune,
+    tuning_grid,
+)
 from hinf_controller.design.tune_cli import load_tuning
 from inverter_plant import load_parameters
 from inverter_plant.sampled_loop import closed_loop, input_sensitivity
@@ -51,6 +58,18 @@ def test_the_floor_is_a_cost_the_search_sees() -> None:
     free = tune(PARAMS, SHIPPED, **box)[1]["cost"]
     floored = tune(PARAMS, SHIPPED, zeta_floor=zeta + 0.1, **box)[1]["cost"]
     assert floored - free == pytest.approx(30.0, rel=0.05)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("si_weight", [30.0, 300.0])
+def test_the_si_bound_costs_its_weight_per_unit_over(si_weight: float) -> None:
+    """A bound 0.1 below the shipped gains' peak |S_i| costs ``si_weight * 0.1`` more than a bound above it."""
+    box = {"l_th_box": [0.0, 5.0e-3], "r_th_box": [0.0], "l_th_perf": [1.0e-4], "harmonics_pu": {},
+           "restarts": 0, "evaluations": 1, "progress": lambda _: None, "si_weight": si_weight}
+    peak = box_si_peak(PARAMS, build_design(PARAMS, SHIPPED), [0.0, 5.0e-3], [0.0], tuning_grid(PARAMS))[0]
+    loose = tune(PARAMS, SHIPPED, si_bound=peak + 1.0, **box)[1]["cost"]
+    tight = tune(PARAMS, SHIPPED, si_bound=peak - 0.1, **box)[1]["cost"]
+    assert tight - loose == pytest.approx(0.1 * si_weight, rel=0.05)
 
 
 def test_low_passed_feedforward_has_one_state_more_and_spreads_the_kick() -> None:

@@ -31,7 +31,8 @@ def test_gains_that_do_not_name_l_ff_have_none() -> None:
     assert build_design(PARAMS, replace(GAINS, l_ff=L_FF)).order == build_design(PARAMS, GAINS).order + 1
 
 
-@pytest.mark.parametrize(("key", "default", "refused"), [("sag_weight", 1.0, 0.0), ("zeta_floor", 0.0, 1.0)])
+@pytest.mark.parametrize(("key", "default", "refused"),
+                         [("sag_weight", 1.0, 0.0), ("zeta_floor", 0.0, 1.0), ("si_weight", 30.0, 0.0)])
 def test_optional_tuning_keys_default_and_are_range_checked(tmp_path: Path, key: str, default: float,
                                                            refused: float) -> None:
     """A tuning file without ``key`` tunes as before the key existed; an out-of-range value is refused by name."""

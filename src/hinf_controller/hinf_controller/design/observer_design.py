@@ -393,7 +393,8 @@ def harmonic_error(params: SystemParameters, design: Design, l_th: float, harmon
 def tune(params: SystemParameters, start: ObserverGains, *, si_bound: float, l_th_box: Sequence[float],
          r_th_box: Sequence[float], l_th_perf: Sequence[float], harmonics_pu: dict[int, float] | None = None,
          restarts: int = 3, evaluations: int = 1500, seed: int = 1, sag_weight: float = 1.0,
-         zeta_floor: float = 0.0, progress: Callable[[str], None] = print) -> tuple[ObserverGains, dict]:
+         zeta_floor: float = 0.0, si_weight: float = 30.0,
+         progress: Callable[[str], None] = print) -> tuple[ObserverGains, dict]:
     """Minimise the summed step errors and harmonic distortion at ``l_th_perf``, subject to |S_i| <= ``si_bound``.
 
     The distortion is :func:`harmonic_error` for ``harmonics_pu``; the bound holds for the worst |S_i| on the box.
@@ -403,7 +404,8 @@ def tune(params: SystemParameters, start: ObserverGains, *, si_bound: float, l_t
     are left out of the design, and the search does not bring them back for a negligible gain. ``tau_ff`` and
     ``ff_taps`` are not searched (the step errors, blind to the ringing they avoid, would only undo them).
 
-    The bound is a penalty ``30 (max|S_i| - si_bound)_+`` (an unstable point costs 100 + 1000 (radius - 1)).
+    The bound is a penalty ``si_weight (max|S_i| - si_bound)_+`` (an unstable point costs 100 + 1000 (radius - 1)):
+    once the error terms outweigh its slope, lowering ``si_bound`` alone no longer moves the optimum.
     ``zeta_floor`` > 0 adds ``300 (zeta_floor - zeta_min)_+``, ``zeta_min`` the damping ratio of the least damped
     non-resonator closed-loop mode over the box (:func:`box_damping`): a step excites the LCL resonance the loop
     leaves, and a lightly damped one rings long enough to fail the IEEE 519 limit at its (even) harmonic order.
@@ -440,7 +442,7 @@ def tune(params: SystemParameters, start: ObserverGains, *, si_bound: float, l_t
         damping = 0.0
         if zeta_floor > 0.0:
             damping = 300.0 * max(0.0, zeta_floor - box_damping(params, design, l_th_box, r_th_box)[0])
-        return sum(errors) + sum(distortion) + 30.0 * max(0.0, peak - si_bound) + damping
+        return sum(errors) + sum(distortion) + si_weight * max(0.0, peak - si_bound) + damping
 
     harmonics = dict(harmonics_pu or {})
     x0 = np.array([math.log10(getattr(start, n)) if n in positive else getattr(start, n) for n in free])

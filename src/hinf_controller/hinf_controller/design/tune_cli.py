@@ -48,6 +48,7 @@ class Tuning(ConfigModel):
     seed: int
     sag_weight: float = Field(1.0, gt=0.0)
     zeta_floor: float = Field(0.0, ge=0.0, lt=1.0)
+    si_weight: float = Field(30.0, gt=0.0)
     start: StartGains  # type: ignore[valid-type]
 
     @property
@@ -111,7 +112,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         gains, figures = tune(params, config.start_gains, si_bound=config.si_bound, l_th_box=config.l_th_box,
                               r_th_box=config.r_th_box, l_th_perf=config.l_th_perf, harmonics_pu=config.harmonics_pu,
                               restarts=config.restarts, evaluations=config.evaluations, seed=config.seed,
-                              sag_weight=config.sag_weight, zeta_floor=config.zeta_floor)
+                              sag_weight=config.sag_weight, zeta_floor=config.zeta_floor,
+                              si_weight=config.si_weight)
     source = args.config if args.config is not None else DEFAULT_TUNING
     design = build_design(params, gains, {"tuning_file": _repo_relative(str(source)), "figures": figures,
                                           "tuning_s": round(time.perf_counter() - started, 1)})
