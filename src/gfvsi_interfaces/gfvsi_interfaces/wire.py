@@ -54,9 +54,11 @@ class Layout(Generic[R]):
         self._cdr_header = cdr[:4]
         self._cdr_label = self.label.encode()
         self._cdr_label_at = cdr.index(self._cdr_label)
+        self._cdr_label_end = self._cdr_label_at + len(self._cdr_label)
         self._cdr_size = len(cdr)
         self._cdr_values_at = len(cdr) - 8 * len(self.fields)
         self._values = struct.Struct(f"<{len(self.fields)}d")
+        self._step = struct.Struct("<d")
         self._cdr_template = _zero_padding(cdr, self._message, self._cdr_label_at, self._cdr_label,
                                            self._cdr_values_at)
 
@@ -102,9 +104,8 @@ class Layout(Generic[R]):
 
 
     def _in_place(self, data: bytes) -> bool:
-        at = self._cdr_label_at
-        return (len(data) == self._cdr_size and data.startswith(self._cdr_header)
-                and data[at:at + len(self._cdr_label)] == self._cdr_label)
+        return (len(data) == self._cdr_size and data[self._cdr_label_at:self._cdr_label_end] == self._cdr_label
+                and data.startswith(self._cdr_header))
 
     def decode_raw(self, data: bytes) -> R:
         """Return the record a CDR-serialised message holds (a subscription with ``raw=True`` hands those over).
@@ -113,9 +114,9 @@ class Layout(Generic[R]):
         deserialised and decoded by label (:meth:`decode`). Raises :class:`LabelError` as :meth:`decode` does.
         """
         if self._in_place(data):
-            values = list(self._values.unpack_from(data, self._cdr_values_at))
-            values[0] = int(values[0])
-            return self.record._make(values)
+            values = self._values.unpack_from(data, self._cdr_values_at)
+            # what record._make does, without copying the values into a list first (every message of a step)
+            return tuple.__new__(self.record, (int(values[0]), *values[1:]))
         return self.decode(deserialize_message(data, Float64MultiArray))
 
     def step_of(self, data: bytes) -> int:
@@ -126,7 +127,7 @@ class Layout(Generic[R]):
         :class:`LabelError` if it has no ``step``.
         """
         if self._in_place(data):
-            return round(struct.unpack_from("<d", data, self._cdr_values_at)[0])
+            return round(self._step.unpack_from(data, self._cdr_values_at)[0])
         return self.decode(deserialize_message(data, Float64MultiArray)).step
 
 
