@@ -6,7 +6,7 @@ SIGTERM or an rclpy shutdown, then closes the bag (MCAP summary and ``metadata.y
 Messages are taken raw (CDR with its encapsulation header, exactly what a rosbag2 bag stores) on the lean path of
 :class:`gfvsi_common.lockstep.LockstepExecutor`, so the recorder keeps up with thousands of messages per second; the
 per-step topics use the reliable keep-all QoS of their publishers, so none is dropped. Each message is stamped with the
-simulated time of its step, k Ts in ns from step 0 (:func:`bag_stamp_ns`, the ``clock`` topic's origin), so tools
+simulated time of its step, k Ts in ns from step 0 (:func:`bag_stamper`, the ``clock`` topic's origin), so tools
 that plot by bag time show the simulation's time axis; the wall-clock receive time is not kept.
 
 Topics are resolved in the recorder's namespace (``-r __ns:=/inv1`` records ``/inv1/inverter/...`` and the plant's
@@ -29,6 +29,7 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import struct
 import sys
 import time
 from collections.abc import Callable
@@ -120,8 +121,10 @@ _LAYOUTS = {io.MEASUREMENT_TOPIC: wire.MEASUREMENT, io.REFERENCE_TOPIC: wire.REF
             io.STATUS_TOPIC: wire.STATUS}
 
 
-def bag_stamp_ns(topic: str, message_type: type, data: bytes, ts: float, latest_ns: int) -> int:
-    """Return the bag timestamp of a recorded message: the simulated time of its step, ns from step 0.
+def bag_stamper(topic: str, message_type: type, ts: float) -> Callable[[bytes, int], int]:
+    """Return how a recorded message of ``topic`` is stamped in the bag: the simulated time of its step, ns from step 0.
+
+    Chosen once per topic, so the per-step messages are stamped without a look-up of their topic each.
 
     Parameters
     ----------
@@ -129,31 +132,46 @@ def bag_stamp_ns(topic: str, message_type: type, data: bytes, ts: float, latest_
         The topic as :data:`TOPICS` names it (relative).
     message_type : type
         The topic's message class.
-    data : bytes
-        The message, CDR-serialised.
     ts : float
         Control period Ts, s.
-    latest_ns : int
-        The latest simulated time stamped so far, ns.
 
     Returns
     -------
-    int
-        A labelled ``Float64MultiArray`` (:mod:`gfvsi_interfaces.schema`): its step's ``sim_time_ns(step, ts)``
-        (read in place, :meth:`gfvsi_interfaces.wire.Layout.step_of`); a ``Clock``: its time (the plant counts it
-        the same way); anything else (the trip reason, log lines, a message without a step): ``latest_ns``, the
-        simulated time the graph had reached when it came.
+    Callable[[bytes, int], int]
+        ``stamp(data, latest_ns)`` of the CDR-serialised message ``data`` and the latest simulated time stamped so
+        far (ns): a labelled ``Float64MultiArray`` (:mod:`gfvsi_interfaces.schema`): its step's
+        ``sim_time_ns(step, ts)`` (read in place, :meth:`gfvsi_interfaces.wire.Layout.step_of`); a ``Clock``: its
+        time (the plant counts it the same way); anything else (the trip reason, log lines, a message without a
+        step): ``latest_ns``, the simulated time the graph had reached when it came.
     """
     layout = _LAYOUTS.get(topic)
     if layout is not None:
-        try:
-            return io.sim_time_ns(layout.step_of(data), ts)
-        except io.LabelError:
-            return latest_ns
+        step_of = layout.step_of
+
+        def labelled(data: bytes, latest_ns: int) -> int:
+            try:
+                return io.sim_time_ns(step_of(data), ts)
+            except io.LabelError:
+                return latest_ns
+
+        return labelled
     if message_type is Clock:
+        return _clock_ns
+    return lambda _data, latest_ns: latest_ns
+
+
+_CDR_LE = b"\x00\x01\x00\x00"  # the encapsulation header of little-endian CDR
+_CLOCK_TIME = struct.Struct("<iI")  # builtin_interfaces/Time: int32 sec, uint32 nanosec
+
+
+def _clock_ns(data: bytes, _latest_ns: int) -> int:
+    """Return the time a CDR-serialised ``Clock`` holds, ns; read in place when little-endian (no message built)."""
+    if len(data) == 4 + _CLOCK_TIME.size and data.startswith(_CDR_LE):
+        sec, nanosec = _CLOCK_TIME.unpack_from(data, 4)
+    else:
         clock = deserialize_message(data, Clock).clock
-        return clock.sec * 1_000_000_000 + clock.nanosec
-    return latest_ns
+        sec, nanosec = clock.sec, clock.nanosec
+    return sec * 1_000_000_000 + nanosec
 
 
 class BagRecorder(Node):
@@ -220,13 +238,13 @@ class BagRecorder(Node):
         writer = self._writer
         assert writer is not None
         write, counts, is_measurement = writer.write, self.counts, TOPICS[index].name == io.MEASUREMENT_TOPIC
-        topic, message_type, ts = TOPICS[index].name, TOPICS[index].message_type, self._ts
+        stamp_of = bag_stamper(TOPICS[index].name, TOPICS[index].message_type, self._ts)
         keep = self._own_log_line() if TOPICS[index].name == ROSOUT else None
 
         def record(data: bytes) -> None:
             if keep is not None and not keep(data):
                 return
-            stamp = bag_stamp_ns(topic, message_type, data, ts, self._latest_ns)
+            stamp = stamp_of(data, self._latest_ns)
             self._latest_ns = max(self._latest_ns, stamp)
             write(connection, stamp, data)
             counts[index] += 1
@@ -243,7 +261,7 @@ class BagRecorder(Node):
         if self._last_measurement is None:
             return None
         try:
-            return wire.MEASUREMENT.decode(deserialize_message(self._last_measurement, Float64MultiArray)).t
+            return wire.MEASUREMENT.decode_raw(self._last_measurement).t
         except io.LabelError:
             return None
 
@@ -288,9 +306,8 @@ class BagRecorder(Node):
         """Return what the recorder holds now: the last step and time, the counts per topic, the publishers."""
         step, t = -1, float("nan")
         if self._last_measurement is not None:
-            message = deserialize_message(self._last_measurement, Float64MultiArray)
             with contextlib.suppress(io.LabelError):  # a foreign layout is recorded all the same
-                last = wire.MEASUREMENT.decode(message)
+                last = wire.MEASUREMENT.decode_raw(self._last_measurement)
                 step, t = last.step, last.t
         publishers = [self._subscriptions_recorded[i].get_publisher_count() for i in range(len(STEP_TOPICS))]
         return io.RecorderStatus(step, t, *map(float, self.counts), *map(float, publishers))
