@@ -37,7 +37,7 @@ from gfvsi_interfaces import schema as io
 from gfvsi_interfaces import wire
 
 from .descriptors import describe, integer_range
-from .lockstep import fast_subscriptions, readers_matched, take_all
+from .lockstep import fast_subscriptions, raw_publish, readers_matched, take_all
 
 _BOOL, _INT, _STRING = ParameterType.PARAMETER_BOOL, ParameterType.PARAMETER_INTEGER, ParameterType.PARAMETER_STRING
 # s (wall clock) without a message after which a requested swap applies although an input is missing (the active
@@ -76,6 +76,7 @@ class ControllerNode(Node):
         self.add_post_set_parameters_callback(self._apply_parameters)
 
         self._publisher = self.create_publisher(Float64MultiArray, io.COMMAND_TOPIC, wire.STEP_QOS)
+        self._publish_command = raw_publish(self._publisher)
         self._measurements: deque[io.Measurement] = deque()
         self._references: dict[int, float] = {}
         self._commands: dict[int, float] = {}
@@ -193,7 +194,7 @@ class ControllerNode(Node):
                 break
             if self.active:
                 v_inv = self.compute(i_ref, sample)
-                self._publisher.publish(wire.COMMAND.serialize(io.Command(step, sample.t, v_inv, self.controller_id)))
+                self._publish_command(wire.COMMAND.serialize(io.Command(step, sample.t, v_inv, self.controller_id)))
             elif step in commands:
                 self.follow(commands.pop(step), i_ref, sample)
                 self._drop_before(commands, step)

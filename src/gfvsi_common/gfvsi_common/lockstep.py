@@ -30,8 +30,8 @@ from rclpy.publisher import Publisher
 from rclpy.signals import uninstall_signal_handlers
 from rclpy.subscription import Subscription
 
-__all__ = ["IDLE_S", "SERVE_PERIOD_S", "FastTake", "LockstepExecutor", "fast_subscriptions", "readers_matched",
-           "run_nodes", "take_all"]
+__all__ = ["IDLE_S", "SERVE_PERIOD_S", "FastTake", "LockstepExecutor", "fast_subscriptions", "raw_publish",
+           "readers_matched", "run_nodes", "take_all"]
 
 #: s (wall clock) without a per-step message after which the executor serves everything else (at a gate, the
 #: runner's parameter request waits this long at most)
@@ -46,6 +46,16 @@ _FAST = "_gfvsi_fast_subscriptions"
 def fast_subscriptions(node: Node, subscriptions: Sequence[Subscription]) -> None:
     """Mark ``subscriptions`` of ``node`` as per-step: a :class:`LockstepExecutor` takes them on its lean path."""
     setattr(node, _FAST, [*getattr(node, _FAST, []), *subscriptions])
+
+
+def raw_publish(publisher: Publisher) -> Callable[[bytes], None]:
+    """Return a function that publishes CDR bytes on ``publisher`` (its handle's ``publish_raw``, as rclpy does).
+
+    For the per-step messages: ``Publisher.publish`` also type-checks the message and guards the handle on each call,
+    ~1 us, for three messages a step; a lockstep node publishes bytes from the executor's thread, and
+    :func:`run_nodes` destroys the nodes only after spinning (a publish after that raises ``RCLError``).
+    """
+    return publisher.handle.publish_raw
 
 
 def readers_matched(node: Node, publisher: Publisher, count: int) -> bool:

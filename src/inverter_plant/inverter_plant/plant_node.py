@@ -35,7 +35,7 @@ from std_msgs.msg import Float64MultiArray, String
 from std_srvs.srv import Trigger
 
 from gfvsi_common.descriptors import describe, float_range, integer_range
-from gfvsi_common.lockstep import IDLE_S, fast_subscriptions, readers_matched, run_nodes
+from gfvsi_common.lockstep import IDLE_S, fast_subscriptions, raw_publish, readers_matched, run_nodes
 from gfvsi_interfaces import schema as io
 from gfvsi_interfaces import wire
 
@@ -131,6 +131,7 @@ class PlantNode(Node):
         self.add_post_set_parameters_callback(self._apply_parameters)
 
         self._measurement_pub = self.create_publisher(Float64MultiArray, io.MEASUREMENT_TOPIC, wire.STEP_QOS)
+        self._publish_measurement = raw_publish(self._measurement_pub)
         self._clock_pub = self.create_publisher(Clock, io.CLOCK_TOPIC, 10)
         self._status_pub = self.create_publisher(Float64MultiArray, io.STATUS_TOPIC, wire.LATCHED_QOS)
         self._trip_pub = self.create_publisher(String, io.TRIP_TOPIC, wire.LATCHED_QOS)
@@ -264,7 +265,7 @@ class PlantNode(Node):
             plant.advance(0.0)
             self._report_trip()
             # One more sample so subscribers see tripped = 1, then hold for good.
-            self._measurement_pub.publish(wire.MEASUREMENT.serialize(plant.measure()))
+            self._publish_measurement(wire.MEASUREMENT.serialize(plant.measure()))
             self._published = plant.step_index
             if plant.step_index % self.clock_period_steps == 0:
                 self._publish_clock()
@@ -288,7 +289,7 @@ class PlantNode(Node):
                 self._held_reported = False
             step = plant.step_index
             if self._published < step:
-                self._measurement_pub.publish(wire.MEASUREMENT.serialize(plant.measure()))
+                self._publish_measurement(wire.MEASUREMENT.serialize(plant.measure()))
                 self._published = step
                 self._waiting_since = time.monotonic()
             command = 0.0

@@ -21,7 +21,7 @@ from rclpy.parameter import Parameter
 from std_msgs.msg import Float64MultiArray
 
 from gfvsi_common.descriptors import describe, integer_range
-from gfvsi_common.lockstep import IDLE_S, fast_subscriptions, readers_matched, run_nodes
+from gfvsi_common.lockstep import IDLE_S, fast_subscriptions, raw_publish, readers_matched, run_nodes
 from gfvsi_interfaces import schema as io
 from gfvsi_interfaces import wire
 from inverter_plant import load_parameters
@@ -129,13 +129,13 @@ class RefgenNode(Node):
 
     def _answer_pending(self) -> int:
         """Step the PLL with every queued sample and publish its reference; returns how many were published."""
-        step_pll = self.pll.step
+        step_pll, publish = self.pll.step, raw_publish(self._publisher)
         reference = self.reference
         for sample in self._pending:
             theta, v_rms, freq = step_pll(sample.v_pcc)
             record = io.Reference(sample.step + 1, sample.t + self.ts, reference.i_ref_next(theta, v_rms, freq),
                                   reference.theta_next(theta, freq), v_rms, freq)
-            self._publisher.publish(wire.REFERENCE.serialize(record))
+            publish(wire.REFERENCE.serialize(record))
         answered = len(self._pending)
         self._pending.clear()
         return answered
