@@ -59,7 +59,11 @@ def in_process(steps: int, swap_step: int | None) -> tuple[np.ndarray, np.ndarra
     return i_inv, v_inv
 
 
-def test_swap_from_hinf_to_pr_at_rated_power_is_bumpless(tmp_path: Path) -> None:
+@pytest.mark.parametrize("ahead", [False, True], ids=["at-the-gate", "set-ahead-for-a-step"])
+def test_swap_from_hinf_to_pr_at_rated_power_is_bumpless(tmp_path: Path, ahead: bool) -> None:
+    """``ahead``: the swap is set at an earlier gate for step SWAP_STEP (``active_from_step``) and the plant runs
+    through it; else it is set by hand at the gate, without a step (the nodes switch once they have handled every
+    measurement delivered). Both must land at SWAP_STEP."""
     with Graph(tmp_path, udp_only=True) as graph:
         # Every writer waits for its readers (volatile QoS): measurement -> refgen, both controllers, this client;
         # reference -> both controllers, client; command -> plant, both controllers, client.
@@ -77,11 +81,13 @@ def test_swap_from_hinf_to_pr_at_rated_power_is_bumpless(tmp_path: Path) -> None
                               and client.node.count_subscribers(io.MEASUREMENT_TOPIC) >= 4
                               and client.node.count_subscribers(io.REFERENCE_TOPIC) >= 3, 30.0,
                               "every endpoint to be discovered", graph.first_death)
-            client.run_to(SWAP_STEP, 60.0, graph.first_death)
-            # Both nodes take the change once they have handled every measurement (steps < SWAP_STEP), so the
-            # swap lands exactly at the gate whichever node is behind.
-            client.set_parameters("hinf_controller", {"active": False})
-            client.set_parameters("pr_baseline", {"active": True})
+            client.run_to(SWAP_STEP // 2 if ahead else SWAP_STEP, 60.0, graph.first_death)
+            # Set ahead, both nodes change roles exactly at that step (the runner sets it at the gate's own step,
+            # so that nothing DDS still delivers of the steps before moves the swap); at the gate by hand, once
+            # each has handled every measurement, whichever node is behind.
+            at = {"active_from_step": SWAP_STEP} if ahead else {}
+            client.set_parameters("hinf_controller", {"active": False, **at})
+            client.set_parameters("pr_baseline", {"active": True, **at})
             client.run_to(END_STEP, 60.0, graph.first_death)
             client.spin_until(lambda: len(commands) >= END_STEP and len(client.measurements) >= END_STEP, 10.0,
                               "a command per measurement", graph.first_death)

@@ -337,6 +337,8 @@ def _drive(
             60.0, f"the recorder to hold every message up to step {step}", died, show,
         )
         for node, values in changes.items():
+            if "active" in values:  # a swap lands exactly at the gate, whatever DDS still delivers of the steps before
+                values = {**values, "active_from_step": step}
             client.set_parameters(node, values, GATE_TIMEOUT_S, show)
             show(f"  t = {step * ts - scenario.warmup:.4f} s (step {step}): {node} " +
                  ", ".join(f"{key} = {value}" for key, value in values.items()))

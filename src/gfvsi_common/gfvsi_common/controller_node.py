@@ -12,14 +12,15 @@ Parameter ``active`` (default true) makes controllers swappable at run time:
   command whose ``controller`` id is not its own) and tracks it, so that taking over later is bumpless.
 
 The output depends only on the messages' contents, never on their arrival order. The node is a plain callback node
-(each message callback answers what it can), run on :class:`gfvsi_common.lockstep.LockstepExecutor`; a change of
-``active`` takes effect once the node has taken and handled every measurement delivered to it, or when its idle
-timer finds no progress for ``_SWAP_IDLE_S`` after the request (so a node can take over from a controller that
-died). Swapping both nodes while the plant holds at a gate therefore swaps at the gate's step however late either
-node is, as long as what was sent before the gate has been delivered (a message lost on UDP and not yet resent is
-not); swapping one node alone leaves both or neither publishing. The first command is published only once
-``min_readers`` readers have matched (volatile QoS: a reader that matches later misses what came before); until
-then measurements wait.
+(each message callback answers what it can), run on :class:`gfvsi_common.lockstep.LockstepExecutor`. A change of
+``active`` set together with ``active_from_step`` = N (as the scenario runner does at a gate) applies exactly from
+the measurement of step N: earlier steps are answered in the old role whenever their messages come, so a swap lands
+at the same step whatever DDS delivers late. With ``active_from_step`` = -1 (the default, e.g. a change by hand) it
+applies once the node has taken and handled every measurement delivered to it. Either way an idle timer applies it
+when a measurement has waited ``_SWAP_IDLE_S`` since the request without progress (so a node can take over from a
+controller that died). Swapping one node alone leaves both or neither publishing. The first command is published
+only once ``min_readers`` readers have matched (volatile QoS: a reader that matches later misses what came before);
+until then measurements wait.
 """
 
 from __future__ import annotations
@@ -65,6 +66,11 @@ class ControllerNode(Node):
         self.active: bool = self.declare_parameter(
             "active", True, describe(_BOOL, "true: publish the voltage command; false: track the active controller's "
                                      "command (bumpless swap)")
+        ).value
+        self._switch_step: int = self.declare_parameter(
+            "active_from_step", -1, describe(_INT, "the step from whose measurement a change of 'active' applies (set "
+                                            "with it, as the runner does at a gate); -1: once every measurement "
+                                            "delivered is handled", value_range=integer_range(-1))
         ).value
         self.min_readers: int = self.declare_parameter(
             "min_readers", 1, describe(_INT, "publish the first command only once this many readers have matched "
@@ -131,14 +137,19 @@ class ControllerNode(Node):
                 take_all(self._subscriptions_per_step)
                 self._requested_active = parameter.value
                 self._last_progress = time.monotonic()  # the idle swap counts from the request, not from before
-        if self._requested_active != self.active and not self._measurements:
+            elif parameter.name == "active_from_step":
+                self._switch_step = parameter.value
+        if self._requested_active != self.active and self._switch_step < 0 and not self._measurements:
             self._switch()  # e.g. at a gate: every measurement so far is answered
 
     def _switch(self) -> None:
         """Make the requested ``active`` the current one (between steps)."""
         self.active = self._requested_active
-        self._commands.clear()  # tracking starts afresh from the step the node is at
         at = f"step {self._measurements[0].step}" if self._measurements else "the next measurement"
+        if self._measurements:  # tracking starts afresh from the step the node is at
+            self._drop_before(self._commands, self._measurements[0].step)
+        else:
+            self._commands.clear()
         self.get_logger().info(f"{'active: publishing' if self.active else 'inactive: tracking'} from {at}")
 
     # -- the per-step path ---------------------------------------------------------------------------------
@@ -160,8 +171,9 @@ class ControllerNode(Node):
         self._answer()
 
     def _on_command(self, data: bytes) -> None:
-        # Only an inactive node uses commands, and only the active controller's (its own are echoes).
-        if self.active:
+        # Only an inactive node uses commands, and only the active controller's (its own are echoes); a node about
+        # to become inactive at a step keeps them, as the new active one may answer that step first.
+        if self.active and self._requested_active:
             return
         try:
             command = wire.COMMAND.decode_raw(data)
@@ -186,6 +198,8 @@ class ControllerNode(Node):
         while measurements:
             sample = measurements[0]
             step = sample.step
+            if self._requested_active != self.active and 0 <= self._switch_step <= step:
+                self._switch()
             if step == 0:
                 i_ref = 0.0  # there is no reference for step 0
             elif step in references:
@@ -212,7 +226,7 @@ class ControllerNode(Node):
             return
         if self._answer_ready():
             self._last_progress = time.monotonic()
-        if self._requested_active != self.active and not self._measurements:
+        if self._requested_active != self.active and self._switch_step < 0 and not self._measurements:
             self._switch()
 
     def _on_idle_timer(self) -> None:
@@ -220,7 +234,8 @@ class ControllerNode(Node):
             if not readers_matched(self, self._publisher, self.min_readers):
                 return
             self._readers_matched = True
-        if self._requested_active != self.active and time.monotonic() - self._last_progress >= _SWAP_IDLE_S:
+        if (self._requested_active != self.active and time.monotonic() - self._last_progress >= _SWAP_IDLE_S
+                and (self._switch_step < 0 or self._measurements)):
             self._switch()  # idle: an input is missing (e.g. the active controller died)
             self._last_progress = time.monotonic()
         self._answer()

@@ -8,4 +8,6 @@
     gains_file: ""              # YAML with the PR gains; "": the preset's shipped file (read-only)
     system_file: ""             # YAML with the Table I parameters; "": the shipped inverter_plant config (read-only)
     active: true                # true: publish the voltage command; false: track the active controller's (swap)
+    active_from_step: -1        # step from which a change of active applies (the runner sets it with active at a
+                                # gate); -1: once every measurement delivered is handled
     min_readers: 1              # publish the first command once this many readers have matched, >= 0 (read-only)
