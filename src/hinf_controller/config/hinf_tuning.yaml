@@ -27,6 +27,10 @@ zeta_floor: 0.0             # > 0: penalise 300 (zeta_floor - zeta_min)_+, zeta_
                             # the even orders near it (group 24: 0.46 %). Off: passing needs zeta >= ~0.15 and
                             # little or low-passed l_ff (tau_ff), which costs case4 (3.7-4.0 %) and CASE-1
                             # (README, the IEEE 519 individual limits)
+ff_shaping: null            # {n_taps, weak_weight, ring_weight, ridge} (defaults 12, 2, 2, 10): after the search,
+                            # spread l_ff over n_taps samples (feedforward.shaped_taps) so that a step does not ring
+                            # the LCL. Passes case5's IEEE 519 limits but costs case4's 150 % step (3.0-3.1 %) and
+                            # CASE-1's steps (README, the trade-off table); null keeps the single tap
 
 start:                      # the search's starting point (ObserverGains fields). These are the shipped design's
                             # gains, the end of the last search: `hinf_tune --no-search` rebuilds that file exactly.

@@ -20,6 +20,8 @@ import scipy.signal
 from hinf_controller.design.feedforward import shaped_taps, step_responses
 from hinf_controller.design.observer_design import ObserverGains, _transient, build_design, step_errors
 from hinf_controller.design.tune_cli import DEFAULT_TUNING, load_tuning
+from hinf_controller.design.tune_cli import main as tune_main
+from hinf_controller.design_file import default_design_path, load_design
 from inverter_plant import load_parameters
 from inverter_plant.sampled_loop import _frequency_response, closed_loop, input_sensitivity
 
@@ -116,3 +118,26 @@ def test_tuning_file_takes_taps(tmp_path: Path) -> None:
     assert load_tuning().start_gains.ff_taps == ()
     (tmp_path / "taps.yaml").write_text(text.replace("\nstart:", "\nstart:\n  ff_taps: [0.5, 0.5]", 1))
     assert load_tuning(tmp_path / "taps.yaml").start_gains.ff_taps == (0.5, 0.5)
+
+
+def test_the_shipped_design_file_is_the_tuning_files_start_gains() -> None:
+    """``hinf_tune --no-search`` rebuilds config/hinf_design.yaml (to 1e-12: the file holds 17 significant digits)."""
+    shipped, rebuilt = load_design(default_design_path("hinf")), build_design(PARAMS, SHIPPED)
+    for name in ("a", "b", "c", "d", "antiwindup"):
+        assert np.allclose(getattr(shipped, name), getattr(rebuilt, name), rtol=1e-12, atol=1e-12), name
+
+
+def test_hinf_tune_shapes_the_feedforward_when_the_tuning_file_asks(tmp_path: Path) -> None:
+    text = Path(DEFAULT_TUNING).read_text().replace("ff_shaping: null", "ff_shaping: {n_taps: 8, weak_weight: 3.0}")
+    (tmp_path / "shaped.yaml").write_text(text)
+    assert tune_main(["--out", str(tmp_path / "out"), "--config", str(tmp_path / "shaped.yaml"), "--no-search"]) == 0
+    design = load_design(tmp_path / "out" / "hinf_design.yaml")
+    taps = tuple(design.provenance["gains"]["ff_taps"])
+    assert taps == pytest.approx(shaped_taps(PARAMS, SHIPPED, n_taps=8, weak_weight=3.0), abs=1e-15)
+    assert design.order == build_design(PARAMS, SHIPPED).order + 7
+    # taps given by hand as well, or nothing to shape: refused by name
+    (tmp_path / "both.yaml").write_text(text.replace("\nstart:", "\nstart:\n  ff_taps: [0.5, 0.5]", 1))
+    (tmp_path / "none.yaml").write_text(text.replace("  l_ff:", "  l_ff: 0.0\n  # l_ff:", 1))
+    for name, words in (("both", "not both"), ("none", "l_ff > 0")):
+        with pytest.raises(ValueError, match=words):
+            load_tuning(tmp_path / f"{name}.yaml")

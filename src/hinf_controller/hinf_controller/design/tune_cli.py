@@ -12,7 +12,7 @@ from dataclasses import MISSING, fields
 from pathlib import Path
 from typing import Annotated
 
-from pydantic import Field, create_model
+from pydantic import Field, create_model, model_validator
 
 from gfvsi_common.config import ConfigModel, load_model, shipped_config
 from gfvsi_common.design_box import DesignBox
@@ -20,6 +20,7 @@ from inverter_plant import load_parameters
 
 from ..design_file import save_design
 from .config import DesignConfigError
+from .feedforward import shaped_taps
 from .observer_design import ObserverGains, build_design, design_figures, tune
 
 DEFAULT_TUNING = shipped_config("hinf_controller", "hinf_tuning.yaml")
@@ -32,6 +33,15 @@ Points = Annotated[list[NonNegative], Field(min_length=1)]
 StartGains = create_model("StartGains", __base__=ConfigModel, **{
     f.name: (list[float], []) if f.name == "ff_taps" else (float, ... if f.default is MISSING else f.default)
     for f in fields(ObserverGains)})
+
+
+class FeedforwardShaping(ConfigModel):
+    """``ff_shaping``: the arguments of :func:`.feedforward.shaped_taps` (see ``config/hinf_tuning.yaml``)."""
+
+    n_taps: int = Field(12, ge=1)
+    weak_weight: float = Field(2.0, gt=0.0)
+    ring_weight: float = Field(2.0, ge=0.0)
+    ridge: float = Field(10.0, ge=0.0)
 
 
 class Tuning(ConfigModel):
@@ -49,7 +59,17 @@ class Tuning(ConfigModel):
     sag_weight: float = Field(1.0, gt=0.0)
     zeta_floor: float = Field(0.0, ge=0.0, lt=1.0)
     si_weight: float = Field(30.0, gt=0.0)
+    ff_shaping: FeedforwardShaping | None = None
     start: StartGains  # type: ignore[valid-type]
+
+    @model_validator(mode="after")
+    def _shaping_has_a_feedforward(self) -> Tuning:
+        if self.ff_shaping is not None:
+            if self.start.l_ff == 0.0 or self.start.tau_ff != 0.0:
+                raise ValueError("ff_shaping needs start.l_ff > 0 and no start.tau_ff (it shapes that feed-forward)")
+            if self.start.ff_taps:
+                raise ValueError("give either start.ff_taps or ff_shaping (which computes them), not both")
+        return self
 
     @property
     def start_gains(self) -> ObserverGains:
@@ -114,6 +134,10 @@ def main(argv: Sequence[str] | None = None) -> int:
                               restarts=config.restarts, evaluations=config.evaluations, seed=config.seed,
                               sag_weight=config.sag_weight, zeta_floor=config.zeta_floor,
                               si_weight=config.si_weight)
+    if config.ff_shaping is not None:  # after the search, for the feedback it ended with
+        gains = dataclasses.replace(gains, ff_taps=shaped_taps(params, gains, **config.ff_shaping.model_dump()))
+        figures = design_figures(params, build_design(params, gains), config.l_th_box, config.r_th_box,
+                                 config.l_th_perf, config.harmonics_pu)
     source = args.config if args.config is not None else DEFAULT_TUNING
     design = build_design(params, gains, {"tuning_file": _repo_relative(str(source)), "figures": figures,
                                           "tuning_s": round(time.perf_counter() - started, 1)})
