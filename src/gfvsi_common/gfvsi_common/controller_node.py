@@ -17,10 +17,10 @@ The output depends only on the messages' contents, never on their arrival order.
 the measurement of step N: earlier steps are answered in the old role whenever their messages come, so a swap lands
 at the same step whatever DDS delivers late. With ``active_from_step`` = -1 (the default, e.g. a change by hand) it
 applies once the node has taken and handled every measurement delivered to it. Either way an idle timer applies it
-when a measurement has waited ``_SWAP_IDLE_S`` since the request without progress (so a node can take over from a
-controller that died). Swapping one node alone leaves both or neither publishing. The first command is published
-only once ``min_readers`` readers have matched (volatile QoS: a reader that matches later misses what came before);
-until then measurements wait.
+after ``_SWAP_IDLE_S`` without progress since the request (with a step, only while a measurement waits for an
+input), so a node can take over from a controller that died. Swapping one node alone leaves both or neither
+publishing. The first command is published only once ``min_readers`` readers have matched (volatile QoS: a reader
+that matches later misses what came before); until then measurements wait.
 """
 
 from __future__ import annotations
