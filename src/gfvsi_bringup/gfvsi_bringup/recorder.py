@@ -29,7 +29,6 @@ from __future__ import annotations
 
 import argparse
 import contextlib
-import struct
 import sys
 import time
 from collections.abc import Callable
@@ -160,18 +159,10 @@ def bag_stamper(topic: str, message_type: type, ts: float) -> Callable[[bytes, i
     return lambda _data, latest_ns: latest_ns
 
 
-_CDR_LE = b"\x00\x01\x00\x00"  # the encapsulation header of little-endian CDR
-_CLOCK_TIME = struct.Struct("<iI")  # builtin_interfaces/Time: int32 sec, uint32 nanosec
-
-
 def _clock_ns(data: bytes, _latest_ns: int) -> int:
-    """Return the time a CDR-serialised ``Clock`` holds, ns; read in place when little-endian (no message built)."""
-    if len(data) == 4 + _CLOCK_TIME.size and data.startswith(_CDR_LE):
-        sec, nanosec = _CLOCK_TIME.unpack_from(data, 4)
-    else:
-        clock = deserialize_message(data, Clock).clock
-        sec, nanosec = clock.sec, clock.nanosec
-    return sec * 1_000_000_000 + nanosec
+    """Return the time a CDR-serialised ``Clock`` holds, ns (one every ``clock_period_steps``: rclpy decodes it)."""
+    clock = deserialize_message(data, Clock).clock
+    return clock.sec * 1_000_000_000 + clock.nanosec
 
 
 class BagRecorder(Node):
