@@ -61,10 +61,6 @@ CHUNK_SPAN_S = 0.24
 CHUNK_CHECK_STEPS = 100
 BAG_VERSION: Literal[9] = 9  # rosbag2 metadata version of Jazzy
 
-CLOCK_QOS = QoSProfile(
-    history=HistoryPolicy.KEEP_LAST, depth=100, reliability=ReliabilityPolicy.RELIABLE,
-    durability=DurabilityPolicy.VOLATILE,
-)
 ROSOUT = "/rosout"  # global by rcl convention: every node of the domain logs there
 # rcl's rosout publisher QoS (reliable, transient local, depth 1000): a late recorder still gets recent logs.
 ROSOUT_QOS = QoSProfile(
@@ -94,7 +90,7 @@ TOPICS = (
     RecordedTopic(io.COMMAND_TOPIC, Float64MultiArray, wire.STEP_QOS, "command"),
     RecordedTopic(io.STATUS_TOPIC, Float64MultiArray, wire.LATCHED_QOS, "sim_status"),
     RecordedTopic(io.TRIP_TOPIC, String, wire.LATCHED_QOS, "trip_reason"),
-    RecordedTopic(io.CLOCK_TOPIC, Clock, CLOCK_QOS, "clock"),
+    RecordedTopic(io.CLOCK_TOPIC, Clock, wire.CLOCK_QOS, "clock"),
     RecordedTopic(ROSOUT, Log, ROSOUT_QOS, "rosout"),
 )
 STEP_TOPICS = TOPICS[:3]

@@ -12,11 +12,19 @@ from std_msgs.msg import Float64MultiArray, MultiArrayDimension
 
 from .schema import Command, LabelError, Measurement, RecorderStatus, Reference, Status, reorder
 
-__all__ = ["COMMAND", "LATCHED_QOS", "MEASUREMENT", "RECORDER_STATUS", "REFERENCE", "STATUS", "STEP_QOS", "Layout"]
+__all__ = ["CLOCK_QOS", "COMMAND", "LATCHED_QOS", "MEASUREMENT", "RECORDER_STATUS", "REFERENCE", "STATUS", "STEP_QOS",
+           "Layout"]
 
 # Per-step topics: nothing may be dropped (the recorder counts them against the plant's steps).
 STEP_QOS = QoSProfile(
     history=HistoryPolicy.KEEP_ALL, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.VOLATILE
+)
+# The simulated clock (one message every clock_period_steps): reliable with room for 100 in the writer's history,
+# so a reader that stalls for a moment, or a sample resent on UDP after newer ones, loses none (a depth of 10 lost
+# 2 of 100 clocks in the recorder's bag under a loaded test run).
+CLOCK_QOS = QoSProfile(
+    history=HistoryPolicy.KEEP_LAST, depth=100, reliability=ReliabilityPolicy.RELIABLE,
+    durability=DurabilityPolicy.VOLATILE,
 )
 # Status and trip reason: the latest value reaches a late joiner.
 LATCHED_QOS = QoSProfile(

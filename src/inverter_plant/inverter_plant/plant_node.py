@@ -132,7 +132,7 @@ class PlantNode(Node):
 
         self._measurement_pub = self.create_publisher(Float64MultiArray, io.MEASUREMENT_TOPIC, wire.STEP_QOS)
         self._publish_measurement = raw_publish(self._measurement_pub)
-        self._clock_pub = self.create_publisher(Clock, io.CLOCK_TOPIC, 10)
+        self._clock_pub = self.create_publisher(Clock, io.CLOCK_TOPIC, wire.CLOCK_QOS)
         self._status_pub = self.create_publisher(Float64MultiArray, io.STATUS_TOPIC, wire.LATCHED_QOS)
         self._trip_pub = self.create_publisher(String, io.TRIP_TOPIC, wire.LATCHED_QOS)
         self._commands: dict[int, float] = {}
