@@ -123,8 +123,7 @@ class Layout(Generic[R]):
         """
         if self._in_place(data):
             values = self._values.unpack_from(data, self._cdr_values_at)
-            # what record._make does, without copying the values into a list first (every message of a step)
-            return tuple.__new__(self.record, (int(values[0]), *values[1:]))
+            return self.record._make((int(values[0]), *values[1:]))
         return self.decode(deserialize_message(data, Float64MultiArray))
 
     def step_of(self, data: bytes) -> int:

@@ -84,7 +84,7 @@ def test_transient_by_products_equals_the_modal_sum() -> None:
     """On a diagonalisable loop both ways of ``out A^k x0`` agree; on one with taps the products are used."""
     loop = closed_loop(PARAMS, build_design(PARAMS, GAINS).to_statespace(), 2.65e-4, 0.025)
     a = np.asarray(loop.A)
-    x0 = np.random.default_rng(1).normal(size=a.shape[0])
+    x0 = np.random.default_rng(1).normal(size=(a.shape[0], 2))
     out = np.asarray(loop.C)[0]
     modal, products = _transient(a, x0, out, 400, iterate=False), _transient(a, x0, out, 400, iterate=True)
     assert np.allclose(modal, products, rtol=1e-8, atol=1e-9 * np.max(np.abs(products)))
@@ -98,7 +98,8 @@ def test_shaped_taps_keep_the_inductance_and_remove_the_ringing() -> None:
     highpass = scipy.signal.butter(4, 1000.0, "highpass", fs=1.0 / PARAMS.ts, output="sos")
     for l_th in (0.0, 2.65e-4, 5.0e-4):
         (e_single, i_single), (e_shaped, i_shaped) = (
-            step_responses(PARAMS, g, l_th, 0.025, 0.03, 8) for g in (GAINS, replace(GAINS, ff_taps=taps)))
+            step_responses(PARAMS, build_design(PARAMS, g), l_th, 0.025, 0.03, 8)
+            for g in (GAINS, replace(GAINS, ff_taps=taps)))
         ringing = [np.sum(scipy.signal.sosfilt(highpass, i, axis=1) ** 2) for i in (i_single, i_shaped)]
         assert ringing[0] >= 4.0 * ringing[1], l_th
         assert np.sum(e_shaped**2) <= np.sum(e_single**2), l_th

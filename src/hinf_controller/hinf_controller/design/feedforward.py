@@ -26,19 +26,20 @@ import scipy.signal
 from inverter_plant import SystemParameters
 from inverter_plant.sampled_loop import LOOP_INPUTS, LOOP_OUTPUTS, closed_loop
 
+from ..design_file import Design
 from .observer_design import ObserverGains, build_design
 
 __all__ = ["shaped_taps", "step_responses"]
 
 
-def step_responses(params: SystemParameters, gains: ObserverGains, l_th: float, r_th: float, horizon_s: float,
+def step_responses(params: SystemParameters, design: Design, l_th: float, r_th: float, horizon_s: float,
                    phases: int) -> tuple[np.ndarray, np.ndarray]:
-    """``(e, i_inv)``, each shape (phases, n): the loop's response to ``sin(w0 t + phi)`` switched on at t = 0, A.
+    """``(e, i_inv)``, each shape (phases, n): the loop of ``design`` answering ``sin(w0 t + phi)`` from t = 0, A.
 
     From rest, for ``phi = pi j / phases``; ``e = i_ref - i_inv``. Superposed on any steady state this is the
     response to a step of the reference's amplitude (the internal model makes the steady state the same).
     """
-    loop = closed_loop(params, build_design(params, gains).to_statespace(), l_th, r_th)
+    loop = closed_loop(params, design.to_statespace(), l_th, r_th)
     a, b, c, d = (np.asarray(m) for m in (loop.A, loop.B, loop.C, loop.D))
     column = LOOP_INPUTS.index("i_ref")
     rows = [LOOP_OUTPUTS.index("e"), LOOP_OUTPUTS.index("i_inv")]
@@ -82,10 +83,12 @@ def shaped_taps(params: SystemParameters, gains: ObserverGains, *, n_taps: int =
         return (1.0,)
     highpass = scipy.signal.butter(4, highpass_hz, "highpass", fs=1.0 / params.ts, output="sos")
     base_rows, tap_rows = [], []
+    # without the feed-forward, and with its single tap: every column follows from these two (built once)
+    designs = [build_design(params, replace(gains, l_ff=0.0, ff_taps=())),
+               build_design(params, replace(gains, ff_taps=()))]
     for l_value in l_th:
         weights = (weak_weight if l_value >= weak_from_h else 1.0, ring_weight if l_value <= stiff_below_h else 0.0)
-        without = step_responses(params, replace(gains, l_ff=0.0, ff_taps=()), l_value, r_th, horizon_s, phases)
-        single = step_responses(params, replace(gains, ff_taps=()), l_value, r_th, horizon_s, phases)
+        without, single = (step_responses(params, d, l_value, r_th, horizon_s, phases) for d in designs)
         for weight, signal0, signal1, filtered in ((weights[0], without[0], single[0], False),
                                                     (weights[1], without[1], single[1], True)):
             if weight == 0.0:

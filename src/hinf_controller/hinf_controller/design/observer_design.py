@@ -327,22 +327,23 @@ def box_damping(params: SystemParameters, design: Design, l_th: Sequence[float],
 
 def _transient(a: np.ndarray, x0: np.ndarray, out: np.ndarray, n_steps: int, *,
                iterate: bool | None = None) -> np.ndarray:
-    """``out A^k x0`` for ``k = 0 .. n_steps - 1``: one eigendecomposition, or ``n_steps`` products.
+    """``out A^k x0`` for ``k = 0 .. n_steps - 1`` and every column of ``x0`` (n x m): shape (m, n_steps).
 
-    The products when ``iterate`` is True, or (None) when ``A`` is defective (its eigenvectors nearly dependent:
-    a chain of delays, as a shaped feed-forward's, is a Jordan block at 0) and the modal sum would be wrong.
+    One eigendecomposition for all columns, or ``n_steps`` products: those when ``iterate`` is True, or (None) when
+    ``A`` is defective (its eigenvectors nearly dependent: a chain of delays, as a shaped feed-forward's, is a
+    Jordan block at 0) and the modal sum would be wrong.
     """
     lam, vec = np.linalg.eig(a)
     if iterate is None:
         iterate = np.linalg.cond(vec) > 1e8
     if iterate:
-        x, values = np.asarray(x0, dtype=complex), np.empty(n_steps, dtype=complex)
+        x, values = np.asarray(x0, dtype=complex), np.empty((x0.shape[1], n_steps), dtype=complex)
         for step in range(n_steps):
-            values[step] = out @ x
+            values[:, step] = out @ x
             x = a @ x
         return values
-    coefficients = np.linalg.solve(vec, x0)
-    return ((out @ vec) * coefficients) @ (lam[:, None] ** np.arange(n_steps)[None, :])
+    coefficients = np.linalg.solve(vec, x0)  # (n, m)
+    return ((out @ vec)[:, None] * coefficients).T @ (lam[:, None] ** np.arange(n_steps)[None, :])
 
 
 def step_errors(params: SystemParameters, design: Design, l_th: float, r_th: float = 0.0,
@@ -359,16 +360,14 @@ def step_errors(params: SystemParameters, design: Design, l_th: float, r_th: flo
     n_steps = round(duration_s / params.ts)
     k = np.arange(n_steps)
     z = np.exp(1j * params.omega0 * params.ts)
-    results = []
-    for name, amplitude in (("i_ref", ref_step_pu * params.i_rated_peak),
-                            ("v_th", -sag_pu * params.v_rms * math.sqrt(2.0))):
-        column, direct = loop.B[:, LOOP_INPUTS.index(name)], loop.D[error_row, LOOP_INPUTS.index(name)]
-        phasor = amplitude * np.exp(0.3j) / 1j  # u_k = amplitude sin(w0 k ts + 0.3)
-        x_ss = np.linalg.solve(z * np.eye(a_cl.shape[0]) - a_cl, column) * phasor
-        steady = (out @ x_ss + direct * phasor) * z**k
-        error = np.real(steady + _transient(a_cl, -x_ss, out, n_steps))
-        results.append(100.0 * float(np.sqrt(np.mean(error**2))) / params.i_rated_rms)
-    return results[0], results[1]
+    steps = (("i_ref", ref_step_pu * params.i_rated_peak), ("v_th", -sag_pu * params.v_rms * math.sqrt(2.0)))
+    columns = [LOOP_INPUTS.index(name) for name, _ in steps]
+    phasors = np.array([amplitude * np.exp(0.3j) / 1j for _, amplitude in steps])  # u_k = amplitude sin(w0 k ts + 0.3)
+    x_ss = np.linalg.solve(z * np.eye(a_cl.shape[0]) - a_cl, loop.B[:, columns]) * phasors  # (n, 2)
+    steady = (out @ x_ss + loop.D[error_row, columns] * phasors)[:, None] * z**k[None, :]
+    errors = np.real(steady + _transient(a_cl, -x_ss, out, n_steps))
+    reference, sag = 100.0 * np.sqrt(np.mean(errors**2, axis=1)) / params.i_rated_rms
+    return float(reference), float(sag)
 
 
 def harmonic_error(params: SystemParameters, design: Design, l_th: float, harmonics_pu: dict[int, float],

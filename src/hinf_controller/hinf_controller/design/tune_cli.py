@@ -124,10 +124,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"hinf_tune: {error}", file=sys.stderr)
         return 2
     started = time.perf_counter()
+    figures: dict | None = None
     if args.no_search:
         gains = config.start_gains
-        figures = design_figures(params, build_design(params, gains), config.l_th_box, config.r_th_box,
-                                 config.l_th_perf, config.harmonics_pu)
     else:
         gains, figures = tune(params, config.start_gains, si_bound=config.si_bound, l_th_box=config.l_th_box,
                               r_th_box=config.r_th_box, l_th_perf=config.l_th_perf, harmonics_pu=config.harmonics_pu,
@@ -136,6 +135,8 @@ def main(argv: Sequence[str] | None = None) -> int:
                               si_weight=config.si_weight)
     if config.ff_shaping is not None:  # after the search, for the feedback it ended with
         gains = dataclasses.replace(gains, ff_taps=shaped_taps(params, gains, **config.ff_shaping.model_dump()))
+        figures = None  # the search's are of the single tap
+    if figures is None:
         figures = design_figures(params, build_design(params, gains), config.l_th_box, config.r_th_box,
                                  config.l_th_perf, config.harmonics_pu)
     source = args.config if args.config is not None else DEFAULT_TUNING
