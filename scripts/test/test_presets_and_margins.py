@@ -13,6 +13,8 @@ import pytest
 
 from gfvsi_tools import margins
 from gfvsi_tools.presets import PRESETS, build_controller, controller_system
+from hinf_controller.design_file import PRESETS as HINF_PRESETS
+from hinf_controller.design_file import default_design_path, load_design
 from inverter_plant import load_parameters
 from inverter_plant.margin_sweep import l_th_axis, margin_sweep
 from inverter_plant.simulator import Measurement
@@ -22,18 +24,26 @@ PARAMS = load_parameters()
 
 @pytest.mark.parametrize("preset", PRESETS)
 def test_lti_model_equals_the_runtime_controller(preset: str) -> None:
-    """Small random inputs (no saturation): the runtime's commands equal the LTI system's response to 1e-9 V."""
+    """Small random inputs (no saturation): the runtime's commands equal the LTI system's response to 1e-9 V.
+
+    A design with a feed-forward schedule adds its L_Th estimator's probe (a sinusoid) to the reference; the LTI
+    system gets it too. 400 steps are shorter than the estimator's window, so the design's own realisation runs."""
     rng = np.random.default_rng(3)
     n = 400
     signals = {"i_ref": rng.normal(0, 2, n), "i_inv": rng.normal(0, 2, n), "v_pcc": rng.normal(0, 5, n),
                "i_l": rng.normal(0, 2, n)}
-    signals["e"] = signals["i_ref"] - signals["i_inv"]
     runtime = build_controller(preset, PARAMS)
     got = []
     for k in range(n):
         sample = Measurement(k, k * PARAMS.ts, signals["i_inv"][k], signals["v_pcc"][k], signals["i_l"][k], 0.0,
                              0.0, 0.0, 0.0, False)
         got.append(runtime.step(signals["i_ref"][k], sample))
+    schedule = load_design(default_design_path(preset)).schedule if preset in HINF_PRESETS else None
+    if schedule is not None:
+        probe = schedule.settings.probe
+        signals["i_ref"] = signals["i_ref"] + probe.amplitude * np.sin(
+            2.0 * np.pi * probe.frequency * PARAMS.ts * np.arange(n))
+    signals["e"] = signals["i_ref"] - signals["i_inv"]
     system = controller_system(preset, PARAMS)
     u = np.array([signals[name] for name in system.input_labels])
     expected = control.forced_response(system, U=u).outputs

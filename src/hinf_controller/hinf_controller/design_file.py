@@ -10,12 +10,22 @@ Format (YAML)::
     d: [[...]]               # 1 x m
     antiwindup: [[...], ...] # optional n x 1: x[k+1] += antiwindup (v_applied - v) (see runtime.py)
     design_box: {l_th_h: [lo, hi], r_th_ohm: [lo, hi]}   # optional: the grid it was designed for (H, Ohm)
+    schedule:                # optional: a second realisation for weak grids, run when the grid reads weak
+      weak_from_h: 1.5e-3    #   estimated L_Th above which the grid is weak (H)
+      stiff_below_h: 1.0e-3  #   ... and below which it is stiff again (hysteresis)
+      reference_change_a: 0.05   # the realisation changes only at a reference change of at least this (A)
+      probe: {amplitude_a: 0.01, frequency_hz: 500.0, f0_hz: 60.0, window_cycles: 3, consistency: 0.2,
+              min_current: 0.25, evaluate_every: 20}   # the L_Th estimator (grid_estimate.py)
+      weak_grid: {a: ..., b: ..., c: ..., d: ...}      # same shapes and states as the design's own
     provenance: {...}        # free-form mapping: weights-YAML hash, gamma, order, library versions, date
 
 so that ``x[k+1] = a x[k] + b u[k]`` and ``v_inv[k] = c x[k] + d u[k]`` with ``u`` the named inputs of step k:
 ``e = i_ref - i_inv`` (A), ``i_ref`` (A), ``i_inv`` (A), ``v_pcc`` (V). A 1-DOF design has ``inputs: [e]``; a
 two-degree-of-freedom one reads reference and measurements separately (e.g. ``[i_ref, i_inv, v_pcc]``), so any
-reader can rebuild the loop from the file alone.
+reader can rebuild the loop from the file alone. A ``schedule`` names a second realisation on the same states (the
+default design's reference feed-forward for weak grids: the two differ only in how the reference reaches the command,
+so the loop, its |S_i| and its poles are the same); :mod:`.runtime` runs the first and switches on the estimate of
+:mod:`.grid_estimate`.
 """
 
 from __future__ import annotations
@@ -23,7 +33,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, Literal
+from typing import TYPE_CHECKING, Any, ClassVar, Literal
 
 import numpy as np
 import yaml
@@ -31,6 +41,8 @@ from pydantic import Field, field_validator, model_validator
 
 from gfvsi_common.config import ConfigModel, ParameterError, load_model, shipped_config
 from gfvsi_common.design_box import DesignBox
+
+from .grid_estimate import ProbeSettings
 
 if TYPE_CHECKING:
     import control
@@ -57,7 +69,8 @@ class Design:
     """A discrete controller with one output, arrays of shapes (n, n), (n, m), (1, n), (1, m); ``ts`` in s.
 
     ``inputs`` names the m input columns (from :data:`INPUT_SIGNALS`); ``antiwindup`` (n, 1) or None (the runtime
-    then derives one); ``design_box`` the grid the design is for, None if the file does not say.
+    then derives one); ``design_box`` the grid the design is for, None if the file does not say; ``schedule`` the
+    weak-grid realisation and when to run it, or None.
     """
 
     ts: float
@@ -69,6 +82,7 @@ class Design:
     inputs: tuple[str, ...] = ("e",)
     antiwindup: np.ndarray | None = None
     design_box: DesignBox | None = None
+    schedule: Schedule | None = None
 
     @property
     def order(self) -> int:
@@ -80,6 +94,13 @@ class Design:
         import control  # here, not at the top: the node runs the arrays, and control takes ~1 s to load
 
         return control.ss(self.a, self.b, self.c, self.d, self.ts, inputs=list(self.inputs), outputs="v_inv")
+
+    def weak_grid_variant(self) -> Design:
+        """Return the schedule's weak-grid realisation as a design of its own (no schedule); raises without one."""
+        if self.schedule is None:
+            raise DesignFileError("this design has no schedule, hence no weak-grid realisation")
+        s = self.schedule
+        return Design(self.ts, s.a, s.b, s.c, s.d, self.provenance, self.inputs, self.antiwindup, self.design_box)
 
     @classmethod
     def from_statespace(cls, system: control.StateSpace, provenance: dict[str, Any] | None = None,
@@ -103,7 +124,59 @@ class Design:
         return design
 
 
+class ScheduleSettings(ConfigModel):
+    """When to run the weak-grid realisation (SI; YAML keys with their unit suffix); see :class:`Schedule`."""
+
+    weak_from: float = Field(1.5e-3, gt=0.0, alias="weak_from_h")
+    stiff_below: float = Field(1.0e-3, gt=0.0, alias="stiff_below_h")
+    reference_change: float = Field(0.05, gt=0.0, alias="reference_change_a")
+    probe: ProbeSettings = ProbeSettings()
+
+    @model_validator(mode="after")
+    def _hysteresis(self) -> ScheduleSettings:
+        if self.stiff_below > self.weak_from:
+            raise ValueError(f"stiff_below_h ({self.stiff_below}) must not exceed weak_from_h ({self.weak_from})")
+        return self
+
+
+@dataclass(frozen=True)
+class Schedule:
+    """A second realisation ``a, b, c, d`` (shapes as the design's) and when to run it in place of the design's own.
+
+    The grid is weak once the estimated L_Th (:class:`.grid_estimate.GridInductanceEstimator` with
+    ``settings.probe``) exceeds ``settings.weak_from`` (H), stiff again below ``settings.stiff_below``; the running
+    realisation follows at the next reference change of at least ``settings.reference_change`` (A).
+    """
+
+    settings: ScheduleSettings
+    a: np.ndarray
+    b: np.ndarray
+    c: np.ndarray
+    d: np.ndarray
+
+    def as_dict(self) -> dict[str, Any]:
+        """Return the ``schedule`` mapping of the file."""
+        return self.settings.model_dump(by_alias=True) | {
+            "weak_grid": {key: getattr(self, key).tolist() for key in ("a", "b", "c", "d")}}
+
+
 Matrix = list[list[float]]
+
+
+class VariantFile(ConfigModel):
+    """The matrices of a second realisation (``schedule.weak_grid``)."""
+
+    a: Matrix
+    b: Matrix
+    c: Matrix
+    d: Matrix
+
+
+class ScheduleFile(ScheduleSettings):
+    """``schedule`` of a design file (see :class:`Schedule`): the settings, every key given, and the matrices."""
+
+    complete_in_file: ClassVar[bool] = True
+    weak_grid: VariantFile
 
 
 class DesignFile(ConfigModel):
@@ -117,6 +190,7 @@ class DesignFile(ConfigModel):
     d: Matrix
     antiwindup: Matrix | None = None
     design_box: DesignBox | None = None
+    schedule: ScheduleFile | None = None
     provenance: dict[str, Any] = Field(default_factory=dict)
 
     @field_validator("inputs")
@@ -137,6 +211,13 @@ class DesignFile(ConfigModel):
     def _shapes(self) -> DesignFile:
         shapes = {key: _shape(getattr(self, key)) for key in ("a", "b", "c", "d", "antiwindup")}
         problems = _shape_problems(shapes, tuple(self.inputs))
+        if self.schedule is not None:
+            weak = self.schedule.weak_grid
+            for key in ("a", "b", "c", "d"):
+                actual = _shape(getattr(weak, key))
+                if actual != shapes[key]:
+                    problems.append(f"'schedule.weak_grid.{key}' is {actual[0]}x{actual[1]}, expected "
+                                    f"{shapes[key][0]}x{shapes[key][1]} (as '{key}')")
         if problems:
             raise ValueError("; ".join(problems))
         return self
@@ -162,6 +243,9 @@ def _check_shapes(where: str, design: Design) -> None:
     shapes = {key: getattr(design, key).shape for key in ("a", "b", "c", "d")}
     shapes["antiwindup"] = None if design.antiwindup is None else design.antiwindup.shape
     problems = _shape_problems(shapes, design.inputs)
+    if design.schedule is not None:
+        problems += [f"schedule '{key}' is {getattr(design.schedule, key).shape}, expected {shapes[key]}"
+                     for key in ("a", "b", "c", "d") if getattr(design.schedule, key).shape != shapes[key]]
     if problems:
         raise DesignFileError(f"{where}: " + "; ".join(problems))
 
@@ -184,8 +268,14 @@ def load_design(path: str | Path, expected_ts: float | None = None) -> Design:
     where = str(path)
     f = load_model(path, DesignFile, "design file", DesignFileError)
     antiwindup = None if f.antiwindup is None else np.array(f.antiwindup, dtype=float).reshape(_shape(f.antiwindup))
+    schedule = None
+    if f.schedule is not None:
+        weak = f.schedule.weak_grid
+        settings = ScheduleSettings.model_validate(f.schedule.model_dump(exclude={"weak_grid"}))
+        schedule = Schedule(settings, *(np.array(rows, dtype=float).reshape(_shape(rows))
+                                        for rows in (weak.a, weak.b, weak.c, weak.d)))
     design = Design(f.ts, *(np.array(rows, dtype=float).reshape(_shape(rows)) for rows in (f.a, f.b, f.c, f.d)),
-                    dict(f.provenance), tuple(f.inputs), antiwindup, f.design_box)
+                    dict(f.provenance), tuple(f.inputs), antiwindup, f.design_box, schedule)
     if expected_ts is not None and not math.isclose(design.ts, expected_ts, rel_tol=1e-9):
         raise DesignFileError(
             f"{where}: 'ts' is {design.ts!r} s but the plant's control period is {expected_ts!r} s; "
@@ -210,6 +300,8 @@ def save_design(path: str | Path, design: Design) -> Path:
         data["antiwindup"] = design.antiwindup.tolist()
     if design.design_box is not None:
         data["design_box"] = design.design_box.as_dict()
+    if design.schedule is not None:
+        data["schedule"] = design.schedule.as_dict()
     data["provenance"] = design.provenance
     file.parent.mkdir(parents=True, exist_ok=True)
     file.write_text(yaml.safe_dump(data, sort_keys=False))

@@ -4,6 +4,7 @@
 :class:`StateSpaceController` (saturated to +-V_dc, anti-windup); the buffering, the ``active`` swap and the loop
 are :class:`gfvsi_common.controller_node.ControllerNode`'s. Parameter ``preset`` picks a shipped design
 (:data:`PRESETS`): ``hinf`` the robust two-degree-of-freedom default, ``hinf_paper`` the paper's 1-DOF design.
+A design with a feed-forward schedule logs each change of its running realisation with the L_Th estimate.
 """
 
 from __future__ import annotations
@@ -42,6 +43,7 @@ class HinfNode(ControllerNode):
         design_file = design_file or default_design_path(preset)
         design = load_design(design_file, expected_ts=params.ts)
         self.controller = StateSpaceController(design, v_limit=params.v_dc)
+        self._weak_variant = False
         self.get_logger().info(
             f"{preset}: design {design_file}, inputs {list(design.inputs)}, order {design.order}, backend "
             f"{self.controller.backend}; {'active' if self.active else 'inactive (tracking)'}"
@@ -49,11 +51,23 @@ class HinfNode(ControllerNode):
 
     def compute(self, i_ref: float, sample: io.Measurement) -> float:
         """Return the design's saturated command (V) for ``sample`` and ``i_ref`` (A)."""
-        return self.controller.step(i_ref, sample.i_inv, sample.v_pcc)
+        v = self.controller.step(i_ref, sample.i_inv, sample.v_pcc)
+        if self.controller.weak_variant != self._weak_variant:
+            self._report_switch(sample.step)
+        return v
 
     def follow(self, v_applied: float, i_ref: float, sample: io.Measurement) -> None:
         """Track the active controller's command ``v_applied`` (V), so a swap to this one is bumpless."""
         self.controller.track(v_applied, i_ref, sample.i_inv, sample.v_pcc)
+        if self.controller.weak_variant != self._weak_variant:
+            self._report_switch(sample.step)
+
+    def _report_switch(self, step: int) -> None:
+        self._weak_variant = self.controller.weak_variant
+        l_th = self.controller.estimator.l_th_h
+        self.get_logger().info(
+            f"step {step}: {'weak' if self._weak_variant else 'stiff'}-grid feed-forward from here "
+            f"(L_Th estimate {l_th * 1e3:.2f} mH)")
 
 
 def main(args: list[str] | None = None) -> int:

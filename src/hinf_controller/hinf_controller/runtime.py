@@ -15,6 +15,17 @@ an observer, needs exactly that column), else :func:`antiwindup_gain`. :meth:`St
 the same update with another controller's command in place of the clipped output, so an inactive controller
 stays ready for a bumpless swap.
 
+A design with a ``schedule`` (:class:`.design_file.Schedule`) carries a second realisation on the same states, for
+weak grids: the default design's reference feed-forward, shaped over 12 samples on a stiff grid (where a one-sample
+kick rings the LCL filter) and a single sample on a weak one (where the shaped one tracks the set-point more
+slowly). The controller adds the probe of :class:`.grid_estimate.GridInductanceEstimator` to the reference, feeds
+it every measurement, and classifies the grid from its estimate (weak above ``weak_from_h``, stiff again below
+``stiff_below_h``). The running realisation follows the class only at a reference change (``|r[k] - 2 cos(w0 Ts)
+r[k-1] + r[k-2]|``, zero for a steady sinusoid, at least ``reference_change_a``): the two feed-forwards differ at
+w0 by a few volts, which a switch in steady state would leave the internal model to absorb; at a set-point step
+it is part of the step. The realisations differ in the reference path only, so the loop is the same whichever runs
+and switching cannot destabilise it.
+
 Two interchangeable back-ends compute the step: plain Python floats (lists of rows) and numpy on buffers made once
 (``out=``); ``backend="auto"`` picks floats for small orders and numpy above :data:`NUMPY_FROM_ORDER`, the
 break-even measured by ``bench/bench_hinf_runtime.py``.
@@ -28,6 +39,7 @@ import numpy as np
 import scipy.linalg
 
 from .design_file import INPUT_SIGNALS, Design
+from .grid_estimate import GridInductanceEstimator
 
 NUMPY_FROM_ORDER = 2  # bench/bench_hinf_runtime.py: numpy out= is as fast at order 2 and ~4x faster at order 11
 BACKENDS = ("auto", "python", "numpy")
@@ -78,8 +90,14 @@ class StateSpaceController:
         if antiwindup is None:
             antiwindup = design.antiwindup if design.antiwindup is not None else antiwindup_gain(design)
         gain = np.asarray(antiwindup, dtype=float).reshape(n, 1)
-        if n and np.max(np.abs(np.linalg.eigvals(design.a - gain @ design.c))) >= 1.0:
-            raise ValueError("the anti-windup gain leaves A - L C unstable; the state would diverge when saturated")
+        schedule = design.schedule
+        realisations = [("", design.a, design.c)]
+        if schedule is not None:
+            realisations.append((" of the weak-grid realisation", schedule.a, schedule.c))
+        for name, a, c in realisations:
+            if n and np.max(np.abs(np.linalg.eigvals(a - gain @ c))) >= 1.0:
+                raise ValueError(f"the anti-windup gain leaves A - L C{name} unstable; the state would diverge when "
+                                 "saturated")
         self.design = design
         self.v_limit = float(v_limit)
         self.antiwindup = gain
@@ -87,20 +105,34 @@ class StateSpaceController:
         self.saturated = False
         self._n, self._m_in = n, m
         self._select = tuple(INPUT_SIGNALS.index(name) for name in design.inputs)
-        self._d = [float(v) for v in design.d[0]]
-        # python back-end: rows of [A | B | L] acting on [x, u, dv]
-        self._rows = [list(map(float, row)) for row in np.hstack([design.a, design.b, gain])]
-        self._c = [float(v) for v in design.c[0]]
+        self._variants = [_Realisation(design.a, design.b, design.c, design.d, gain)]
+        self._schedule = schedule
+        if schedule is not None:
+            self._variants.append(_Realisation(schedule.a, schedule.b, schedule.c, schedule.d, gain))
+            self.estimator = GridInductanceEstimator(design.ts, schedule.settings.probe)
+            self._two_cos = 2.0 * math.cos(2.0 * math.pi * schedule.settings.probe.f0 * design.ts)
         self._x = [0.0] * n
         self._x_next = [0.0] * n
         # numpy back-end: z = [x, u, dv]; x_next = M z, v = [C D 0] . z
-        self._m = np.ascontiguousarray(np.hstack([design.a, design.b, gain]))
-        self._out_row = np.ascontiguousarray(np.concatenate([design.c[0], design.d[0], [0.0]]))
         self._z = np.zeros(n + m + 1)
         self._zx = self._z[:n]
         self._zu = self._z[n : n + m]
         self._next = np.zeros(n)
         self._step = self._step_numpy if self.backend == "numpy" else self._step_python
+        self._restart_schedule()
+
+    def _use(self, variant: int) -> None:
+        """Run realisation ``variant`` (0: the design's own, 1: the schedule's weak-grid one) from this step on."""
+        r = self._variants[variant]
+        self._rows, self._c, self._d, self._m, self._out_row = r.rows, r.c, r.d, r.m, r.out_row
+
+    def _restart_schedule(self) -> None:
+        self.weak_grid = False  # the grid's class from the estimate
+        self.weak_variant = False  # the realisation that runs
+        self._reference = (0.0, 0.0)  # r[k-1], r[k-2]
+        if self._schedule is not None:
+            self.estimator.reset()
+        self._use(0)
 
     @property
     def state(self) -> np.ndarray:
@@ -113,6 +145,7 @@ class StateSpaceController:
         for i in range(self._n):
             self._x[i] = 0.0
         self.saturated = False
+        self._restart_schedule()
 
     def _applied(self, v: float, forced: float | None) -> float:
         """Return what reaches the bridge: ``v`` saturated to +-v_limit, or another controller's ``forced`` command."""
@@ -123,7 +156,28 @@ class StateSpaceController:
         self.saturated = out != v
         return out
 
+    def _scheduled(self, i_ref: float, i_inv: float, v_pcc: float) -> float:
+        """Run the schedule for this step; return the reference with the estimator's probe added."""
+        settings, estimator = self._schedule.settings, self.estimator
+        probe = estimator.probe()  # a_p sin(w_p k Ts) at the k-th step since construction or reset
+        estimator.update(i_inv, v_pcc)
+        l_th = estimator.l_th_h
+        if l_th is not None:
+            if l_th > settings.weak_from:
+                self.weak_grid = True
+            elif l_th < settings.stiff_below:
+                self.weak_grid = False
+        previous, before = self._reference
+        self._reference = (i_ref, previous)
+        if self.weak_grid != self.weak_variant and abs(i_ref - self._two_cos * previous + before) >= \
+                settings.reference_change:
+            self.weak_variant = self.weak_grid
+            self._use(int(self.weak_variant))
+        return i_ref + probe
+
     def _inputs(self, i_ref: float, i_inv: float, v_pcc: float) -> list[float]:
+        if self._schedule is not None:
+            i_ref = self._scheduled(i_ref, i_inv, v_pcc)
         signals = (i_ref - i_inv, i_ref, i_inv, v_pcc)  # INPUT_SIGNALS order
         return [signals[j] for j in self._select]
 
@@ -171,3 +225,14 @@ class StateSpaceController:
         Returns this controller's own unconstrained command for the step, in V.
         """
         return self._step(self._inputs(i_ref, i_inv, v_pcc), float(v_applied))
+
+
+class _Realisation:
+    """One realisation's matrices in both back-ends' forms: rows of ``[A | B | L]``, C, D; ``[A B L]``, ``[C D 0]``."""
+
+    def __init__(self, a: np.ndarray, b: np.ndarray, c: np.ndarray, d: np.ndarray, gain: np.ndarray) -> None:
+        self.rows = [list(map(float, row)) for row in np.hstack([a, b, gain])]
+        self.c = [float(v) for v in c[0]]
+        self.d = [float(v) for v in d[0]]
+        self.m = np.ascontiguousarray(np.hstack([a, b, gain]))
+        self.out_row = np.ascontiguousarray(np.concatenate([c[0], d[0], [0.0]]))

@@ -16,8 +16,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 import scipy.signal
+import yaml
 
-from hinf_controller.design.feedforward import shaped_taps, step_responses
+from hinf_controller.design.feedforward import scheduled_design, shaped_taps, step_responses
 from hinf_controller.design.observer_design import ObserverGains, _transient, build_design, step_errors
 from hinf_controller.design.tune_cli import DEFAULT_TUNING, load_tuning
 from hinf_controller.design.tune_cli import main as tune_main
@@ -113,32 +114,47 @@ def test_shaped_taps_refuses_what_it_cannot_shape() -> None:
     assert shaped_taps(PARAMS, GAINS, n_taps=1) == (1.0,)
 
 
+def _tuning_file(path: Path, start: dict | None = None, **keys: object) -> Path:
+    """The shipped tuning file with top-level ``keys`` and ``start`` entries replaced, written to ``path``."""
+    document = yaml.safe_load(Path(DEFAULT_TUNING).read_text())
+    document.update(keys)
+    document["start"].update(start or {})
+    path.write_text(yaml.safe_dump(document, sort_keys=False))
+    return path
+
+
 def test_tuning_file_takes_taps(tmp_path: Path) -> None:
     """``ff_taps`` in a tuning file's start gains is a list of numbers; without it the gains have none."""
-    text = Path(DEFAULT_TUNING).read_text()
     assert load_tuning().start_gains.ff_taps == ()
-    (tmp_path / "taps.yaml").write_text(text.replace("\nstart:", "\nstart:\n  ff_taps: [0.5, 0.5]", 1))
-    assert load_tuning(tmp_path / "taps.yaml").start_gains.ff_taps == (0.5, 0.5)
+    taps = _tuning_file(tmp_path / "taps.yaml", {"ff_taps": [0.5, 0.5]}, ff_shaping=None, schedule=None)
+    assert load_tuning(taps).start_gains.ff_taps == (0.5, 0.5)
 
 
 def test_the_shipped_design_file_is_the_tuning_files_start_gains() -> None:
-    """``hinf_tune --no-search`` rebuilds config/hinf_design.yaml (to 1e-12: the file holds 17 significant digits)."""
-    shipped, rebuilt = load_design(default_design_path("hinf")), build_design(PARAMS, SHIPPED)
+    """``hinf_tune --no-search`` rebuilds config/hinf_design.yaml (to 1e-12: the file holds 17 significant digits):
+    the start gains, their feed-forward shaped as the file says, the single tap as the weak-grid realisation."""
+    tuning = load_tuning()
+    gains = replace(SHIPPED, ff_taps=shaped_taps(PARAMS, SHIPPED, **tuning.ff_shaping.model_dump()))
+    shipped, rebuilt = load_design(default_design_path("hinf")), scheduled_design(PARAMS, gains, tuning.schedule)
     for name in ("a", "b", "c", "d", "antiwindup"):
         assert np.allclose(getattr(shipped, name), getattr(rebuilt, name), rtol=1e-12, atol=1e-12), name
+    assert shipped.schedule.settings == tuning.schedule
+    for name in ("a", "b", "c", "d"):
+        assert np.allclose(getattr(shipped.schedule, name), getattr(rebuilt.schedule, name), rtol=1e-12,
+                           atol=1e-12), name
 
 
 def test_hinf_tune_shapes_the_feedforward_when_the_tuning_file_asks(tmp_path: Path) -> None:
-    text = Path(DEFAULT_TUNING).read_text().replace("ff_shaping: null", "ff_shaping: {n_taps: 8, weak_weight: 3.0}")
-    (tmp_path / "shaped.yaml").write_text(text)
-    assert tune_main(["--out", str(tmp_path / "out"), "--config", str(tmp_path / "shaped.yaml"), "--no-search"]) == 0
+    shaped = _tuning_file(tmp_path / "shaped.yaml", ff_shaping={"n_taps": 8, "weak_weight": 3.0}, schedule=None)
+    assert tune_main(["--out", str(tmp_path / "out"), "--config", str(shaped), "--no-search"]) == 0
     design = load_design(tmp_path / "out" / "hinf_design.yaml")
     taps = tuple(design.provenance["gains"]["ff_taps"])
     assert taps == pytest.approx(shaped_taps(PARAMS, SHIPPED, n_taps=8, weak_weight=3.0), abs=1e-15)
     assert design.order == build_design(PARAMS, SHIPPED).order + 7
-    # taps given by hand as well, or nothing to shape: refused by name
-    (tmp_path / "both.yaml").write_text(text.replace("\nstart:", "\nstart:\n  ff_taps: [0.5, 0.5]", 1))
-    (tmp_path / "none.yaml").write_text(text.replace("  l_ff:", "  l_ff: 0.0\n  # l_ff:", 1))
-    for name, words in (("both", "not both"), ("none", "l_ff > 0")):
+    assert design.schedule is None
+    # taps given by hand as well, nothing to shape, or a schedule with nothing to switch from: refused by name
+    cases = {"both": ({"ff_taps": [0.5, 0.5]}, {}, "not both"), "none": ({"l_ff": 0.0}, {}, "l_ff > 0"),
+             "unshaped": ({}, {"ff_shaping": None}, "schedule needs")}
+    for name, (start, keys, words) in cases.items():
         with pytest.raises(ValueError, match=words):
-            load_tuning(tmp_path / f"{name}.yaml")
+            load_tuning(_tuning_file(tmp_path / f"{name}.yaml", start, **keys))

@@ -149,3 +149,32 @@ def test_reset_and_validation(design):
         StateSpaceController(design, v_limit=1.0, backend="gpu")
     with pytest.raises(ValueError, match="unstable"):
         StateSpaceController(design, v_limit=1.0, antiwindup=np.full((design.order, 1), 1e6))
+
+
+def test_the_schedule_switches_realisation_only_at_a_reference_change() -> None:
+    """The shipped default with a weak-grid estimate: the grid's class follows the estimate at once, the running
+    realisation only at the next set-point step (a steady sinusoid has r[k] - 2 cos(w0 Ts) r[k-1] + r[k-2] = 0);
+    from there the commands are the weak-grid realisation's, from the state the design's own left (an LTI
+    simulation that switches matrices at that step; no saturation); reset() starts over on the design's own."""
+    from hinf_controller.design_file import default_design_path, load_design
+
+    design = load_design(default_design_path("hinf"))
+    realisations = [tuple(getattr(source, key) for key in ("a", "b", "c", "d")) for source in (design, design.schedule)]
+    controller = StateSpaceController(design, v_limit=PARAMS.v_dc)
+    probe = design.schedule.settings.probe
+    x, amplitude = np.zeros(design.order), 10.0  # A; with i_inv = 0 the command grows, staying below V_dc
+    for k in range(400):
+        if k == 50:  # the estimate reads case4's weak grid (held: the estimator's first window takes 1000 steps)
+            controller.estimator.l_th_h = 4.6e-3
+        if k == 250:
+            amplitude = 11.0  # the set-point step
+        i_ref = amplitude * math.sin(PARAMS.omega0 * TS * k)
+        u = np.array([i_ref + probe.amplitude * math.sin(2.0 * math.pi * probe.frequency * TS * k), 0.0, 0.0])
+        a, b, c, d = realisations[int(k >= 250)]
+        expected = float(c[0] @ x + d[0] @ u)
+        x = a @ x + b @ u
+        assert controller.step(i_ref, 0.0, 0.0) == pytest.approx(expected, abs=1e-9), k
+        assert controller.weak_grid == (k >= 50), k
+        assert controller.weak_variant == (k >= 250), k
+    controller.reset()
+    assert not controller.weak_grid and not controller.weak_variant and controller.estimator.l_th_h is None

@@ -78,3 +78,26 @@ def test_missing_file_is_rejected(tmp_path):
 def test_malformed_design_is_rejected_with_its_reason(tmp_path, changes, reason):
     with pytest.raises(DesignFileError, match=reason):
         load_design(write(tmp_path / "design.yaml", **changes), expected_ts=TS)
+
+
+def test_a_schedule_round_trips_and_a_bad_one_is_named(tmp_path):
+    """The shipped default's schedule (settings and the weak-grid matrices) survives save/load bit for bit; a
+    weak-grid matrix of the wrong shape or thresholds the wrong way round are refused with the key."""
+    from hinf_controller.design_file import default_design_path
+
+    shipped = load_design(default_design_path("hinf"))
+    again = load_design(save_design(tmp_path / "again.yaml", shipped))
+    assert again.schedule.settings == shipped.schedule.settings
+    for key in ("a", "b", "c", "d"):
+        assert np.array_equal(getattr(again.schedule, key), getattr(shipped.schedule, key)), key
+    document = yaml.safe_load((tmp_path / "again.yaml").read_text())
+    document["schedule"]["weak_grid"]["c"] = [row[:-1] for row in document["schedule"]["weak_grid"]["c"]]
+    document["schedule"]["stiff_below_h"] = 2.0 * document["schedule"]["weak_from_h"]
+    (tmp_path / "bad.yaml").write_text(yaml.safe_dump(document))
+    with pytest.raises(DesignFileError) as error:
+        load_design(tmp_path / "bad.yaml")
+    assert "stiff_below_h" in str(error.value)
+    document["schedule"]["stiff_below_h"] = document["schedule"]["weak_from_h"]
+    (tmp_path / "bad.yaml").write_text(yaml.safe_dump(document))
+    with pytest.raises(DesignFileError, match=r"schedule\.weak_grid\.c"):
+        load_design(tmp_path / "bad.yaml")

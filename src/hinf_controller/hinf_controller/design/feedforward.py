@@ -12,6 +12,11 @@ exciting that mode, as a posicast / zero-vibration input shaper does, while keep
 the tracking error everywhere on an L_Th grid plus the grid current's content above ``highpass_hz`` where the grid
 is stiff. The loop's response is linear in the taps and a tap ``m`` is tap 0 delayed by ``m`` samples, so one
 design with the single tap and one without the feed-forward give every column.
+
+On a weak grid the shaped feed-forward tracks a set-point step more slowly (case4's 150 % step: 3.1 % against
+2.7 % with the single tap, the bridge near its limit), so :func:`scheduled_design` keeps the single tap as the
+design's weak-grid realisation, which :mod:`hinf_controller.runtime` runs while the online L_Th estimate reads a
+weak grid.
 """
 
 from __future__ import annotations
@@ -26,10 +31,10 @@ import scipy.signal
 from inverter_plant import SystemParameters
 from inverter_plant.sampled_loop import LOOP_INPUTS, LOOP_OUTPUTS, closed_loop
 
-from ..design_file import Design
+from ..design_file import Design, Schedule, ScheduleSettings
 from .observer_design import ObserverGains, build_design
 
-__all__ = ["shaped_taps", "step_responses"]
+__all__ = ["scheduled_design", "shaped_taps", "step_responses"]
 
 
 def step_responses(params: SystemParameters, design: Design, l_th: float, r_th: float, horizon_s: float,
@@ -107,3 +112,25 @@ def shaped_taps(params: SystemParameters, gains: ObserverGains, *, n_taps: int =
     last[-1] = 1.0
     v, *_ = np.linalg.lstsq(matrix @ null, rhs - matrix @ last, rcond=None)
     return tuple(float(w) for w in last + null @ v)
+
+
+def scheduled_design(params: SystemParameters, gains: ObserverGains, settings: ScheduleSettings,
+                     provenance: dict | None = None) -> Design:
+    """Build the design of ``gains`` (shaped ``ff_taps``) with the single-tap feed-forward as its weak-grid variant.
+
+    Both realisations have the same states (the single tap is written as ``(1, 0, ..., 0)``), the same feedback and
+    anti-windup: they differ only in the command's dependence on the reference and its delay line, which no
+    feedback reaches, so the closed loop's poles and |S_i| are the same for both.
+
+    Raises
+    ------
+    ValueError
+        ``gains`` has fewer than two ``ff_taps`` (nothing to schedule).
+    """
+    if len(gains.ff_taps) < 2:
+        raise ValueError("scheduled_design needs gains with shaped ff_taps (at least two); see shaped_taps")
+    design = build_design(params, gains, provenance)
+    single = build_design(params, replace(gains, ff_taps=(1.0,) + (0.0,) * (len(gains.ff_taps) - 1)))
+    if not np.array_equal(design.antiwindup, single.antiwindup):
+        raise AssertionError("the two realisations' anti-windup columns differ; they must share the feedback")
+    return replace(design, schedule=Schedule(settings, single.a, single.b, single.c, single.d))

@@ -47,7 +47,7 @@ from inverter_plant.sampled_loop import (
 from ..design_file import Design
 
 __all__ = ["HARMONICS", "ObserverGains", "box_damping", "box_si_peak", "build_design", "design_figures",
-           "harmonic_error", "modal_damping", "step_errors", "tune"]
+           "harmonic_error", "jump_errors", "modal_damping", "step_errors", "tune"]
 
 HARMONICS = (1, 3, 5, 7)
 INPUTS = ("i_ref", "i_inv", "v_pcc")
@@ -370,6 +370,40 @@ def step_errors(params: SystemParameters, design: Design, l_th: float, r_th: flo
     return float(reference), float(sag)
 
 
+def jump_errors(params: SystemParameters, design: Design, l_th_from: float = 1.0e-4, l_th_to: float = 4.6e-3,
+                duration_s: float = 0.09, tail_s: float = 2.0 / 60.0,
+                phases: Sequence[float] = (0.0, math.pi / 2.0)) -> tuple[float, float]:
+    """RMS tracking error and tail (% of rated RMS) of the linear loop after the grid inductance jumps.
+
+    At rated current (power factor ``params.pf``) and nominal emf the loop is in steady state on ``l_th_from`` (H);
+    at a phase ``phi`` of the emf (rad, each of ``phases``) the grid becomes ``l_th_to``: the plant's states (the
+    currents and the capacitor voltage) carry over, the loop answers with its matrices on the new grid. The
+    reference and the emf stay sinusoids (no PLL), as in :func:`step_errors`. Returns the worst phase's error over
+    ``duration_s`` and its last ``tail_s``: how fast and how completely the feedback absorbs case4's L_Th jump.
+    """
+    controller = design.to_statespace()
+    loops = [closed_loop(params, controller, l_value) for l_value in (l_th_from, l_th_to)]
+    a_to = np.asarray(loops[1].A)
+    out = loops[1].C[LOOP_OUTPUTS.index("e")]
+    d_e = loops[1].D[LOOP_OUTPUTS.index("e"), :2]
+    n_steps, n_tail = round(duration_s / params.ts), round(tail_s / params.ts)
+    z = np.exp(1j * params.omega0 * params.ts)
+    k = np.arange(n_steps)
+    lag = math.acos(params.pf)
+    worst = (0.0, 0.0)
+    for phase in phases:  # u_k = amplitude sin(w0 k ts + angle) as phasors (columns i_ref, v_th of LOOP_INPUTS)
+        u = np.array([params.i_rated_peak * np.exp(1j * (phase - lag)), params.v_rms * math.sqrt(2.0)
+                      * np.exp(1j * phase)]) / 1j
+        x_ss = [np.linalg.solve(z * np.eye(a.shape[0]) - a, loop.B[:, :2] @ u)
+                for loop, a in zip(loops, (np.asarray(loops[0].A), a_to), strict=True)]
+        steady = (out @ x_ss[1] + d_e @ u) * z**k
+        error = np.real(steady + _transient(a_to, (x_ss[0] - x_ss[1])[:, None], out, n_steps)[0])
+        rms = 100.0 * float(np.sqrt(np.mean(error**2))) / params.i_rated_rms
+        tail = 100.0 * float(np.sqrt(np.mean(error[-n_tail:] ** 2))) / params.i_rated_rms
+        worst = (max(worst[0], rms), max(worst[1], tail))
+    return worst
+
+
 def harmonic_error(params: SystemParameters, design: Design, l_th: float, harmonics_pu: dict[int, float],
                    r_th: float = 0.0) -> float:
     """Return the steady RMS grid-current distortion (% of rated RMS) from grid-emf harmonics.
@@ -392,7 +426,7 @@ def harmonic_error(params: SystemParameters, design: Design, l_th: float, harmon
 def tune(params: SystemParameters, start: ObserverGains, *, si_bound: float, l_th_box: Sequence[float],
          r_th_box: Sequence[float], l_th_perf: Sequence[float], harmonics_pu: dict[int, float] | None = None,
          restarts: int = 3, evaluations: int = 1500, seed: int = 1, sag_weight: float = 1.0,
-         zeta_floor: float = 0.0, si_weight: float = 30.0,
+         zeta_floor: float = 0.0, si_weight: float = 30.0, jump_weight: float = 0.0, jump_tail_weight: float = 0.0,
          progress: Callable[[str], None] = print) -> tuple[ObserverGains, dict]:
     """Minimise the summed step errors and harmonic distortion at ``l_th_perf``, subject to |S_i| <= ``si_bound``.
 
@@ -408,6 +442,8 @@ def tune(params: SystemParameters, start: ObserverGains, *, si_bound: float, l_t
     ``zeta_floor`` > 0 adds ``300 (zeta_floor - zeta_min)_+``, ``zeta_min`` the damping ratio of the least damped
     non-resonator closed-loop mode over the box (:func:`box_damping`): a step excites the LCL resonance the loop
     leaves, and a lightly damped one rings long enough to fail the IEEE 519 limit at its (even) harmonic order.
+    ``jump_weight`` and ``jump_tail_weight`` > 0 add that many times :func:`jump_errors`' error and tail (the grid
+    inductance jumping from the first ``l_th_perf`` to the last, case4's event).
     Nelder-Mead in log coordinates for positive gains; ``restarts`` perturbed restarts from the best point.
 
     Returns
@@ -441,7 +477,11 @@ def tune(params: SystemParameters, start: ObserverGains, *, si_bound: float, l_t
         damping = 0.0
         if zeta_floor > 0.0:
             damping = 300.0 * max(0.0, zeta_floor - box_damping(params, design, l_th_box, r_th_box)[0])
-        return sum(errors) + sum(distortion) + si_weight * max(0.0, peak - si_bound) + damping
+        jump = 0.0
+        if jump_weight > 0.0 or jump_tail_weight > 0.0:
+            rms, tail = jump_errors(params, design, l_th_perf[0], l_th_perf[-1])
+            jump = jump_weight * rms + jump_tail_weight * tail
+        return sum(errors) + sum(distortion) + si_weight * max(0.0, peak - si_bound) + damping + jump
 
     harmonics = dict(harmonics_pu or {})
     x0 = np.array([math.log10(getattr(start, n)) if n in positive else getattr(start, n) for n in free])
@@ -467,10 +507,11 @@ def design_figures(params: SystemParameters, design: Design, l_th_box: Sequence[
     """Evaluate what the tuning weighs, on the full S_i grid.
 
     The worst peak |S_i| and pole radius over the box, the step errors (reference, sag) and the harmonic distortion
-    (% of rated RMS) at each ``l_th_perf``.
+    (% of rated RMS) at each ``l_th_perf``, and :func:`jump_errors` from the first ``l_th_perf`` to the last.
     """
     peak, radius = box_si_peak(params, design, l_th_box, r_th_box)
     return {"si_peak": float(peak), "pole_radius": float(radius),
+            "jump_error_pct": list(jump_errors(params, design, l_th_perf[0], l_th_perf[-1])),
             "step_errors_pct": {f"{l_value:g}": [float(e) for e in step_errors(params, design, l_value)]
                                 for l_value in l_th_perf},
             "harmonic_error_pct": {f"{l_value:g}": harmonic_error(params, design, l_value, harmonics_pu)

@@ -18,9 +18,9 @@ from gfvsi_common.config import ConfigModel, load_model, shipped_config
 from gfvsi_common.design_box import DesignBox
 from inverter_plant import load_parameters
 
-from ..design_file import save_design
+from ..design_file import ScheduleSettings, save_design
 from .config import DesignConfigError
-from .feedforward import shaped_taps
+from .feedforward import scheduled_design, shaped_taps
 from .observer_design import ObserverGains, build_design, design_figures, tune
 
 DEFAULT_TUNING = shipped_config("hinf_controller", "hinf_tuning.yaml")
@@ -59,7 +59,10 @@ class Tuning(ConfigModel):
     sag_weight: float = Field(1.0, gt=0.0)
     zeta_floor: float = Field(0.0, ge=0.0, lt=1.0)
     si_weight: float = Field(30.0, gt=0.0)
+    jump_weight: float = Field(0.0, ge=0.0)
+    jump_tail_weight: float = Field(0.0, ge=0.0)
     ff_shaping: FeedforwardShaping | None = None
+    schedule: ScheduleSettings | None = None
     start: StartGains  # type: ignore[valid-type]
 
     @model_validator(mode="after")
@@ -69,6 +72,8 @@ class Tuning(ConfigModel):
                 raise ValueError("ff_shaping needs start.l_ff > 0 and no start.tau_ff (it shapes that feed-forward)")
             if self.start.ff_taps:
                 raise ValueError("give either start.ff_taps or ff_shaping (which computes them), not both")
+        if self.schedule is not None and self.ff_shaping is None and len(self.start.ff_taps) < 2:
+            raise ValueError("schedule needs a shaped feed-forward to switch from: ff_shaping, or start.ff_taps")
         return self
 
     @property
@@ -132,7 +137,8 @@ def main(argv: Sequence[str] | None = None) -> int:
                               r_th_box=config.r_th_box, l_th_perf=config.l_th_perf, harmonics_pu=config.harmonics_pu,
                               restarts=config.restarts, evaluations=config.evaluations, seed=config.seed,
                               sag_weight=config.sag_weight, zeta_floor=config.zeta_floor,
-                              si_weight=config.si_weight)
+                              si_weight=config.si_weight, jump_weight=config.jump_weight,
+                              jump_tail_weight=config.jump_tail_weight)
     if config.ff_shaping is not None:  # after the search, for the feedback it ended with
         gains = dataclasses.replace(gains, ff_taps=shaped_taps(params, gains, **config.ff_shaping.model_dump()))
         figures = None  # the search's are of the single tap
@@ -140,8 +146,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         figures = design_figures(params, build_design(params, gains), config.l_th_box, config.r_th_box,
                                  config.l_th_perf, config.harmonics_pu)
     source = args.config if args.config is not None else DEFAULT_TUNING
-    design = build_design(params, gains, {"tuning_file": _repo_relative(str(source)), "figures": figures,
-                                          "tuning_s": round(time.perf_counter() - started, 1)})
+    provenance = {"tuning_file": _repo_relative(str(source)), "figures": figures,
+                  "tuning_s": round(time.perf_counter() - started, 1)}
+    design = (build_design(params, gains, provenance) if config.schedule is None
+              else scheduled_design(params, gains, config.schedule, provenance))
     design = dataclasses.replace(design, design_box=config.design_box)
     args.out.mkdir(parents=True, exist_ok=True)
     save_design(args.out / "hinf_design.yaml", design)

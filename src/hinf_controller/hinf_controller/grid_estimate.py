@@ -1,0 +1,135 @@
+"""Online estimate of the grid inductance L_Th from a small probe current (for the feed-forward schedule).
+
+The PCC voltage obeys ``v_pcc = v_th + R_Th i_inv + L_Th di_inv/dt`` whatever the controller does. The grid emf
+``v_th`` holds the fundamental and its harmonics only, so at a frequency between two harmonics the PCC voltage and
+the grid current are related by the grid impedance alone: ``V(w) = (R_Th + j w L_Th) I(w)``. A probe current of
+``amplitude_a`` at ``frequency_hz`` (a small sinusoid added to the controller's reference) makes ``I(w_p)`` non-zero;
+the estimate is ``L_Th = Im(V / I) / w_p``.
+
+Both DFTs run over a sliding window of ``window_cycles`` fundamental cycles, Hann-weighted. On that window every
+harmonic of ``f0_hz`` falls on a bin and the probe between two, so the grid emf contributes nothing; Hann keeps the
+fundamental's leakage out when its amplitude moves (a load step, the PLL after a jump), which a rectangular window
+would let through as ``Z(w0) I`` instead of ``Z(w_p) I``. The Hann combination reaches the neighbouring bins: an emf
+harmonic next to the probe bin (the 8th, 480 Hz, for 500 Hz) would bias the estimate; the shipped scenarios have
+none.
+
+A window is accepted only if it is consistent: the probe current flows (at least ``min_current`` of its amplitude),
+a second non-harmonic bin two below the probe's obeys the same impedance (``R + j w L`` at that frequency) to
+``consistency`` of the probe bin's voltage, and the impedance is passive (R and X not below ``-consistency |Z|``).
+A window that spans a change of the grid (an L_Th jump steps v_pcc while i_inv is continuous) fails the second
+test; one over a change of the emf itself (a sag) sees the inverter's own admittance, smooth in frequency and
+active, and fails the third. The last accepted estimate is then kept. Evaluated every ``evaluate_every`` samples;
+the sliding sums are updated every sample.
+"""
+
+from __future__ import annotations
+
+import cmath
+import math
+
+from pydantic import Field
+
+from gfvsi_common.config import ConfigModel
+
+__all__ = ["GridInductanceEstimator", "ProbeSettings"]
+
+
+class ProbeSettings(ConfigModel):
+    """The probe and the estimator's window (SI units; YAML keys with their unit suffix)."""
+
+    amplitude: float = Field(0.01, gt=0.0, alias="amplitude_a")
+    frequency: float = Field(500.0, gt=0.0, alias="frequency_hz")
+    f0: float = Field(60.0, gt=0.0, alias="f0_hz")
+    window_cycles: int = Field(3, ge=1)
+    consistency: float = Field(0.2, gt=0.0)
+    min_current: float = Field(0.25, gt=0.0, le=1.0)
+    evaluate_every: int = Field(20, ge=1)
+
+
+def _integer(value: float, what: str) -> int:
+    rounded = round(value)
+    if rounded < 1 or abs(value - rounded) > 1e-6 * max(1.0, value):
+        raise ValueError(f"{what} must be a whole number, got {value:.6g}")
+    return int(rounded)
+
+
+class GridInductanceEstimator:
+    """Sliding, Hann-weighted DFT estimate of L_Th (H) and R_Th (Ohm) at the probe frequency.
+
+    Per control step: :meth:`probe` is the probe current (A) to add to this step's reference, :meth:`update` takes
+    the step's measured ``i_inv`` (A) and ``v_pcc`` (V). ``l_th_h`` / ``r_th_ohm`` hold the last accepted estimate
+    (None before the first); ``accepted`` whether the last evaluated window was.
+
+    Raises
+    ------
+    ValueError
+        The window is not a whole number of samples, or the probe not on a bin between two harmonics with a second
+        such bin two below it.
+    """
+
+    def __init__(self, ts: float, settings: ProbeSettings | None = None) -> None:
+        s = settings or ProbeSettings()
+        n = _integer(s.window_cycles / (s.f0 * ts), f"the window ({s.window_cycles} cycles of {s.f0} Hz, Ts {ts} s)")
+        probe_bin = _integer(s.frequency * n * ts, f"frequency_hz / (f0_hz / window_cycles) ({s.frequency} Hz)")
+        if probe_bin % s.window_cycles == 0 or (probe_bin - 2) % s.window_cycles == 0 or not 4 <= probe_bin < n // 2:
+            check_hz = (probe_bin - 2) * s.f0 / s.window_cycles
+            raise ValueError(f"frequency_hz {s.frequency} Hz: it and the bin two below ({check_hz:g} Hz) must lie "
+                             f"between harmonics of {s.f0} Hz, below fs/2")
+        self.settings = s
+        self._n = n
+        bins = range(probe_bin - 3, probe_bin + 2)  # rectangular bins b-3 .. b+1: Hann at b-2 and at b
+        self._twiddle = [[cmath.exp(-2j * math.pi * b * k / n) for b in bins] for k in range(n)]
+        self._probe = [s.amplitude * math.sin(2.0 * math.pi * probe_bin * k / n) for k in range(n)]
+        self._omega = 2.0 * math.pi * probe_bin / (n * ts)
+        self._check_ratio = (probe_bin - 2) / probe_bin
+        self._min_current = s.min_current * s.amplitude * n / 4.0  # a sinusoid's Hann-weighted DFT: amplitude N / 4
+        self.reset()
+
+    def reset(self) -> None:
+        """Forget everything: empty window, no estimate."""
+        n = self._n
+        self._v, self._i = [0.0] * n, [0.0] * n
+        self._sv, self._si = [0j] * 5, [0j] * 5
+        self._k = 0
+        self._filled = 0
+        self.l_th_h: float | None = None
+        self.r_th_ohm: float | None = None
+        self.accepted = False
+
+    def probe(self) -> float:
+        """Return the probe current (A) to add to this step's reference."""
+        return self._probe[self._k]
+
+    def update(self, i_inv: float, v_pcc: float) -> None:
+        """Take this step's grid current (A) and PCC voltage (V); every ``evaluate_every`` samples, re-estimate."""
+        k = self._k
+        dv, di = v_pcc - self._v[k], i_inv - self._i[k]
+        self._v[k], self._i[k] = v_pcc, i_inv
+        sv, si = self._sv, self._si
+        for j, twiddle in enumerate(self._twiddle[k]):
+            sv[j] += dv * twiddle
+            si[j] += di * twiddle
+        self._k = (k + 1) % self._n
+        self._filled += 1
+        if self._filled >= self._n and self._filled % self.settings.evaluate_every == 0:
+            self._evaluate()
+
+    def _evaluate(self) -> None:
+        # the sums are phased to sample 0 of the ring; rephase to the window's first sample for the Hann weights
+        start = self._twiddle[self._k]
+        v = [s * t.conjugate() for s, t in zip(self._sv, start, strict=True)]
+        i = [s * t.conjugate() for s, t in zip(self._si, start, strict=True)]
+        v_probe, i_probe = 0.5 * v[3] - 0.25 * (v[2] + v[4]), 0.5 * i[3] - 0.25 * (i[2] + i[4])
+        v_check, i_check = 0.5 * v[1] - 0.25 * (v[0] + v[2]), 0.5 * i[1] - 0.25 * (i[0] + i[2])
+        self.accepted = False
+        if abs(i_probe) < self._min_current:
+            return
+        z = v_probe / i_probe
+        tolerance = self.settings.consistency
+        if min(z.real, z.imag) < -tolerance * abs(z):
+            return
+        z_check = complex(z.real, z.imag * self._check_ratio)
+        if abs(v_check - z_check * i_check) > tolerance * abs(v_probe):
+            return
+        self.accepted = True
+        self.l_th_h, self.r_th_ohm = z.imag / self._omega, z.real

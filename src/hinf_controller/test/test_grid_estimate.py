@@ -1,0 +1,102 @@
+"""The probe-based grid-inductance estimator (:mod:`hinf_controller.grid_estimate`) on signals built from the
+Thevenin relation ``v_pcc = v_th + R_Th i + L_Th di/dt`` in closed form (no loop, no plant).
+
+Facts checked: with the probe flowing, one window gives L_Th and R_Th to rounding whatever the fundamental current
+and the emf's 3rd/5th/7th harmonics (they fall on bins the probe does not use); the fundamental current ramping
+50 -> 150 % inside the window moves the estimate by 2 % (asserted < 3 %; with a rectangular window the same
+window reads 0.78 mH for 4.6 mH: the ramp's spectrum carries Z(w0)); a window
+over a step of the emf (a sag) or over a jump of L_Th is refused and the last estimate kept; no probe, no estimate.
+"""
+
+from __future__ import annotations
+
+import math
+
+import pytest
+
+from hinf_controller.grid_estimate import GridInductanceEstimator, ProbeSettings
+
+TS, F0 = 5.0e-5, 60.0
+W0 = 2.0 * math.pi * F0
+V_PEAK, I_PEAK, LAG = 339.4, 64.8, math.acos(0.95)
+HARMONICS = {3: 0.045, 5: 0.04, 7: 0.03}  # case5's emf
+
+
+def _run(estimator: GridInductanceEstimator, n_steps: int, l_th, r_th: float = 0.025, amplitude=lambda t: 1.0,
+         emf=lambda t: 1.0, probe: bool = True, start: int = 0) -> list[float | None]:
+    """Feed ``n_steps`` samples; ``l_th(t)`` (H) and the scalings of the fundamental current and of the emf.
+
+    ``i = amplitude(t) I sin(w0 t - lag) + probe``, ``v_pcc = emf(t) v_th + R i + L di/dt`` with ``di/dt`` in closed
+    form (``amplitude`` is differentiated numerically, it is smooth or constant). Returns the estimate after each.
+    """
+    out = []
+    w_p, a_p = 2.0 * math.pi * estimator.settings.frequency, estimator.settings.amplitude
+    for k in range(start, start + n_steps):
+        t = k * TS  # the estimator counts samples from its construction, so its probe is a_p sin(w_p t)
+        assert estimator.probe() == pytest.approx(a_p * math.sin(w_p * t), abs=1e-12)
+        a, da = amplitude(t), (amplitude(t + 1e-7) - amplitude(t - 1e-7)) / 2e-7
+        i = a * I_PEAK * math.sin(W0 * t - LAG) + (a_p * math.sin(w_p * t) if probe else 0.0)
+        di = da * I_PEAK * math.sin(W0 * t - LAG) + a * I_PEAK * W0 * math.cos(W0 * t - LAG) + (
+            a_p * w_p * math.cos(w_p * t) if probe else 0.0)
+        v_th = emf(t) * V_PEAK * (math.sin(W0 * t) + sum(m * math.sin(h * W0 * t) for h, m in HARMONICS.items()))
+        estimator.update(i, v_th + r_th * i + l_th(t) * di)
+        out.append(estimator.l_th_h)
+    return out
+
+
+@pytest.mark.parametrize("l_th", [0.0, 2.65e-4, 5.3e-4, 4.6e-3])
+def test_one_window_gives_the_grid_impedance(l_th: float) -> None:
+    estimator = GridInductanceEstimator(TS)
+    estimates = _run(estimator, 1000, lambda t: l_th)
+    assert estimates[-1] == pytest.approx(l_th, abs=1e-7)  # 0.1 uH: rounding and the probe's sampled derivative
+    assert estimator.r_th_ohm == pytest.approx(0.025, abs=2e-3)
+    assert estimates[998] is None  # not before the window is full
+
+
+def test_a_moving_fundamental_does_not_leak_into_the_estimate() -> None:
+    """The fundamental current ramps 50 % -> 150 % over 10 ms in mid-window (a load step through the loop)."""
+    def ramp(t: float) -> float:
+        x = min(max((t - 0.02) / 0.01, 0.0), 1.0)
+        return 0.5 + (3.0 * x**2 - 2.0 * x**3)  # smooth
+
+    estimator = GridInductanceEstimator(TS)
+    estimates = _run(estimator, 1200, lambda t: 4.6e-3, amplitude=ramp)
+    assert estimator.accepted
+    assert estimates[-1] == pytest.approx(4.6e-3, rel=0.03)
+
+
+@pytest.mark.parametrize("event", ["sag", "jump"])
+def test_a_window_over_a_grid_event_is_refused_and_the_estimate_kept(event: str) -> None:
+    """A 20 % emf step, or L_Th jumping 0.1 -> 4.6 mH, at t = 0.06 s: the windows that span it are refused."""
+    estimator = GridInductanceEstimator(TS)
+    before = _run(estimator, 1200, lambda t: 1.0e-4)[-1]
+    assert before == pytest.approx(1.0e-4, abs=1e-7)
+    emf = (lambda t: 0.8 if t >= 0.06 else 1.0) if event == "sag" else (lambda t: 1.0)
+    l_th = (lambda t: 1.0e-4) if event == "sag" else (lambda t: 4.6e-3 if t >= 0.06 else 1.0e-4)
+    refused, last = 0, before
+    for block in range(50):  # 1000 samples: every window that holds the event
+        estimate = _run(estimator, 20, l_th, emf=emf, start=1200 + 20 * block)[-1]
+        if not estimator.accepted:
+            refused += 1
+            assert estimate == last  # kept
+        last = estimate
+    assert refused >= 45  # all but the windows just after it (which hold the event near their ends)
+    after = _run(estimator, 1000, l_th, emf=emf, start=2200)[-1]  # a clean window after the event
+    assert after == pytest.approx(1.0e-4 if event == "sag" else 4.6e-3, rel=1e-4)
+
+
+def test_without_the_probe_current_there_is_no_estimate() -> None:
+    estimator = GridInductanceEstimator(TS)
+    _run(estimator, 2000, lambda t: 4.6e-3, probe=False)
+    assert estimator.l_th_h is None and not estimator.accepted
+
+
+@pytest.mark.parametrize(("settings", "words"), [
+    ({"window_cycles": 2}, "whole number"),  # 2 cycles of 60 Hz are 666.7 samples
+    ({"frequency_hz": 480.0}, "between harmonics"),  # the 8th harmonic
+    ({"frequency_hz": 520.0}, "between harmonics"),  # fine itself, but 480 Hz two bins below is the 8th
+    ({"frequency_hz": 510.0}, "whole number"),  # between bins
+])
+def test_a_probe_the_window_cannot_isolate_is_refused(settings: dict, words: str) -> None:
+    with pytest.raises(ValueError, match=words):
+        GridInductanceEstimator(TS, ProbeSettings(**settings))
