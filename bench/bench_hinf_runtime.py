@@ -6,7 +6,7 @@ import time
 
 import numpy as np
 
-from hinf_controller.design_file import Design
+from hinf_controller.design_file import PRESETS, Design, default_design_path, load_design
 from hinf_controller.runtime import StateSpaceController
 
 
@@ -32,7 +32,9 @@ def bench_runtime(orders: tuple[int, ...] = (2, 4, 6, 8, 11, 16), steps: int = 2
     Returns
     -------
     dict
-        ``{"python": {order: us}, "numpy": {order: us}, "auto_backend": {order: name}, "us_per_step_order_11": us}``.
+        ``{"python": {order: us}, "numpy": {order: us}, "auto_backend": {order: name}, "us_per_step_order_11": us,
+        "us_per_step_<preset>": us}``, the last for each shipped design (``hinf``: order 26 with its feed-forward
+        schedule's estimator; the H-infinity issue's budget is 10 us).
     """
     result: dict = {"python": {}, "numpy": {}, "auto_backend": {}}
     for order in orders:
@@ -43,6 +45,9 @@ def bench_runtime(orders: tuple[int, ...] = (2, 4, 6, 8, 11, 16), steps: int = 2
         result["auto_backend"][order] = StateSpaceController(design, v_limit=500.0).backend
     auto = StateSpaceController(_design(11), v_limit=500.0)
     result["us_per_step_order_11"] = min(_time_steps(auto, steps) for _ in range(repeats))
+    for preset in PRESETS:
+        shipped = StateSpaceController(load_design(default_design_path(preset)), v_limit=500.0)
+        result[f"us_per_step_{preset}"] = min(_time_steps(shipped, steps) for _ in range(repeats))
     return result
 
 

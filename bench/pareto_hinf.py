@@ -7,9 +7,11 @@ loop (``gfvsi_tools.in_process.simulate_scenario``, the nodes' own code), every 
 two cycles), TDD, IEEE 519 individual-limit verdict and trip flag on CASE-1, CASE-3, case4 and case5, beside ``pr``
 on the same scenarios, and the damping ratio of the least damped non-resonator closed-loop mode over the box
 (``box_damping``: the LCL resonance that rings after a load step). ``--zeta-floor`` adds that floor to the tuning.
-The shipped design itself is the first row (``shipped``). ``--gains FILE.json`` (a ``{"gains": {...}}`` of
-ObserverGains fields) adds a row without tuning; ``--shaped-ff W ...`` a row per weak-grid weight ``W`` of the shipped
-gains with their feed-forward shaped (``hinf_controller.design.feedforward.shaped_taps``).
+The shipped design file itself is the first row (``shipped``: with its feed-forward schedule, as the node runs it),
+then its start gains as one design with the single-tap feed-forward (``unscheduled``). ``--gains FILE.json`` (a
+``{"gains": {...}}`` of ObserverGains fields) adds a row without tuning; ``--shaped-ff W ...`` a row per weak-grid
+weight ``W`` of the start gains with their feed-forward shaped (``hinf_controller.design.feedforward.shaped_taps``),
+unscheduled.
 
     .venv/bin/python bench/pareto_hinf.py --out /tmp/pareto                   # 1.6 1.7 1.8 2.0, ~4 min per bound
     .venv/bin/python bench/pareto_hinf.py --out /tmp/pareto --si-bounds 1.8 --evaluations 600 --restarts 1
@@ -45,11 +47,14 @@ from hinf_controller.design.observer_design import (
     tune,
 )
 from hinf_controller.design.tune_cli import load_tuning
-from hinf_controller.design_file import Design
+from hinf_controller.design_file import Design, default_design_path, load_design
 from hinf_controller.runtime import StateSpaceController
 from inverter_plant import SystemParameters, load_parameters
 
 CASES = ("case1", "case3", "case4_weak_grid", "case5_distorted_grid")
+#: the box's grid for the loop figures: 0.25 mH apart and log-spaced from 10 uH (where |S_i| moves fastest), H; Ohm
+BOX_L_TH = sorted(set(np.linspace(0.0, 5.0e-3, 21)) | set(np.logspace(-5.0, np.log10(5.0e-3), 19)))
+BOX_R_TH = (0.0, 0.025, 0.05)
 TAIL_S = 2.0 / 60.0
 
 
@@ -92,18 +97,19 @@ def segments(params: SystemParameters, case: str, preset: str, design: Design | 
     return rows
 
 
-def measure(params: SystemParameters, gains: ObserverGains | None) -> dict:
-    """Loop figures and scenario segments of ``gains`` (None: preset ``pr``)."""
+def measure(params: SystemParameters, gains: ObserverGains | Design | None) -> dict:
+    """Loop figures and scenario segments of ``gains`` or of a design (None: preset ``pr``)."""
     if gains is None:
         return {case: segments(params, case, "pr") for case in CASES}
     tuning = load_tuning()
-    design = build_design(params, gains)
+    design = gains if isinstance(gains, Design) else build_design(params, gains)
+    gains = ObserverGains(**design.provenance["gains"])
     figures = design_figures(params, design, tuning.l_th_box, tuning.r_th_box, tuning.l_th_perf,
                              tuning.harmonics_pu)
-    fine = box_si_peak(params, design, list(np.linspace(0.0, 5.0e-3, 21)), [0.0, 0.025, 0.05])
-    damping = box_damping(params, design, list(np.linspace(0.0, 5.0e-3, 21)), [0.0, 0.025, 0.05])
-    return {"gains": asdict(gains), "order": design.order, "figures": figures, "si_peak_21x3": fine[0],
-            "zeta_min_21x3": damping[0], "zeta_min_hz": damping[1]} | {
+    fine = box_si_peak(params, design, BOX_L_TH, BOX_R_TH)
+    damping = box_damping(params, design, BOX_L_TH, BOX_R_TH)
+    return {"gains": asdict(gains), "order": design.order, "figures": figures, "si_peak_box": fine[0],
+            "zeta_min_box": damping[0], "zeta_min_hz": damping[1]} | {
         case: segments(params, case, "hinf", design) for case in CASES}
 
 
@@ -115,8 +121,8 @@ def _row(name: str, result: dict, pr: dict) -> str:
     case3_wins = all(h["rms"] <= p["rms"] for h, p in zip(result["case3"], pr["case3"], strict=True))
     tails = max(row["tail"] for case in ("case3", "case4_weak_grid") for row in result[case])
     trips = any(row["tripped"] for case in CASES for row in result[case])
-    zeta = f"{result['zeta_min_21x3']:.3f} ({result['zeta_min_hz']:.0f} Hz)" if "zeta_min_21x3" in result else "-"
-    return (f"| {name} | {result['si_peak_21x3']:.3f} | {zeta} | {result['order']} | "
+    zeta = f"{result['zeta_min_box']:.3f} ({result['zeta_min_hz']:.0f} Hz)" if "zeta_min_box" in result else "-"
+    return (f"| {name} | {result['si_peak_box']:.3f} | {zeta} | {result['order']} | "
             f"{joined('case4_weak_grid')} | {joined('case1')} (x{ratio:.2f}) | "
             f"{joined('case3')} ({'<= pr' if case3_wins else 'loses'}) | {tails:.3f} | "
             f"{joined('case5_distorted_grid', 'tdd')} | {_verdicts(result, 'case5_distorted_grid')} | "
@@ -145,7 +151,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     args.out.mkdir(parents=True, exist_ok=True)
     params, tuning = load_parameters(), load_tuning()
     pr = measure(params, None)
-    rows = {"shipped": measure(params, tuning.start_gains)}
+    rows = {"shipped": measure(params, load_design(default_design_path("hinf"))),
+            "unscheduled": measure(params, tuning.start_gains)}
     for path in args.gains:
         rows[path.stem] = measure(params, ObserverGains(**json.loads(path.read_text())["gains"]))
     for weight in args.shaped_ff:
@@ -166,7 +173,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     (args.out / "pr.json").write_text(json.dumps(pr, indent=1))
     for name, result in rows.items():
         (args.out / f"{name.replace(' ', '_')}.json").write_text(json.dumps(result, indent=1))
-    print("| row | peak \\|S_i\\| (21x3) | min zeta (21x3) | order | case4 RMS % per segment | CASE-1 (max hinf/pr) | "
+    print("| row | peak \\|S_i\\| (box) | min zeta (box) | order | case4 RMS % per segment | CASE-1 (max hinf/pr) | "
           "CASE-3 | max tail case3/case4 % | case5 TDD % | case5 IEEE 519 | case4 IEEE 519 | trip |")
     print("| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |")
     def listed(case: str, key: str = "rms") -> str:
