@@ -6,6 +6,7 @@ them, not the collection of every test.
 
 from __future__ import annotations
 
+import signal
 from collections.abc import Callable
 from typing import TYPE_CHECKING
 
@@ -14,6 +15,16 @@ import pytest
 if TYPE_CHECKING:
     from gfvsi_bringup.scenario import Scenario
     from gfvsi_tools.in_process import InProcessRun
+
+
+def pytest_configure() -> None:
+    """Let the processes the tests start take Ctrl-C even when pytest itself was started ignoring it.
+
+    A shell without job control starts a background command (``make test &``, ``nohup``) with SIGINT ignored, and
+    every child inherits that; the tests that interrupt a run (runner, sweep) then saw it finish instead.
+    """
+    if signal.getsignal(signal.SIGINT) is signal.SIG_IGN:
+        signal.signal(signal.SIGINT, signal.default_int_handler)
 
 
 @pytest.fixture(scope="session")
