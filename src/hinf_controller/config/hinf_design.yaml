@@ -1,3 +1,10 @@
+# Default current controller (preset hinf): the robust observer-based design of
+# hinf_controller.design.observer_design, tuned for the grid box of config/hinf_tuning.yaml; discrete, Ts = 50 us;
+# inputs i_ref, i_inv (A) and v_pcc (V); a schedule runs its single-tap weak-grid realisation while the online L_Th
+# estimate reads a weak grid. Written by `hinf_tune --out DIR` and copied here from DIR/hinf_design.yaml;
+# `provenance` holds the gains and the figures the tuning weighs.
+# Rebuild exactly:  hinf_tune --out /tmp/tune --no-search && cp /tmp/tune/hinf_design.yaml config/hinf_design.yaml
+# (test_default_design_robustness.py verifies the file over the box, test_feedforward_shaping.py that it is rebuilt.)
 ts: 5.0e-05
 inputs:
 - i_ref
@@ -1678,4 +1685,4 @@ provenance:
     harmonic_error_pct:
       '0.0001': 3.1418852869883613
       '0.0046': 3.3732791210816204
-  tuning_s: 2.5
+  tuning_s: 1.5

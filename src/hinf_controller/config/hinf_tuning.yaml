@@ -65,8 +65,9 @@ start:                      # the search's starting point (ObserverGains fields)
                             # gains, the end of the last search: `hinf_tune --no-search` rebuilds that file exactly.
                             # Last search, from the previous shipped gains (README, the H-infinity design): 800
                             # Nelder-Mead evaluations with jump_weight 3 (no tail term, si_weight 30, the box
-                            # without 50-150 uH), 1500 with the weights above, then this file with restarts 0 and
-                            # 1000 evaluations. bench/pareto_hinf.py measures the result on the scenarios.
+                            # without 50-150 uH), 1500 with the weights above, then `hinf_tune` on this file with
+                            # restarts 0 and evaluations 1000 (the values above are for a new search, ~20 min).
+                            # bench/pareto_hinf.py measures the result on the scenarios.
   kp: 7.554691514311758
   k_ad: 7.500892294409949
   k_vc: 0.34436337639924397

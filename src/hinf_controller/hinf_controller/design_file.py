@@ -42,7 +42,7 @@ from pydantic import Field, field_validator, model_validator
 from gfvsi_common.config import ConfigModel, ParameterError, load_model, shipped_config
 from gfvsi_common.design_box import DesignBox
 
-from .grid_estimate import ProbeSettings
+from .grid_estimate import GridInductanceEstimator, ProbeSettings
 
 if TYPE_CHECKING:
     import control
@@ -173,7 +173,10 @@ class VariantFile(ConfigModel):
 
 
 class ScheduleFile(ScheduleSettings):
-    """``schedule`` of a design file (see :class:`Schedule`): the settings, every key given, and the matrices."""
+    """``schedule`` of a design file (see :class:`Schedule`): the settings and the matrices.
+
+    Its own keys must all be given; a probe key left out takes the default of :class:`.grid_estimate.ProbeSettings`.
+    """
 
     complete_in_file: ClassVar[bool] = True
     weak_grid: VariantFile
@@ -272,6 +275,10 @@ def load_design(path: str | Path, expected_ts: float | None = None) -> Design:
     if f.schedule is not None:
         weak = f.schedule.weak_grid
         settings = ScheduleSettings.model_validate(f.schedule.model_dump(exclude={"weak_grid"}))
+        try:  # the probe must fit the window at this file's ts; say so now, not when a node starts
+            GridInductanceEstimator(f.ts, settings.probe)
+        except ValueError as error:
+            raise DesignFileError(f"{where}: schedule.probe: {error}") from None
         schedule = Schedule(settings, *(np.array(rows, dtype=float).reshape(_shape(rows))
                                         for rows in (weak.a, weak.b, weak.c, weak.d)))
     design = Design(f.ts, *(np.array(rows, dtype=float).reshape(_shape(rows)) for rows in (f.a, f.b, f.c, f.d)),
@@ -284,8 +291,11 @@ def load_design(path: str | Path, expected_ts: float | None = None) -> Design:
     return design
 
 
-def save_design(path: str | Path, design: Design) -> Path:
-    """Write ``design`` as YAML; floats are written with ``repr`` precision so a round trip is bit-exact."""
+def save_design(path: str | Path, design: Design, header: str = "") -> Path:
+    """Write ``design`` as YAML; floats are written with ``repr`` precision so a round trip is bit-exact.
+
+    ``header``: lines written first as YAML comments (what the file is, how to rebuild it).
+    """
     _check_shapes(str(path), design)
     file = Path(path)
     data: dict[str, Any] = {
@@ -304,5 +314,6 @@ def save_design(path: str | Path, design: Design) -> Path:
         data["schedule"] = design.schedule.as_dict()
     data["provenance"] = design.provenance
     file.parent.mkdir(parents=True, exist_ok=True)
-    file.write_text(yaml.safe_dump(data, sort_keys=False))
+    comment = "".join(f"# {line}".rstrip() + "\n" for line in header.splitlines())
+    file.write_text(comment + yaml.safe_dump(data, sort_keys=False))
     return file

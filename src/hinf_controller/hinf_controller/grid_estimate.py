@@ -13,12 +13,14 @@ would let through as ``Z(w0) I`` instead of ``Z(w_p) I``. The Hann combination r
 harmonic next to the probe bin (the 8th, 480 Hz, for 500 Hz) would bias the estimate; the shipped scenarios have
 none.
 
-A window is accepted only if it is consistent: the probe current flows (at least ``min_current`` of its amplitude),
-a second non-harmonic bin two below the probe's obeys the same impedance (``R + j w L`` at that frequency) to
+A window is accepted only if it is consistent: current flows at the probe frequency (at least ``min_current`` of
+the probe's amplitude: the probe's own, or any other there, e.g. another controller's oscillation), a second
+non-harmonic bin two below the probe's obeys the same impedance (``R + j w L`` at that frequency) to
 ``consistency`` of the probe bin's voltage, and the impedance is passive (R and X not below ``-consistency |Z|``).
-A window that spans a change of the grid (an L_Th jump steps v_pcc while i_inv is continuous) fails the second
-test; one over a change of the emf itself (a sag) sees the inverter's own admittance, smooth in frequency and
-active, and fails the third. The last accepted estimate is then kept. Evaluated every ``evaluate_every`` samples;
+A window over an L_Th jump (v_pcc steps while i_inv is continuous) or over a step of the emf (a sag) fails the
+second test as a rule; the windows over a sag in the closed loop that pass it see the inverter's own admittance,
+smooth in frequency and active, and fail the third (CASE-1 read -0.41 mH without it). The last accepted estimate is
+then kept. Evaluated every ``evaluate_every`` samples;
 the sliding sums are updated every sample.
 """
 

@@ -23,8 +23,9 @@ it every measurement, and classifies the grid from its estimate (weak above ``we
 ``stiff_below_h``). The running realisation follows the class only at a reference change (``|r[k] - 2 cos(w0 Ts)
 r[k-1] + r[k-2]|``, zero for a steady sinusoid, at least ``reference_change_a``): the two feed-forwards differ at
 w0 by a few volts, which a switch in steady state would leave the internal model to absorb; at a set-point step
-it is part of the step. The realisations differ in the reference path only, so the loop is the same whichever runs
-and switching cannot destabilise it.
+it is part of the step (a step too small to reach that threshold, e.g. a small one near a zero crossing of the
+change, leaves the switch to the next). The realisations differ in the reference path only, so the loop is the
+same whichever runs and switching cannot destabilise it.
 
 Two interchangeable back-ends compute the step: plain Python floats (lists of rows) and numpy on buffers made once
 (``out=``); ``backend="auto"`` picks floats for small orders and numpy above :data:`NUMPY_FROM_ORDER`, the

@@ -94,6 +94,7 @@ def test_the_weak_grid_realisation_has_the_same_loop(l_th: float, r_th: float) -
     (tracking, s_i), (weak_tracking, weak_s_i) = loop(l_th, r_th), loop(l_th, r_th, DESIGN.weak_grid_variant())
     z = np.exp(2j * np.pi * F_HZ * PARAMS.ts)
     assert np.allclose(s_i(z), weak_s_i(z), rtol=1e-9, atol=1e-12)
-    poles = [np.sort_complex(control.poles(system)) for system in (tracking, weak_tracking)]
-    assert np.max(np.abs(np.abs(poles[0]) - np.abs(poles[1]))) < 1e-9
+    poles = [control.poles(system) for system in (tracking, weak_tracking)]
+    for mine, theirs in (poles, poles[::-1]):  # every pole of each has one of the other within 1e-9
+        assert np.max(np.min(np.abs(mine[:, None] - theirs[None, :]), axis=1)) < 1e-9
     assert np.max(np.abs(tracking(z) - weak_tracking(z))) > 1e-3

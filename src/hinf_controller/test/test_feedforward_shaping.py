@@ -154,7 +154,8 @@ def test_hinf_tune_shapes_the_feedforward_when_the_tuning_file_asks(tmp_path: Pa
     assert design.schedule is None
     # taps given by hand as well, nothing to shape, or a schedule with nothing to switch from: refused by name
     cases = {"both": ({"ff_taps": [0.5, 0.5]}, {}, "not both"), "none": ({"l_ff": 0.0}, {}, "l_ff > 0"),
-             "unshaped": ({}, {"ff_shaping": None}, "schedule needs")}
+             "unshaped": ({}, {"ff_shaping": None}, "schedule needs"),
+             "one tap": ({}, {"ff_shaping": {"n_taps": 1}}, "at least two taps")}
     for name, (start, keys, words) in cases.items():
         with pytest.raises(ValueError, match=words):
             load_tuning(_tuning_file(tmp_path / f"{name}.yaml", start, **keys))

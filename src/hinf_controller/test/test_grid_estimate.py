@@ -48,8 +48,10 @@ def _run(estimator: GridInductanceEstimator, n_steps: int, l_th, r_th: float = 0
 def test_one_window_gives_the_grid_impedance(l_th: float) -> None:
     estimator = GridInductanceEstimator(TS)
     estimates = _run(estimator, 1000, lambda t: l_th)
-    assert estimates[-1] == pytest.approx(l_th, abs=1e-7)  # 0.1 uH: rounding and the probe's sampled derivative
-    assert estimator.r_th_ohm == pytest.approx(0.025, abs=2e-3)
+    # the signals are exact sinusoids on the bins (closed-form derivative): the DFT ratio holds to rounding
+    # (measured 1e-15 H, 1e-12 Ohm)
+    assert estimates[-1] == pytest.approx(l_th, abs=1e-10)
+    assert estimator.r_th_ohm == pytest.approx(0.025, abs=1e-8)
     assert estimates[998] is None  # not before the window is full
 
 
@@ -79,8 +81,10 @@ def test_a_window_over_a_grid_event_is_refused_and_the_estimate_kept(event: str)
         if not estimator.accepted:
             refused += 1
             assert estimate == last  # kept
+        else:  # a window with the event at its oldest edge, where the Hann weight is ~0: it reads the new grid
+            assert estimate == pytest.approx(1.0e-4 if event == "sag" else 4.6e-3, rel=0.05), block
         last = estimate
-    assert refused >= 45  # all but the windows just after it (which hold the event near their ends)
+    assert refused >= 48  # measured 49 (sag) and 48 (jump) of the 50
     after = _run(estimator, 1000, l_th, emf=emf, start=2200)[-1]  # a clean window after the event
     assert after == pytest.approx(1.0e-4 if event == "sag" else 4.6e-3, rel=1e-4)
 

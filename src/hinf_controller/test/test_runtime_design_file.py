@@ -86,7 +86,8 @@ def test_a_schedule_round_trips_and_a_bad_one_is_named(tmp_path):
     from hinf_controller.design_file import default_design_path
 
     shipped = load_design(default_design_path("hinf"))
-    again = load_design(save_design(tmp_path / "again.yaml", shipped))
+    again = load_design(save_design(tmp_path / "again.yaml", shipped, header="what it is\nhow to rebuild it"))
+    assert (tmp_path / "again.yaml").read_text().startswith("# what it is\n# how to rebuild it\nts: ")
     assert again.schedule.settings == shipped.schedule.settings
     for key in ("a", "b", "c", "d"):
         assert np.array_equal(getattr(again.schedule, key), getattr(shipped.schedule, key)), key
@@ -101,3 +102,9 @@ def test_a_schedule_round_trips_and_a_bad_one_is_named(tmp_path):
     (tmp_path / "bad.yaml").write_text(yaml.safe_dump(document))
     with pytest.raises(DesignFileError, match=r"schedule\.weak_grid\.c"):
         load_design(tmp_path / "bad.yaml")
+    # a probe on a harmonic (480 Hz, the 8th) cannot be told from the grid emf: refused at load, naming the file
+    shipped_document = yaml.safe_load((tmp_path / "again.yaml").read_text())
+    shipped_document["schedule"]["probe"]["frequency_hz"] = 480.0
+    (tmp_path / "probe.yaml").write_text(yaml.safe_dump(shipped_document))
+    with pytest.raises(DesignFileError, match=r"probe\.yaml: schedule\.probe: .*between harmonics"):
+        load_design(tmp_path / "probe.yaml")

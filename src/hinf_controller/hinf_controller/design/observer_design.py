@@ -378,8 +378,9 @@ def jump_errors(params: SystemParameters, design: Design, l_th_from: float = 1.0
     At rated current (power factor ``params.pf``) and nominal emf the loop is in steady state on ``l_th_from`` (H);
     at a phase ``phi`` of the emf (rad, each of ``phases``) the grid becomes ``l_th_to``: the plant's states (the
     currents and the capacitor voltage) carry over, the loop answers with its matrices on the new grid. The
-    reference and the emf stay sinusoids (no PLL), as in :func:`step_errors`. Returns the worst phase's error over
-    ``duration_s`` and its last ``tail_s``: how fast and how completely the feedback absorbs case4's L_Th jump.
+    reference and the emf stay sinusoids (no PLL), as in :func:`step_errors`. Returns the largest error over
+    ``duration_s`` and the largest over its last ``tail_s``, each over the phases (possibly from different ones):
+    how fast and how completely the feedback absorbs case4's L_Th jump.
     """
     controller = design.to_statespace()
     loops = [closed_loop(params, controller, l_value) for l_value in (l_th_from, l_th_to)]

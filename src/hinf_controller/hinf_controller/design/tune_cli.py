@@ -72,8 +72,10 @@ class Tuning(ConfigModel):
                 raise ValueError("ff_shaping needs start.l_ff > 0 and no start.tau_ff (it shapes that feed-forward)")
             if self.start.ff_taps:
                 raise ValueError("give either start.ff_taps or ff_shaping (which computes them), not both")
-        if self.schedule is not None and self.ff_shaping is None and len(self.start.ff_taps) < 2:
-            raise ValueError("schedule needs a shaped feed-forward to switch from: ff_shaping, or start.ff_taps")
+        taps = self.ff_shaping.n_taps if self.ff_shaping is not None else len(self.start.ff_taps)
+        if self.schedule is not None and taps < 2:
+            raise ValueError("schedule needs a shaped feed-forward to switch from (at least two taps): ff_shaping "
+                             "with n_taps >= 2, or start.ff_taps")
         return self
 
     @property
@@ -99,6 +101,16 @@ def load_tuning(path: str | Path | None = None) -> Tuning:
     return load_model(path if path is not None else DEFAULT_TUNING, Tuning, "tuning file", DesignConfigError)
 
 
+_HEADER = """\
+Default current controller (preset hinf): the robust observer-based design of
+hinf_controller.design.observer_design, tuned for the grid box of config/hinf_tuning.yaml; discrete, Ts = 50 us;
+inputs i_ref, i_inv (A) and v_pcc (V); a schedule runs its single-tap weak-grid realisation while the online L_Th
+estimate reads a weak grid. Written by `hinf_tune --out DIR` and copied here from DIR/hinf_design.yaml;
+`provenance` holds the gains and the figures the tuning weighs.
+Rebuild exactly:  hinf_tune --out /tmp/tune --no-search && cp /tmp/tune/hinf_design.yaml config/hinf_design.yaml
+(test_default_design_robustness.py verifies the file over the box, test_feedforward_shaping.py that it is rebuilt.)"""
+
+
 def _repo_relative(path: str) -> str:
     """``path`` from ``src/`` on when it lies in a source tree (the shipped file), else as given."""
     parts = Path(path).parts
@@ -115,7 +127,8 @@ def _parser() -> argparse.ArgumentParser:
     parser.add_argument("--config", type=Path, default=None,
                         help="tuning YAML (default: the shipped config/hinf_tuning.yaml)")
     parser.add_argument("--no-search", action="store_true",
-                        help="build the design from the start gains only (no optimisation)")
+                        help="build the design from the start gains (no optimisation); the taps of ff_shaping and "
+                             "the schedule are still added as the file says")
     return parser
 
 
@@ -152,7 +165,7 @@ def main(argv: Sequence[str] | None = None) -> int:
               else scheduled_design(params, gains, config.schedule, provenance))
     design = dataclasses.replace(design, design_box=config.design_box)
     args.out.mkdir(parents=True, exist_ok=True)
-    save_design(args.out / "hinf_design.yaml", design)
+    save_design(args.out / "hinf_design.yaml", design, header=_HEADER)
     (args.out / "report.json").write_text(json.dumps({"figures": figures, "order": design.order}, indent=2))
     print(f"hinf_tune: order {design.order}, figures {json.dumps(figures)} -> {args.out / 'hinf_design.yaml'}")
     return 0
