@@ -102,8 +102,10 @@ def measure(params: SystemParameters, gains: ObserverGains | Design | None) -> d
     if gains is None:
         return {case: segments(params, case, "pr") for case in CASES}
     tuning = load_tuning()
-    design = gains if isinstance(gains, Design) else build_design(params, gains)
-    gains = ObserverGains(**design.provenance["gains"])
+    if isinstance(gains, Design):
+        design, gains = gains, ObserverGains(**gains.provenance["gains"])
+    else:
+        design = build_design(params, gains)
     figures = design_figures(params, design, tuning.l_th_box, tuning.r_th_box, tuning.l_th_perf,
                              tuning.harmonics_pu)
     fine = box_si_peak(params, design, BOX_L_TH, BOX_R_TH)

@@ -42,7 +42,7 @@ from pydantic import Field, field_validator, model_validator
 from gfvsi_common.config import ConfigModel, ParameterError, load_model, shipped_config
 from gfvsi_common.design_box import DesignBox
 
-from .grid_estimate import GridInductanceEstimator, ProbeSettings
+from .grid_estimate import ProbeSettings, probe_window
 
 if TYPE_CHECKING:
     import control
@@ -276,7 +276,7 @@ def load_design(path: str | Path, expected_ts: float | None = None) -> Design:
         weak = f.schedule.weak_grid
         settings = ScheduleSettings.model_validate(f.schedule.model_dump(exclude={"weak_grid"}))
         try:  # the probe must fit the window at this file's ts; say so now, not when a node starts
-            GridInductanceEstimator(f.ts, settings.probe)
+            probe_window(f.ts, settings.probe)
         except ValueError as error:
             raise DesignFileError(f"{where}: schedule.probe: {error}") from None
         schedule = Schedule(settings, *(np.array(rows, dtype=float).reshape(_shape(rows))

@@ -33,7 +33,7 @@ from pydantic import Field
 
 from gfvsi_common.config import ConfigModel
 
-__all__ = ["GridInductanceEstimator", "ProbeSettings"]
+__all__ = ["GridInductanceEstimator", "ProbeSettings", "probe_window"]
 
 
 class ProbeSettings(ConfigModel):
@@ -55,6 +55,25 @@ def _integer(value: float, what: str) -> int:
     return int(rounded)
 
 
+def probe_window(ts: float, settings: ProbeSettings) -> tuple[int, int]:
+    """Return ``(N, b)``: the window in samples and the probe's bin on it, for control period ``ts`` (s).
+
+    Raises
+    ------
+    ValueError
+        The window is not a whole number of samples, or the probe not on a bin between two harmonics with a second
+        such bin two below it.
+    """
+    s = settings
+    n = _integer(s.window_cycles / (s.f0 * ts), f"the window ({s.window_cycles} cycles of {s.f0} Hz, Ts {ts} s)")
+    probe_bin = _integer(s.frequency * n * ts, f"frequency_hz / (f0_hz / window_cycles) ({s.frequency} Hz)")
+    if probe_bin % s.window_cycles == 0 or (probe_bin - 2) % s.window_cycles == 0 or not 4 <= probe_bin < n // 2:
+        check_hz = (probe_bin - 2) * s.f0 / s.window_cycles
+        raise ValueError(f"frequency_hz {s.frequency} Hz: it and the bin two below ({check_hz:g} Hz) must lie "
+                         f"between harmonics of {s.f0} Hz, below fs/2")
+    return n, probe_bin
+
+
 class GridInductanceEstimator:
     """Sliding, Hann-weighted DFT estimate of L_Th (H) and R_Th (Ohm) at the probe frequency.
 
@@ -65,18 +84,12 @@ class GridInductanceEstimator:
     Raises
     ------
     ValueError
-        The window is not a whole number of samples, or the probe not on a bin between two harmonics with a second
-        such bin two below it.
+        As :func:`probe_window`.
     """
 
     def __init__(self, ts: float, settings: ProbeSettings | None = None) -> None:
         s = settings or ProbeSettings()
-        n = _integer(s.window_cycles / (s.f0 * ts), f"the window ({s.window_cycles} cycles of {s.f0} Hz, Ts {ts} s)")
-        probe_bin = _integer(s.frequency * n * ts, f"frequency_hz / (f0_hz / window_cycles) ({s.frequency} Hz)")
-        if probe_bin % s.window_cycles == 0 or (probe_bin - 2) % s.window_cycles == 0 or not 4 <= probe_bin < n // 2:
-            check_hz = (probe_bin - 2) * s.f0 / s.window_cycles
-            raise ValueError(f"frequency_hz {s.frequency} Hz: it and the bin two below ({check_hz:g} Hz) must lie "
-                             f"between harmonics of {s.f0} Hz, below fs/2")
+        n, probe_bin = probe_window(ts, s)
         self.settings = s
         self._n = n
         bins = range(probe_bin - 3, probe_bin + 2)  # rectangular bins b-3 .. b+1: Hann at b-2 and at b
