@@ -45,7 +45,7 @@ def build_parser() -> argparse.ArgumentParser:
                         help="analysis settings (default: the shipped gfvsi_tools/analysis/config/analysis.yaml)")
     parser.add_argument("--limit", action="store_true",
                         help="also compute each segment's physical tracking limit (the least error any controller "
-                             "could reach with the +-V_dc bridge; up to a minute or two per segment)")
+                             "could reach with the +-V_dc bridge; a sparse QP, ~0.1 s per segment)")
     parser.add_argument("--warmup", action="store_true", help="draw the warm-up (t < 0) in the figures too")
     parser.add_argument("--quiet", action="store_true", help="print only the summary table")
     return parser

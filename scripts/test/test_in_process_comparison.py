@@ -8,8 +8,7 @@ limit of every segment (the least error reachable from the run's own state at th
 controller's figure.
 
 The six runs are the root conftest's ``shipped_in_process`` (case4 with ``hinf`` is shared with test_weak_grid_graph).
-Marked slow: the tracking limit is the expensive part (an interior-point solve per segment, see
-:mod:`gfvsi_tools.analysis.limit`); the six runs and their analysis cost little beside it.
+Marked slow: six runs and a sparse QP per segment (:mod:`gfvsi_tools.analysis.limit`), a few seconds in all.
 """
 
 from __future__ import annotations
@@ -85,8 +84,8 @@ def test_steady_tails_of_case3(results: dict) -> None:
 
 @pytest.mark.parametrize("case", ["case3", "case4_weak_grid"])
 def test_the_limit_is_below_every_controller(results: dict, case: str) -> None:
-    """The solver's optimum is never above what the run itself did (dv = 0 is feasible; the barrier starts
-    elsewhere, so a wrong solver fails here)."""
+    """The solver's optimum is never above what the run itself did (dv = 0 is feasible; the interior-point solver
+    does not start there, so a wrong solver fails here)."""
     for preset in ("hinf", "pr"):
         for row in results[(case, preset)]:
             run, plan = row["run"], row["plan"]

@@ -223,7 +223,7 @@ def analyse_run(
     label : str, optional
         Run name; defaults to the run directory name.
     limit : bool
-        Also compute each segment's tracking limit (up to a minute or two per segment).
+        Also compute each segment's tracking limit (a sparse QP, ~0.1 s per segment).
 
     Returns
     -------

@@ -16,6 +16,7 @@ import math
 from typing import TYPE_CHECKING
 
 import numpy as np
+import scipy.linalg
 
 from .parameters import ParameterError, SystemParameters
 
@@ -83,6 +84,18 @@ def matrices(params: SystemParameters, l_th: float = 0.0,
     )
     d = np.array([[0.0, 0.0], [0.0, 1.0 - share], [0.0, 0.0], [0.0, 0.0]])
     return a, b, c, d
+
+
+def zoh(a: np.ndarray, b: np.ndarray, ts: float) -> tuple[np.ndarray, np.ndarray]:
+    """Exact zero-order-hold ``(Phi, Gamma)`` of ``dx/dt = A x + B u`` over ``ts`` s (one matrix exponential).
+
+    ``x[k+1] = Phi x[k] + Gamma u[k]`` for ``u`` held over the period; shapes (n, n) and (n, m).
+    """
+    n, m = b.shape
+    block = np.zeros((n + m, n + m))
+    block[:n, :n], block[:n, n:] = a * ts, b * ts
+    expm = scipy.linalg.expm(block)
+    return expm[:n, :n], expm[:n, n:]
 
 
 def filter_branch(params: SystemParameters) -> control.StateSpace:

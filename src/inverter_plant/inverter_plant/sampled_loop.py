@@ -23,9 +23,8 @@ from dataclasses import dataclass
 
 import control
 import numpy as np
-import scipy.linalg
 
-from .model import INPUTS, OUTPUTS, STATES, state_space
+from .model import INPUTS, OUTPUTS, STATES, state_space, zoh
 from .parameters import SystemParameters
 
 __all__ = [
@@ -60,15 +59,6 @@ def frequency_grid(params: SystemParameters) -> np.ndarray:
     return np.unique(np.concatenate([np.logspace(0.0, math.log10(0.4999 / params.ts), _N_FREQ), *bands]))
 
 
-def _zoh(a: np.ndarray, b: np.ndarray, ts: float) -> tuple[np.ndarray, np.ndarray]:
-    """Exact zero-order-hold ``(Phi, Gamma)`` of ``dx/dt = A x + B u`` over ``ts`` (one matrix exponential)."""
-    n, m = b.shape
-    block = np.zeros((n + m, n + m))
-    block[:n, :n], block[:n, n:] = a * ts, b * ts
-    expm = scipy.linalg.expm(block)
-    return expm[:n, :n], expm[:n, n:]
-
-
 def discrete_plant(params: SystemParameters, l_th: float = 0.0, r_th: float = 0.0, *,
                    outputs: Sequence[str] = OUTPUTS, delay: bool = False) -> control.StateSpace:
     """Return the plant a digital controller sees: eqs. (1)-(3) sampled exactly with a zero-order hold at ``params.ts``.
@@ -100,7 +90,7 @@ def discrete_plant(params: SystemParameters, l_th: float = 0.0, r_th: float = 0.
         raise ValueError(f"outputs {unknown} are not among the plant outputs {OUTPUTS}")
     continuous = state_space(params, l_th, r_th)
     rows = [OUTPUTS.index(name) for name in outputs]
-    phi, gamma = _zoh(continuous.A, continuous.B, params.ts)
+    phi, gamma = zoh(continuous.A, continuous.B, params.ts)
     a, b, c, d = phi, gamma, continuous.C[rows], continuous.D[rows]
     states = list(STATES)
     if delay:
