@@ -1,7 +1,10 @@
 # PR current controller (pr_baseline): gains in SI units (a key's suffix names its unit), loaded and validated
 # by pr_baseline.load_gains().
 #
-# Shipped default: "highest damped PR" from `pr_design` (the helper's output for paper Table I, Ts = 50 us).
+# Shipped default: "highest damped PR" from `pr_design --resonators budget` (the helper's output for paper Table I,
+# Ts = 50 us, resonators by the 5 deg phase-budget rule, which holds here: the 0.8 kHz crossover lies above the
+# resonances). The default `--resonators margins` would scale them by 1.2 (PM 45.1 deg at the stiff grid); `pr` keeps
+# the rule's gains, with which every comparison in the README was made.
 # Why this one: the paper's spec (1.5 kHz bandwidth, PM >= 45 deg, GM >= 40 dB) cannot be met on this LCL with one
 # sample of computation delay. Plain PR with grid-current feedback is unstable at 1.5 kHz for every L_Th in the box
 # (the LCL resonance, 1.95 kHz at L_Th = 0, lies below fs/6 = 3.3 kHz), and no plain PR above ~10 Hz crossover is

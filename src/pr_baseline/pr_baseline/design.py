@@ -6,6 +6,10 @@ Design rules (Yazdani & Iravani's current-loop design, adapted to the LCL and th
 * Resonators at 1, 3, 5, 7 ``w0`` with cut-off ``omega_c``: together they may cost ``phase_budget`` degrees at
   the crossover (``R_h(j w) ~ 2 k_h omega_c / (j w)`` for ``w >> h w0``), so
   ``sum_h k_h = budget kp 2 pi f_x / (2 omega_c)``, half of it on the fundamental, a sixth on each harmonic.
+  That approximation holds only for a crossover far above the resonances; below them (``pr_paper``'s 18 Hz) it
+  leaves the loop gain at ``w0`` near 0.45. So the rule only gives the proportions and the smallest gains:
+  :func:`size_resonators` then scales them by the largest common factor with which the loop still meets the spec
+  (``Spec.resonator_sizing = "margins"``, the default; ``"budget"`` keeps the rule's gains).
 * Capacitor-current active damping ``k_ad`` (Ohm), when allowed, is chosen from a grid to maximise the phase margin
   at the stiff grid subject to closed-loop stability and a gain margin of at least ``gm_floor_db``.
 
@@ -48,7 +52,13 @@ class Spec:
     damping_candidates : tuple[float, ...]
         Active-damping gains (Ohm) tried.
     l_th_values : tuple[float, ...]
-        Grid inductances (H) at which every option is reported.
+        Grid inductances (H) at which every option is reported, and at which it must be stable.
+    minimum_crossover_hz, crossover_tolerance_hz : float
+        Lowest crossover tried and the resolution of the crossover search, Hz.
+    resonator_sizing : {'margins', 'budget'}
+        ``margins``: the resonators scaled by :func:`size_resonators`; ``budget``: the phase-budget rule's gains.
+    resonator_scale_max, resonator_scale_tolerance : float
+        Largest factor :func:`size_resonators` tries, and its relative resolution.
     """
 
     crossover_hz: float = 1500.0
@@ -61,6 +71,14 @@ class Spec:
     l_th_values: tuple[float, ...] = (0.0, 1.0e-4, 5.3e-4)
     minimum_crossover_hz: float = 10.0
     crossover_tolerance_hz: float = 10.0
+    resonator_sizing: str = "margins"
+    resonator_scale_max: float = 1.0e4
+    resonator_scale_tolerance: float = 0.01
+
+    def __post_init__(self) -> None:
+        """Refuse a sizing rule other than ``margins`` or ``budget``."""
+        if self.resonator_sizing not in ("margins", "budget"):
+            raise ValueError(f"resonator_sizing must be 'margins' or 'budget', got {self.resonator_sizing!r}")
 
 
 @dataclass(frozen=True)
@@ -71,6 +89,7 @@ class Option:
     gains: PRGains
     crossover_target_hz: float
     reports: tuple[LoopReport, ...]
+    resonator_scale: float = 1.0
 
     @property
     def stiff(self) -> LoopReport:
@@ -158,10 +177,59 @@ def highest_crossover(
     return best
 
 
-def report_option(params: SystemParameters, name: str, gains: PRGains, f_x: float, spec: Spec) -> Option:
-    """Analyse ``gains`` at every ``spec.l_th_values`` (the stiff grid first)."""
+def meets_everywhere(params: SystemParameters, gains: PRGains, spec: Spec) -> bool:
+    """Return True if the loop meets the spec at the stiff grid and is stable at every ``spec.l_th_values``."""
+    if not _acceptable(analyse(params, gains, 0.0), spec):
+        return False
+    return all(analyse(params, gains, l_th).stable for l_th in spec.l_th_values if l_th != 0.0)
+
+
+def scaled_resonators(gains: PRGains, factor: float) -> PRGains:
+    """Return ``gains`` with every resonator gain multiplied by ``factor``."""
+    return gains.with_changes(resonant_gains={h: k * factor for h, k in gains.resonant_gains.items()})
+
+
+def size_resonators(params: SystemParameters, gains: PRGains, spec: Spec,
+                    progress: Progress | None = None) -> tuple[PRGains, float]:
+    """Scale the resonators of ``gains`` by the largest common factor >= 1 with which the loop still meets the spec.
+
+    The factor doubles until the loop fails (:func:`meets_everywhere`: PM and GM floor at the stiff grid,
+    stability at every ``spec.l_th_values``) or reaches ``spec.resonator_scale_max``, then is bisected in log
+    between the last factor that meets and the first that fails to ``spec.resonator_scale_tolerance``. More
+    resonator gain only makes the current converge faster to a sinusoidal reference
+    (:attr:`LoopReport.fundamental_tau_s`); what stops it is the phase it costs at the crossover and, once the loop
+    gain at ``h w0`` exceeds 1, the new gain crossings there.
+
+    Returns
+    -------
+    tuple of PRGains and float
+        The scaled gains and the factor; ``gains`` and 1.0 if they do not meet the spec themselves.
+    """
+    say = progress or (lambda _message: None)
+    if not meets_everywhere(params, gains, spec):
+        return gains, 1.0
+    low, high = 1.0, 2.0
+    while high <= spec.resonator_scale_max and meets_everywhere(params, scaled_resonators(gains, high), spec):
+        say(f"  resonators x {high:g}: meets")
+        low, high = high, 2.0 * high
+    if high > spec.resonator_scale_max:
+        return scaled_resonators(gains, low), low
+    while high / low > 1.0 + spec.resonator_scale_tolerance:
+        middle = math.sqrt(low * high)
+        meets = meets_everywhere(params, scaled_resonators(gains, middle), spec)
+        say(f"  resonators x {middle:.4g}: {'meets' if meets else 'fails'}")
+        low, high = (middle, high) if meets else (low, middle)
+    return scaled_resonators(gains, low), low
+
+
+def report_option(params: SystemParameters, name: str, gains: PRGains, f_x: float, spec: Spec,
+                  progress: Progress | None = None) -> Option:
+    """Size the resonators (``spec.resonator_sizing``) and analyse at every ``spec.l_th_values`` (stiff grid first)."""
+    factor = 1.0
+    if spec.resonator_sizing == "margins":
+        gains, factor = size_resonators(params, gains, spec, progress)
     values = (0.0, *[value for value in spec.l_th_values if value != 0.0])
-    return Option(name, gains, f_x, tuple(analyse(params, gains, l_th) for l_th in values))
+    return Option(name, gains, f_x, tuple(analyse(params, gains, l_th) for l_th in values), factor)
 
 
 def design(params: SystemParameters, spec: Spec | None = None, progress: Progress | None = None) -> DesignResult:
@@ -178,11 +246,11 @@ def design(params: SystemParameters, spec: Spec | None = None, progress: Progres
     notes: list[str] = []
     say(f"plain PR at f_x = {spec.crossover_hz:.0f} Hz")
     options = [report_option(params, "plain PR at spec", gains_for(params, spec.crossover_hz, 0.0, spec),
-                             spec.crossover_hz, spec)]
+                             spec.crossover_hz, spec, progress)]
     say(f"PR + active damping at f_x = {spec.crossover_hz:.0f} Hz: searching k_ad")
     found = best_damping(params, spec.crossover_hz, spec)
     if found:
-        options.append(report_option(params, "damped PR at spec", found[0], spec.crossover_hz, spec))
+        options.append(report_option(params, "damped PR at spec", found[0], spec.crossover_hz, spec, progress))
     if options[0].meets(spec):
         recommended = options[0]
         notes.append("plain PR meets the phase-margin spec at the stiff grid")
@@ -201,12 +269,12 @@ def design(params: SystemParameters, spec: Spec | None = None, progress: Progres
             notes.append(f"no plain PR down to f_x = {spec.minimum_crossover_hz:.0f} Hz is stable with the PM")
         else:
             f_x = plain.kp / (2.0 * math.pi * (params.l_f + params.l_g))
-            options.append(report_option(params, "highest plain PR", plain, f_x, spec))
+            options.append(report_option(params, "highest plain PR", plain, f_x, spec, progress))
         say("searching the highest crossover of damped PR meeting the PM")
         damped = highest_crossover(params, spec, damped=True, progress=progress)
         if damped is not None:
             f_x = damped.kp / (2.0 * math.pi * (params.l_f + params.l_g))
-            options.append(report_option(params, "highest damped PR", damped, f_x, spec))
+            options.append(report_option(params, "highest damped PR", damped, f_x, spec, progress))
         meeting = [o for o in options if o.meets(spec)]
         stable = [o for o in options if o.stiff.stable]
         if meeting:

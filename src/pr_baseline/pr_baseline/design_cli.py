@@ -32,6 +32,10 @@ def _parser() -> argparse.ArgumentParser:
     parser.add_argument("--gm", type=float, default=40.0, help="requested gain margin in dB [40]")
     parser.add_argument("--l-th", type=float, nargs="+", default=[0.0, 0.1, 0.53], metavar="MH",
                         help="grid inductances to report, in mH [0 0.1 0.53]")
+    parser.add_argument("--resonators", choices=("margins", "budget"), default="margins",
+                        help="resonator sizing: 'margins' scales the phase-budget rule's gains by the largest factor "
+                             "that still meets the PM and GM floor at the stiff grid and stability at every --l-th; "
+                             "'budget' keeps the rule's gains (5 deg at the crossover) [margins]")
     parser.add_argument("--check", metavar="GAINS_YAML", nargs="?", const="", default=None,
                         help="analyse this PR gains file (the shipped config/pr.yaml if no path is given)")
     parser.add_argument("--yaml", action="store_true", help="print the recommended gains as YAML")
@@ -42,7 +46,7 @@ def _print_option(option: Option) -> None:
     g = option.gains
     print(f"{option.name}: f_x = {option.crossover_target_hz:.1f} Hz, kp = {g.kp:.4g} Ohm, "
           f"k_r = {[round(g.resonant_gains[h], 4) for h in sorted(g.resonant_gains)]} Ohm, "
-          f"k_ad = {g.active_damping:g} Ohm")
+          f"k_ad = {g.active_damping:g} Ohm, resonators x {option.resonator_scale:.4g} the phase-budget rule")
     for report in option.reports:
         print("    " + report.summary())
 
@@ -68,7 +72,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         for report in reports:
             print(report.summary())
         return 0 if reports[0].stable else 1
-    spec = Spec(crossover_hz=args.crossover, pm_deg=args.pm, gm_db=args.gm, l_th_values=l_th)
+    spec = Spec(crossover_hz=args.crossover, pm_deg=args.pm, gm_db=args.gm, l_th_values=l_th,
+                resonator_sizing=args.resonators)
     result = design(params, spec, progress=lambda message: print(message, file=sys.stderr, flush=True))
     for option in result.options:
         _print_option(option)

@@ -64,6 +64,7 @@ class LoopReport:
     loop_damping: float
     margins: Margins
     crossover_hz: float
+    fundamental_tau_s: float
 
     def summary(self) -> str:
         """Return one line: L_Th, stability, pole radius, damping, PM and GM with their frequencies, crossover."""
@@ -73,7 +74,7 @@ class LoopReport:
             f"max|pole| = {self.spectral_radius:.5f}, "
             f"damping = {self.damping:+.3f} (loop modes {self.loop_damping:+.3f}), "
             f"PM = {m.pm_deg:6.1f} deg @ {m.f_pm:6.0f} Hz, GM = {m.gm_db:5.1f} dB @ {m.f_gm:6.0f} Hz, "
-            f"crossover = {self.crossover_hz:6.0f} Hz"
+            f"crossover = {self.crossover_hz:6.0f} Hz, tau_1 = {self.fundamental_tau_s * 1e3:.1f} ms"
         )
 
 
@@ -137,6 +138,20 @@ def closed_loop_damping(poles: np.ndarray, ts: float, above_hz: float = 0.0) -> 
     return float(np.min(-s.real / np.abs(s))) if s.size else 1.0
 
 
+def fundamental_time_constant(poles: np.ndarray, ts: float, omega0: float) -> float:
+    """Return the time constant (s) at which an error at ``omega0`` dies out: the slowest closed-loop pole near it.
+
+    The poles within 30 % of ``omega0`` (rad/s) in natural frequency are the fundamental resonator's, moved by the
+    loop; the slowest of them (the largest ``|z|``) sets how fast the current converges to a sinusoidal reference,
+    ``tau = -ts / ln |z|``. ``nan`` if the loop has no pole there (no fundamental resonator).
+    """
+    z = np.asarray(poles, dtype=complex)
+    z = z[np.abs(z) > 1e-12]
+    s = np.log(z) / ts
+    near = s[np.abs(np.abs(s) - omega0) < 0.3 * omega0]
+    return float(-1.0 / np.max(near.real)) if near.size else math.nan
+
+
 def analyse(params: SystemParameters, gains: PRGains, l_th: float = 0.0, r_th: float = 0.0) -> LoopReport:
     """Analyse the PR current loop at ``l_th`` (H), ``r_th`` (Ohm).
 
@@ -156,4 +171,5 @@ def analyse(params: SystemParameters, gains: PRGains, l_th: float = 0.0, r_th: f
         loop_damping=closed_loop_damping(poles, params.ts, above_hz=1.5 * max(HARMONICS) * params.f0),
         margins=found,
         crossover_hz=min((f for f, _ in found.gain_crossings), default=math.nan),
+        fundamental_tau_s=fundamental_time_constant(poles, params.ts, params.omega0),
     )
