@@ -23,7 +23,7 @@ from gfvsi_tools.sweep.cli import write_results
 from gfvsi_tools.sweep.evaluate import loop_figures
 
 SPEC = Path(__file__).resolve().parents[1] / "scripts" / "sweeps" / "scr_boundary.yaml"
-PRESETS = ("hinf", "hinf_paper", "pr", "pr_paper")
+PRESETS = ("hinf", "hinf_paper", "pr", "pr_paper", "pr_paper_il")
 
 
 def bench_loop_throughput() -> dict[str, float]:

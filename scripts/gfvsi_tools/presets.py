@@ -9,6 +9,7 @@ analysis).
 | ``hinf_paper`` | hinf_controller   | the paper's 1-DOF H-infinity design (LFT box L_Th <= 0.53 mH)               |
 | ``pr``         | pr_baseline       | PR with capacitor-current active damping and unit v_pcc feed-forward        |
 | ``pr_paper``   | pr_baseline       | the paper's PR recipe: no active damping, PM >= 45 deg on the stiff grid     |
+| ``pr_paper_il``| pr_baseline       | the same recipe on i_l, the reference corrected for the capacitor current  |
 """
 
 from __future__ import annotations
@@ -64,7 +65,8 @@ def build_controller(preset: str, params: SystemParameters) -> _Hinf | _Pr:
     if preset in HINF_PRESETS:
         design = load_design(default_design_path(preset), expected_ts=params.ts)
         return _Hinf(StateSpaceController(design, v_limit=params.v_dc))
-    return _Pr(PRController(load_gains(default_gains_path(preset)), params.omega0, params.ts, params.v_dc))
+    return _Pr(PRController(load_gains(default_gains_path(preset)), params.omega0, params.ts, params.v_dc,
+                            c_f=params.c_f))
 
 
 def controller_system(preset: str, params: SystemParameters) -> control.StateSpace:
@@ -76,4 +78,4 @@ def controller_system(preset: str, params: SystemParameters) -> control.StateSpa
     _check(preset)
     if preset in HINF_PRESETS:
         return load_design(default_design_path(preset), expected_ts=params.ts).to_statespace()
-    return linear_law(load_gains(default_gains_path(preset)), params.omega0, params.ts)
+    return linear_law(load_gains(default_gains_path(preset)), params.omega0, params.ts, params.c_f)

@@ -13,25 +13,44 @@ from gfvsi_bringup.scenario_file import load_scenario_file
 from gfvsi_tools.in_process import simulate_scenario
 from inverter_plant import load_parameters
 from pr_baseline.design import Spec, highest_crossover, meets_everywhere, scaled_resonators, size_resonators
-from pr_baseline.gains import default_gains_path, load_gains
+from pr_baseline.gains import PRGains, default_gains_path, load_gains
 from pr_baseline.loop import analyse
 
 PARAMS = load_parameters()
 # The recipe of config/pr_paper.yaml's header: the paper's PM at the stiff grid, stability on its box.
 SPEC = Spec(crossover_hz=100, minimum_crossover_hz=2, crossover_tolerance_hz=0.25, gm_floor_db=0)
 SHIPPED = load_gains(default_gains_path("pr_paper"))
+# config/pr_paper_il.yaml: the same recipe at the paper's 1.5 kHz target on the inverter-side current.
+SPEC_IL = Spec(feedback="i_l", capacitor_correction=True, crossover_tolerance_hz=2.0)
+SHIPPED_IL = load_gains(default_gains_path("pr_paper_il"))
 
 
 @pytest.mark.slow
-def test_shipped_pr_paper_is_the_recipes_output() -> None:
+@pytest.mark.parametrize(("spec", "shipped", "sized"), [(SPEC, SHIPPED, True), (SPEC_IL, SHIPPED_IL, False)],
+                         ids=["pr_paper", "pr_paper_il"])
+def test_shipped_paper_pr_is_the_recipes_output(spec: Spec, shipped: PRGains, sized: bool) -> None:
     """1e-9: the gains are closed-form in the bisected crossover and a power-of-two-bisected factor; only a
-    stability or margin decision within rounding of its boundary could move them, and none is (the nearest:
-    x 16.09 has PM 44.994 deg, 6e-3 deg from the 45 deg boundary, against rounding of ~1e-10 deg)."""
-    designed, factor = size_resonators(PARAMS, highest_crossover(PARAMS, SPEC, damped=False), SPEC)
-    assert factor > 10.0  # the phase-budget rule's resonators were more than ten times too small for this loop
-    assert designed.kp == pytest.approx(SHIPPED.kp, rel=1e-9)
-    for h, gain in SHIPPED.resonant_gains.items():
+    stability or margin decision within rounding of its boundary could move them, and none is (the nearest for
+    pr_paper: x 16.09 has PM 44.994 deg, 6e-3 deg from the 45 deg boundary, against rounding of ~1e-10 deg)."""
+    designed, factor = size_resonators(PARAMS, highest_crossover(PARAMS, spec, damped=False), spec)
+    # pr_paper: the phase-budget rule's resonators were more than ten times too small for its loop; pr_paper_il's
+    # crossover search already spends the phase margin, so they stay the rule's.
+    assert (factor > 10.0) if sized else (factor == 1.0)
+    assert designed.kp == pytest.approx(shipped.kp, rel=1e-9)
+    assert (designed.feedback, designed.capacitor_correction) == (shipped.feedback, shipped.capacitor_correction)
+    for h, gain in shipped.resonant_gains.items():
         assert designed.resonant_gains[h] == pytest.approx(gain, rel=1e-9)
+
+
+def test_pr_paper_il_is_stable_on_the_papers_box_with_the_phase_margin() -> None:
+    """PM >= 45 deg (and the 6 dB GM floor) at the stiff grid, stable over L_Th 0..0.53 mH x R_Th 0..0.05 Ohm
+    (11 x 2 points, R_Th's ends: series resistance only damps), at a crossover far above pr_paper's."""
+    stiff = analyse(PARAMS, SHIPPED_IL, 0.0)
+    assert stiff.margins.pm_deg >= 45.0 and stiff.margins.gm_db >= 6.0
+    assert stiff.crossover_hz > 300.0
+    for l_th in np.linspace(0.0, 5.3e-4, 11):
+        for r_th in (0.0, 0.05):
+            assert analyse(PARAMS, SHIPPED_IL, float(l_th), r_th).stable, (l_th, r_th)
 
 
 def test_the_shipped_resonators_are_the_largest_that_keep_the_spec() -> None:

@@ -57,7 +57,7 @@ events:
     [
         ("duration_s: 0.1", "duraton_s: 0.1", 1, "unknown key 'duraton_s'"),
         ("controller: hinf", "controller: lqr", 2,
-         "controller: must be one of 'hinf', 'hinf_paper', 'pr' or 'pr_paper', got 'lqr'"),
+         "controller: must be one of 'hinf', 'hinf_paper', 'pr', 'pr_paper' or 'pr_paper_il', got 'lqr'"),
         ("controller: hinf", "controller: hinf\nwarmup_s: -0.5", 3, "warmup_s: must be in [0, 60], got -0.5"),
         ("node: pll_refgen, parameter: p_ref", "node: pll, parameter: p_ref", 8, "unknown node 'pll'"),
         ("parameter: l_th, value: 5.3e-4", "parameter: l_grid, value: 5.3e-4", 7,

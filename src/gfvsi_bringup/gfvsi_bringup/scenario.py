@@ -106,7 +106,7 @@ class Scenario:
     duration : float or None
         Planned run length, s.
     controller : str or None
-        The preset active at the start (``hinf``, ``hinf_paper``, ``pr``, ``pr_paper``).
+        The preset active at the start (``hinf``, ``hinf_paper``, ``pr``, ``pr_paper``, ``pr_paper_il``).
     initial : dict
         node -> {parameter: value} at t = 0.
     events : tuple of Event

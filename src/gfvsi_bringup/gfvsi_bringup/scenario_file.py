@@ -1,7 +1,8 @@
 """Scenario files (``src/gfvsi_bringup/scenarios/*.yaml``): strict validation before anything starts.
 
-A scenario has ``duration_s``, ``controller`` (a preset: ``hinf`` | ``hinf_paper`` | ``pr`` | ``pr_paper``) or
-``controllers`` (several presets on different nodes, the first active; events swap them with ``active``),
+A scenario has ``duration_s``, ``controller`` (a preset: ``hinf`` | ``hinf_paper`` | ``pr`` | ``pr_paper`` |
+``pr_paper_il``) or ``controllers`` (several presets on different nodes, the first active; events swap them with
+``active``),
 ``warmup_s`` (simulated before t = 0 with the initial parameters, so that t = 0 finds the loop in steady state;
 default 0), ``initial`` (node -> {parameter: value}) and ``events`` (a list of ``{t_s, node, parameter, value}`` in
 time order); times in s. Parameters are the nodes' ROS parameters, by their names (``l_th``, ``p_ref``, ...). Every

@@ -34,7 +34,7 @@ def test_each_preset_names_the_box_it_was_designed_for() -> None:
     assert design_box("hinf") == tuning.design_box == DesignBox(l_th_h=(0.0, 5e-3), r_th_ohm=(0.0, 0.05))
     paper = DesignBox(l_th_h=PARAMS.l_th_range, r_th_ohm=PARAMS.r_th_range)
     assert design_box("hinf_paper") == paper
-    assert design_box("pr") == design_box("pr_paper") == paper
+    assert design_box("pr") == design_box("pr_paper") == design_box("pr_paper_il") == paper
 
 
 def test_the_weak_grid_warns_for_the_paper_designs_only() -> None:
@@ -45,7 +45,7 @@ def test_the_weak_grid_warns_for_the_paper_designs_only() -> None:
         assert (warning.t_s, warning.controller, warning.parameter, warning.value) == (0.10, preset, "l_th", 4.6e-3)
         assert "L_Th = 4.6 mH" in warning.message and "L_Th in [0, 0.53 mH]" in warning.message
     for case in ("case1", "case2", "case3", "case5_distorted_grid"):
-        for preset in ("hinf", "hinf_paper", "pr", "pr_paper"):
+        for preset in ("hinf", "hinf_paper", "pr", "pr_paper", "pr_paper_il"):
             assert range_warnings(load_scenario_file(shipped_scenario(f"{case}.yaml"), preset)) == []
 
 

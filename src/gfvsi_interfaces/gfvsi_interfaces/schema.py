@@ -151,7 +151,7 @@ FIELD_UNITS: dict[str, str] = {
 }
 
 # The ``controller`` field of a command: which preset computed it.
-CONTROLLER_IDS = {"hinf": 0.0, "pr": 1.0, "hinf_paper": 2.0, "pr_paper": 3.0}
+CONTROLLER_IDS = {"hinf": 0.0, "pr": 1.0, "hinf_paper": 2.0, "pr_paper": 3.0, "pr_paper_il": 4.0}
 CONTROLLER_NAMES = {int(value): name for name, value in CONTROLLER_IDS.items()}
 
 

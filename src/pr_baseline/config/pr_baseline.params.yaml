@@ -4,7 +4,7 @@
 # test/test_params_files.py checks every entry against the node's defaults.
 /**:
   ros__parameters:
-    preset: pr                  # shipped gains: pr (with active damping) or pr_paper (the paper's) (read-only)
+    preset: pr                  # shipped gains: pr (with active damping), pr_paper (the paper's) or pr_paper_il (the paper's on i_l) (read-only)
     gains_file: ""              # YAML with the PR gains; "": the preset's shipped file (read-only)
     system_file: ""             # YAML with the Table I parameters; "": the shipped inverter_plant config (read-only)
     active: true                # true: publish the voltage command; false: track the active controller's (swap)

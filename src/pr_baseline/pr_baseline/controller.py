@@ -5,9 +5,15 @@ saturation with anti-windup.
 
 Per step (samples of step k)::
 
-    e     = i_ref - i_inv
+    e     = i_ref - i_inv                                 (feedback: i_inv, the default)
+    e     = i_ref + k_c (v_pcc[k] - v_pcc[k-1]) - i_l     (feedback: i_l; k_c = C_f / Ts with capacitor_correction)
     v     = C(z) e + v_pcc - k_ad (i_l - i_inv)          C(z) = kp + sum_h R_h(z)
     v_inv = clip(v, -v_limit, v_limit)
+
+With inverter-current feedback the reference is the grid current's, so the loop alone would leave the filter
+capacitor's current (``C_f dv_c/dt``, ``C_f w0 sqrt(2) V_rms`` peak in steady state) as a steady error of the grid
+current; the correction adds its estimate from the measured PCC voltage (``v_c`` differs from ``v_pcc`` by the drop
+across ``L_g``, a few percent of it). The first step has no previous sample: its difference is taken as zero.
 
 Anti-windup is Hanus' conditioning technique: when the output is clipped (or, in :meth:`PRController.track`,
 replaced by another controller's output), the resonator states are updated with the *realisable* error
@@ -50,8 +56,17 @@ def feedback_controller(gains: PRGains, omega0: float, ts: float) -> control.Sta
     return control.ss(total.A, total.B, total.C, total.D, ts, inputs="e", outputs="v_fb")
 
 
-def linear_law(gains: PRGains, omega0: float, ts: float) -> control.StateSpace:
-    """Return the unsaturated control law ``v_inv = C(z) e + ff v_pcc - k_ad (i_l - i_inv)`` as a discrete LTI system.
+def correction_gain(gains: PRGains, ts: float, c_f: float) -> float:
+    """Return ``k_c`` (A/V) of the capacitor-current correction: ``C_f / Ts``, or 0 without it."""
+    if not gains.capacitor_correction:
+        return 0.0
+    if not (c_f > 0.0 and math.isfinite(c_f)):
+        raise ValueError(f"capacitor_correction needs the filter capacitance C_f > 0 (F), got {c_f!r}")
+    return c_f / ts
+
+
+def linear_law(gains: PRGains, omega0: float, ts: float, c_f: float = 0.0) -> control.StateSpace:
+    """Return the unsaturated control law (the module docstring's, without the clip) as a discrete LTI system.
 
     Parameters
     ----------
@@ -60,22 +75,38 @@ def linear_law(gains: PRGains, omega0: float, ts: float) -> control.StateSpace:
         Grid angular frequency in rad/s that the resonators are tuned to.
     ts : float
         Control period in s.
+    c_f : float
+        Filter capacitance in F, for ``gains.capacitor_correction``.
 
     Returns
     -------
     control.StateSpace
-        Inputs ``e, v_pcc, i_l, i_inv`` (A, V, A, A), output ``v_inv`` (V); the states are those of
-        :func:`feedback_controller`, so the three measurements enter through static gains only (``ff`` is 1 with
-        ``gains.feedforward``, else 0; ``k_ad = gains.active_damping`` in Ohm).
+        Output ``v_inv`` (V). With ``i_inv`` feedback: inputs ``e, v_pcc, i_l, i_inv`` (A, V, A, A), the states
+        those of :func:`feedback_controller`, so the three measurements enter through static gains only (``ff`` is 1
+        with ``gains.feedforward``, else 0; ``k_ad = gains.active_damping`` in Ohm). With ``i_l`` feedback: inputs
+        ``i_ref, v_pcc, i_l, i_inv``, and with the correction one more state, the previous ``v_pcc`` (V).
     """
-    c_fb = feedback_controller(gains, omega0, ts)
-    ff = 1.0 if gains.feedforward else 0.0
-    k = gains.active_damping
-    b = np.hstack([np.asarray(c_fb.B), np.zeros((c_fb.nstates, 3))])
-    d = np.array([[float(c_fb.D[0, 0]), ff, -k, k]])
     import control
 
-    return control.ss(c_fb.A, b, c_fb.C, d, ts, inputs=["e", "v_pcc", "i_l", "i_inv"], outputs="v_inv")
+    c_fb = feedback_controller(gains, omega0, ts)
+    a_c, b_c, c_c, d_c = (np.asarray(m, dtype=float) for m in (c_fb.A, c_fb.B, c_fb.C, c_fb.D))
+    ff = 1.0 if gains.feedforward else 0.0
+    k = gains.active_damping
+    n = a_c.shape[0]
+    if gains.feedback == "i_inv":
+        b = np.hstack([b_c, np.zeros((n, 3))])
+        d = np.array([[float(d_c[0, 0]), ff, -k, k]])
+        return control.ss(a_c, b, c_c, d, ts, inputs=["e", "v_pcc", "i_l", "i_inv"], outputs="v_inv")
+    k_c = correction_gain(gains, ts, c_f)
+    # e = i_ref + k_c v_pcc - k_c x_v - i_l, x_v[k+1] = v_pcc[k]: columns i_ref, v_pcc, i_l, i_inv
+    e_in = np.array([[1.0, k_c, -1.0, 0.0]])
+    d = d_c @ e_in + np.array([[0.0, ff, -k, k]])
+    if k_c == 0.0:
+        return control.ss(a_c, b_c @ e_in, c_c, d, ts, inputs=["i_ref", "v_pcc", "i_l", "i_inv"], outputs="v_inv")
+    a = np.block([[a_c, -k_c * b_c], [np.zeros((1, n)), np.zeros((1, 1))]])
+    b = np.vstack([b_c @ e_in, [[0.0, 1.0, 0.0, 0.0]]])
+    c = np.hstack([c_c, -k_c * d_c])
+    return control.ss(a, b, c, d, ts, inputs=["i_ref", "v_pcc", "i_l", "i_inv"], outputs="v_inv")
 
 
 class PRController:
@@ -90,9 +121,11 @@ class PRController:
         Control period in s.
     v_limit : float
         Output saturation in V (the dc-bus voltage).
+    c_f : float
+        Filter capacitance in F, for ``gains.capacitor_correction``.
     """
 
-    def __init__(self, gains: PRGains, omega0: float, ts: float, v_limit: float) -> None:
+    def __init__(self, gains: PRGains, omega0: float, ts: float, v_limit: float, c_f: float = 0.0) -> None:
         if not (v_limit > 0 and math.isfinite(v_limit)):
             raise ValueError(f"v_limit must be a positive number of volts, got {v_limit!r}")
         self.gains = gains
@@ -117,16 +150,28 @@ class PRController:
             )
         self._ff = 1.0 if gains.feedforward else 0.0
         self._kad = gains.active_damping
+        self._il = gains.feedback == "i_l"
+        self._kc = correction_gain(gains, ts, c_f)
+        self._v_prev: float | None = None  # the previous step's v_pcc, for the correction
         self._s1 = [0.0] * self._n
         self._s2 = [0.0] * self._n
         self.saturated = False
 
     def reset(self) -> None:
-        """Zero the resonator states."""
+        """Zero the resonator states and forget the previous PCC voltage."""
         for i in range(self._n):
             self._s1[i] = 0.0
             self._s2[i] = 0.0
+        self._v_prev = None
         self.saturated = False
+
+    def _error(self, i_ref: float, i_inv: float, v_pcc: float, i_l: float) -> float:
+        """Return the regulated error of the module docstring; remember ``v_pcc`` for the next step's difference."""
+        if not self._il:
+            return i_ref - i_inv
+        previous = v_pcc if self._v_prev is None else self._v_prev
+        self._v_prev = v_pcc
+        return i_ref + self._kc * (v_pcc - previous) - i_l
 
     def _output(self, e: float, v_pcc: float, i_l: float, i_inv: float) -> float:
         v = self.gains.kp * e + self._ff * v_pcc - self._kad * (i_l - i_inv)
@@ -152,9 +197,10 @@ class PRController:
         v_pcc : float
             Measured PCC voltage in V (used if ``feedforward``).
         i_l : float
-            Measured inverter-side current in A (used if ``active_damping`` > 0; ``i_C = i_l - i_inv``).
+            Measured inverter-side current in A (used with ``i_l`` feedback and if ``active_damping`` > 0;
+            ``i_C = i_l - i_inv``).
         """
-        e = i_ref - i_inv
+        e = self._error(i_ref, i_inv, v_pcc, i_l)
         v = self._output(e, v_pcc, i_l, i_inv)
         limit = self.v_limit
         v_sat = limit if v > limit else (-limit if v < -limit else v)
@@ -168,7 +214,7 @@ class PRController:
         The states are conditioned exactly as under saturation, with ``v_applied`` in place of the clipped output;
         returns this controller's own (unconditioned) command for the step, in V.
         """
-        e = i_ref - i_inv
+        e = self._error(i_ref, i_inv, v_pcc, i_l)
         v = self._output(e, v_pcc, i_l, i_inv)
         self._update(e + (v_applied - v) / self._feedthrough)
         return v

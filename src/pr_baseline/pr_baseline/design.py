@@ -59,6 +59,8 @@ class Spec:
         ``margins``: the resonators scaled by :func:`size_resonators`; ``budget``: the phase-budget rule's gains.
     resonator_scale_max, resonator_scale_tolerance : float
         Largest factor :func:`size_resonators` tries, and its relative resolution.
+    feedback, capacitor_correction
+        The regulated current and the reference's capacitor-current correction (:class:`PRGains`).
     """
 
     crossover_hz: float = 1500.0
@@ -72,6 +74,8 @@ class Spec:
     minimum_crossover_hz: float = 10.0
     crossover_tolerance_hz: float = 10.0
     resonator_sizing: str = "margins"
+    feedback: str = "i_inv"
+    capacitor_correction: bool = False
     resonator_scale_max: float = 1.0e4
     resonator_scale_tolerance: float = 0.01
 
@@ -117,7 +121,8 @@ def gains_for(params: SystemParameters, crossover_hz: float, active_damping: flo
     total = math.radians(spec.phase_budget_deg) * kp * 2.0 * math.pi * crossover_hz / (2.0 * spec.cutoff)
     resonant = {1: total / 2.0, 3: total / 6.0, 5: total / 6.0, 7: total / 6.0}
     return PRGains(kp=kp, resonant_gains=resonant, cutoff=spec.cutoff, discretisation="prewarp",
-                   active_damping=active_damping, feedforward=True)
+                   active_damping=active_damping, feedforward=True, feedback=spec.feedback,
+                   capacitor_correction=spec.capacitor_correction)
 
 
 def _acceptable(report: LoopReport, spec: Spec) -> bool:

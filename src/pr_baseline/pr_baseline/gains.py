@@ -5,7 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Annotated, Any, Literal
 
-from pydantic import Field, field_validator
+from pydantic import Field, field_validator, model_validator
 
 from gfvsi_common.config import ConfigModel, ParameterError, load_model, shipped_config, validate
 from gfvsi_common.design_box import DesignBox
@@ -38,6 +38,12 @@ class PRGains(ConfigModel):
         0 = off; key ``active_damping_ohm``.
     feedforward : bool
         Add the measured PCC voltage to the command.
+    feedback : {'i_inv', 'i_l'}
+        The current the PR loop regulates: the grid current ``i_inv`` or the inverter-side current ``i_l``.
+    capacitor_correction : bool
+        With ``i_l`` feedback: add the capacitor current ``C_f dv_pcc/dt`` (a backward difference of the measured
+        PCC voltage) to the reference, so that ``i_l``'s reference is the grid-current reference plus the current the
+        filter capacitor draws.
     design_box : DesignBox or None
         The grid the gains were designed and checked for (:mod:`gfvsi_common.design_box`); None if not said.
     """
@@ -49,12 +55,20 @@ class PRGains(ConfigModel):
     discretisation: Literal[METHODS] = "prewarp"
     active_damping: float = Field(0.0, alias="active_damping_ohm", ge=0.0)
     feedforward: bool = True
+    feedback: Literal["i_inv", "i_l"] = "i_inv"
+    capacitor_correction: bool = False
     design_box: DesignBox | None = None
 
     @field_validator("resonant_gains")
     @classmethod
     def _every_order(cls, value: dict[int, float]) -> dict[int, float]:
         return {h: value.get(h, 0.0) for h in HARMONICS}
+
+    @model_validator(mode="after")
+    def _correction_needs_il(self) -> PRGains:
+        if self.capacitor_correction and self.feedback != "i_l":
+            raise ValueError("capacitor_correction corrects an i_l reference: it needs feedback: i_l")
+        return self
 
     def with_changes(self, **changes: Any) -> PRGains:
         """Return a copy with some fields (attribute names) replaced, validated."""
@@ -74,8 +88,9 @@ def gains_from_dict(data: Any, where: str = "<dict>") -> PRGains:
     return validate(data, PRGains, where, error=GainsError)
 
 
-#: preset -> shipped gains file (config/): ``pr`` PR with active damping, ``pr_paper`` the paper's recipe
-PRESETS = {"pr": "pr.yaml", "pr_paper": "pr_paper.yaml"}
+#: preset -> shipped gains file (config/): ``pr`` PR with active damping, ``pr_paper`` the paper's recipe,
+#: ``pr_paper_il`` the paper's recipe on the inverter-side current with the capacitor-current correction
+PRESETS = {"pr": "pr.yaml", "pr_paper": "pr_paper.yaml", "pr_paper_il": "pr_paper_il.yaml"}
 
 
 def default_gains_path(preset: str = "pr") -> Path:

@@ -4,10 +4,10 @@ The loop is :func:`inverter_plant.sampled_loop.closed_loop` of :func:`.controlle
 discretisation of the LCL + Thevenin grid plant at ``Ts`` with one sample of computation delay (a command computed
 from the samples of step k is applied from step k+1), the PCC voltage feed-forward and the capacitor-current active
 damping closed around it (both inner paths act on the same delayed command), and the PR feedback ``C(z)`` on the grid
-current. Margins are those of the current loop broken at the error ``e``:
-``L(z) = C(z) G_eff(z)`` with ``G_eff`` the delayed plant from the feedback command to ``i_inv`` with the inner paths
-closed. Margin conventions are python-control's: among all crossings, the phase margin of smallest magnitude
-(``PM = (angle mod 360) - 180``, deg) and the gain margin of smallest ``|log GM|``.
+current (or the inverter-side current, ``feedback: i_l``). Margins are those of the current loop broken at the error
+``e``: ``L(z) = C(z) G_eff(z)`` with ``G_eff`` the delayed plant from the feedback command to the regulated current
+with the inner paths closed. Margin conventions are python-control's: among all crossings, the phase margin of
+smallest magnitude (``PM = (angle mod 360) - 180``, deg) and the gain margin of smallest ``|log GM|``.
 """
 
 from __future__ import annotations
@@ -22,7 +22,7 @@ from scipy.optimize import brentq
 from inverter_plant import SystemParameters
 from inverter_plant.sampled_loop import closed_loop, discrete_plant
 
-from .controller import feedback_controller, linear_law
+from .controller import correction_gain, feedback_controller, linear_law
 from .gains import HARMONICS, PRGains
 
 _GRID_POINTS = 4000  # log-spaced points from 1 Hz to Nyquist; crossings are then refined by brentq
@@ -79,17 +79,29 @@ class LoopReport:
 
 
 def inner_plant(params: SystemParameters, gains: PRGains, l_th: float = 0.0, r_th: float = 0.0) -> control.StateSpace:
-    """Return ``G_eff``: from the feedback command ``v_fb`` (the output of ``C(z)``) to ``i_inv``.
+    """Return ``G_eff``: from the feedback command ``v_fb`` (the output of ``C(z)``) to the regulated current.
 
-    The feed-forward and the active damping of :func:`.controller.linear_law` are closed around the delayed plant.
-
-    ``v_inv = v_fb + ff * v_pcc - k_ad * (i_l - i_inv)``: static gains on the measurements, so they close as gains.
+    The feed-forward and the active damping of :func:`.controller.linear_law` are closed around the delayed plant:
+    ``v_inv = v_fb + ff * v_pcc - k_ad * (i_l - i_inv)``, static gains on the measurements. The regulated current
+    is ``i_inv``, or with ``i_l`` feedback ``i_l - k_c (1 - z^-1) v_pcc`` (the capacitor-current correction enters
+    the error with the opposite sign of the measurement).
     """
-    law = linear_law(gains, params.omega0, params.ts)
     plant = discrete_plant(params, l_th, r_th, delay=True)[:, "v_inv"]
-    measured = list(law.input_labels)[1:]  # every input but the error e
-    inner = [[float(law.D[0, 1 + measured.index(name)]) if name in measured else 0.0 for name in plant.output_labels]]
-    return control.feedback(plant, control.ss([], [], [], inner, params.ts), sign=1)[0, 0]
+    ff = 1.0 if gains.feedforward else 0.0
+    static = {"v_pcc": ff, "i_l": -gains.active_damping, "i_inv": gains.active_damping}
+    inner = [[static.get(name, 0.0) for name in plant.output_labels]]
+    closed = control.feedback(plant, control.ss([], [], [], inner, params.ts), sign=1)
+    column = {name: i for i, name in enumerate(plant.output_labels)}
+    if gains.feedback == "i_inv":
+        return closed[column["i_inv"], 0]
+    k_c = correction_gain(gains, params.ts, params.c_f)
+    pick = np.zeros((1, len(column)))
+    pick[0, column["i_l"]], pick[0, column["v_pcc"]] = 1.0, -k_c
+    previous = np.zeros((1, len(column)))
+    previous[0, column["v_pcc"]] = 1.0
+    # y = i_l - k_c v_pcc + k_c x_v with x_v[k+1] = v_pcc[k]
+    measure = control.ss([[0.0]], previous, [[k_c]], pick, params.ts)
+    return control.series(closed, measure)
 
 
 def loop_gain(params: SystemParameters, gains: PRGains, l_th: float = 0.0, r_th: float = 0.0) -> control.StateSpace:
@@ -158,7 +170,7 @@ def analyse(params: SystemParameters, gains: PRGains, l_th: float = 0.0, r_th: f
     Margins, closed-loop stability, damping and (lowest) crossover frequency.
     """
     loop = loop_gain(params, gains, l_th, r_th)
-    poles = closed_loop(params, linear_law(gains, params.omega0, params.ts), l_th, r_th).poles()
+    poles = closed_loop(params, linear_law(gains, params.omega0, params.ts, params.c_f), l_th, r_th).poles()
     radius = float(np.max(np.abs(poles)))
     found = margins(loop)
     return LoopReport(

@@ -3,7 +3,9 @@
 ``v_inv = C(z) (i_ref - i_inv) + v_pcc - k_ad (i_l - i_inv)`` (PCC voltage feed-forward and capacitor-current active
 damping from the same measurement; saturated to +-V_dc, anti-windup); the buffering, the ``active`` swap and the
 loop are :class:`gfvsi_common.controller_node.ControllerNode`'s. Parameter ``preset`` picks shipped gains
-(:data:`pr_baseline.gains.PRESETS`): ``pr`` with active damping, ``pr_paper`` the paper's recipe without it.
+(:data:`pr_baseline.gains.PRESETS`): ``pr`` with active damping, ``pr_paper`` the paper's recipe without it,
+``pr_paper_il`` the paper's recipe on the inverter-side current (the error then is
+``i_ref + C_f dv_pcc/dt - i_l``, :mod:`pr_baseline.controller`).
 """
 
 from __future__ import annotations
@@ -39,7 +41,7 @@ class PrNode(ControllerNode):
         ).value
         params = load_parameters(system_file or None)
         gains_file = gains_file or str(default_gains_path(preset))
-        self.controller = PRController(load_gains(gains_file), params.omega0, params.ts, params.v_dc)
+        self.controller = PRController(load_gains(gains_file), params.omega0, params.ts, params.v_dc, c_f=params.c_f)
         self.get_logger().info(
             f"{preset}: gains {gains_file}: kp {self.controller.gains.kp:g} Ohm, active damping "
             f"{self.controller.gains.active_damping:g} Ohm; {'active' if self.active else 'inactive (tracking)'}"

@@ -7,8 +7,8 @@ import numpy as np
 import pytest
 
 from inverter_plant import load_parameters
-from pr_baseline import GainsError, PRController, PRGains, feedback_controller, load_gains
-from pr_baseline.gains import gains_from_dict
+from pr_baseline import GainsError, PRController, PRGains, feedback_controller, linear_law, load_gains
+from pr_baseline.gains import default_gains_path, gains_from_dict
 
 PARAMS = load_parameters()
 
@@ -24,6 +24,35 @@ def test_step_is_kp_plus_resonators_plus_feedforward_minus_damping():
     expected = expected + v_pcc - gains.active_damping * (i_l - i_inv)
     got = [controller.step(float(e[j] + i_inv[j]), float(i_inv[j]), float(v_pcc[j]), float(i_l[j])) for j in k]
     np.testing.assert_allclose(got, expected, rtol=0, atol=1e-9 * np.max(np.abs(expected)))
+
+
+def test_inverter_current_feedback_with_the_capacitor_correction_is_its_linear_law():
+    """pr_paper_il's step against python-control's simulation of its LTI law (the form loop analysis uses): the
+    error ``i_ref + C_f/Ts (v_pcc[k] - v_pcc[k-1]) - i_l``. v_pcc starts at 0, where the runtime's first difference
+    (taken as zero) and the law's zero initial state agree. 1e-9 of the output: float64 round-off over 600 steps."""
+    gains = load_gains(default_gains_path("pr_paper_il"))
+    assert gains.feedback == "i_l" and gains.capacitor_correction
+    controller = PRController(gains, PARAMS.omega0, PARAMS.ts, v_limit=1e9, c_f=PARAMS.c_f)
+    k = np.arange(600)
+    t = k * PARAMS.ts
+    i_ref = 30.0 * np.sin(PARAMS.omega0 * t)
+    v_pcc = 300.0 * np.sin(PARAMS.omega0 * t) + 5.0 * np.sin(7.0 * PARAMS.omega0 * t)
+    i_l, i_inv = 29.0 * np.sin(PARAMS.omega0 * t - 0.1), 0.4 * np.cos(0.3 * k)
+    law = linear_law(gains, PARAMS.omega0, PARAMS.ts, PARAMS.c_f)
+    assert list(law.input_labels) == ["i_ref", "v_pcc", "i_l", "i_inv"]
+    expected = np.asarray(control.forced_response(law, U=np.vstack([i_ref, v_pcc, i_l, i_inv])).outputs)[0]
+    got = [controller.step(float(i_ref[j]), float(i_inv[j]), float(v_pcc[j]), float(i_l[j])) for j in k]
+    np.testing.assert_allclose(got, expected, rtol=0, atol=1e-9 * np.max(np.abs(expected)))
+    # Without i_inv in the law: the grid current only reaches an i_l-fed loop through the plant.
+    assert np.allclose(np.asarray(law.D)[0, 3], 0.0) and np.allclose(np.asarray(law.B)[:, 3], 0.0)
+
+
+def test_the_correction_needs_inverter_current_feedback_and_a_capacitance():
+    with pytest.raises(GainsError, match="capacitor_correction corrects an i_l reference"):
+        gains_from_dict({"kp_ohm": 1.0, "capacitor_correction": True})
+    gains = load_gains(default_gains_path("pr_paper_il"))
+    with pytest.raises(ValueError, match="needs the filter capacitance"):
+        PRController(gains, PARAMS.omega0, PARAMS.ts, v_limit=PARAMS.v_dc)
 
 
 def test_output_is_clipped_and_reset_clears_the_state():

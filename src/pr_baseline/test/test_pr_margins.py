@@ -11,7 +11,7 @@ from scipy.signal import cont2discrete
 
 from inverter_plant import load_parameters, state_space
 from pr_baseline.design import Spec, gains_for
-from pr_baseline.gains import load_gains
+from pr_baseline.gains import default_gains_path, load_gains
 from pr_baseline.loop import analyse
 
 PARAMS = load_parameters()
@@ -21,7 +21,8 @@ L_TH_BOX = (0.0, 1.0e-4, 5.3e-4)
 
 
 def independent_loop(gains, l_th: float) -> np.ndarray:
-    """``L(e^{jwTs})`` from scratch: analytic prewarped-Tustin resonators, ZOH plant matrices, z^-1, inner paths."""
+    """``L(e^{jwTs})`` from scratch: analytic prewarped-Tustin resonators, ZOH plant matrices, z^-1, inner paths;
+    with ``feedback: i_l`` the regulated current is ``i_l - C_f/Ts (1 - z^-1) v_pcc`` (the corrected reference)."""
     z = np.exp(1j * OMEGA * TS)
     controller = np.full(OMEGA.shape, gains.kp, dtype=complex)
     for h, k in gains.resonant_gains.items():
@@ -34,13 +35,19 @@ def independent_loop(gains, l_th: float) -> np.ndarray:
     g = (c @ states)[:, :, 0].T + d[:, :1]  # outputs x frequencies
     g_inv, g_pcc, g_l = g[0], g[1], g[2]
     inner = g_pcc - gains.active_damping * (g_l - g_inv)  # v_cmd = v_fb + v_pcc - k_ad (i_l - i_inv)
-    g_eff = g_inv / z / (1.0 - inner / z)
+    if gains.feedback == "i_l":
+        k_c = PARAMS.c_f / TS if gains.capacitor_correction else 0.0
+        regulated = g_l - k_c * (1.0 - 1.0 / z) * g_pcc
+    else:
+        regulated = g_inv
+    g_eff = regulated / z / (1.0 - inner / z)
     return controller * g_eff
 
 
+@pytest.mark.parametrize("preset", ["pr", "pr_paper_il"])
 @pytest.mark.parametrize("l_th", L_TH_BOX)
-def test_helper_margins_match_python_control(l_th):
-    gains = load_gains()
+def test_helper_margins_match_python_control(l_th, preset):
+    gains = load_gains(default_gains_path(preset))
     report = analyse(PARAMS, gains, l_th)
     gm, pm, _, _ = control.margin(control.frd(independent_loop(gains, l_th), OMEGA, smooth=True))
     # 0.5 deg / 0.1 dB: the issue's tolerance; both sides refine crossings, so they agree far more closely
@@ -71,7 +78,8 @@ def test_plain_pr_at_1500_hz_is_unstable_and_active_damping_fixes_it():
 def test_independent_closed_loop_poles_agree_on_stability():
     # Nyquist on the independent response: the closed loop is stable iff 1 + L has as many encirclements as
     # open-loop poles outside the unit circle (none here: plant, delay and prewarped resonators are all stable)
-    for gains, stable in ((load_gains(), True), (gains_for(PARAMS, 1500.0, 0.0, Spec()), False)):
+    for gains, stable in ((load_gains(), True), (gains_for(PARAMS, 1500.0, 0.0, Spec()), False),
+                          (load_gains(default_gains_path("pr_paper_il")), True)):
         response = 1.0 + independent_loop(gains, 0.0)
         full = np.concatenate([response, np.conj(response[::-1])])
         winding = np.sum(np.diff(np.unwrap(np.angle(full)))) / (2.0 * math.pi)
