@@ -42,7 +42,8 @@ class CyclePower:
 def cycle_bounds(n_samples: int, samples_per_cycle: float) -> np.ndarray:
     """Sample indices at which whole cycles start (and the last one ends), shape (n_cycles + 1,)."""
     n_cycles = int(np.floor(n_samples / samples_per_cycle + 1e-9))
-    return np.rint(np.arange(n_cycles + 1) * samples_per_cycle).astype(np.int64)
+    bounds: np.ndarray = np.rint(np.arange(n_cycles + 1) * samples_per_cycle).astype(np.int64)
+    return bounds
 
 
 def _phasors(t: np.ndarray, signals: np.ndarray, omega: float) -> np.ndarray:
@@ -50,7 +51,8 @@ def _phasors(t: np.ndarray, signals: np.ndarray, omega: float) -> np.ndarray:
     basis = np.column_stack([np.cos(omega * t), np.sin(omega * t), np.ones_like(t)])
     coef, *_ = np.linalg.lstsq(basis, signals.T, rcond=None)
     # a cos + b sin = sqrt(2)|X| sin(w t + alpha) with b = sqrt(2)|X| cos(alpha), a = sqrt(2)|X| sin(alpha).
-    return (coef[1] + 1j * coef[0]) / np.sqrt(2.0)
+    phasors: np.ndarray = (coef[1] + 1j * coef[0]) / np.sqrt(2.0)
+    return phasors
 
 
 def per_cycle_power(t: np.ndarray, v_pcc: np.ndarray, i_inv: np.ndarray, f0: float) -> CyclePower:

@@ -63,7 +63,8 @@ def steady_state_fit(
     phase = 2.0 * np.pi * f0 * np.outer(t - t[0], orders)
     basis = np.column_stack([np.ones_like(t), np.cos(phase), np.sin(phase)])
     coef, *_ = np.linalg.lstsq(basis[fit], y[fit], rcond=None)
-    return basis @ coef
+    fitted: np.ndarray = basis @ coef
+    return fitted
 
 
 def step_response(

@@ -163,7 +163,8 @@ def _pool(sweep: Sweep, tasks: list[Key], workers: int) -> Iterator[tuple[Key, d
 def _row(sweep: Sweep, key: Key, future: Any) -> dict[str, Any]:
     """Return the row a finished future (local pool or Dask) holds; a case that raised names itself."""
     try:
-        return future.result()
+        row: dict[str, Any] = future.result()
+        return row
     except Exception as error:
         raise SweepCaseError(f"{_describe(sweep, key)}: {type(error).__name__}: {error}") from error
 

@@ -37,12 +37,12 @@ import json
 import math
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Annotated, Any, Literal
+from typing import TYPE_CHECKING, Annotated, Any, Literal
 
 import numpy as np
 from pydantic import Field, field_validator, model_validator
 
-from gfvsi_bringup.nodes import PRESETS
+from gfvsi_bringup.nodes import Preset
 from gfvsi_bringup.scenario import Scenario, ScenarioError, resolve_scenario
 from gfvsi_bringup.scenario_file import load_scenario_file
 from gfvsi_common.config import ConfigModel, FromList, ParameterError, Problems, read_document, validate
@@ -120,7 +120,11 @@ PARAMETERS: dict[str, Parameter] = {p.name: p for p in (
     Parameter("pll_settling_time_s", "s", "pll", "settling_time", 0.0),
     Parameter("pll_damping", "1", "pll", "damping", 0.0),
 )}
-ParameterName = Literal[tuple(PARAMETERS)]
+# Checked against PARAMETERS by pydantic; computed from the table above, so a type checker sees str.
+if TYPE_CHECKING:
+    ParameterName = str
+else:
+    ParameterName = Literal[tuple(PARAMETERS)]
 Pair = Annotated[tuple[float, float], FromList]
 
 
@@ -208,7 +212,7 @@ class _SweepFile(ConfigModel):
     """The keys of a sweep SPEC (see the module docstring)."""
 
     scenario: str = Field(min_length=1)
-    controllers: list[Literal[PRESETS]] = Field(min_length=1)
+    controllers: list[Preset] = Field(min_length=1)
     duration: float | None = Field(None, alias="duration_s", gt=0.0, le=3600.0)
     bridge: Literal["averaged", "switched"] = "averaged"
     grid: dict[ParameterName, _Axis] = Field(default_factory=dict)

@@ -167,7 +167,8 @@ def summarise(sweep: Sweep, frame: pd.DataFrame) -> dict[str, Any]:
             entry["grid_points"] = _grid_points(sweep, rows)
         summary["results"][controller] = entry
     summary["columns"] = column_docs(sweep, frame)
-    return _clean(summary)
+    cleaned: dict[str, Any] = _clean(summary)
+    return cleaned
 
 
 def _clean(value: Any) -> Any:

@@ -10,13 +10,14 @@ from __future__ import annotations
 import importlib
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING, Literal
 
 from gfvsi_common.config import shipped_config
 from gfvsi_interfaces import schema as io
 from hinf_controller.design_file import PRESETS as HINF_PRESETS
 from pr_baseline.gains import PRESETS as PR_PRESETS
 
-__all__ = ["CONTROLLER_NODES", "NODES", "PRESETS", "NodeSpec"]
+__all__ = ["CONTROLLER_NODES", "NODES", "PRESETS", "NodeSpec", "Preset"]
 
 
 @dataclass(frozen=True)
@@ -34,7 +35,8 @@ class NodeSpec:
 
     def load(self) -> type:
         """Import the node's class (rclpy and the node's algorithms load only here)."""
-        return getattr(importlib.import_module(self.module), self.node_class)
+        node_class: type = getattr(importlib.import_module(self.module), self.node_class)
+        return node_class
 
     @property
     def params_file(self) -> Path:
@@ -55,3 +57,8 @@ NODES = {
 #: controller preset -> the name of the node that runs it
 CONTROLLER_NODES = {preset: io.HINF_NODE for preset in HINF_PRESETS} | {preset: io.PR_NODE for preset in PR_PRESETS}
 PRESETS = tuple(CONTROLLER_NODES)
+# A preset's name, checked against PRESETS by pydantic; computed from the tables above, so a type checker sees str.
+if TYPE_CHECKING:
+    Preset = str
+else:
+    Preset = Literal[PRESETS]

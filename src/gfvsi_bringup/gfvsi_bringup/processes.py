@@ -305,7 +305,7 @@ def clean_shared_memory() -> list[str]:
 
 def shm_files_in_use() -> set[str]:
     """Name the /dev/shm files that some live process has mapped or open (``/proc/<pid>/maps``, ``fd``)."""
-    names = set()
+    names: set[str] = set()
     prefix = str(SHM_DIR) + "/"
     for process in Path("/proc").glob("[0-9]*"):
         with contextlib.suppress(OSError):

@@ -158,7 +158,8 @@ def bag_stamper(topic: str, message_type: type, ts: float) -> Callable[[bytes, i
 def _clock_ns(data: bytes, _latest_ns: int) -> int:
     """Return the time a CDR-serialised ``Clock`` holds, ns (one every ``clock_period_steps``: rclpy decodes it)."""
     clock = deserialize_message(data, Clock).clock
-    return clock.sec * 1_000_000_000 + clock.nanosec
+    ns: int = clock.sec * 1_000_000_000 + clock.nanosec
+    return ns
 
 
 class BagRecorder(Node):

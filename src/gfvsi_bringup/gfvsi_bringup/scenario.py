@@ -10,14 +10,14 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Literal
+from typing import Any
 
 from pydantic import Field, field_validator, model_validator
 
 from gfvsi_common.config import ConfigModel, ParameterError, load_model, number, shipped_config, validate
 from gfvsi_interfaces.schema import PLANT_NODE, REFGEN_NODE
 
-from .nodes import PRESETS
+from .nodes import Preset
 
 
 def shipped_scenario(name: str) -> Path:
@@ -76,8 +76,8 @@ class ScenarioSpec(ConfigModel):
     """The keys of a scenario file, as written beside a bag (a file to run is held to more, see scenario_file)."""
 
     duration: float | None = Field(None, alias="duration_s", gt=0.0)
-    controller: Literal[PRESETS] | None = None
-    controllers: list[Literal[PRESETS]] | None = Field(None, min_length=1)
+    controller: Preset | None = None
+    controllers: list[Preset] | None = Field(None, min_length=1)
     warmup: float = Field(0.0, alias="warmup_s", ge=0.0)
     initial: dict[str, dict[str, Any]] = Field(default_factory=dict)
     events: list[Event] = Field(default_factory=list)

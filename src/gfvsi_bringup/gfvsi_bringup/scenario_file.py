@@ -159,7 +159,7 @@ def load_scenario_file(
     problems = Problems(str(file), data, marks)
     if not _on_step(spec.warmup, params.ts):
         problems.add(f"{spec.warmup} s is not a whole number of control steps (Ts = {params.ts} s)", "warmup_s")
-    listed = [controller] if controller else spec.controllers or [spec.controller]
+    listed = [controller] if controller else spec.controllers or [spec.controller or ""]  # one is set (schema)
     key = "controllers" if spec.controllers and not controller else "controller"
     if any(c not in CONTROLLER_NODES for c in listed):
         problems.add(f"must be one of {list(CONTROLLER_NODES)}, got {listed[0]!r}", key)

@@ -105,7 +105,7 @@ class ControllerNode(Node):
         ``preset`` is a key of ``presets`` (its shipped file); the command's controller id is taken from it
         (``gfvsi_interfaces.schema.CONTROLLER_IDS``).
         """
-        preset = self.declare_parameter("preset", default, describe(
+        preset: str = self.declare_parameter("preset", default, describe(
             _STRING, f"shipped configuration {sorted(presets)}; also the command's controller id", read_only=True)
         ).value
         if preset not in presets:

@@ -41,7 +41,8 @@ class DesignBox(ConfigModel):
 
     def contains(self, parameter: str, value: float) -> bool:
         """Whether the plant parameter ``parameter`` (``l_th`` or ``r_th``) at ``value`` lies in the box."""
-        lo, hi = getattr(self, parameter)
+        bounds: Range = getattr(self, parameter)
+        lo, hi = bounds
         return lo <= value <= hi
 
     @staticmethod

@@ -55,7 +55,8 @@ def raw_publish(publisher: Publisher) -> Callable[[bytes], None]:
     ~1 us, for three messages a step; a lockstep node publishes bytes from the executor's thread, and
     :func:`run_nodes` destroys the nodes only after spinning (a publish after that raises ``RCLError``).
     """
-    return publisher.handle.publish_raw
+    publish: Callable[[bytes], None] = publisher.handle.publish_raw  # rclpy's C extension, untyped
+    return publish
 
 
 def readers_matched(node: Node, publisher: Publisher, count: int) -> bool:
@@ -67,7 +68,7 @@ def readers_matched(node: Node, publisher: Publisher, count: int) -> bool:
     """
     if publisher.get_subscription_count() >= count:
         return True
-    waiting = getattr(node, "_gfvsi_waiting_for", set())
+    waiting: set[str] = getattr(node, "_gfvsi_waiting_for", set())
     if publisher.topic_name not in waiting:
         node.get_logger().info(f"waiting for {count} reader(s) of {publisher.topic_name}")
         node._gfvsi_waiting_for = waiting | {publisher.topic_name}  # type: ignore[attr-defined]
@@ -250,7 +251,7 @@ def _raising_node(error: BaseException, nodes: Sequence[Node]) -> str | None:
     found = None
     tb = error.__traceback__
     while tb is not None:
-        owner = tb.tb_frame.f_locals.get("self")
+        owner: Any = tb.tb_frame.f_locals.get("self")
         if any(owner is node for node in nodes):
             found = owner.get_name()
         tb = tb.tb_next

@@ -47,7 +47,7 @@ class Layout(Generic[R]):
     """
 
     def __init__(self, record: type[R]) -> None:
-        self.record = record
+        self.record: type[R] = record
         self.fields: tuple[str, ...] = record._fields
         self.label = ",".join(self.fields)
         self._message = Float64MultiArray()
@@ -122,7 +122,7 @@ class Layout(Generic[R]):
         deserialised and decoded by label (:meth:`decode`). Raises :class:`LabelError` as :meth:`decode` does.
         """
         if self._in_place(data):
-            values = self._values.unpack_from(data, self._cdr_values_at)
+            values: tuple[float, ...] = self._values.unpack_from(data, self._cdr_values_at)
             return self.record._make((int(values[0]), *values[1:]))
         return self.decode(deserialize_message(data, Float64MultiArray))
 
@@ -134,7 +134,8 @@ class Layout(Generic[R]):
         :class:`LabelError` if it has no ``step``.
         """
         if self._in_place(data):
-            return round(self._step.unpack_from(data, self._cdr_values_at)[0])
+            step: float = self._step.unpack_from(data, self._cdr_values_at)[0]
+            return round(step)
         return self.decode(deserialize_message(data, Float64MultiArray)).step
 
 

@@ -39,7 +39,7 @@ __all__ = ["ROLES", "main"]
 _MEASUREMENT = io.Measurement(0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, False)
 
 
-def _packer(node: Node) -> Callable[[wire.Layout, Any], Float64MultiArray | bytes]:
+def _packer(node: Node) -> Callable[[wire.Layout[Any], Any], Float64MultiArray | bytes]:
     """How ``node`` turns a record into what it publishes: a message object, or its CDR bytes."""
     if node.declare_parameter("publish_bytes", False).value:
         return lambda layout, record: layout.serialize(record)

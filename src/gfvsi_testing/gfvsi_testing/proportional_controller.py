@@ -29,13 +29,13 @@ class ProportionalController(Node):
     def __init__(self, **kwargs: Any) -> None:
         super().__init__("proportional_controller", **kwargs)
         double = ParameterType.PARAMETER_DOUBLE
-        self.k_p = self.declare_parameter(
+        self.k_p: float = self.declare_parameter(
             "k_p", 10.0, ParameterDescriptor(type=double, description="proportional gain, V/A")
         ).value
-        self.i_ref_amplitude = self.declare_parameter(
+        self.i_ref_amplitude: float = self.declare_parameter(
             "i_ref_amplitude", 20.0, ParameterDescriptor(type=double, description="reference peak current, A")
         ).value
-        self.frequency = self.declare_parameter(
+        self.frequency: float = self.declare_parameter(
             "frequency", 60.0, ParameterDescriptor(type=double, description="reference frequency, Hz")
         ).value
         self.fail_at_step = self.declare_parameter(

@@ -33,7 +33,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, ClassVar, Literal
+from typing import TYPE_CHECKING, Any, ClassVar, Literal, get_args
 
 import numpy as np
 import yaml
@@ -48,7 +48,8 @@ if TYPE_CHECKING:
     import control
 
 #: Signals a design may read, SI units: tracking error, reference and grid current (A), PCC voltage (V).
-INPUT_SIGNALS = ("e", "i_ref", "i_inv", "v_pcc")
+InputSignal = Literal["e", "i_ref", "i_inv", "v_pcc"]
+INPUT_SIGNALS: tuple[InputSignal, ...] = get_args(InputSignal)
 
 
 #: preset -> shipped design file (config/): ``hinf`` the robust default, ``hinf_paper`` the paper's 1-DOF design
@@ -186,7 +187,7 @@ class DesignFile(ConfigModel):
     """The content of a design file (see the module docstring); numbers finite, shapes consistent."""
 
     ts: float = Field(gt=0.0)
-    inputs: list[Literal[INPUT_SIGNALS]] = Field(["e"], min_length=1)
+    inputs: list[InputSignal] = Field(["e"], min_length=1)
     a: Matrix
     b: Matrix
     c: Matrix

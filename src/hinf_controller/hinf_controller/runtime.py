@@ -63,7 +63,8 @@ def antiwindup_gain(design: Design, hanus_radius: float = 0.999) -> np.ndarray:
             return gain
     process = b @ b.T + np.eye(design.order)
     p = scipy.linalg.solve_discrete_are(a.T, c.T, process, np.eye(1))
-    return a @ p @ c.T @ np.linalg.inv(c @ p @ c.T + np.eye(1))
+    kalman_gain: np.ndarray = a @ p @ c.T @ np.linalg.inv(c @ p @ c.T + np.eye(1))
+    return kalman_gain
 
 
 class StateSpaceController:

@@ -37,6 +37,9 @@ class GridSource:
         Phase of the fundamental at the current time, in rad.
     """
 
+    _now: float  # the emf at the current time (V)
+    _ahead: tuple[float, float]  # (delay (s), the emf that far ahead (V)), the last value asked ahead
+
     def __init__(self, v_rms: float, frequency: float, scale: float = 1.0,
                  harmonics: Mapping[int, Harmonic] | None = None, theta: float = 0.0) -> None:
         self.v_rms = float(v_rms)

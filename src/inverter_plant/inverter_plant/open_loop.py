@@ -52,7 +52,7 @@ def main(argv: list[str] | None = None) -> int:
     g_inv, g_th = transfer_functions(params, args.l_th, args.r_th)
     i_want = args.power * params.i_rated_peak * cmath.exp(-1j * math.acos(params.pf))  # lagging current, Q > 0
     v_th = math.sqrt(2.0) * params.v_rms
-    v_inv = (i_want + g_th(1j * omega) * v_th) / g_inv(1j * omega)
+    v_inv: complex = (i_want + g_th(1j * omega) * v_th) / g_inv(1j * omega)
     amplitude, phase = abs(v_inv), cmath.phase(v_inv)
 
     def command(sample: Measurement) -> float:

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import math
 from pathlib import Path
-from typing import Annotated, Any, Literal
+from typing import TYPE_CHECKING, Annotated, Any, Literal
 
 from pydantic import Field, field_validator
 
@@ -15,6 +15,11 @@ __all__ = ["HARMONIC_ORDERS", "Harmonic", "ParameterError", "SystemParameters", 
            "load_parameters", "parameters_from_dict"]
 
 HARMONIC_ORDERS = (3, 5, 7)
+# pydantic checks a file's orders against HARMONIC_ORDERS; in code an order is an int (GridSource checks it).
+if TYPE_CHECKING:
+    HarmonicOrder = int
+else:
+    HarmonicOrder = Literal[HARMONIC_ORDERS]
 
 Positive = Annotated[float, Field(gt=0.0)]
 
@@ -29,7 +34,7 @@ class Harmonic(ConfigModel):
 class GridSpec(ConfigModel):
     """The grid voltage source (Thevenin emf): its harmonics, every modelled order present (zero if not given)."""
 
-    harmonics: dict[Literal[HARMONIC_ORDERS], Harmonic] = Field(default_factory=dict)
+    harmonics: dict[HarmonicOrder, Harmonic] = Field(default_factory=dict)
 
     @field_validator("harmonics")
     @classmethod

@@ -190,9 +190,11 @@ def _frequency_response(a: np.ndarray, b: np.ndarray, c: np.ndarray, d: np.ndarr
     if np.linalg.cond(v) > 1e8:
         n = a.shape[0]
         x = np.linalg.solve(z[:, None, None] * np.eye(n)[None] - a[None], np.broadcast_to(b, (z.size, *b.shape)))
-        return np.einsum("pi,fim->fpm", c, x) + d[None]
+        response: np.ndarray = np.einsum("pi,fim->fpm", c, x) + d[None]
+        return response
     vb, cv = np.linalg.solve(v, b), c @ v
-    return np.einsum("pi,fi,im->fpm", cv, 1.0 / (z[:, None] - lam[None, :]), vb) + d[None]
+    response = np.einsum("pi,fi,im->fpm", cv, 1.0 / (z[:, None] - lam[None, :]), vb) + d[None]
+    return response
 
 
 def input_sensitivity(params: SystemParameters, controller: control.StateSpace, l_th: float, r_th: float,
@@ -284,7 +286,8 @@ def _margins(f_hz: np.ndarray, s_i: np.ndarray) -> tuple[float, float]:
 
 def _mode_damping(poles: np.ndarray, ts: float) -> np.ndarray:
     s = np.log(poles.astype(complex)) / ts
-    return -s.real / np.maximum(np.abs(s), 1e-12)
+    damping: np.ndarray = -s.real / np.maximum(np.abs(s), 1e-12)
+    return damping
 
 
 def analyse_loop(params: SystemParameters, controller: control.StateSpace, l_th: float, r_th: float) -> LoopPoint:

@@ -23,7 +23,7 @@ import numpy as np
 
 from inverter_plant import SystemParameters
 
-from .gains import PRGains
+from .gains import HarmonicOrder, PRGains
 from .loop import LoopReport, analyse
 
 Progress = Callable[[str], None]
@@ -96,7 +96,7 @@ def gains_for(params: SystemParameters, crossover_hz: float, active_damping: flo
     """PR gains by the design rules above for a crossover ``crossover_hz`` (Hz) and damping gain (Ohm)."""
     kp = 2.0 * math.pi * crossover_hz * (params.l_f + params.l_g)
     total = math.radians(spec.phase_budget_deg) * kp * 2.0 * math.pi * crossover_hz / (2.0 * spec.cutoff)
-    resonant = {1: total / 2.0, 3: total / 6.0, 5: total / 6.0, 7: total / 6.0}
+    resonant: dict[HarmonicOrder, float] = {1: total / 2.0, 3: total / 6.0, 5: total / 6.0, 7: total / 6.0}
     return PRGains(kp=kp, resonant_gains=resonant, cutoff=spec.cutoff, discretisation="prewarp",
                    active_damping=active_damping, feedforward=True)
 

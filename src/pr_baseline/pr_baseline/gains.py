@@ -3,16 +3,17 @@
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Annotated, Any, Literal
+from typing import Annotated, Any, Literal, get_args
 
 from pydantic import Field, field_validator
 
 from gfvsi_common.config import ConfigModel, ParameterError, load_model, shipped_config, validate
 from gfvsi_common.design_box import DesignBox
 
-from .resonator import METHODS
+from .resonator import Method
 
-HARMONICS = (1, 3, 5, 7)
+HarmonicOrder = Literal[1, 3, 5, 7]
+HARMONICS: tuple[HarmonicOrder, ...] = get_args(HarmonicOrder)
 
 
 class GainsError(ParameterError):
@@ -43,10 +44,10 @@ class PRGains(ConfigModel):
     """
 
     kp: float = Field(alias="kp_ohm", gt=0.0)
-    resonant_gains: dict[Literal[HARMONICS], Annotated[float, Field(ge=0.0)]] = Field(
+    resonant_gains: dict[HarmonicOrder, Annotated[float, Field(ge=0.0)]] = Field(
         default_factory=dict, alias="resonant_gains_ohm")
     cutoff: float = Field(5.0, alias="cutoff_rad_s", gt=0.0)
-    discretisation: Literal[METHODS] = "prewarp"
+    discretisation: Method = "prewarp"
     active_damping: float = Field(0.0, alias="active_damping_ohm", ge=0.0)
     feedforward: bool = True
     design_box: DesignBox | None = None

@@ -13,7 +13,7 @@ discrete ``(2 / Ts) arctan(w Ts / 2)``, which pulls the peak below ``omega_h``; 
 from __future__ import annotations
 
 import math
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Literal, get_args
 
 import numpy as np
 from scipy.optimize import minimize_scalar
@@ -21,7 +21,8 @@ from scipy.optimize import minimize_scalar
 if TYPE_CHECKING:
     import control
 
-METHODS = ("prewarp", "tustin", "impulse")
+Method = Literal["prewarp", "tustin", "impulse"]
+METHODS: tuple[Method, ...] = get_args(Method)
 
 
 def resonator(omega_h: float, gain: float, cutoff: float) -> control.TransferFunction:
@@ -38,7 +39,7 @@ def resonator(omega_h: float, gain: float, cutoff: float) -> control.TransferFun
     """
     if not (omega_h > 0 and cutoff > 0 and gain >= 0):
         raise ValueError(f"resonator needs omega_h > 0, cutoff > 0, gain >= 0; got {omega_h}, {cutoff}, {gain}")
-    import control  # here, not at the top: loading the gains (METHODS) must not cost control's ~1 s import
+    import control  # here, not at the top: loading the gains (Method) must not cost control's ~1 s import
 
     return control.tf([2.0 * gain * cutoff, 0.0], [1.0, 2.0 * cutoff, omega_h**2])
 

@@ -121,7 +121,7 @@ def float32_error_scale(design: Design, e: np.ndarray, states: np.ndarray, horiz
     eps = float(np.finfo(np.float32).eps)
     n = design.order
     size = float(np.max(states @ np.abs(design.a).T + np.outer(np.abs(e), np.abs(design.b[:, 0]))))
-    sigma_local = np.sqrt(n + 3) * eps / np.sqrt(12.0) * size
+    sigma_local: float = np.sqrt(n + 3) * eps / np.sqrt(12.0) * size
     energy, row = 0.0, design.c[0].copy()
     for _ in range(horizon):
         energy += float(row @ row)

@@ -343,7 +343,8 @@ def _transient(a: np.ndarray, x0: np.ndarray, out: np.ndarray, n_steps: int, *,
             x = a @ x
         return values
     coefficients = np.linalg.solve(vec, x0)  # (n, m)
-    return ((out @ vec)[:, None] * coefficients).T @ (lam[:, None] ** np.arange(n_steps)[None, :])
+    modal: np.ndarray = ((out @ vec)[:, None] * coefficients).T @ (lam[:, None] ** np.arange(n_steps)[None, :])
+    return modal
 
 
 def step_errors(params: SystemParameters, design: Design, l_th: float, r_th: float = 0.0,
