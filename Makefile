@@ -53,8 +53,10 @@ bench: $(STAMP)
 soak: $(STAMP)
 	$(PY) bench/soak.py
 
+# ruff on everything; mypy strict on the installed packages (files and settings in pyproject.toml's [tool.mypy]).
 lint: $(STAMP)
 	$(VENV)/bin/ruff check .
+	$(VENV)/bin/mypy
 
 # What a ROS user does: colcon from the venv builds the ament_python packages into install/.
 build: $(STAMP)

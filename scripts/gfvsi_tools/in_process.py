@@ -16,6 +16,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -94,7 +95,7 @@ def simulate_scenario(
     active = {name: i == 0 for i, name in enumerate(names)}
     node_of = {CONTROLLER_NODES[name]: name for name in names}
 
-    def apply(node: str, parameter: str, value: object) -> None:
+    def apply(node: str, parameter: str, value: Any) -> None:
         if node == PLANT:
             apply_plant_parameter(plant, parameter, value)
         elif node == REFGEN:

@@ -15,6 +15,7 @@ import math
 import sys
 from collections.abc import Sequence
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -33,7 +34,7 @@ def _where(params: SystemParameters, l_th: float | None) -> str:
     return f"from L_Th = {l_th * 1e3:.3f} mH (SCR {scr(params, l_th):.2f})"
 
 
-def _figure(params: SystemParameters, results: dict, path: Path) -> None:
+def _figure(params: SystemParameters, results: dict[str, Any], path: Path) -> None:
     import matplotlib
 
     matplotlib.use("Agg")

@@ -21,12 +21,13 @@ import re
 import sys
 from collections.abc import Callable
 from pathlib import Path
-from typing import Any, Literal, get_type_hints
+from typing import Any, Literal, cast, get_type_hints
 
 import numpy as np
 import pandas as pd
 from rosbags.highlevel import AnyReader, AnyReaderError
 from rosbags.typesys import Stores, get_typestore
+from rosbags.typesys.stores.ros2_jazzy import std_msgs__msg__Float64MultiArray as Float64MultiArray
 
 from gfvsi_interfaces import schema
 
@@ -118,6 +119,7 @@ def read_run(path: str | Path) -> dict[str, pd.DataFrame]:
             for con, stamp, raw in reader.messages(connections=known):
                 msg = reader.deserialize(raw, con.msgtype)
                 if con.msgtype == ARRAY_TYPE:
+                    msg = cast(Float64MultiArray, msg)  # rosbags returns object; con.msgtype says which class
                     dims = msg.layout.dim
                     labelled.setdefault(con.topic, []).append((dims[0].label if dims else "", msg.data))
                 else:

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 from matplotlib.axes import Axes
@@ -101,7 +101,9 @@ def tracking_plot(analysis: RunAnalysis, *, warmup: bool = False) -> Figure:
     shown = _shown(analysis, warmup)
     events = _events(analysis, warmup)
     fig = Figure(figsize=(12, 8.5 if events else 6), layout="constrained")
-    top, bottom = fig.subfigures(2, 1, height_ratios=[2.2, 1.0]) if events else (fig.subfigures(1, 1), None)
+    # subfigures is typed ndarray | SubFigure whatever the shape; squeezed, (2, 1) is an array, (1, 1) a SubFigure.
+    top, bottom = (cast(np.ndarray, fig.subfigures(2, 1, height_ratios=[2.2, 1.0])) if events
+                   else (cast(SubFigure, fig.subfigures(1, 1)), None))
     ax_i, ax_e = top.subplots(2, 1, sharex=True)
     t = run.t[shown]
     ax_i.plot(t, run.i_ref[shown], color="tab:orange", linewidth=1.0, label="i_ref")
@@ -212,7 +214,8 @@ def overlay_plot(analyses: list[RunAnalysis], *, title: str | None = None, warmu
     first = analyses[0]
     events = _events(first, warmup)
     fig = Figure(figsize=(12, 10.5 if events else 8), layout="constrained")
-    top, bottom = fig.subfigures(2, 1, height_ratios=[3.0, 1.0]) if events else (fig.subfigures(1, 1), None)
+    top, bottom = (cast(np.ndarray, fig.subfigures(2, 1, height_ratios=[3.0, 1.0])) if events
+                   else (cast(SubFigure, fig.subfigures(1, 1)), None))  # as in tracking_plot
     ax_i, ax_e, ax_p = top.subplots(3, 1, sharex=True)
     run0 = first.run
     shown0 = _shown(first, warmup)

@@ -6,6 +6,7 @@ through its standard SetParameters service, and can collect the per-step measure
 
 from __future__ import annotations
 
+import functools
 import os
 import time
 from collections.abc import Callable
@@ -69,8 +70,7 @@ class GraphClient:
                                          (io.REFERENCE_TOPIC, wire.REFERENCE, self.references),
                                          (io.COMMAND_TOPIC, wire.COMMAND, self.commands)):
                 self.node.create_subscription(
-                    Float64MultiArray, topic, lambda m, layout=layout, store=store: store.append(layout.decode(m)),
-                    wire.STEP_QOS,
+                    Float64MultiArray, topic, functools.partial(_append_decoded, layout, store), wire.STEP_QOS,
                 )
         self._parameter_clients: dict[str, Any] = {}
 
@@ -173,6 +173,10 @@ class GraphClient:
         finally:
             self.node.destroy_client(lister)
             self.node.destroy_client(getter)
+
+
+def _append_decoded(layout: wire.Layout[Any], store: list[Any], message: Float64MultiArray) -> None:
+    store.append(layout.decode(message))
 
 
 def _show(message: ParameterMsg) -> str:

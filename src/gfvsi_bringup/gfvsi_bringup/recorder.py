@@ -34,7 +34,7 @@ import time
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Literal
+from typing import Any, Literal, cast
 
 from rcl_interfaces.msg import Log, ParameterDescriptor, ParameterType
 from rclpy.node import Node
@@ -44,6 +44,7 @@ from rclpy.subscription import Subscription
 from rclpy.utilities import remove_ros_args
 from rosbags.interfaces import Connection, Qos, QosDurability, QosHistory, QosLiveliness, QosReliability, QosTime
 from rosbags.rosbag2 import StoragePlugin, Writer
+from rosbags.rosbag2.storage_mcap import McapWriter
 from rosbags.typesys import Stores, get_typestore
 from rosgraph_msgs.msg import Clock
 from std_msgs.msg import Float64MultiArray, String
@@ -112,8 +113,8 @@ def _bag_qos(qos: QoSProfile) -> Qos:
 
 
 #: the labelled per-step and status topics: their layouts, which carry ``step`` first
-_LAYOUTS = {io.MEASUREMENT_TOPIC: wire.MEASUREMENT, io.REFERENCE_TOPIC: wire.REFERENCE, io.COMMAND_TOPIC: wire.COMMAND,
-            io.STATUS_TOPIC: wire.STATUS}
+_LAYOUTS: dict[str, wire.Layout[Any]] = {io.MEASUREMENT_TOPIC: wire.MEASUREMENT, io.REFERENCE_TOPIC: wire.REFERENCE,
+                                         io.COMMAND_TOPIC: wire.COMMAND, io.STATUS_TOPIC: wire.STATUS}
 
 
 def bag_stamper(topic: str, message_type: type, ts: float) -> Callable[[bytes, int], int]:
@@ -269,7 +270,8 @@ class BagRecorder(Node):
         Uses the chunking of rosbags' MCAP writer (``Writer.storage``: ``close_chunk``, ``bio``), pinned in
         requirements.txt; ``test_recorder`` kills a recorder and recovers every sealed chunk.
         """
-        storage = self._writer.storage if self._writer is not None else None
+        # Typed as the storage protocol; the writer was opened with StoragePlugin.MCAP.
+        storage = cast(McapWriter | None, self._writer.storage if self._writer is not None else None)
         if storage is None:
             return
         if storage.chunk.bio.tell():
@@ -328,7 +330,7 @@ class BagRecorder(Node):
         self.close_bag()
         with contextlib.suppress(Exception):  # the context may be gone already
             self._publish_status()
-        super().destroy_node()
+        super().destroy_node()  # type: ignore[no-untyped-call]  # unannotated in rclpy (py.typed)
 
 
 def main(args: list[str] | None = None) -> int:

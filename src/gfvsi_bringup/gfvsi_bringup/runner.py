@@ -15,6 +15,7 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import datetime
+import functools
 import json
 import signal
 import sys
@@ -93,6 +94,11 @@ def _plan(scenario: Scenario, ts: float) -> list[tuple[int, dict[str, dict[str, 
         changes.setdefault(step, {}).setdefault(event.node, {})[event.parameter] = event.value
     gates = sorted({*changes, *range(PROGRESS_STEPS, n_steps, PROGRESS_STEPS), n_steps} - {0})
     return [(step, changes.get(step, {})) for step in gates]
+
+
+def _recorded_up_to(counts: dict[str, int], step: int) -> bool:
+    """Whether the recorder's ``counts`` hold every per-step message up to ``step``."""
+    return all(counts.get(name, -1) >= step for name in ("measurement", "reference", "command"))
 
 
 class _Progress:
@@ -329,11 +335,11 @@ def _drive(
     show(f"  started in {startup:.1f} s (processes, discovery, matching)")
     for step, changes in _plan(scenario, ts):
         client.set_parameters(PLANT, {"run_until_step": step}, GATE_TIMEOUT_S, show)
-        client.spin_until(lambda step=step: client.held_at(step), GATE_TIMEOUT_S, f"the plant to reach step {step}",
+        client.spin_until(functools.partial(client.held_at, step), GATE_TIMEOUT_S, f"the plant to reach step {step}",
                           died, show)
         # Every message of the steps before the gate is in the bag before anything changes.
         client.spin_until(
-            lambda step=step: all(counts.get(name, -1) >= step for name in ("measurement", "reference", "command")),
+            functools.partial(_recorded_up_to, counts, step),
             60.0, f"the recorder to hold every message up to step {step}", died, show,
         )
         for node, values in changes.items():

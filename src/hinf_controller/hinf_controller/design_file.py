@@ -218,10 +218,10 @@ class DesignFile(ConfigModel):
         if self.schedule is not None:
             weak = self.schedule.weak_grid
             for key in ("a", "b", "c", "d"):
-                actual = _shape(getattr(weak, key))
-                if actual != shapes[key]:
+                actual, expected = _shape(getattr(weak, key)), shapes[key]  # both set: a, b, c, d are required
+                if actual is not None and expected is not None and actual != expected:
                     problems.append(f"'schedule.weak_grid.{key}' is {actual[0]}x{actual[1]}, expected "
-                                    f"{shapes[key][0]}x{shapes[key][1]} (as '{key}')")
+                                    f"{expected[0]}x{expected[1]} (as '{key}')")
         if problems:
             raise ValueError("; ".join(problems))
         return self
@@ -282,8 +282,8 @@ def load_design(path: str | Path, expected_ts: float | None = None) -> Design:
             raise DesignFileError(f"{where}: schedule.probe: {error}") from None
         schedule = Schedule(settings, *(np.array(rows, dtype=float).reshape(_shape(rows))
                                         for rows in (weak.a, weak.b, weak.c, weak.d)))
-    design = Design(f.ts, *(np.array(rows, dtype=float).reshape(_shape(rows)) for rows in (f.a, f.b, f.c, f.d)),
-                    dict(f.provenance), tuple(f.inputs), antiwindup, f.design_box, schedule)
+    a, b, c, d = (np.array(rows, dtype=float).reshape(_shape(rows)) for rows in (f.a, f.b, f.c, f.d))
+    design = Design(f.ts, a, b, c, d, dict(f.provenance), tuple(f.inputs), antiwindup, f.design_box, schedule)
     if expected_ts is not None and not math.isclose(design.ts, expected_ts, rel_tol=1e-9):
         raise DesignFileError(
             f"{where}: 'ts' is {design.ts!r} s but the plant's control period is {expected_ts!r} s; "

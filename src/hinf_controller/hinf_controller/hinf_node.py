@@ -65,9 +65,10 @@ class HinfNode(ControllerNode):
     def _report_switch(self, step: int) -> None:
         self._weak_variant = self.controller.weak_variant
         l_th = self.controller.estimator.l_th_h
+        estimate = "none" if l_th is None else f"{l_th * 1e3:.2f} mH"  # none only after the controller's reset
         self.get_logger().info(
             f"step {step}: {'weak' if self._weak_variant else 'stiff'}-grid feed-forward from here "
-            f"(L_Th estimate {l_th * 1e3:.2f} mH)")
+            f"(L_Th estimate {estimate})")
 
 
 def main(args: list[str] | None = None) -> int:

@@ -39,7 +39,7 @@ import math
 import numpy as np
 import scipy.linalg
 
-from .design_file import INPUT_SIGNALS, Design
+from .design_file import INPUT_SIGNALS, Design, ScheduleSettings
 from .grid_estimate import GridInductanceEstimator
 
 NUMPY_FROM_ORDER = 2  # bench/bench_hinf_runtime.py: numpy out= is as fast at order 2 and ~4x faster at order 11
@@ -158,9 +158,9 @@ class StateSpaceController:
         self.saturated = out != v
         return out
 
-    def _scheduled(self, i_ref: float, i_inv: float, v_pcc: float) -> float:
-        """Run the schedule for this step; return the reference with the estimator's probe added."""
-        settings, estimator = self._schedule.settings, self.estimator
+    def _scheduled(self, settings: ScheduleSettings, i_ref: float, i_inv: float, v_pcc: float) -> float:
+        """Run the schedule (its ``settings``) for this step; return the reference with the estimator's probe added."""
+        estimator = self.estimator
         probe = estimator.probe()  # a_p sin(w_p k Ts) at the k-th step since construction or reset
         estimator.update(i_inv, v_pcc)
         l_th = estimator.l_th_h
@@ -179,7 +179,7 @@ class StateSpaceController:
 
     def _inputs(self, i_ref: float, i_inv: float, v_pcc: float) -> list[float]:
         if self._schedule is not None:
-            i_ref = self._scheduled(i_ref, i_inv, v_pcc)
+            i_ref = self._scheduled(self._schedule.settings, i_ref, i_inv, v_pcc)
         signals = (i_ref - i_inv, i_ref, i_inv, v_pcc)  # INPUT_SIGNALS order
         return [signals[j] for j in self._select]
 

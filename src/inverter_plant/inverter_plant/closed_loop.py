@@ -8,7 +8,9 @@ from __future__ import annotations
 
 from collections.abc import Callable
 
-from .simulator import InverterPlant, Measurement
+from gfvsi_interfaces.schema import Measurement
+
+from .simulator import InverterPlant
 
 
 def simulate(

@@ -12,6 +12,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import asdict
+from typing import Any
 
 import control
 import numpy as np
@@ -51,7 +52,7 @@ def boundary(condition: Callable[[float], bool], l_th: np.ndarray, holds: Sequen
 
 
 def margin_sweep(params: SystemParameters, controller: control.StateSpace, l_th: np.ndarray,
-                   r_th_values: Sequence[float] = R_TH_VALUES) -> dict:
+                   r_th_values: Sequence[float] = R_TH_VALUES) -> dict[str, Any]:
     """Grid results and boundaries of one controller (see the module docstring).
 
     Returns
@@ -61,7 +62,7 @@ def margin_sweep(params: SystemParameters, controller: control.StateSpace, l_th:
         ``f"{r_th:g}"``) ``l_th_unstable_h``, ``scr_unstable``, ``l_th_si_above_2_h``, ``scr_si_above_2`` (None:
         not on the axis; 0: already at its start) and ``si_peak_max``.
     """
-    result: dict = {"points": [], "boundaries": {}}
+    result: dict[str, Any] = {"points": [], "boundaries": {}}
     for r_th in r_th_values:
         points: list[LoopPoint] = [analyse_loop(params, controller, float(value), r_th) for value in l_th]
         result["points"] += [asdict(p) | {"scr": scr(params, p.l_th)} for p in points]

@@ -15,10 +15,12 @@ import time
 
 import numpy as np
 
+from gfvsi_interfaces.schema import Measurement
+
 from .closed_loop import simulate
 from .model import transfer_functions
 from .parameters import ParameterError, load_parameters
-from .simulator import InverterPlant, Measurement
+from .simulator import InverterPlant
 
 
 def _phasor(samples: np.ndarray, t: np.ndarray, omega: float) -> complex:

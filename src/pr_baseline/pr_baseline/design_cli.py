@@ -77,7 +77,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"note: {note}")
     if args.yaml:
         # R_Th is analysed at 0 only, the least damped end: resistance in series with L_Th only adds damping.
-        box = DesignBox(l_th_h=(0.0, max((0.0, *l_th))), r_th_ohm=params.r_th_range)
+        box = DesignBox(l_th=(0.0, max((0.0, *l_th))), r_th=params.r_th_range)
         gains = result.recommended.gains.with_changes(design_box=box)
         print(yaml.safe_dump(gains.as_dict(), sort_keys=False), end="")
     return 0 if result.recommended.stiff.stable else 1

@@ -44,7 +44,8 @@ def resonator(omega_h: float, gain: float, cutoff: float) -> control.TransferFun
     return control.tf([2.0 * gain * cutoff, 0.0], [1.0, 2.0 * cutoff, omega_h**2])
 
 
-def discretise(system: control.TransferFunction, ts: float, omega_h: float, method: str = "prewarp"):
+def discretise(system: control.TransferFunction, ts: float, omega_h: float,
+               method: str = "prewarp") -> control.TransferFunction:
     """Discretise a resonator at period ``ts`` (s).
 
     Parameters
@@ -89,7 +90,7 @@ def biquad(system: control.TransferFunction) -> tuple[float, float, float, float
     return float(num[0]), float(num[1]), float(num[2]), float(a[1]), float(a[2])
 
 
-def peak_frequency(system, f_guess: float, span: float = 0.05) -> float:
+def peak_frequency(system: control.LTI, f_guess: float, span: float = 0.05) -> float:
     """Frequency in Hz of the largest magnitude of ``system`` within ``f_guess * (1 +- span)``.
 
     Works for continuous and discrete systems; the search is a bounded scalar optimisation refined to 1e-9 Hz.

@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import sys
 from pathlib import Path
+from typing import Any
 
 from gfvsi_common.config import ParameterError
 
@@ -36,7 +37,7 @@ def _mh(l_th: float | None) -> str:
     return "never (search limit)" if l_th is None else f"L_Th = {l_th * 1e3:.3f} mH"
 
 
-def _table(report: dict) -> str:
+def _table(report: dict[str, Any]) -> str:
     rows = [
         ("gamma (D-scaled, reduced)", f"{report['gamma']:.4f}"),
         ("gamma (unscaled)", f"{report['gamma_unscaled']:.4f}"),

@@ -24,6 +24,7 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import replace
+from typing import Any
 
 import numpy as np
 import scipy.signal
@@ -115,7 +116,7 @@ def shaped_taps(params: SystemParameters, gains: ObserverGains, *, n_taps: int =
 
 
 def scheduled_design(params: SystemParameters, gains: ObserverGains, settings: ScheduleSettings,
-                     provenance: dict | None = None) -> Design:
+                     provenance: dict[str, Any] | None = None) -> Design:
     """Build the design of ``gains`` (shaped ``ff_taps``) with the single-tap feed-forward as its weak-grid variant.
 
     Both realisations have the same states (the single tap is written as ``(1, 0, ..., 0)``), the same feedback and
@@ -131,6 +132,6 @@ def scheduled_design(params: SystemParameters, gains: ObserverGains, settings: S
         raise ValueError("scheduled_design needs gains with shaped ff_taps (at least two); see shaped_taps")
     design = build_design(params, gains, provenance)
     single = build_design(params, replace(gains, ff_taps=(1.0,) + (0.0,) * (len(gains.ff_taps) - 1)))
-    if not np.array_equal(design.antiwindup, single.antiwindup):
+    if not np.array_equal(np.asarray(design.antiwindup), np.asarray(single.antiwindup)):
         raise AssertionError("the two realisations' anti-windup columns differ; they must share the feedback")
     return replace(design, schedule=Schedule(settings, single.a, single.b, single.c, single.d))

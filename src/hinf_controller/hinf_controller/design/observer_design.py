@@ -28,6 +28,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import asdict, dataclass, fields, replace
+from typing import Any
 
 import control
 import numpy as np
@@ -180,7 +181,7 @@ def _band_pass(omega: float, gain: float, zeta: float, ts: float) -> control.Sta
     return _second_order(2.0 * zeta * omega * gain, 0.0, zeta, omega, ts)
 
 
-def build_design(params: SystemParameters, gains: ObserverGains, provenance: dict | None = None) -> Design:
+def build_design(params: SystemParameters, gains: ObserverGains, provenance: dict[str, Any] | None = None) -> Design:
     """Build the discrete controller of ``gains`` as a :class:`Design` with inputs ``[i_ref, i_inv, v_pcc]``.
 
     States ``[x_hat (i_l, v_c, i_inv), v_applied, resonators (2 each), band-passes (2 each; a harmonic one with
@@ -429,7 +430,7 @@ def tune(params: SystemParameters, start: ObserverGains, *, si_bound: float, l_t
          r_th_box: Sequence[float], l_th_perf: Sequence[float], harmonics_pu: dict[int, float] | None = None,
          restarts: int = 3, evaluations: int = 1500, seed: int = 1, sag_weight: float = 1.0,
          zeta_floor: float = 0.0, si_weight: float = 30.0, jump_weight: float = 0.0, jump_tail_weight: float = 0.0,
-         progress: Callable[[str], None] = print) -> tuple[ObserverGains, dict]:
+         progress: Callable[[str], None] = print) -> tuple[ObserverGains, dict[str, Any]]:
     """Minimise the summed step errors and harmonic distortion at ``l_th_perf``, subject to |S_i| <= ``si_bound``.
 
     The distortion is :func:`harmonic_error` for ``harmonics_pu``; the bound holds for the worst |S_i| on the box.
@@ -462,7 +463,8 @@ def tune(params: SystemParameters, start: ObserverGains, *, si_bound: float, l_t
     grid = tuning_grid(params)
 
     def gains_of(x: np.ndarray) -> ObserverGains:
-        values = {name: float(10.0**v if name in positive else v) for name, v in zip(free, x, strict=True)}
+        values: dict[str, Any] = {name: float(10.0**v if name in positive else v)
+                                  for name, v in zip(free, x, strict=True)}
         return replace(start, **values)
 
     def cost(x: np.ndarray) -> float:
@@ -505,7 +507,7 @@ def tune(params: SystemParameters, start: ObserverGains, *, si_bound: float, l_t
 
 
 def design_figures(params: SystemParameters, design: Design, l_th_box: Sequence[float], r_th_box: Sequence[float],
-                   l_th_perf: Sequence[float], harmonics_pu: dict[int, float]) -> dict:
+                   l_th_perf: Sequence[float], harmonics_pu: dict[int, float]) -> dict[str, Any]:
     """Evaluate what the tuning weighs, on the full S_i grid.
 
     The worst peak |S_i| and pole radius over the box, the step errors (reference, sag) and the harmonic distortion

@@ -216,7 +216,7 @@ def run_design(config: DesignConfig, out: str | Path | None = None,
             "libraries": _versions(), "date": datetime.datetime.now(datetime.UTC).isoformat(timespec="seconds"),
         }
         design = Design.from_statespace(discrete, provenance,
-                                        design_box=DesignBox(l_th_h=box.l_th_range, r_th_ohm=box.r_th_range))
+                                        design_box=DesignBox(l_th=box.l_th_range, r_th=box.r_th_range))
         save_design(directory / "hinf_design.yaml", design)
         write_c(design, directory)
     run = DesignRun(params, box, weights, full, reduction, discrete, tracks, radius, report, failures)

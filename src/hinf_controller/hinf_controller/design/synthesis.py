@@ -11,6 +11,7 @@ on those confirmed values. The plant is time-scaled and balanced first (``condit
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import control
@@ -65,7 +66,11 @@ def _solve(plant: control.StateSpace, gamma: float) -> control.StateSpace | None
     return control.ss(out[1], out[2], out[3], out[4])
 
 
-def _bisect(plant: control.StateSpace, gamma_max: float, rel_tol: float, back_off: float) -> tuple | None:
+#: (closed-loop norm, requested gamma, the controller's (A, B, C, D))
+_Bisected = tuple[float, float, tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]]
+
+
+def _bisect(plant: control.StateSpace, gamma_max: float, rel_tol: float, back_off: float) -> _Bisected | None:
     """Smallest confirmed gamma on the time-scaled plant; returns matrices so the result pickles cheaply."""
     best: tuple[float, float, control.StateSpace] | None = None
     controller = _solve(plant, gamma_max)
@@ -130,7 +135,8 @@ def synthesize(plant: control.StateSpace, omega_n: float, gamma_max: float = 1e3
     return SynthesisResult(controller, norm, requested)
 
 
-def optimize_d_scales(build, omega_n: float, initial: tuple[float, float], iterations: int,
+def optimize_d_scales(build: Callable[[tuple[float, float]], control.StateSpace], omega_n: float,
+                      initial: tuple[float, float], iterations: int,
                       time_limit_s: float) -> tuple[tuple[float, float], SynthesisResult]:
     """Constant D-scales ``(d_l, d_r)`` that minimise the confirmed gamma (first step of D-K iteration).
 

@@ -10,7 +10,7 @@ import time
 from collections.abc import Sequence
 from dataclasses import MISSING, fields
 from pathlib import Path
-from typing import Annotated
+from typing import TYPE_CHECKING, Annotated, Any
 
 from pydantic import Field, create_model, model_validator
 
@@ -29,10 +29,13 @@ NonNegative = Annotated[float, Field(ge=0.0)]
 Points = Annotated[list[NonNegative], Field(min_length=1)]
 
 #: The start gains: every field of ObserverGains, a number each (required unless the field has a default: l_ff,
-#: tau_ff), but ff_taps, a list of numbers (default empty).
-StartGains = create_model("StartGains", __base__=ConfigModel, **{
-    f.name: (list[float], []) if f.name == "ff_taps" else (float, ... if f.default is MISSING else f.default)
-    for f in fields(ObserverGains)})
+#: tau_ff), but ff_taps, a list of numbers (default empty). Built at run time, so a type checker sees Any.
+if TYPE_CHECKING:
+    StartGains = Any
+else:
+    StartGains = create_model("StartGains", __base__=ConfigModel, **{
+        f.name: (list[float], []) if f.name == "ff_taps" else (float, ... if f.default is MISSING else f.default)
+        for f in fields(ObserverGains)})
 
 
 class FeedforwardShaping(ConfigModel):
@@ -63,7 +66,7 @@ class Tuning(ConfigModel):
     jump_tail_weight: float = Field(0.0, ge=0.0)
     ff_shaping: FeedforwardShaping | None = None
     schedule: ScheduleSettings | None = None
-    start: StartGains  # type: ignore[valid-type]
+    start: StartGains
 
     @model_validator(mode="after")
     def _shaping_has_a_feedforward(self) -> Tuning:
@@ -86,8 +89,8 @@ class Tuning(ConfigModel):
     @property
     def design_box(self) -> DesignBox:
         """The grid the tuning weighs: the span of :attr:`l_th_box` and :attr:`r_th_box`."""
-        return DesignBox(l_th_h=(min(self.l_th_box), max(self.l_th_box)),
-                         r_th_ohm=(min(self.r_th_box), max(self.r_th_box)))
+        return DesignBox(l_th=(min(self.l_th_box), max(self.l_th_box)),
+                         r_th=(min(self.r_th_box), max(self.r_th_box)))
 
 
 def load_tuning(path: str | Path | None = None) -> Tuning:
@@ -142,7 +145,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"hinf_tune: {error}", file=sys.stderr)
         return 2
     started = time.perf_counter()
-    figures: dict | None = None
+    figures: dict[str, Any] | None = None
     if args.no_search:
         gains = config.start_gains
     else:
