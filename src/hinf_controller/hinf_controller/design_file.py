@@ -33,7 +33,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, ClassVar, Literal
+from typing import TYPE_CHECKING, Any, ClassVar, Literal, get_args
 
 import numpy as np
 import yaml
@@ -48,7 +48,8 @@ if TYPE_CHECKING:
     import control
 
 #: Signals a design may read, SI units: tracking error, reference and grid current (A), PCC voltage (V).
-INPUT_SIGNALS = ("e", "i_ref", "i_inv", "v_pcc")
+InputSignal = Literal["e", "i_ref", "i_inv", "v_pcc"]
+INPUT_SIGNALS: tuple[InputSignal, ...] = get_args(InputSignal)
 
 
 #: preset -> shipped design file (config/): ``hinf`` the robust default, ``hinf_paper`` the paper's 1-DOF design
@@ -186,7 +187,7 @@ class DesignFile(ConfigModel):
     """The content of a design file (see the module docstring); numbers finite, shapes consistent."""
 
     ts: float = Field(gt=0.0)
-    inputs: list[Literal[INPUT_SIGNALS]] = Field(["e"], min_length=1)
+    inputs: list[InputSignal] = Field(["e"], min_length=1)
     a: Matrix
     b: Matrix
     c: Matrix
@@ -217,10 +218,10 @@ class DesignFile(ConfigModel):
         if self.schedule is not None:
             weak = self.schedule.weak_grid
             for key in ("a", "b", "c", "d"):
-                actual = _shape(getattr(weak, key))
-                if actual != shapes[key]:
+                actual, expected = _shape(getattr(weak, key)), shapes[key]  # both set: a, b, c, d are required
+                if actual is not None and expected is not None and actual != expected:
                     problems.append(f"'schedule.weak_grid.{key}' is {actual[0]}x{actual[1]}, expected "
-                                    f"{shapes[key][0]}x{shapes[key][1]} (as '{key}')")
+                                    f"{expected[0]}x{expected[1]} (as '{key}')")
         if problems:
             raise ValueError("; ".join(problems))
         return self
@@ -281,8 +282,8 @@ def load_design(path: str | Path, expected_ts: float | None = None) -> Design:
             raise DesignFileError(f"{where}: schedule.probe: {error}") from None
         schedule = Schedule(settings, *(np.array(rows, dtype=float).reshape(_shape(rows))
                                         for rows in (weak.a, weak.b, weak.c, weak.d)))
-    design = Design(f.ts, *(np.array(rows, dtype=float).reshape(_shape(rows)) for rows in (f.a, f.b, f.c, f.d)),
-                    dict(f.provenance), tuple(f.inputs), antiwindup, f.design_box, schedule)
+    a, b, c, d = (np.array(rows, dtype=float).reshape(_shape(rows)) for rows in (f.a, f.b, f.c, f.d))
+    design = Design(f.ts, a, b, c, d, dict(f.provenance), tuple(f.inputs), antiwindup, f.design_box, schedule)
     if expected_ts is not None and not math.isclose(design.ts, expected_ts, rel_tol=1e-9):
         raise DesignFileError(
             f"{where}: 'ts' is {design.ts!r} s but the plant's control period is {expected_ts!r} s; "

@@ -13,7 +13,7 @@ discrete ``(2 / Ts) arctan(w Ts / 2)``, which pulls the peak below ``omega_h``; 
 from __future__ import annotations
 
 import math
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Literal, get_args
 
 import numpy as np
 from scipy.optimize import minimize_scalar
@@ -21,7 +21,8 @@ from scipy.optimize import minimize_scalar
 if TYPE_CHECKING:
     import control
 
-METHODS = ("prewarp", "tustin", "impulse")
+Method = Literal["prewarp", "tustin", "impulse"]
+METHODS: tuple[Method, ...] = get_args(Method)
 
 
 def resonator(omega_h: float, gain: float, cutoff: float) -> control.TransferFunction:
@@ -38,12 +39,13 @@ def resonator(omega_h: float, gain: float, cutoff: float) -> control.TransferFun
     """
     if not (omega_h > 0 and cutoff > 0 and gain >= 0):
         raise ValueError(f"resonator needs omega_h > 0, cutoff > 0, gain >= 0; got {omega_h}, {cutoff}, {gain}")
-    import control  # here, not at the top: loading the gains (METHODS) must not cost control's ~1 s import
+    import control  # here, not at the top: loading the gains (Method) must not cost control's ~1 s import
 
     return control.tf([2.0 * gain * cutoff, 0.0], [1.0, 2.0 * cutoff, omega_h**2])
 
 
-def discretise(system: control.TransferFunction, ts: float, omega_h: float, method: str = "prewarp"):
+def discretise(system: control.TransferFunction, ts: float, omega_h: float,
+               method: str = "prewarp") -> control.TransferFunction:
     """Discretise a resonator at period ``ts`` (s).
 
     Parameters
@@ -88,7 +90,7 @@ def biquad(system: control.TransferFunction) -> tuple[float, float, float, float
     return float(num[0]), float(num[1]), float(num[2]), float(a[1]), float(a[2])
 
 
-def peak_frequency(system, f_guess: float, span: float = 0.05) -> float:
+def peak_frequency(system: control.LTI, f_guess: float, span: float = 0.05) -> float:
     """Frequency in Hz of the largest magnitude of ``system`` within ``f_guess * (1 +- span)``.
 
     Works for continuous and discrete systems; the search is a bounded scalar optimisation refined to 1e-9 Hz.
