@@ -22,6 +22,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from typing import Literal
 
 import numpy as np
 
@@ -74,7 +75,7 @@ class Spec:
     minimum_crossover_hz: float = 10.0
     crossover_tolerance_hz: float = 10.0
     resonator_sizing: str = "margins"
-    feedback: str = "i_inv"
+    feedback: Literal["i_inv", "i_l"] = "i_inv"
     capacitor_correction: bool = False
     resonator_scale_max: float = 1.0e4
     resonator_scale_tolerance: float = 0.01
