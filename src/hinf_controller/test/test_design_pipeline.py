@@ -17,7 +17,7 @@ import yaml
 from hinf_controller.design.cli import main
 from hinf_controller.design.config import DEFAULT_CONFIG
 from hinf_controller.design.export_c import float32_error_bound, float32_error_scale, simulate
-from hinf_controller.design_file import load_design
+from hinf_controller.design_file import Design, load_design
 from inverter_plant import load_parameters
 from inverter_plant.parameters import default_parameters_path
 from inverter_plant.sampled_loop import closed_loop
@@ -91,14 +91,22 @@ def test_c_export_matches_python(shipped_design_run, tmp_path: Path) -> None:
     v_c = np.array([float(line) for line in result.stdout.split()])
     v_py, states = simulate(design, e)
     assert v_c.shape == v_py.shape == (steps,)
-    # Tolerance: six standard deviations of float32 rounding propagated through the controller (export_c's
-    # standard rounding model); the worst-case bound holds too but is ~1000x looser (the lightly damped 60 Hz
-    # resonator adds the rounding of ~25 000 steps).
-    error = np.max(np.abs(v_c - v_py))
-    scale = float32_error_scale(design, e, states)
+    # The C file holds the coefficients rounded to float32 (9 digits round to the nearest float), a fixed
+    # perturbation of the controller, not the random rounding export_c's standard model describes: measured, it
+    # alone moves v by 0.044 V here (0.020 V with the previous design, whose coefficients rounded more kindly).
+    # So the C arithmetic is compared with the float64 run of those float32 coefficients, to six standard
+    # deviations of float32 rounding propagated through the controller (measured: 0.4 sigma); the worst-case bound
+    # (coefficient and arithmetic rounding) holds for the whole difference but is ~1000x looser (the lightly
+    # damped 60 Hz resonator adds the rounding of ~25 000 steps).
+    rounded = Design(design.ts, *(np.asarray(m, np.float32).astype(np.float64) for m in (design.a, design.b,
+                                                                                          design.c, design.d)))
+    v_rounded, states_rounded = simulate(rounded, e)
+    scale = float32_error_scale(rounded, e, states_rounded)
     assert 6.0 * scale < 1e-3 * np.max(np.abs(v_py)), "the tolerance itself must be small for the test to mean anything"
-    assert error <= 6.0 * scale
-    assert error <= float32_error_bound(design, e, states)
+    assert np.max(np.abs(v_c - v_rounded)) <= 6.0 * scale
+    # float32 coefficients change the command by < 0.1 % of its peak (measured 1.2e-4).
+    assert np.max(np.abs(v_rounded - v_py)) <= 1e-3 * np.max(np.abs(v_py))
+    assert np.max(np.abs(v_c - v_py)) <= float32_error_bound(design, e, states)
 
 
 @pytest.mark.slow  # runs hinfsyn (in a forked child), though the infeasible problem fails within 0.1 s

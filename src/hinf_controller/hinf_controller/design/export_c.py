@@ -116,7 +116,9 @@ def float32_error_scale(design: Design, e: np.ndarray, states: np.ndarray, horiz
     per step and state at most ``(n + 3)`` of them of size ``|A||x| + |B||e|``, i.e. a standard deviation of
     ``sqrt(n + 3) eps32 / sqrt(12)`` times that size; propagated to the output through the impulse response
     ``C A^k``, the variances add with ``||C A^k||_2^2`` (not the l1 norm of the worst case, which for the
-    lightly damped 60 Hz resonator is three orders of magnitude more pessimistic).
+    lightly damped 60 Hz resonator is three orders of magnitude more pessimistic). Arithmetic rounding only: the
+    coefficients' own float32 rounding is a fixed perturbation of the controller, not a random one; pass the
+    design with its coefficients rounded to float32 to describe a float32 run against a float64 one of those.
     """
     eps = float(np.finfo(np.float32).eps)
     n = design.order
