@@ -38,7 +38,6 @@ delay:
   pade_order: 2             # synthesis model; second order is accurate to ~3 deg of phase up to 2 kHz
 
 synthesis:
-  time_scale_hz: 1591.5494  # omega_n = 1e4 rad/s: puts the LCL dynamics near 1 in normalised time
   gamma_start: 1000.0       # bisection start; nothing below it = infeasible weights
   gamma_rel_tol: 0.001      # final bracket width of the bisection
   back_off: 1.02            # deliver the controller at 2 % above the best gamma (tamer central controller)

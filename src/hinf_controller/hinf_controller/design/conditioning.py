@@ -1,4 +1,4 @@
-"""Numerical conditioning of state-space models: diagonal similarity balancing and time scaling."""
+"""Numerical conditioning of state-space models: diagonal similarity balancing."""
 
 from __future__ import annotations
 
@@ -25,11 +25,3 @@ def balance(system: control.StateSpace) -> control.StateSpace:
         outputs=system.output_labels,
     )
 
-
-def time_scale(system: control.StateSpace, omega_n: float) -> control.StateSpace:
-    """Return the system in normalised frequency ``s_hat = s / omega_n``: ``A/omega_n``, ``B/omega_n``, C, D.
-
-    Its frequency response at ``s_hat`` equals the original's at ``omega_n s_hat``; H-infinity norms are equal.
-    """
-    return control.ss(system.A / omega_n, system.B / omega_n, system.C, system.D,
-                      inputs=system.input_labels, outputs=system.output_labels)

@@ -72,7 +72,6 @@ class _Delay(ConfigModel):
 class _Synthesis(ConfigModel):
     """``synthesis``: the gamma bisection, its time limit and the D-scale search."""
 
-    time_scale_hz: Positive
     gamma_start: Positive
     gamma_rel_tol: Positive
     back_off: float = Field(ge=1.0)
@@ -131,7 +130,6 @@ class DesignConfig:
     w_d: DisturbanceWeight
     delay_samples: float
     pade_order: int
-    time_scale_hz: float
     gamma_start: float
     gamma_rel_tol: float
     back_off: float
@@ -173,7 +171,6 @@ def load_design_config(path: str | Path | None = None) -> DesignConfig:
         w_d=DisturbanceWeight(f.w_d.gain, 2.0 * math.pi * f.w_d.lowpass_hz, f.w_d.zeta, dict(f.w_d.peaks)),
         delay_samples=f.delay.samples,
         pade_order=f.delay.pade_order,
-        time_scale_hz=syn.time_scale_hz,
         gamma_start=syn.gamma_start,
         gamma_rel_tol=syn.gamma_rel_tol,
         back_off=syn.back_off,

@@ -127,21 +127,20 @@ def run_design(config: DesignConfig, out: str | Path | None = None,
     weights = _weights(config, params, box)
     delay_s = config.delay_samples * params.ts
     delay = pade_delay(delay_s, config.pade_order)
-    omega_n = 2.0 * math.pi * config.time_scale_hz
 
     def build(d_scales: tuple[float, float]) -> control.StateSpace:
         return generalized_plant(params, weights["w_s"], weights["w_cs"], weights["w_d"], delay, d_scales)
 
     stages.start("synthesis (unscaled)")
-    unscaled = synthesize(build((1.0, 1.0)), omega_n, config.gamma_start, config.gamma_rel_tol, config.back_off,
+    unscaled = synthesize(build((1.0, 1.0)), config.gamma_start, config.gamma_rel_tol, config.back_off,
                           config.time_limit_s)
     stages.start("D-scale search")
     d_scales = config.d_scales
     if config.d_scale_iterations:
-        d_scales, _ = optimize_d_scales(build, omega_n, config.d_scales, config.d_scale_iterations,
+        d_scales, _ = optimize_d_scales(build, config.d_scales, config.d_scale_iterations,
                                         config.time_limit_s)
     plant = build(d_scales)
-    full = synthesize(plant, omega_n, config.gamma_start, config.gamma_rel_tol, config.back_off, config.time_limit_s)
+    full = synthesize(plant, config.gamma_start, config.gamma_rel_tol, config.back_off, config.time_limit_s)
 
     stages.start("reduction")
     reduction, gamma_reduced = _choose_order(config, params, box, plant, full)

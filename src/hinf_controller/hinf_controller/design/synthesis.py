@@ -5,7 +5,12 @@ controller whose true closed-loop norm is 2.5 for a claimed 1.8 (and one that do
 ``sb10ad`` is called at fixed gamma (``job=4``, the sub-optimal central controller, which is what ``hinfsyn``
 ends with), the closed loop ``F_L(P, K)`` is formed by python-control and its H-infinity norm recomputed with
 ``control.linfnorm`` (slycot ``ab13dd``); a gamma is accepted only when that norm confirms it. Gamma is bisected
-on those confirmed values. The plant is time-scaled and balanced first (``conditioning``).
+on those confirmed values. The plant is balanced first (``conditioning.balance``) and kept in physical time (s):
+time-scaling it (``A/omega_n``, ``B/omega_n``) makes ``sb10ad`` amplify rounding about as ``omega_n^1.7``.
+Measured with relative 1e-15 perturbations of A at fixed gamma = 1 (shipped weights and D-scales), K(j 2 pi 60 Hz)
+moved by 2.5e-3 on the plant scaled by omega_n = 1e4 rad/s, 5e-6 at 377 rad/s, 1e-8 at 10 rad/s and 8e-10
+unscaled. Scaled by 1e4 rad/s, the pipeline under four OpenBLAS kernels gave gammas 0.96934-0.96998 and K 2 %
+apart at 1 Hz; unscaled they agree to 1e-13 in gamma and 3e-10 in K.
 """
 
 from __future__ import annotations
@@ -18,7 +23,7 @@ import numpy as np
 import scipy.optimize
 from slycot import sb10ad
 
-from .conditioning import balance, time_scale
+from .conditioning import balance
 from .timelimit import run_with_time_limit
 
 HANG_HINT = ("Check that every weight has damping zeta > 0 and the plant resistances are > 0 (a pole on the "
@@ -66,7 +71,7 @@ def _solve(plant: control.StateSpace, gamma: float) -> control.StateSpace | None
 
 
 def _bisect(plant: control.StateSpace, gamma_max: float, rel_tol: float, back_off: float) -> tuple | None:
-    """Smallest confirmed gamma on the time-scaled plant; returns matrices so the result pickles cheaply."""
+    """Smallest confirmed gamma on the balanced plant; returns matrices so the result pickles cheaply."""
     best: tuple[float, float, control.StateSpace] | None = None
     controller = _solve(plant, gamma_max)
     if controller is not None and (norm := closed_loop_norm(plant, controller)) <= gamma_max * (1.0 + 1e-6):
@@ -91,16 +96,14 @@ def _bisect(plant: control.StateSpace, gamma_max: float, rel_tol: float, back_of
     return norm, requested, (k.A, k.B, k.C, k.D)
 
 
-def synthesize(plant: control.StateSpace, omega_n: float, gamma_max: float = 1e3, rel_tol: float = 1e-3,
-               back_off: float = 1.02, time_limit_s: float = 30.0) -> SynthesisResult:
+def synthesize(plant: control.StateSpace, gamma_max: float = 1e3, rel_tol: float = 1e-3, back_off: float = 1.02,
+               time_limit_s: float = 30.0) -> SynthesisResult:
     """Synthesise a verified sub-optimal H-infinity controller of the physical-time plant P (last input/output = u/y).
 
     Parameters
     ----------
     plant : control.StateSpace
         Generalised plant, continuous, in s.
-    omega_n : float
-        Time-scaling frequency in rad/s (synthesis runs on ``P(omega_n s_hat)``).
     gamma_max : float
         Start of the bisection; no controller below it means the problem is infeasible.
     rel_tol : float
@@ -117,8 +120,7 @@ def synthesize(plant: control.StateSpace, omega_n: float, gamma_max: float = 1e3
     TimeLimitExceeded
         If slycot does not return in ``time_limit_s``.
     """
-    scaled = balance(time_scale(plant, omega_n))
-    result = run_with_time_limit(_bisect, (scaled, gamma_max, rel_tol, back_off), time_limit_s,
+    result = run_with_time_limit(_bisect, (balance(plant), gamma_max, rel_tol, back_off), time_limit_s,
                                  "H-infinity synthesis (slycot sb10ad)", HANG_HINT)
     if result is None:
         raise SynthesisError(
@@ -126,11 +128,11 @@ def synthesize(plant: control.StateSpace, omega_n: float, gamma_max: float = 1e3
             "(e.g. W_S too large where the plant cannot follow, or W_CS forbidding the needed control effort)"
         )
     norm, requested, (a, b, c, d) = result
-    controller = control.ss(a * omega_n, b * omega_n, c, d, inputs="e", outputs="v_inv")
+    controller = control.ss(a, b, c, d, inputs="e", outputs="v_inv")
     return SynthesisResult(controller, norm, requested)
 
 
-def optimize_d_scales(build, omega_n: float, initial: tuple[float, float], iterations: int,
+def optimize_d_scales(build, initial: tuple[float, float], iterations: int,
                       time_limit_s: float) -> tuple[tuple[float, float], SynthesisResult]:
     """Constant D-scales ``(d_l, d_r)`` that minimise the confirmed gamma (first step of D-K iteration).
 
@@ -148,7 +150,7 @@ def optimize_d_scales(build, omega_n: float, initial: tuple[float, float], itera
     def cost(log_d: np.ndarray) -> float:
         key = (float(math.exp(log_d[0])), float(math.exp(log_d[1])))
         try:
-            cache[key] = synthesize(build(key), omega_n, rel_tol=1e-2, back_off=1.0, time_limit_s=time_limit_s)
+            cache[key] = synthesize(build(key), rel_tol=1e-2, back_off=1.0, time_limit_s=time_limit_s)
         except SynthesisError:
             return 1e6
         return cache[key].gamma
