@@ -80,8 +80,9 @@ def test_controller_node_closes_the_loop_over_dds(tmp_path: Path, name: str) -> 
         with GraphClient(graph.domain_id, collect=True) as client:
             client.spin_until(lambda: client.held_at(0), 30.0, "the plant to hold at step 0", graph.first_death)
             # Release the plant only once every endpoint is discovered: the controller publishes its first command
-            # only when its 3 readers have matched, and discovery (0-3 s, more under load) can outlast the plant's
-            # 2 s watchdog.
+            # only when its 3 readers have matched, so the wait for it stays far inside the plant's start-up limit
+            # whatever discovery takes (0-3 s, more under load). A controller node's endpoints exist only once it
+            # has built its controller, so matched means it can answer.
             client.spin_until(lambda: client.node.count_subscribers(io.COMMAND_TOPIC) >= 3
                               and client.node.count_subscribers(io.MEASUREMENT_TOPIC) >= 3
                               and client.node.count_subscribers(io.REFERENCE_TOPIC) >= 2, 30.0,

@@ -76,7 +76,8 @@ def test_swap_from_hinf_to_pr_at_rated_power_is_bumpless(tmp_path: Path, ahead: 
             references, commands = client.references, client.commands
             client.spin_until(lambda: client.held_at(0), 30.0, "the plant to hold at step 0", graph.first_death)
             # Release the plant only once every endpoint is discovered: the active controller publishes its first
-            # command only when its 4 readers have matched, and discovery (0-3 s) can outlast the 2 s watchdog.
+            # command only when its 4 readers have matched, so the wait for it stays far inside the plant's
+            # start-up limit whatever discovery takes (0-3 s, more under load).
             client.spin_until(lambda: client.node.count_subscribers(io.COMMAND_TOPIC) >= 4
                               and client.node.count_subscribers(io.MEASUREMENT_TOPIC) >= 4
                               and client.node.count_subscribers(io.REFERENCE_TOPIC) >= 3, 30.0,

@@ -300,6 +300,8 @@ def _drive(
         if death := graph.first_death():
             return death
         nonlocal reported_trip
+        if client.trip_reason.startswith(io.STARTUP_FAILED):  # not a trip: the bridge never ran
+            return f"the graph did not start: the plant's {client.trip_reason}"
         if client.trip_reason and not reported_trip:
             show(f"  the plant tripped: {client.trip_reason}")
             reported_trip = True

@@ -34,7 +34,7 @@ from .nodes import CONTROLLER_NODES
 from .scenario import Scenario, ScenarioError, ScenarioSpec, scenario_from
 
 # Parameters the runner owns (the gate) or that only make sense at start-up.
-_RESERVED = {"run_until_step", "system_file", "watchdog_timeout", "clock_period_steps"}
+_RESERVED = {"run_until_step", "system_file", "watchdog_timeout", "startup_timeout", "clock_period_steps"}
 
 
 class ScenarioFile(ScenarioSpec):

@@ -21,6 +21,10 @@ after ``_SWAP_IDLE_S`` without progress since the request (with a step, only whi
 input), so a node can take over from a controller that died. Swapping one node alone leaves both or neither
 publishing. The first command is published only once ``min_readers`` readers have matched (volatile QoS: a reader
 that matches later misses what came before); until then measurements wait.
+
+Readiness: the per-step endpoints (the command publisher, the three subscriptions) are created only after the
+subclass's :meth:`ControllerNode.configure` has built its controller, so a node is never matched (and the plant
+released towards it) while it still loads its design and cannot answer.
 """
 
 from __future__ import annotations
@@ -78,9 +82,11 @@ class ControllerNode(Node):
                                        read_only=True, value_range=integer_range(0))
         ).value
         self._requested_active = self.active
+        self.configure()
         self.add_on_set_parameters_callback(self._validate_parameters)
         self.add_post_set_parameters_callback(self._apply_parameters)
 
+        # Only now, with the controller built: matched endpoints tell the graph this node can answer.
         self._publisher = self.create_publisher(Float64MultiArray, io.COMMAND_TOPIC, wire.STEP_QOS)
         self._publish_command = raw_publish(self._publisher)
         self._measurements: deque[io.Measurement] = deque()
@@ -112,6 +118,10 @@ class ControllerNode(Node):
             raise ValueError(f"parameter 'preset' must be one of {sorted(presets)}, got {preset!r}")
         self.controller_id = io.CONTROLLER_IDS[preset]
         return preset
+
+    def configure(self) -> None:
+        """Declare the subclass's parameters and build its controller; called before any per-step endpoint exists."""
+        raise NotImplementedError
 
     def compute(self, i_ref: float, sample: io.Measurement) -> float:
         """Return the command (V) for the measurement ``sample`` and reference ``i_ref`` (A)."""

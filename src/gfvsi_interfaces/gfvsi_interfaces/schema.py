@@ -28,6 +28,7 @@ __all__ = [
     "RECORDER_STATUS_TOPIC",
     "REFERENCE_TOPIC",
     "REFGEN_NODE",
+    "STARTUP_FAILED",
     "STATUS_TOPIC",
     "TRIP_TOPIC",
     "Command",
@@ -52,6 +53,9 @@ REFERENCE_TOPIC = "inverter/current_reference"
 COMMAND_TOPIC = "inverter/voltage_command"
 STATUS_TOPIC = "inverter/sim_status"
 TRIP_TOPIC = "inverter/trip_reason"
+# How the plant's trip_reason begins when it stopped before the first voltage command came (not a trip: the
+# bridge never ran); a watchdog trip's begins with "watchdog".
+STARTUP_FAILED = "start-up failed"
 RECORDER_STATUS_TOPIC = "recorder/status"
 # The plant's simulated time: the conventional /clock in the root namespace, but /inv1/clock in /inv1, since two
 # graphs in one domain each run their own time and one /clock would interleave both. A use_sim_time node of a

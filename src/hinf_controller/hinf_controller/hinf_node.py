@@ -31,6 +31,9 @@ class HinfNode(ControllerNode):
 
     def __init__(self, **kwargs: Any) -> None:
         super().__init__(NODE_NAME, io.CONTROLLER_IDS["hinf"], **kwargs)
+
+    def configure(self) -> None:
+        """Load the preset's design and build the controller (before the per-step endpoints exist)."""
         preset = self.declare_preset(PRESETS, "hinf")
         system_file = self.declare_parameter("system_file", "", ParameterDescriptor(
             type=_STRING, read_only=True, description="YAML with the Table I parameters; empty: the shipped file")

@@ -22,7 +22,9 @@
     bridge_model: averaged      # "averaged" (switching-cycle average) or "switched" (unipolar PWM)
     # trip_current: 129.63624321753372  # A, over-current trip on |i_l|, |i_inv|, > 0; default: the system file's trip_current_pu x rated peak
     # Lockstep
-    watchdog_timeout: 2.0       # s (wall clock) to wait for a voltage command before tripping, > 0
+    watchdog_timeout: 2.0       # s (wall clock) a command may be late before the plant checks its controller: trips if a
+                                # command publisher has gone (node ended, DDS lease lost), waits on while matched, > 0
+    startup_timeout: 60.0       # s (wall clock) from the release to the first command; without it the start-up fails, > 0
     run_until_step: -1          # hold before this step until changed; -1: run freely
     time_origin: 0.0            # s of warm-up before t = 0: sample k is at t = k Ts - time_origin, >= 0 (read-only)
     min_readers: 1              # start stepping once this many measurement readers have matched, >= 0 (read-only)

@@ -8,11 +8,23 @@ Per step k (control period ``ts``):
 3. integrate ``[t_k, t_{k+1})`` with it, k += 1.
 
 The controller can therefore work on step k while the plant integrates with its previous command. A gate holds the
-plant before step ``run_until_step`` (the scenario runner sets events there), a wall-clock watchdog trips the
-bridge when a command does not come, and ``inverter/sim_status`` (latched) says where the plant is.
+plant before step ``run_until_step`` (the scenario runner sets events there), and ``inverter/sim_status`` (latched)
+says where the plant is.
+
+Time is simulated, so a slow node only makes the run slower: the plant waits for a command as long as it takes
+while its controller is there, and stops only when it is gone. Two wall-clock limits, both on the timer:
+
+- start-up: the first command (step 0's) may take ``startup_timeout`` from the release (discovery, a controller
+  still starting); without it the plant stops for good and ``inverter/trip_reason`` says ``start-up failed: ...``
+  (:data:`gfvsi_interfaces.schema.STARTUP_FAILED`; not a trip, the bridge never ran);
+- the watchdog, from the first command on: once a command is ``watchdog_timeout`` overdue, the plant trips if a
+  voltage-command publisher it had matched has gone since it last moved on (its process ended, or DDS dropped its
+  participant, whose lease is 20 s with Fast DDS's default: a node stopped for longer counts as dead). With every
+  publisher still matched the controller is alive but slow (a loaded host, a stopped process): the plant says so
+  once in its log and waits on, and the run comes out the same.
 
 A callback node (see :mod:`gfvsi_common.lockstep`): the command callback advances the plant and publishes the next
-measurement; a timer starts it once its readers and a controller have matched and runs the watchdog; changing
+measurement; a timer starts it once its readers and a controller have matched and runs both limits; changing
 ``run_until_step`` releases it.
 
 Every name is relative, so in a namespace (``-r __ns:=/inv1``) the topics, the ``~/reset_trip`` service and the
@@ -100,7 +112,14 @@ class PlantNode(Node):
         self.ts = params.ts
         self._declare_plant_parameters(params)
         self.watchdog_timeout = self.declare_parameter(
-            "watchdog_timeout", 2.0, describe(_DOUBLE, "s (wall clock) to wait for a command before tripping, > 0",
+            "watchdog_timeout", 2.0, describe(_DOUBLE, "s (wall clock) a command may be overdue before the plant looks "
+                                              "for its controller: trips if a command publisher has gone, waits on "
+                                              "while all are matched (a slow node), > 0",
+                                              value_range=float_range(0.0))
+        ).value
+        self.startup_timeout = self.declare_parameter(
+            "startup_timeout", 60.0, describe(_DOUBLE, "s (wall clock) from the release to the first command (step "
+                                              "0's); without it the start-up fails, > 0",
                                               value_range=float_range(0.0))
         ).value
         self.run_until_step = self.declare_parameter(
@@ -127,6 +146,7 @@ class PlantNode(Node):
             apply_plant_parameter(self.plant, f"harmonic_{order}_phase",
                                   self.get_parameter(f"harmonic_{order}_phase").value)
         self._check_node_parameter("watchdog_timeout", self.watchdog_timeout)
+        self._check_node_parameter("startup_timeout", self.startup_timeout)
         self.add_on_set_parameters_callback(self._validate_parameters)
         self.add_post_set_parameters_callback(self._apply_parameters)
 
@@ -141,7 +161,12 @@ class PlantNode(Node):
         )
         fast_subscriptions(self, [self._command_sub])
         self.create_service(Trigger, "~/reset_trip", self._on_reset_trip)
-        self._stopped = False  # a watchdog trip ends the simulation: the controller is gone
+        self._stopped = False  # a watchdog trip or a failed start-up ends the simulation: the controller is gone
+        self._stop_reason = ""
+        self._commanded = False  # a command has come: the watchdog, not the start-up limit, applies
+        self._command_publishers = 0  # voltage-command publishers matched (the most since the last loss)
+        self._lost_at_step = -1  # how far the plant gets with the commands it had when a publisher went; -1: none
+        self._slow_reported_at = -1  # the step whose overdue command was last reported as slow
         self._steps_per_s = 0.0
         self._peers_matched = False
         self._published = -1  # the last step whose measurement is out
@@ -177,9 +202,9 @@ class PlantNode(Node):
 
     @staticmethod
     def _check_node_parameter(name: str, value: Any) -> None:
-        """Check what the declared ranges cannot say (they are closed): the watchdog needs a time-out above 0."""
-        if name == "watchdog_timeout" and not value > 0.0:
-            raise ParameterError(f"'watchdog_timeout' must be a positive number of seconds, got {value!r}")
+        """Check what the declared ranges cannot say (they are closed): the time limits must be above 0."""
+        if name in ("watchdog_timeout", "startup_timeout") and not value > 0.0:
+            raise ParameterError(f"'{name}' must be a positive number of seconds, got {value!r}")
 
     def _validate_parameters(self, parameters: list[Parameter]) -> SetParametersResult:
         trial = copy.deepcopy(self.plant)
@@ -195,6 +220,7 @@ class PlantNode(Node):
         for parameter in parameters:
             if not apply_plant_parameter(self.plant, parameter.name, parameter.value) and parameter.name in (
                 "watchdog_timeout",
+                "startup_timeout",
                 "run_until_step",
                 "clock_period_steps",
             ):
@@ -214,7 +240,7 @@ class PlantNode(Node):
     def _on_reset_trip(self, _request: Trigger.Request, response: Trigger.Response) -> Trigger.Response:
         if self._stopped:
             response.success = False
-            response.message = f"cannot reset a watchdog trip ({self.plant.trip_reason}); restart the graph"
+            response.message = f"cannot reset: the simulation has stopped ({self._stop_reason}); restart the graph"
         else:
             response.success = True
             response.message = f"cleared: {self.plant.trip_reason}" if self.plant.tripped else "was not tripped"
@@ -243,7 +269,7 @@ class PlantNode(Node):
         return self._stopped or 0 <= self.run_until_step <= self.plant.step_index
 
     def _on_timer(self) -> None:
-        """Start once the readers and a controller have matched; trip the watchdog when a command is overdue."""
+        """Start once the readers and a controller have matched; then apply the start-up limit and the watchdog."""
         if not self._peers_matched:
             if not readers_matched(self, self._measurement_pub, self.min_readers):
                 return
@@ -255,21 +281,72 @@ class PlantNode(Node):
             self._peers_matched = True
             self.get_logger().info(f"running: ts = {self.ts * 1e6:.1f} us, bridge = {self.plant.bridge_model}")
             self._advance()
-        elif (not self._held() and self._published == self.plant.step_index > 0
-              and time.monotonic() - self._waiting_since > self.watchdog_timeout):
-            plant = self.plant
-            wanted = plant.step_index - 1
-            plant.trip(f"watchdog: no voltage command for step {wanted} within {self.watchdog_timeout:g} s (wall "
-                       "clock)")
-            self._stopped = True
-            plant.advance(0.0)
-            self._report_trip()
-            # One more sample so subscribers see tripped = 1, then hold for good.
-            self._publish_measurement(wire.MEASUREMENT.serialize(plant.measure()))
-            self._published = plant.step_index
-            if plant.step_index % self.clock_period_steps == 0:
-                self._publish_clock()
-            self._advance()
+            return
+        if self._stopped:
+            return
+        lost = self._controller_lost()
+        if self._held() or self._published != self.plant.step_index or self.plant.step_index == 0:
+            return  # not waiting for a command
+        waited = time.monotonic() - self._waiting_since
+        wanted = self.plant.step_index - 1
+        if not self._commanded:
+            if lost and waited > self.watchdog_timeout:
+                self._fail_startup(f"the controller went (a voltage-command publisher unmatched) before it sent "
+                                   f"the command of step {wanted}")
+            elif waited > self.startup_timeout:
+                self._fail_startup(f"no voltage command for step {wanted} within {self.startup_timeout:g} s (wall "
+                                   "clock, startup_timeout) of the release, although a controller is matched")
+        elif waited > self.watchdog_timeout:
+            if lost:
+                self._trip_watchdog(f"watchdog: no voltage command for step {wanted} within "
+                                    f"{self.watchdog_timeout:g} s (wall clock) and a controller has gone (a "
+                                    "voltage-command publisher unmatched: its node ended or lost DDS liveliness)")
+            elif self._slow_reported_at != wanted:
+                self._slow_reported_at = wanted
+                self.get_logger().info(
+                    f"the command of step {wanted} is {waited:.1f} s late; every controller is still matched (slow, "
+                    "not dead), so the plant waits")
+
+    def _controller_lost(self) -> bool:
+        """Return True while a voltage-command publisher matched before has gone and the plant has not moved on.
+
+        Once commands come again after a loss (another controller took over), the publishers left are the new
+        baseline.
+        """
+        count = self._command_sub.get_publisher_count()
+        step = self.plant.step_index
+        if count >= self._command_publishers:
+            self._command_publishers, self._lost_at_step = count, -1
+        elif self._lost_at_step < 0:
+            # The step the commands in hand reach (command j drives [t_{j+1}, t_{j+2})): beyond it, only a command
+            # received after the loss can take the plant.
+            self._lost_at_step = max(self._commands) + 2 if self._commands else step
+        elif step > self._lost_at_step:
+            self._command_publishers, self._lost_at_step = count, -1
+        return self._lost_at_step >= 0
+
+    def _fail_startup(self, why: str) -> None:
+        """Stop for good before the bridge ever ran, saying why on the trip-reason topic (not a trip)."""
+        self._stop_reason = f"{io.STARTUP_FAILED}: {why}"
+        self._stopped = True
+        self.get_logger().error(self._stop_reason)
+        self._trip_pub.publish(String(data=self._stop_reason))
+        self._advance()  # reports the hold
+
+    def _trip_watchdog(self, reason: str) -> None:
+        """Trip the bridge and stop for good: the controller is gone."""
+        plant = self.plant
+        plant.trip(reason)
+        self._stop_reason = reason
+        self._stopped = True
+        plant.advance(0.0)
+        self._report_trip()
+        # One more sample so subscribers see tripped = 1, then hold for good.
+        self._publish_measurement(wire.MEASUREMENT.serialize(plant.measure()))
+        self._published = plant.step_index
+        if plant.step_index % self.clock_period_steps == 0:
+            self._publish_clock()
+        self._advance()
 
     def _advance(self) -> None:
         """Step while the commands allow: publish each step's measurement, integrate with the previous command."""
@@ -298,6 +375,7 @@ class PlantNode(Node):
                 if wanted not in commands:
                     return  # the command callback comes back here
                 command = commands.pop(wanted)
+                self._commanded = True
                 if commands:  # only after a duplicate or late command: drop what can no longer be used
                     for stale in [s for s in commands if s < wanted]:
                         del commands[stale]

@@ -30,6 +30,9 @@ class PrNode(ControllerNode):
 
     def __init__(self, **kwargs: Any) -> None:
         super().__init__(NODE_NAME, io.CONTROLLER_IDS["pr"], **kwargs)
+
+    def configure(self) -> None:
+        """Load the preset's gains and build the controller (before the per-step endpoints exist)."""
         preset = self.declare_preset(PRESETS, "pr")
         system_file = self.declare_parameter("system_file", "", ParameterDescriptor(
             type=_STRING, read_only=True, description="YAML with the Table I parameters; empty: the shipped file")
