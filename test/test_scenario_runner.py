@@ -8,6 +8,7 @@ import re
 import signal
 import subprocess
 import sys
+import threading
 import time
 from pathlib import Path
 
@@ -18,6 +19,7 @@ from rosbags.highlevel import AnyReader
 from rosbags.typesys import Stores, get_typestore
 
 from gfvsi_bringup.graph_client import NOTICE_AFTER_S
+from gfvsi_bringup.nodes import NODES
 from gfvsi_bringup.processes import shm_files_in_use
 from gfvsi_bringup.runner import PROGRESS_STEPS, run_scenario
 from gfvsi_interfaces import schema as io
@@ -251,6 +253,74 @@ def test_a_stalled_plant_is_reported_while_the_runner_waits(tmp_path: Path) -> N
             runner.kill()
             runner.wait()
     _recorded_steps(out)
+
+
+# One gate per node to stop there (events at 4 steps), each for longer than the plant's watchdog time-out (2 s) and
+# the runner's stall notice (5 s), shorter than a DDS participant's lease (20 s).
+STALL_S = 8.0
+STALLED = """duration_s: 0.03
+controller: hinf
+warmup_s: 0.005
+initial:
+  pll_refgen: {p_ref: 10450.0, q_ref: 3434.75}
+events:
+  - {t_s: 0.005, node: inverter_plant, parameter: l_th, value: 5.3e-4}
+  - {t_s: 0.01, node: pll_refgen, parameter: p_ref, value: 5000.0}
+  - {t_s: 0.015, node: inverter_plant, parameter: grid_voltage_scale, value: 0.8}
+  - {t_s: 0.02, node: pll_refgen, parameter: q_ref, value: 0.0}
+"""
+# What the bag must hold alike: the data. /rosout lines carry wall-clock stamps, sim_status the wall-clock
+# steps_per_s and, first, whichever latched status the recorder matched in time for.
+SAME = (io.MEASUREMENT_TOPIC, io.REFERENCE_TOPIC, io.COMMAND_TOPIC, io.CLOCK_TOPIC, io.TRIP_TOPIC)
+
+
+def _bag_messages(bag: Path) -> dict[str, list[tuple[int, bytes]]]:
+    """Every message of the :data:`SAME` topics as (bag time ns, CDR bytes), in bag order."""
+    names = {f"/{topic}": topic for topic in SAME}
+    messages: dict[str, list[tuple[int, bytes]]] = {topic: [] for topic in SAME}
+    with AnyReader([bag], default_typestore=get_typestore(Stores.ROS2_JAZZY)) as reader:
+        connections = [c for c in reader.connections if c.topic in names]
+        for connection, stamp, raw in reader.messages(connections=connections):
+            messages[names[connection.topic]].append((stamp, bytes(raw)))
+    return messages
+
+
+def test_a_node_stopped_for_8_s_makes_the_run_slower_and_changes_nothing(tmp_path: Path) -> None:
+    scenario = tmp_path / "stalled.yaml"
+    scenario.write_text(STALLED)
+    undisturbed = run_scenario(scenario, tmp_path / "undisturbed", show=lambda _line: None)
+    stopped = [io.PLANT_NODE, io.REFGEN_NODE, io.HINF_NODE, io.RECORDER_NODE]  # one per event gate, in order
+    continued: list[threading.Timer] = []
+    lines: list[str] = []
+
+    def stop_one(_step: int) -> None:
+        # At a gate, just before the release: the plant then waits on the stopped node (or, the plant stopped,
+        # the runner's release waits on it).
+        module = NODES[stopped[len(continued)]].module
+        pid = next(pid for pid in _children(os.getpid()) if module in Path(f"/proc/{pid}/cmdline").read_text())
+        os.kill(pid, signal.SIGSTOP)
+        timer = threading.Timer(STALL_S, os.kill, (pid, signal.SIGCONT))
+        continued.append(timer)
+        timer.start()
+
+    start = time.monotonic()
+    try:
+        stalled = run_scenario(scenario, tmp_path / "stalled", show=lines.append,
+                               on_gate=lambda step: stop_one(step) if len(continued) < len(stopped) else None)
+    finally:
+        for timer in continued:
+            timer.join()  # SIGCONT also when the run failed: no stopped process is left behind
+    wall = time.monotonic() - start
+    assert len(continued) == len(stopped)
+    assert wall > len(stopped) * STALL_S  # every stall held the run up
+    assert not any("tripped" in line for line in lines)
+    assert stalled.steps == undisturbed.steps == round(0.035 / TS)
+    expected, got = _bag_messages(undisturbed.bag), _bag_messages(stalled.bag)
+    for topic in SAME:
+        assert got[topic] == expected[topic], f"{topic} differs after the stalls"
+    assert len(got[io.MEASUREMENT_TOPIC]) == stalled.steps and got[io.TRIP_TOPIC] == []
+    # The plant saw its controller late beyond the watchdog and waited: slow, not dead.
+    assert "still matched (slow, not dead)" in (tmp_path / "stalled" / "logs" / "inverter_plant.log").read_text()
 
 
 def test_a_killed_runner_takes_its_nodes_along_and_the_bag_is_closed(tmp_path: Path) -> None:
