@@ -6,7 +6,9 @@
   existing one's first announcements is found only at that one's next periodic announcement, 2.3-3.6 s later; with
   this profile, within 0.1 s while the existing one is in its first 5 s, which covers the start of every node.
   Writers send a heartbeat every 50 ms instead of 3 s: a sample lost on UDP is resent at the next heartbeat, and
-  at a gate, when traffic stops, a 3 s wait outlasted the plant's 2 s watchdog.
+  at a gate, when traffic stops, the run waited up to 3 s for it.
+  The participant lease stays Fast DDS's default, 20 s: a node silent for longer (killed, or stopped) is dropped,
+  and only then does the plant's watchdog take its controller for dead; a stall shorter than that changes nothing.
   A FASTRTPS_DEFAULT_PROFILES_FILE of your own replaces this one (processes.graph_environment).
 -->
 <dds xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
