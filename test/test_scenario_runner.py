@@ -20,7 +20,7 @@ from rosbags.typesys import Stores, get_typestore
 
 from gfvsi_bringup.graph_client import NOTICE_AFTER_S
 from gfvsi_bringup.nodes import NODES
-from gfvsi_bringup.processes import shm_files_in_use
+from gfvsi_bringup.processes import Graph, shm_files_in_use, shm_owned_by, shm_stem
 from gfvsi_bringup.runner import PROGRESS_STEPS, run_scenario
 from gfvsi_interfaces import schema as io
 from gfvsi_tools.analysis.pipeline import analyse_bag
@@ -176,20 +176,32 @@ def test_a_killed_controller_stops_the_run_names_the_node_and_leaves_a_readable_
 
 def test_a_run_on_shared_memory_leaves_dev_shm_as_it_found_it_even_when_a_node_is_killed(tmp_path: Path) -> None:
     before = set(os.listdir("/dev/shm"))
-    runner, out = _start_long_run(tmp_path, shared_memory=True)
-    try:
-        controller = next(
-            pid for pid in _children(runner.pid) if "hinf_node" in Path(f"/proc/{pid}/cmdline").read_text()
-        )
-        os.kill(controller, signal.SIGKILL)  # its segments stay: nobody is left to remove them
-        _, stderr = runner.communicate(timeout=30)
-    finally:
-        if runner.poll() is None:
-            runner.kill()
-            runner.wait()
-    assert runner.returncode == 1 and "node 'hinf_controller' died" in stderr
-    # Files another graph on this machine uses meanwhile may come and stay; none may be left that nobody uses.
-    assert set(os.listdir("/dev/shm")) - before - shm_files_in_use() == set()
+    # Another graph beside it on shared memory (its own domain), started after the look at /dev/shm: its files
+    # are new, and some (its ports' mutexes) no process maps while it runs, so only their owners tell them apart.
+    with Graph(tmp_path / "beside") as beside:
+        beside.start("plant", "inverter_plant.plant_node", {"run_until_step": 0, "min_readers": 1})
+        beside.start("controller", "gfvsi_testing.proportional_controller", {})
+        runner, out = _start_long_run(tmp_path, shared_memory=True)
+        try:
+            ours = shm_owned_by([runner.pid, *_children(runner.pid)])  # the runner's client and its nodes
+            controller = next(
+                pid for pid in _children(runner.pid) if "hinf_node" in Path(f"/proc/{pid}/cmdline").read_text()
+            )
+            killed = shm_owned_by([controller])
+            os.kill(controller, signal.SIGKILL)  # its segments stay: nobody is left to remove them
+            _, stderr = runner.communicate(timeout=30)
+        finally:
+            if runner.poll() is None:
+                runner.kill()
+                runner.wait()
+        assert runner.returncode == 1 and "node 'hinf_controller' died" in stderr
+        theirs = shm_owned_by([node.process.pid for node in beside.processes])
+        assert killed and killed <= ours and theirs and not ours & theirs
+        assert {name for name in os.listdir("/dev/shm") if shm_stem(name) in ours} == set()
+        # What a look at all of /dev/shm would have blamed on this run: the other graph's files.
+        unused = set(os.listdir("/dev/shm")) - before - shm_files_in_use()
+        assert any(shm_stem(name) in theirs for name in unused)
+        assert all(beside.processes[i].alive() for i in (0, 1))
     _recorded_steps(out)
 
 

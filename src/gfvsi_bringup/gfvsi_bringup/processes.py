@@ -287,11 +287,11 @@ def clean_shared_memory() -> list[str]:
                else [found, "shm", "clean"] if (found := shutil.which("fastdds")) else None)
     if command is not None:
         subprocess.run(command, capture_output=True, text=True, timeout=60, check=False)
+    # Listed before the look at who maps them: a port another graph opens meanwhile is not taken for a dead one.
+    ports = [port for port in SHM_DIR.glob("fastrtps_port*") if port.name[len("fastrtps_port"):].isdigit()]
     mapped = shm_files_in_use()
     removed = []
-    for port in SHM_DIR.glob("fastrtps_port*"):
-        if not port.name[len("fastrtps_port"):].isdigit():
-            continue  # a lock file: the tool's business
+    for port in ports:
         files = [port, SHM_DIR / f"sem.{port.name}_mutex"]
         locks = [SHM_DIR / f"{port.name}_el", SHM_DIR / f"{port.name}_sl"]
         if any(lock.exists() for lock in locks) or any(file.name in mapped for file in files):
@@ -318,6 +318,36 @@ def shm_files_in_use() -> set[str]:
                     if target.startswith(prefix):
                         names.add(target[len(prefix):])
     return names
+
+
+def shm_stem(name: str) -> str:
+    """Return the Fast DDS segment or port a /dev/shm file belongs to.
+
+    ``sem.fastrtps_port7000_mutex``, ``fastrtps_port7000_el`` and ``fastrtps_port7000`` all give ``fastrtps_port7000``.
+    """
+    name = name.removeprefix("sem.")
+    for suffix in ("_mutex", "_el", "_sl"):
+        name = name.removesuffix(suffix)
+    return name
+
+
+def shm_owned_by(pids: list[int]) -> set[str]:
+    """Name the Fast DDS segments and ports (:func:`shm_stem`) that these live processes own.
+
+    A segment's or port's owner holds its lock file (``_el``, or ``_sl`` for a shared port) open; a process that
+    only writes to another's port maps it without the lock. The ports' numbers do not tell graphs apart (the
+    shared-memory ports from 7000 up are taken in turn by the participants of every domain), their owners do.
+    """
+    prefix = str(SHM_DIR) + "/fastrtps_"
+    owned = set()
+    for pid in pids:
+        with contextlib.suppress(OSError):
+            for fd in Path(f"/proc/{pid}/fd").iterdir():
+                with contextlib.suppress(OSError):
+                    target = os.readlink(fd)
+                    if target.startswith(prefix) and target.endswith(("_el", "_sl")):
+                        owned.add(shm_stem(target[len(str(SHM_DIR)) + 1:]))
+    return owned
 
 
 def _terminate_with_parent() -> None:
