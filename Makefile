@@ -1,6 +1,7 @@
 # gfvsi: the README's two commands are `make run` and `make test`; both set up .venv on first use.
 # Test tiers: `make test` is the whole suite (what CI runs); `make test-fast` leaves out the tests marked
-# `graph` (node processes over DDS) and `slow` (the H-infinity synthesis, anything over ~2 s), for quick edits.
+# `graph` (node processes over DDS) and `slow` (the H-infinity synthesis, anything over ~2 s), for quick edits;
+# `make test-stress` runs the `graph` tier with one CPU-bound process per core beside it (CI runs it after `make test`).
 PYTHON ?= python3.11
 VENV := .venv
 PY := $(VENV)/bin/python
@@ -15,7 +16,7 @@ export MPLBACKEND := Agg
 export OPENBLAS_NUM_THREADS ?= 1
 export OMP_NUM_THREADS ?= 1
 
-.PHONY: run run-all test test-fast bench soak lint build clean venv
+.PHONY: run run-all test test-fast test-stress bench soak lint build clean venv
 
 venv: $(STAMP)
 
@@ -45,6 +46,10 @@ test: $(STAMP)
 
 test-fast: $(STAMP)
 	$(PY) -m pytest -m "not graph and not slow"
+
+# No graph test may depend on an idle host: the busy processes end with pytest, also on a failure or Ctrl-C.
+test-stress: $(STAMP)
+	$(PY) test/with_load.py -- $(PY) -m pytest -m graph
 
 bench: $(STAMP)
 	$(PY) bench/run.py

@@ -157,7 +157,9 @@ def test_bag_reads_after_a_watchdog_trip_and_sigint(tmp_path: Path) -> None:
         client, watch = run.client, run.watch
         client.set_parameters("inverter_plant", {"run_until_step": 1_000_000})
         client.spin_until(lambda: watch["measurement"] >= 500, 30.0, "500 recorded measurements", run.died)
-        os.killpg(run.controller.process.pid, signal.SIGKILL)
+        # The controller ends (SIGTERM: its participant leaves DDS at once; after a SIGKILL the plant sees it go
+        # only when its 20 s lease runs out, as test_plant_graph checks) and the plant's watchdog trips.
+        os.killpg(run.controller.process.pid, signal.SIGTERM)
         run.controller.process.wait(10.0)
         client.spin_until(lambda: client.status is not None and client.status.tripped == 1.0, 15.0, "the trip")
         assert client.status is not None
