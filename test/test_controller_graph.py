@@ -14,6 +14,7 @@ from gfvsi_bringup.graph_client import GraphClient
 from gfvsi_bringup.processes import Graph
 from gfvsi_interfaces import schema as io
 from gfvsi_interfaces.schema import Measurement
+from gfvsi_testing.waits import spin_until_collected
 from hinf_controller.design_file import load_design
 from hinf_controller.hinf_node import default_design_path
 from hinf_controller.runtime import StateSpaceController
@@ -89,8 +90,8 @@ def test_controller_node_closes_the_loop_over_dds(tmp_path: Path, name: str) -> 
                               "every endpoint to be discovered", graph.first_death)
             client.run_to(N_STEPS, 60.0, graph.first_death)
             # The plant holds before step N having used command N - 2; command N - 1 answers measurement N - 1.
-            client.spin_until(lambda: len(client.commands) >= N_STEPS and len(client.references) >= N_STEPS, 10.0,
-                              "a command and a reference per measurement", graph.first_death)
+            spin_until_collected(client, lambda: len(client.commands) >= N_STEPS and len(client.references) >= N_STEPS,
+                                 "a command and a reference per measurement", graph.first_death)
             client.executor.spin_once(timeout_sec=0.2)  # a command beyond one per measurement would show up here
             measurements, references, commands = client.measurements, client.references, client.commands
 

@@ -11,6 +11,7 @@ import pytest
 from gfvsi_bringup.graph_client import GraphClient
 from gfvsi_bringup.processes import Graph
 from gfvsi_interfaces import schema as io
+from gfvsi_testing.waits import spin_until_collected
 from hinf_controller.design_file import load_design
 from hinf_controller.hinf_node import default_design_path
 from hinf_controller.runtime import StateSpaceController
@@ -90,8 +91,8 @@ def test_swap_from_hinf_to_pr_at_rated_power_is_bumpless(tmp_path: Path, ahead: 
             client.set_parameters("hinf_controller", {"active": False, **at})
             client.set_parameters("pr_baseline", {"active": True, **at})
             client.run_to(END_STEP, 60.0, graph.first_death)
-            client.spin_until(lambda: len(commands) >= END_STEP and len(client.measurements) >= END_STEP, 10.0,
-                              "a command per measurement", graph.first_death)
+            spin_until_collected(client, lambda: len(commands) >= END_STEP and len(client.measurements) >= END_STEP,
+                                 "a command per measurement", graph.first_death)
             client.executor.spin_once(timeout_sec=0.2)  # a second command for any step would show up here
 
     # One command per step, from H-infinity before the gate and from PR after it. DDS keeps each writer's order,

@@ -264,8 +264,9 @@ def test_every_message_is_stamped_with_the_simulated_time_of_its_step_and_reads_
         run.client.spin_until(lambda: run.watch["reference_publishers"] >= 1, 30.0, "the recorder to match pll_refgen",
                               run.died)
         run.client.run_to(N_STEPS, 60.0, run.died)
-        # A trip as well, so the trip reason (a message without a step) is in the bag.
-        os.killpg(run.controller.process.pid, signal.SIGKILL)
+        # A trip as well, so the trip reason (a message without a step) is in the bag: the controller ends (SIGTERM,
+        # so the plant sees it go at once rather than after its 20 s DDS lease).
+        os.killpg(run.controller.process.pid, signal.SIGTERM)
         run.controller.process.wait(10.0)
         run.client.set_parameters("inverter_plant", {"run_until_step": N_STEPS + 100})
         run.client.spin_until(lambda: run.watch["trip_reason"] >= 1, 15.0, "the trip reason recorded")

@@ -15,6 +15,7 @@ from gfvsi_bringup.graph_client import GraphClient
 from gfvsi_bringup.processes import Graph
 from gfvsi_interfaces import schema as io
 from gfvsi_interfaces import wire
+from gfvsi_testing.waits import spin_until_collected
 from inverter_plant import load_parameters
 
 pytestmark = pytest.mark.graph
@@ -37,7 +38,7 @@ def test_lockstep_publishes_every_step_once_in_order_and_trips_on_a_dead_control
         with GraphClient(graph.domain_id, collect=True) as client:
             client.spin_until(lambda: client.held_at(0), 30.0, "the plant to hold at step 0", graph.first_death)
             client.run_to(N_STEPS, 60.0, graph.first_death)
-            client.spin_until(lambda: len(client.measurements) >= N_STEPS, 10.0, "every measurement")
+            spin_until_collected(client, lambda: len(client.measurements) >= N_STEPS, "every measurement")
 
             steps = [m.step for m in client.measurements]
             assert steps == list(range(N_STEPS))  # each step once, in order, none lost

@@ -1,0 +1,35 @@
+"""Waits of the graph tests that follow progress rather than the wall clock.
+
+A :class:`gfvsi_bringup.graph_client.GraphClient` that collects the per-step topics decodes each message in Python on
+the stock executor; with the machine's cores busy (``make test-stress``) its backlog of a few thousand messages
+took longer than the 10 s the tests allowed, although every message was there. A wait that gives up only after a
+stretch without a new message fails on a graph that stopped, never on a slow host.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+from gfvsi_bringup.graph_client import GraphClient, GraphError
+
+
+def spin_until_collected(client: GraphClient, condition: Callable[[], bool], what: str,
+                         abort: Callable[[], str | None] | None = None, idle_s: float = 10.0) -> None:
+    """Serve ``client`` until ``condition()`` holds, as long as it collects a new message at least every ``idle_s``.
+
+    Raises
+    ------
+    GraphError
+        Naming ``what``, after ``idle_s`` of wall clock without a new measurement, reference or command; or with
+        ``abort()``'s message (see :meth:`GraphClient.spin_until`).
+    """
+
+    def collected() -> int:
+        return len(client.measurements) + len(client.references) + len(client.commands)
+
+    while not condition():
+        seen = collected()
+        try:
+            client.spin_until(lambda seen=seen: condition() or collected() > seen, idle_s, what, abort)
+        except GraphError as error:
+            raise GraphError(f"{error}, with no new message for {idle_s:g} s (collected {seen})") from None
