@@ -49,7 +49,7 @@ test-fast: $(STAMP)
 
 # No graph test may depend on an idle host: the busy processes end with pytest, also on a failure or Ctrl-C.
 test-stress: $(STAMP)
-	$(PY) test/with_load.py -- $(PY) -m pytest -m graph
+	$(PY) test/with_load.py -- $(PY) -m pytest -m graph --durations=10
 
 bench: $(STAMP)
 	$(PY) bench/run.py

@@ -197,7 +197,10 @@ def test_a_run_on_shared_memory_leaves_dev_shm_as_it_found_it_even_when_a_node_i
         assert runner.returncode == 1 and "node 'hinf_controller' died" in stderr
         theirs = shm_owned_by([node.process.pid for node in beside.processes])
         assert killed and killed <= ours and theirs and not ours & theirs
-        assert {name for name in os.listdir("/dev/shm") if shm_stem(name) in ours} == set()
+        # A port's number is taken again by the next participant that opens one (a neighbour's, once this graph's
+        # went): a file of one of this graph's names that a live process owns again is not left over.
+        owned_now = shm_owned_by([int(process.name) for process in Path("/proc").glob("[0-9]*")])
+        assert {name for name in os.listdir("/dev/shm") if shm_stem(name) in ours - owned_now} == set()
         # What a look at all of /dev/shm would have blamed on this run: the other graph's files.
         unused = set(os.listdir("/dev/shm")) - before - shm_files_in_use()
         assert any(shm_stem(name) in theirs for name in unused)
