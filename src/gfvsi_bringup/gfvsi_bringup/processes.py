@@ -179,6 +179,7 @@ class Graph:
     domain: DomainLease | None = None
     processes: list[NodeProcess] = field(default_factory=list)
     _claimed: DomainLease | None = field(default=None, init=False, repr=False)
+    _shm_cleaned: bool = field(default=False, init=False, repr=False)  # after the processes started so far ended
 
     def __post_init__(self) -> None:
         """Check the namespace (:func:`check_namespace`) before any process is started."""
@@ -238,6 +239,7 @@ class Graph:
         log.close()
         node = NodeProcess(name, process, log_path)
         self.processes.append(node)
+        self._shm_cleaned = False
         return node
 
     def dead(self) -> list[NodeProcess]:
@@ -269,8 +271,11 @@ class Graph:
                 with contextlib.suppress(subprocess.TimeoutExpired):
                     node.process.wait(max(0.0, deadline - time.monotonic()))
         killed = any(node.process.returncode is not None and node.process.returncode < 0 for node in self.processes)
-        if killed and not self.udp_only:
+        if killed and not self.udp_only and not self._shm_cleaned:
+            # Once: a runner stops its graph and then leaves it (a second stop), and under load each clean-up took
+            # seconds of the run's end.
             clean_shared_memory()
+            self._shm_cleaned = True
 
 
 def clean_shared_memory() -> list[str]:

@@ -14,17 +14,23 @@ from gfvsi_bringup.graph_client import GraphClient, GraphError
 
 
 def spin_until_collected(client: GraphClient, condition: Callable[[], bool], what: str,
-                         abort: Callable[[], str | None] | None = None, idle_s: float = 10.0) -> None:
+                         abort: Callable[[], str | None] | None = None, idle_s: float = 10.0,
+                         count: Callable[[], int] | None = None) -> None:
     """Serve ``client`` until ``condition()`` holds, as long as it collects a new message at least every ``idle_s``.
+
+    ``count`` says how many messages have been collected (default: the client's measurements, references and
+    commands), for a test that collects with a subscription of its own.
 
     Raises
     ------
     GraphError
-        Naming ``what``, after ``idle_s`` of wall clock without a new measurement, reference or command; or with
-        ``abort()``'s message (see :meth:`GraphClient.spin_until`).
+        Naming ``what``, after ``idle_s`` of wall clock without a new message; or with ``abort()``'s message (see
+        :meth:`GraphClient.spin_until`).
     """
 
     def collected() -> int:
+        if count is not None:
+            return count()
         return len(client.measurements) + len(client.references) + len(client.commands)
 
     while not condition():

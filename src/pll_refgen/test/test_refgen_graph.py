@@ -13,6 +13,7 @@ from gfvsi_bringup.graph_client import GraphClient, GraphError
 from gfvsi_bringup.processes import Graph
 from gfvsi_interfaces import schema as io
 from gfvsi_interfaces import wire
+from gfvsi_testing.waits import spin_until_collected
 from inverter_plant import load_parameters
 from pll_refgen import ReferenceGenerator, load_config
 
@@ -51,8 +52,8 @@ def test_refgen_answers_every_measurement_with_the_step_ahead_reference(tmp_path
                 client.set_parameters("pll_refgen", {"p_ref": 2e4})
             client.set_parameters("pll_refgen", {"p_ref": p_ref, "q_ref": q_ref})
             client.run_to(N_STEPS, 60.0, graph.first_death)
-            client.spin_until(lambda: len(references) >= N_STEPS, 10.0, "a reference per measurement",
-                              graph.first_death)
+            spin_until_collected(client, lambda: len(references) >= N_STEPS, "a reference per measurement",
+                                 graph.first_death, count=lambda: len(references))
             client.executor.spin_once(timeout_sec=0.2)  # anything beyond one per measurement would show up here
     assert not any(node.alive() for node in graph.processes)
 
