@@ -14,6 +14,7 @@ from gfvsi_bringup.graph_client import GraphClient
 from gfvsi_bringup.processes import Graph
 from gfvsi_interfaces import schema as io
 from gfvsi_interfaces.schema import Measurement
+from gfvsi_testing.waits import spin_until_collected
 from hinf_controller.design_file import load_design
 from hinf_controller.hinf_node import default_design_path
 from hinf_controller.runtime import StateSpaceController
@@ -80,16 +81,17 @@ def test_controller_node_closes_the_loop_over_dds(tmp_path: Path, name: str) -> 
         with GraphClient(graph.domain_id, collect=True) as client:
             client.spin_until(lambda: client.held_at(0), 30.0, "the plant to hold at step 0", graph.first_death)
             # Release the plant only once every endpoint is discovered: the controller publishes its first command
-            # only when its 3 readers have matched, and discovery (0-3 s, more under load) can outlast the plant's
-            # 2 s watchdog.
+            # only when its 3 readers have matched, so the wait for it stays far inside the plant's start-up limit
+            # whatever discovery takes (0-3 s, more under load). A controller node's endpoints exist only once it
+            # has built its controller, so matched means it can answer.
             client.spin_until(lambda: client.node.count_subscribers(io.COMMAND_TOPIC) >= 3
                               and client.node.count_subscribers(io.MEASUREMENT_TOPIC) >= 3
                               and client.node.count_subscribers(io.REFERENCE_TOPIC) >= 2, 30.0,
                               "every endpoint to be discovered", graph.first_death)
             client.run_to(N_STEPS, 60.0, graph.first_death)
             # The plant holds before step N having used command N - 2; command N - 1 answers measurement N - 1.
-            client.spin_until(lambda: len(client.commands) >= N_STEPS and len(client.references) >= N_STEPS, 10.0,
-                              "a command and a reference per measurement", graph.first_death)
+            spin_until_collected(client, lambda: len(client.commands) >= N_STEPS and len(client.references) >= N_STEPS,
+                                 "a command and a reference per measurement", graph.first_death)
             client.executor.spin_once(timeout_sec=0.2)  # a command beyond one per measurement would show up here
             measurements, references, commands = client.measurements, client.references, client.commands
 

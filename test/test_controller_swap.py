@@ -11,6 +11,7 @@ import pytest
 from gfvsi_bringup.graph_client import GraphClient
 from gfvsi_bringup.processes import Graph
 from gfvsi_interfaces import schema as io
+from gfvsi_testing.waits import spin_until_collected
 from hinf_controller.design_file import load_design
 from hinf_controller.hinf_node import default_design_path
 from hinf_controller.runtime import StateSpaceController
@@ -76,7 +77,8 @@ def test_swap_from_hinf_to_pr_at_rated_power_is_bumpless(tmp_path: Path, ahead: 
             references, commands = client.references, client.commands
             client.spin_until(lambda: client.held_at(0), 30.0, "the plant to hold at step 0", graph.first_death)
             # Release the plant only once every endpoint is discovered: the active controller publishes its first
-            # command only when its 4 readers have matched, and discovery (0-3 s) can outlast the 2 s watchdog.
+            # command only when its 4 readers have matched, so the wait for it stays far inside the plant's
+            # start-up limit whatever discovery takes (0-3 s, more under load).
             client.spin_until(lambda: client.node.count_subscribers(io.COMMAND_TOPIC) >= 4
                               and client.node.count_subscribers(io.MEASUREMENT_TOPIC) >= 4
                               and client.node.count_subscribers(io.REFERENCE_TOPIC) >= 3, 30.0,
@@ -89,8 +91,8 @@ def test_swap_from_hinf_to_pr_at_rated_power_is_bumpless(tmp_path: Path, ahead: 
             client.set_parameters("hinf_controller", {"active": False, **at})
             client.set_parameters("pr_baseline", {"active": True, **at})
             client.run_to(END_STEP, 60.0, graph.first_death)
-            client.spin_until(lambda: len(commands) >= END_STEP and len(client.measurements) >= END_STEP, 10.0,
-                              "a command per measurement", graph.first_death)
+            spin_until_collected(client, lambda: len(commands) >= END_STEP and len(client.measurements) >= END_STEP,
+                                 "a command per measurement", graph.first_death)
             client.executor.spin_once(timeout_sec=0.2)  # a second command for any step would show up here
 
     # One command per step, from H-infinity before the gate and from PR after it. DDS keeps each writer's order,
