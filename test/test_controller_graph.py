@@ -22,6 +22,7 @@ from inverter_plant import load_parameters
 from inverter_plant.simulator import InverterPlant
 from pll_refgen import ReferenceGenerator, SogiPll, load_config
 from pr_baseline import PRController, load_gains
+from pr_baseline.gains import default_gains_path
 
 pytestmark = pytest.mark.graph
 
@@ -35,14 +36,18 @@ def hinf_law() -> Callable[[float, Measurement], float]:
     return lambda i_ref, sample: controller.step(i_ref, sample.i_inv, sample.v_pcc)
 
 
-def pr_law() -> Callable[[float, Measurement], float]:
-    controller = PRController(load_gains(), PARAMS.omega0, PARAMS.ts, PARAMS.v_dc)
+def pr_law(preset: str = "pr") -> Callable[[float, Measurement], float]:
+    controller = PRController(load_gains(default_gains_path(preset)), PARAMS.omega0, PARAMS.ts, PARAMS.v_dc,
+                              c_f=PARAMS.c_f)
     return lambda i_ref, sample: controller.step(i_ref, sample.i_inv, sample.v_pcc, sample.i_l)
 
 
+# name -> (module, law, the node's preset, the tracking bound in % of rated RMS below); pr_paper_il: the node hands
+# the system's C_f to the correction, and the paper's recipe leaves 1.8 % in steady state (v_c is not v_pcc)
 CONTROLLERS = {
-    "hinf": ("hinf_controller.hinf_node", hinf_law),
-    "pr": ("pr_baseline.pr_node", pr_law),
+    "hinf": ("hinf_controller.hinf_node", hinf_law, "hinf", 1.0),
+    "pr": ("pr_baseline.pr_node", pr_law, "pr", 1.0),
+    "pr_paper_il": ("pr_baseline.pr_node", lambda: pr_law("pr_paper_il"), "pr_paper_il", 3.0),
 }
 
 
@@ -71,13 +76,13 @@ def in_process(law: Callable[[float, Measurement], float], steps: int) -> tuple[
 
 @pytest.mark.parametrize("name", sorted(CONTROLLERS))
 def test_controller_node_closes_the_loop_over_dds(tmp_path: Path, name: str) -> None:
-    module, law = CONTROLLERS[name]
+    module, law, preset, bound_pct = CONTROLLERS[name]
     with Graph(tmp_path, udp_only=True) as graph:
         # Every writer waits for its readers (volatile QoS): measurement -> refgen, controller, this client;
         # reference -> controller, client; command -> plant, the controller itself, client.
         graph.start("plant", "inverter_plant.plant_node", {"run_until_step": 0, "min_readers": 3})
         graph.start("refgen", "pll_refgen.refgen_node", {"p_ref": P_REF, "q_ref": Q_REF, "min_readers": 2})
-        graph.start(name, module, {"min_readers": 3})
+        graph.start(name, module, {"min_readers": 3, "preset": preset})
         with GraphClient(graph.domain_id, collect=True) as client:
             client.spin_until(lambda: client.held_at(0), 30.0, "the plant to hold at step 0", graph.first_death)
             # Release the plant only once every endpoint is discovered: the controller publishes its first command
@@ -113,10 +118,10 @@ def test_controller_node_closes_the_loop_over_dds(tmp_path: Path, name: str) -> 
     np.testing.assert_allclose(i_inv, expected_i_inv, rtol=0.0, atol=1e-9)
 
     # The loop tracks over the last 3 cycles (1000 steps, whole 60 Hz periods) within issue 5's 1 % of rated RMS
-    # current (H-infinity ~0.8 %, PR ~0.7 % here, the start-up transient still decaying); an untracked or
-    # one-step-off loop gives tens of %.
+    # current (H-infinity ~0.8 %, PR ~0.7 % here, the start-up transient still decaying; pr_paper_il 2.5 % within
+    # 3 %); an untracked or one-step-off loop gives tens of %.
     window = slice(-1000, None)
     error = 100.0 * math.sqrt(float(np.mean((i_ref[window] - i_inv[window]) ** 2))) / PARAMS.i_rated_rms
     print(f"{name} over DDS, L_Th = 0: tracking error RMS {error:.3f} % of rated RMS current")
-    assert error < 1.0
+    assert error < bound_pct
     assert np.max(np.abs(i_ref[window])) == pytest.approx(PARAMS.i_rated_peak, rel=0.01)
