@@ -4,22 +4,30 @@ A SIGKILLed recorder leaves ``<bag>/<bag>.mcap`` without summary and footer and 
 refuse the bag. The file's records are read in order with the ``mcap`` library's stream reader until the first
 incomplete one (a chunk cut short by the kill); every schema, channel and message of the complete chunks is written
 into a new bag with rosbags' writer (message types from the Jazzy type store, the channels' offered QoS, the
-original log times). The damaged directory is kept beside it as ``<bag>.damaged``, so nothing is lost.
+original log times), in a fresh temporary folder beside the bag (``.<bag>.recovering-*``, created for this recovery
+alone and removed after it; nothing else of that name is touched). The damaged directory is kept beside it as
+``<bag>.damaged``, so nothing is lost. A bag that a live process still has open (a recorder writing it) is refused:
+it is not damaged, only unfinished, and moving it would take it from under its writer.
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
+import os
 import shutil
 import struct
 import sys
+import tempfile
 from collections import Counter
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Literal
 
+import yaml
 from mcap.exceptions import McapError
+from mcap.reader import make_reader
 from mcap.records import Channel, Message, Schema
 from mcap.stream_reader import StreamReader
 from rosbags.highlevel import AnyReader, AnyReaderError
@@ -28,7 +36,7 @@ from rosbags.rosbag2 import StoragePlugin, Writer
 from rosbags.rosbag2.metadata import parse_qos
 from rosbags.typesys import Stores, get_typestore
 
-__all__ = ["RecoveryError", "RecoveryResult", "main", "recover_bag"]
+__all__ = ["RecoveryError", "RecoveryResult", "main", "recover_bag", "sealed_counts"]
 
 BAG_VERSION: Literal[9] = 9  # rosbag2 metadata version of Jazzy, as the recorder writes
 
@@ -71,6 +79,49 @@ def _mcap_file(bag: Path) -> Path:
     if len(files) != 1:
         raise RecoveryError(f"{bag}: expected one .mcap file, found {len(files)}; recover_bag reads MCAP bags")
     return files[0]
+
+
+def sealed_counts(bag: str | Path) -> tuple[Counter[str], Counter[str]]:
+    """Return the messages per topic that a closed bag's MCAP file holds, and those its ``metadata.yaml`` lists.
+
+    The first come from the MCAP summary the writer sealed at close (the messages in the file), the second from
+    what rosbags wrote beside it; a bag changed under its writer shows the two differ.
+
+    Raises
+    ------
+    RecoveryError
+        If ``bag`` has no single ``.mcap`` file, the file has no summary (not closed: see :func:`recover_bag`), or
+        ``metadata.yaml`` is missing or unreadable.
+    """
+    bag = Path(bag)
+    source = _mcap_file(bag)
+    try:
+        with source.open("rb") as stream:
+            summary = make_reader(stream).get_summary()
+    except (McapError, EOFError, struct.error, OSError) as error:
+        raise RecoveryError(f"{source}: not a closed MCAP file ({error}); recover_bag {bag} rebuilds it") from None
+    if summary is None or summary.statistics is None:
+        raise RecoveryError(f"{source} has no summary (its writer did not close it); recover_bag {bag} rebuilds it")
+    sealed = Counter({summary.channels[channel].topic: count
+                      for channel, count in summary.statistics.channel_message_counts.items()})
+    try:
+        info = yaml.safe_load((bag / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
+        listed = Counter({entry["topic_metadata"]["name"]: int(entry["message_count"])
+                          for entry in info["topics_with_message_count"]})
+    except (OSError, yaml.YAMLError, KeyError, TypeError, ValueError) as error:
+        raise RecoveryError(f"{bag}/metadata.yaml is missing or unreadable ({error})") from None
+    return +sealed, +listed
+
+
+def _writers(file: Path) -> list[int]:
+    """Return the pids of the live processes that have ``file`` open (``/proc/<pid>/fd``)."""
+    target = os.path.realpath(file)
+    pids = []
+    for process in Path("/proc").glob("[0-9]*"):
+        with contextlib.suppress(OSError):
+            if any(os.readlink(fd) == target for fd in (process / "fd").iterdir()):
+                pids.append(int(process.name))
+    return pids
 
 
 def _rewrite(source: Path, target: Path) -> Counter[str]:
@@ -120,7 +171,8 @@ def recover_bag(bag: str | Path) -> RecoveryResult:
     Raises
     ------
     RecoveryError
-        If ``bag`` is not a directory with one ``.mcap`` file, holds no complete chunk, or ``<bag>.damaged`` exists.
+        If ``bag`` is not a directory with one ``.mcap`` file, holds no complete chunk, is open in a live process
+        (a recorder still writing it), or ``<bag>.damaged`` exists.
     """
     bag = Path(bag)
     source = _mcap_file(bag)
@@ -128,12 +180,16 @@ def recover_bag(bag: str | Path) -> RecoveryResult:
         with AnyReader([bag]) as reader:
             counts = Counter({c.topic: c.msgcount for c in reader.connections})
         return RecoveryResult(bag, None, counts)
+    if writers := [pid for pid in _writers(source) if pid != os.getpid()]:
+        raise RecoveryError(f"{source} is open in process {', '.join(map(str, writers))} (a recorder still writing "
+                            "it?); recover it once that process has ended")
     damaged = bag.with_name(bag.name + ".damaged")
     if damaged.exists():
         raise RecoveryError(f"{damaged} exists already (an earlier recovery?); move it away and retry")
-    staging = bag.parent / f".{bag.name}.recovering"
-    shutil.rmtree(staging, ignore_errors=True)
-    staging.mkdir()
+    try:
+        staging = Path(tempfile.mkdtemp(prefix=f".{bag.name}.recovering-", dir=bag.parent))
+    except OSError as error:
+        raise RecoveryError(f"cannot create a folder beside {bag} to rebuild it in: {error.strerror}") from None
     try:
         counts = _rewrite(source, staging / bag.name)
         if not counts:
@@ -141,7 +197,7 @@ def recover_bag(bag: str | Path) -> RecoveryResult:
         bag.rename(damaged)
         (staging / bag.name).rename(bag)
     finally:
-        shutil.rmtree(staging, ignore_errors=True)
+        shutil.rmtree(staging, ignore_errors=True)  # our own fresh folder: what is left of the rebuilt copy
     return RecoveryResult(bag, damaged, counts)
 
 

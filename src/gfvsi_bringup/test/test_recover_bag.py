@@ -3,6 +3,8 @@ with its types and QoS; bad input is refused with a reason. (The real SIGKILL is
 
 from __future__ import annotations
 
+import subprocess
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -81,3 +83,35 @@ def test_bad_input_is_refused_with_the_reason(tmp_path: Path, capsys: pytest.Cap
     (tmp_path / "header_only" / "header_only.mcap").write_bytes(b"\x89MCAP0\r\n")
     with pytest.raises(RecoveryError, match="no complete chunk"):
         recover_bag(tmp_path / "header_only")
+
+
+def test_a_recovery_touches_no_folder_it_did_not_create(tmp_path: Path) -> None:
+    # An earlier tool's '.bag.recovering' beside the bag was removed by the recovery (rmtree) before.
+    bag = tmp_path / "bag"
+    _write(bag)
+    data = (bag / "bag.mcap").read_bytes()
+    (bag / "bag.mcap").write_bytes(data[: len(data) // 2])
+    (bag / "metadata.yaml").unlink()
+    foreign = tmp_path / ".bag.recovering"
+    foreign.mkdir()
+    (foreign / "keep.txt").write_text("someone else's")
+    result = recover_bag(bag)
+    assert result.damaged.is_dir() and (foreign / "keep.txt").read_text() == "someone else's"
+    assert sorted(p.name for p in tmp_path.iterdir()) == [".bag.recovering", "bag", "bag.damaged"]
+
+
+def test_a_bag_a_live_process_writes_is_refused_and_left_in_place(tmp_path: Path) -> None:
+    bag = tmp_path / "bag"
+    _write(bag)
+    (bag / "metadata.yaml").unlink()  # unfinished, as a recorder's bag is while it records
+    holder = subprocess.Popen(
+        [sys.executable, "-c", f"f = open({str(bag / 'bag.mcap')!r}, 'ab'); print('open', flush=True); input()"],
+        stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True)
+    try:
+        assert holder.stdout is not None and holder.stdout.readline() == "open\n"
+        with pytest.raises(RecoveryError, match=rf"is open in process {holder.pid}"):
+            recover_bag(bag)
+    finally:
+        holder.kill()
+        holder.wait()
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["bag"]
