@@ -19,7 +19,7 @@ from rosbags.typesys import Stores, get_typestore
 
 from gfvsi_bringup.graph_client import NOTICE_AFTER_S
 from gfvsi_bringup.processes import shm_files_in_use
-from gfvsi_bringup.runner import PROGRESS_STEPS, run_scenario
+from gfvsi_bringup.runner import run_scenario
 from gfvsi_interfaces import schema as io
 from gfvsi_tools.analysis.pipeline import analyse_bag
 from gfvsi_tools.analysis.report import build_report
@@ -119,8 +119,11 @@ def _children(pid: int) -> list[int]:
     return [int(child) for child in text.split()]
 
 
-def _start_long_run(tmp_path: Path, shared_memory: bool = False) -> tuple[subprocess.Popen[str], Path]:
-    """``run_scenario`` of a 2 s scenario as a process, returned once simulated time runs.
+LONG_STEPS = 40_000  # the long run's 2 s
+
+
+def _runner(tmp_path: Path, shared_memory: bool = False, composed: bool = False) -> tuple[subprocess.Popen[str], Path]:
+    """``run_scenario`` (the executable's module) of a 2 s scenario as a process, just started.
 
     UDP only unless ``shared_memory``: a killed process would leave Fast DDS shared-memory files behind.
     """
@@ -131,12 +134,20 @@ def _start_long_run(tmp_path: Path, shared_memory: bool = False) -> tuple[subpro
     if not shared_memory:
         env["FASTDDS_BUILTIN_TRANSPORTS"] = "UDPv4"
     runner = subprocess.Popen(
-        [sys.executable, "-m", "gfvsi_bringup.runner", str(scenario), "--out", str(out)],
+        [sys.executable, "-m", "gfvsi_bringup.run_cli", str(scenario), "--out", str(out),
+         *(["--composed"] if composed else [])],
         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env,
     )
+    return runner, out
+
+
+def _start_long_run(tmp_path: Path, shared_memory: bool = False, composed: bool = False
+                    ) -> tuple[subprocess.Popen[str], Path]:
+    """:func:`_runner`, returned once simulated time runs."""
+    runner, out = _runner(tmp_path, shared_memory, composed)
     assert runner.stdout is not None
     for line in runner.stdout:
-        if "step " in line and "/ 40000" in line:
+        if "step " in line and f"/ {LONG_STEPS}" in line:
             break
     return runner, out
 
@@ -205,10 +216,12 @@ def test_a_killed_recorder_stops_the_run_and_its_bag_is_recovered_with_a_count(t
             runner.wait()
     assert runner.returncode == 1
     assert "node 'bag_recorder' died" in stderr and "recover_bag rebuilt" in stderr
-    held, reached = (int(n) for n in re.search(r"it holds (\d+) of the (\d+) steps", stderr).groups())
+    found = re.search(rf"it holds (\d+) of the {LONG_STEPS} steps of the run \(the recorder had reported (\d+)\)",
+                      stderr)
+    held, reported = (int(n) for n in found.groups())
     assert _recorded_steps(out) == list(range(held))
-    # The runner gates every PROGRESS_STEPS, waiting for the recorder; a kill loses at most the open 0.25 s chunk.
-    assert reached - held <= PROGRESS_STEPS + round(0.25 / TS)
+    # What the recorder had reported it had, it had received; a kill loses at most its open chunk (< 0.25 s).
+    assert held > 0 and reported - held <= round(0.25 / TS)
     assert (out / "bag.damaged").is_dir()
 
 
@@ -279,3 +292,76 @@ def test_integers_where_the_nodes_take_doubles_run_through_the_graph(tmp_path: P
                         "  - {t_s: 0.01, node: pll_refgen, parameter: p_ref, value: 5000}\n")
     result = run_scenario(scenario, tmp_path / "run", show=lambda _line: None, udp_only=True)
     assert result.steps == round(0.02 / TS)
+
+
+@pytest.mark.parametrize(("delay_s", "composed"), [(0.2, False), (1.5, True)])
+def test_a_second_run_on_one_out_is_refused_at_once_and_the_first_keeps_every_step(
+    tmp_path: Path, delay_s: float, composed: bool
+) -> None:
+    # Before, the second passed the "bag exists" check before the first's recorder made bag/, failed, and its
+    # automatic recovery moved the first run's live bag away: the first said 40 000 steps, its bag held 0 to 7 400.
+    first, out = _runner(tmp_path, composed=composed)
+    try:
+        time.sleep(delay_s)
+        started = time.monotonic()
+        second = subprocess.run([sys.executable, "-m", "gfvsi_bringup.run_cli", str(tmp_path / "long.yaml"), "--out",
+                                 str(out), *(["--composed"] if composed else [])],
+                                capture_output=True, text=True, timeout=60, check=False)
+        refused_in = time.monotonic() - started
+        _, stderr = first.communicate(timeout=300)
+    finally:
+        if first.poll() is None:
+            first.kill()
+            first.wait()
+    assert second.returncode == 2 and f"is in use by run_scenario (pid {first.pid}" in second.stderr, second.stderr
+    assert refused_in <= 1.0
+    assert first.returncode == 0, stderr
+    assert _recorded_steps(out) == list(range(LONG_STEPS))
+    assert json.loads((out / "run.json").read_text())["steps"] == LONG_STEPS
+    assert sorted(p.name for p in out.iterdir()) == [".gfvsi-lock", "bag", "logs", "parameters.yaml", "run.json",
+                                                      "scenario.yaml"]
+
+
+@pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGKILL])
+def test_a_signal_to_the_composed_process_ends_the_run_within_5_s_naming_it(tmp_path: Path, sig: int) -> None:
+    # SIGTERM used to leave the runner waiting 600 s for a parameter service of a process that had ended.
+    runner, out = _start_long_run(tmp_path, composed=True)
+    try:
+        [composed] = _children(runner.pid)
+        signalled = time.monotonic()
+        os.kill(composed, sig)
+        _, stderr = runner.communicate(timeout=60)
+        took = time.monotonic() - signalled
+    finally:
+        if runner.poll() is None:
+            runner.kill()
+            runner.wait()
+    assert runner.returncode == 1 and "node 'composed' died" in stderr, stderr
+    assert took < 5.0
+    # The steps come from the bag the recorder sealed (a SIGKILL loses its open chunk: the runner recovers it).
+    found = re.search(rf"holds (\d+) of the {LONG_STEPS} steps of the run", stderr)
+    assert found is not None, stderr
+    assert _recorded_steps(out) == list(range(int(found.group(1))))
+    assert ("recover_bag rebuilt" in stderr) == (sig == signal.SIGKILL)
+
+
+def test_the_files_a_killed_runner_leaves_in_dev_shm_go_with_the_next_run(tmp_path: Path) -> None:
+    before = set(os.listdir("/dev/shm"))
+    runner, _ = _start_long_run(tmp_path, shared_memory=True)
+    children = _children(runner.pid)
+    runner.kill()  # its own participant's segment and ports cannot be removed by anyone but a later process
+    runner.wait()
+    deadline = time.monotonic() + 20.0
+    while any(Path(f"/proc/{pid}").exists() for pid in children) and time.monotonic() < deadline:
+        time.sleep(0.05)  # polling for process exit: there is nothing to wait on for non-children
+    left = set(os.listdir("/dev/shm")) - before - shm_files_in_use()
+    assert left, "a SIGKILLed runner left nothing in /dev/shm: the test reproduces nothing"
+    lines: list[str] = []
+    next_run = tmp_path / "next"
+    (next_run / "in").mkdir(parents=True)
+    (next_run / "in" / "short.yaml").write_text(SHORT)
+    run_scenario(next_run / "in" / "short.yaml", next_run / "run", show=lines.append)
+    said = next(line for line in lines if "Fast DDS shared-memory file(s) from /dev/shm" in line)
+    assert int(re.search(r"removed (\d+) ", said).group(1)) >= len(left)
+    assert set(os.listdir("/dev/shm")) & left == set()
+    assert set(os.listdir("/dev/shm")) - before - shm_files_in_use() == set()

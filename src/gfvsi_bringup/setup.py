@@ -25,7 +25,7 @@ setup(
     license='Apache-2.0',
     entry_points={
         'console_scripts': [
-            'run_scenario = gfvsi_bringup.runner:main',
+            'run_scenario = gfvsi_bringup.run_cli:main',
             'recorder = gfvsi_bringup.recorder:main',
             'record_bag = gfvsi_bringup.recorder:main',
             'recover_bag = gfvsi_bringup.recover:main',

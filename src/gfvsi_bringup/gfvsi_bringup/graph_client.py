@@ -73,6 +73,9 @@ class GraphClient:
                     wire.STEP_QOS,
                 )
         self._parameter_clients: dict[str, Any] = {}
+        #: checked by every wait that is given no ``abort`` of its own (see :meth:`spin_until`), e.g. whether a node of
+        #: the graph has died: set it once, and no wait of the client outlives a death
+        self.abort: Callable[[], str | None] | None = None
 
     def close(self) -> None:
         """End the client's node and context."""
@@ -100,11 +103,13 @@ class GraphClient:
         """Serve callbacks until ``condition()`` holds.
 
         Raises :class:`GraphError` naming ``what`` on time-out, or with ``abort()``'s message as soon as it returns
-        one (e.g. a node process died). ``notice`` hears what is awaited after :data:`NOTICE_AFTER_S` and then every
-        :data:`NOTICE_EVERY_S` (a stalled node says nothing itself).
+        one (e.g. a node process died; :attr:`abort` when none is given, checked every 20 ms). ``notice`` hears
+        what is awaited after :data:`NOTICE_AFTER_S` and then every :data:`NOTICE_EVERY_S` (a stalled node says
+        nothing itself).
         """
         start = time.monotonic()
         deadline, next_notice = start + timeout, start + NOTICE_AFTER_S
+        abort = abort if abort is not None else self.abort
         while not condition():
             if abort is not None and (reason := abort()):
                 raise GraphError(reason)

@@ -303,6 +303,25 @@ def clean_shared_memory() -> list[str]:
     return removed
 
 
+def _fastdds_files() -> set[str]:
+    return {path.name for path in SHM_DIR.glob("*") if "fastrtps" in path.name or "fastdds" in path.name}
+
+
+def clean_stale_shared_memory() -> list[str]:
+    """Remove the Fast DDS files in /dev/shm that no live process uses (:func:`clean_shared_memory`); name them.
+
+    A run does this as it starts: a runner that was SIGKILLed cannot clean up after its own participant, so its
+    files are left for the next run to remove. Files of live graphs are kept (their owners hold their locks).
+    """
+    if not SHM_DIR.is_dir():
+        return []
+    unused = _fastdds_files() - shm_files_in_use()
+    if not unused:
+        return []
+    clean_shared_memory()
+    return sorted(unused - _fastdds_files())
+
+
 def shm_files_in_use() -> set[str]:
     """Name the /dev/shm files that some live process has mapped or open (``/proc/<pid>/maps``, ``fd``)."""
     names = set()

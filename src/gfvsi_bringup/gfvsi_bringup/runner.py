@@ -5,9 +5,12 @@ a namespace of a domain shared with other runs), waits until every topic is matc
 plant runs to the step of the next event and holds; once the recorder holds every message of the steps before it,
 the runner sets the event's parameters through the nodes' SetParameters services and releases the plant. The data
 recorded therefore depend only on the scenario, never on timing, and a rejected value stops the run with the node's
-reason. Every process is ended on completion, on Ctrl-C and when any of them dies; if the recorder died, its bag is
-rebuilt from the complete chunks (``recover_bag``) and the runner says how many steps it holds. When the grid leaves
-the box the controller in charge was designed for, the runner warns once as the run gets there.
+reason. Every process is ended on completion, on Ctrl-C and when any of them dies (every wait of the runner checks
+them); if the recorder died, its bag is rebuilt from the complete chunks (``recover_bag``), and a failed run says how
+many steps its bag holds. The run directory is the run's alone (:func:`gfvsi_common.outdir.claim_output_dir`: a
+second run on it is refused at once, a folder with files is refused without ``--force``, a bag never overwritten),
+and ``run.json`` is written from what the closed bag holds. When the grid leaves the box the controller in charge was
+designed for, the runner warns once as the run gets there.
 """
 
 from __future__ import annotations
@@ -28,6 +31,7 @@ import yaml
 from std_msgs.msg import Float64MultiArray
 
 from gfvsi_common.config import ParameterError
+from gfvsi_common.outdir import OutputDir, OutputDirError, claim_output_dir
 from gfvsi_interfaces import schema as io
 from gfvsi_interfaces import wire
 from inverter_plant import load_parameters
@@ -35,8 +39,8 @@ from inverter_plant import load_parameters
 from .design_range import RangeWarning, range_warnings
 from .graph_client import GraphClient, GraphError
 from .nodes import CONTROLLER_NODES, NODES
-from .processes import DomainError, DomainLease, Graph, NodeProcess, check_namespace
-from .recover import RecoveryError, recover_bag
+from .processes import DomainError, DomainLease, Graph, NodeProcess, check_namespace, clean_stale_shared_memory
+from .recover import RecoveryError, recover_bag, sealed_counts
 from .scenario import Scenario, ScenarioError, resolve_scenario
 from .scenario_file import event_step, load_scenario_file, total_steps
 
@@ -58,7 +62,11 @@ class RunError(RuntimeError):
 
 
 class OutputError(ValueError):
-    """The run directory cannot be used (it holds a bag already, or cannot be created or written)."""
+    """The run directory cannot be used (another run holds it, it holds files or a bag, or cannot be written)."""
+
+
+#: what a run writes into its directory (beside ``bag/``)
+RUN_FILES = ("scenario.yaml", "parameters.yaml", "run.json", "logs")
 
 
 @dataclass
@@ -121,6 +129,8 @@ def run_scenario(
     domain: DomainLease | None = None,
     composed: bool = False,
     on_gate: Callable[[int], None] | None = None,
+    force: bool = False,
+    claim: OutputDir | None = None,
 ) -> RunResult:
     """Run one scenario; see the module docstring.
 
@@ -147,11 +157,19 @@ def run_scenario(
         process per node; the topics, parameters, gates and the bag are the same.
     on_gate : callable, optional
         Receives the step of every gate the plant has reached (events, and at least every ``PROGRESS_STEPS``).
+    force : bool
+        Write into ``out`` although it holds files (the run's own files are overwritten, nothing else is touched);
+        a ``bag/`` there is refused all the same.
+    claim : OutputDir, optional
+        ``out`` as the caller claimed it (:mod:`gfvsi_bringup.run_cli` does, before the imports); by default the run
+        claims ``out`` itself.
 
     Raises
     ------
     ScenarioError
         The file is invalid (nothing was started).
+    OutputError
+        ``out`` is another live run's, holds a bag, holds files (without ``force``) or cannot be written.
     RunError
         A node died, rejected a value or did not answer; everything started has been ended.
     """
@@ -166,18 +184,57 @@ def run_scenario(
         raise ScenarioError(f"--namespace: {error}") from None
     assert scenario.controller is not None and scenario.duration is not None
     controller_nodes = [CONTROLLER_NODES[preset] for preset in scenario.controllers]
-    extra = len(controller_nodes) - 1  # every further controller reads measurement, reference and command too
-    run_dir = Path(out)
-    bag = run_dir / "bag"
-    if bag.exists():
-        raise OutputError(f"{bag} exists already; choose another --out")
+    own = _claim(out, Path(scenario_file), force) if claim is None else None
+    held = claim if claim is not None else own
+    assert held is not None
     try:
-        run_dir.mkdir(parents=True, exist_ok=True)
-        (run_dir / ".write-test").touch()
-        (run_dir / ".write-test").unlink()
-    except OSError as error:
-        raise OutputError(f"cannot write the run directory {run_dir}: {error.strerror or error}; choose another "
-                          "--out") from error
+        if claim is not None:
+            _check_claimed(claim, Path(scenario_file))
+        return _run(held, scenario_file, scenario, params, controller_nodes, bridge, show, udp_only,
+                    namespace, domain, composed, on_gate, started)
+    finally:
+        if own is not None:
+            own.release()
+
+
+def _claim(out: str | Path, scenario_file: Path, force: bool) -> OutputDir:
+    """Claim the run directory: refused when another run holds it, it holds a bag, or files (without ``force``)."""
+    if str(out) == "":
+        raise OutputError("--out is empty; give a run directory")
+    try:
+        claim = claim_output_dir(out, "run_scenario", force=force, reuse=lambda existing: "bag" in existing)
+    except OutputDirError as error:
+        raise OutputError(str(error)) from None
+    try:
+        _check_claimed(claim, scenario_file)
+    except OutputError:
+        claim.release()
+        raise
+    return claim
+
+
+def _check_claimed(claim: OutputDir, scenario_file: Path) -> None:
+    """Refuse a claimed run directory that holds a bag, or the scenario file among the files the run writes."""
+    bag = claim.path / "bag"
+    if bag.exists() or bag.is_symlink():
+        raise OutputError(f"{bag} exists already (bags are never overwritten); choose another --out")
+    mine = {(claim.path / name).resolve() for name in RUN_FILES}
+    source = scenario_file.resolve()
+    if source in mine or any(parent in mine for parent in source.parents):
+        raise OutputError(f"the scenario file {scenario_file} would be overwritten by the run; copy it elsewhere or "
+                          "choose another --out")
+
+
+def _run(claim: OutputDir, scenario_file: str | Path, scenario: Scenario, params: Any, controller_nodes: list[str],
+         bridge: str, show: Callable[[str], None], udp_only: bool, namespace: str, domain: DomainLease | None,
+         composed: bool, on_gate: Callable[[int], None] | None, started: float) -> RunResult:
+    """Run the validated scenario into the claimed directory (:func:`run_scenario`)."""
+    run_dir = claim.path
+    bag = run_dir / "bag"
+    extra = len(controller_nodes) - 1  # every further controller reads measurement, reference and command too
+    if not udp_only and (stale := clean_stale_shared_memory()):
+        show(f"run_scenario: removed {len(stale)} Fast DDS shared-memory file(s) from /dev/shm that no live process "
+             f"maps (left by a killed process): {', '.join(stale[:6])}{', ...' if len(stale) > 6 else ''}")
     n_steps = total_steps(scenario, params.ts)
     initial = {node: dict(values) for node, values in scenario.initial.items()}
     # Volatile per-step topics: each publisher starts only once all its readers have matched (its own
@@ -198,17 +255,17 @@ def run_scenario(
                   REFGEN: {**initial.get(REFGEN, {}), "min_readers": 2 + extra}}
         for i, (preset, node) in enumerate(zip(scenario.controllers, controller_nodes, strict=True)):
             starts[node] = {"active": i == 0, **initial.get(node, {}), "preset": preset, "min_readers": 3 + extra}
-        failure, reached, recorder_process = None, 0, None
+        failure, recorder_process = None, None
+        counts: dict[str, int] = {}
         try:
             # The runner's participant first: the nodes' first discovery announcements then find it (joining
             # after them, it waited up to 3.6 s for the next round, measured).
             with GraphClient(graph.domain_id, name="scenario_runner", namespace=namespace) as client:
+                _watch_recorder(client, counts)
                 recorder_process = _start_nodes(graph, starts, composed, run_dir, namespace)
-                try:
-                    result = _drive(client, graph, scenario, params.ts, controller_nodes, run_dir, show, warnings,
-                                    started, on_gate)
-                finally:
-                    reached = client.status.step if client.status is not None else 0
+                client.abort = graph.first_death  # every wait of the client ends as soon as a node dies
+                result = _drive(client, graph, scenario, params.ts, controller_nodes, run_dir, show, warnings,
+                                started, on_gate, counts)
         except GraphError as error:
             failure = str(error)
         except KeyboardInterrupt as interrupt:
@@ -219,14 +276,58 @@ def run_scenario(
         if recorder_process is None:  # nothing was started
             raise RunError(failure or "the graph could not be started")
         code = recorder_process.process.returncode
+        received = counts.get("measurement", 0)
         if code != 0:
-            raise RunError(f"{failure or 'the recorder failed'}\n{_recover(bag, code, reached, namespace)}")
+            raise RunError(f"{failure or 'the recorder failed'}\n"
+                           f"{_recover(bag, code, received, n_steps, namespace)}")
         if failure is not None:
-            raise RunError(failure)
-    result = dataclasses.replace(result, wall_s=time.monotonic() - started)
+            raise RunError(f"{failure}\n{_held(bag, received, n_steps, namespace)}")
+    sealed = _sealed_steps(bag, n_steps, namespace)
+    result = dataclasses.replace(result, wall_s=time.monotonic() - started, steps=sealed)
     _write_run_record(run_dir / "run.json", result, composed=composed, bridge=bridge, scenario=scenario,
                       ts=params.ts)
     return result
+
+
+def _watch_recorder(client: GraphClient, counts: dict[str, int]) -> None:
+    """Keep the recorder's latest counts (``recorder/status``) in ``counts``."""
+
+    def on_status(message: Float64MultiArray) -> None:
+        status = wire.RECORDER_STATUS.decode(message)
+        counts.update({name: int(value) for name, value in status._asdict().items() if name not in ("step", "t")})
+
+    client.node.create_subscription(Float64MultiArray, io.RECORDER_STATUS_TOPIC, on_status, wire.LATCHED_QOS)
+
+
+def _step_topics(namespace: str) -> list[str]:
+    ns = namespace.rstrip("/")
+    return [f"{ns}/{topic}" for topic in (io.MEASUREMENT_TOPIC, io.REFERENCE_TOPIC, io.COMMAND_TOPIC)]
+
+
+def _sealed_steps(bag: Path, n_steps: int, namespace: str) -> int:
+    """Return the steps the closed bag holds (its MCAP summary), checked against ``metadata.yaml`` and ``n_steps``."""
+    try:
+        sealed, listed = sealed_counts(bag)
+    except RecoveryError as error:
+        raise RunError(f"the recorder ended, but its bag is not complete: {error}") from None
+    topics = _step_topics(namespace)
+    held = {topic: sealed.get(topic, 0) for topic in topics}
+    if listed != sealed:
+        raise RunError(f"{bag}/metadata.yaml lists {dict(listed)} messages but the bag holds {dict(sealed)}; the bag "
+                       "was changed while it was recorded")
+    if any(count != n_steps for count in held.values()):
+        raise RunError(f"the bag holds {held} messages, expected exactly {n_steps} of each")
+    return n_steps
+
+
+def _held(bag: Path, received: int, n_steps: int, namespace: str) -> str:
+    """Say how many steps the closed bag of a failed run holds, in one sentence."""
+    try:
+        sealed, _ = sealed_counts(bag)
+    except RecoveryError as error:
+        return f"the bag is not readable: {error}"
+    steps = sealed.get(_step_topics(namespace)[0], 0)
+    return f"the bag holds {steps} of the {n_steps} steps of the run (the recorder had reported {received})"
 
 
 def _write_run_record(file: Path, result: RunResult, *, composed: bool, bridge: str, scenario: Scenario,
@@ -256,8 +357,12 @@ def _start_nodes(graph: Graph, starts: dict[str, dict[str, Any]], composed: bool
     return processes[RECORDER]
 
 
-def _recover(bag: Path, code: int | None, reached: int, namespace: str) -> str:
-    """Rebuild the bag of a recorder that died; what it holds against the ``reached`` steps, in one sentence."""
+def _recover(bag: Path, code: int | None, received: int, n_steps: int, namespace: str) -> str:
+    """Rebuild the bag of a recorder that died and say what it holds, in one sentence.
+
+    The bag is this run's own (the run checked that none was there before it started its recorder); ``received`` is
+    what the recorder had reported.
+    """
     try:
         recovered = recover_bag(bag)
     except RecoveryError as error:
@@ -265,8 +370,8 @@ def _recover(bag: Path, code: int | None, reached: int, namespace: str) -> str:
     steps = recovered.counts.get(f"{namespace.rstrip('/')}/{io.MEASUREMENT_TOPIC}", 0)
     how = ("its bag was complete" if recovered.damaged is None else
            f"recover_bag rebuilt {bag} from its complete chunks (the original is in {recovered.damaged})")
-    return (f"the recorder ended with exit code {code}; {how}: it holds {steps} of the {reached} steps the plant "
-            "reached")
+    return (f"the recorder ended with exit code {code}; {how}: it holds {steps} of the {n_steps} steps of the run "
+            f"(the recorder had reported {received})")
 
 
 def _drive(
@@ -280,21 +385,13 @@ def _drive(
     warnings: list[RangeWarning],
     started: float,
     on_gate: Callable[[int], None] | None,
+    counts: dict[str, int],
 ) -> RunResult:
     n_steps = total_steps(scenario, ts)
     warn_at: dict[int, list[str]] = {}
     for warning in warnings:
         warn_at.setdefault(event_step(warning.t_s + scenario.warmup, ts), []).append(warning.message)
-    counts: dict[str, int] = {}
     reported_trip = False
-
-    def on_recorder_status(message: Float64MultiArray) -> None:
-        status = wire.RECORDER_STATUS.decode(message)
-        counts.update({name: int(value) for name, value in status._asdict().items() if name not in ("step", "t")})
-
-    client.node.create_subscription(
-        Float64MultiArray, io.RECORDER_STATUS_TOPIC, on_recorder_status, wire.LATCHED_QOS
-    )
 
     def died() -> str | None:
         if death := graph.first_death():
@@ -307,7 +404,8 @@ def _drive(
             return f"the plant stopped on its watchdog: {client.trip_reason}"
         return None
 
-    client.spin_until(lambda: client.held_at(0), 60.0, "the plant to start (hold at step 0)", died)
+    client.abort = died
+    client.spin_until(lambda: client.held_at(0), 60.0, "the plant to start (hold at step 0)")
     extra = len(controller_nodes) - 1
     matched = {
         client.node.resolve_topic_name(io.MEASUREMENT_TOPIC): (1, 3 + extra),  # -> pll_refgen, controller(s), recorder
@@ -318,7 +416,7 @@ def _drive(
         lambda: all(client.node.count_publishers(topic) >= pubs and client.node.count_subscribers(topic) >= subs
                     for topic, (pubs, subs) in matched.items())
         and all(counts.get(f"{name}_publishers", 0) >= 1 for name in ("measurement", "reference", "command")),
-        60.0, "every node to be discovered and every topic matched", died,
+        60.0, "every node to be discovered and every topic matched",
     )
     _write_parameters(run_dir / "parameters.yaml", client, (PLANT, REFGEN, *controller_nodes))
     progress = _Progress(n_steps, ts, scenario.warmup, show)
@@ -330,11 +428,11 @@ def _drive(
     for step, changes in _plan(scenario, ts):
         client.set_parameters(PLANT, {"run_until_step": step}, GATE_TIMEOUT_S, show)
         client.spin_until(lambda step=step: client.held_at(step), GATE_TIMEOUT_S, f"the plant to reach step {step}",
-                          died, show)
+                          notice=show)
         # Every message of the steps before the gate is in the bag before anything changes.
         client.spin_until(
             lambda step=step: all(counts.get(name, -1) >= step for name in ("measurement", "reference", "command")),
-            60.0, f"the recorder to hold every message up to step {step}", died, show,
+            60.0, f"the recorder to hold every message up to step {step}", notice=show,
         )
         for node, values in changes.items():
             if "active" in values:  # a swap lands exactly at the gate, whatever DDS still delivers of the steps before
@@ -386,8 +484,11 @@ def default_out(scenario_file: Path, controller: str | None) -> Path:
     return Path("runs") / f"{stamp}-{scenario_file.stem}-{controller or 'scenario'}"
 
 
-def main(argv: list[str] | None = None) -> int:
-    """Run the ``run_scenario`` executable; return the exit status (0 done, 1 the run failed, 2 invalid input)."""
+def main(argv: list[str] | None = None, claim: OutputDir | None = None) -> int:
+    """Run the ``run_scenario`` executable; return the exit status (0 done, 1 the run failed, 2 invalid input).
+
+    ``claim`` is ``--out`` claimed already (:mod:`gfvsi_bringup.run_cli`).
+    """
     parser = argparse.ArgumentParser(
         prog="run_scenario",
         description=__doc__.split("\n\n")[1].replace("\n", " "),
@@ -401,7 +502,9 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--controller", choices=sorted(CONTROLLER_NODES), help="override the scenario's controller")
     parser.add_argument("--bridge", choices=("averaged", "switched"), default="averaged",
                         help="bridge model (default: averaged)")
-    parser.add_argument("--out", type=Path, help="run directory (default: runs/<timestamp>-<scenario>-<controller>)")
+    parser.add_argument("--out", help="run directory, new or empty (default: runs/<timestamp>-<scenario>-<controller>)")
+    parser.add_argument("--force", action="store_true",
+                        help="write into --out although it holds files (the run's own are overwritten; never a bag)")
     parser.add_argument("--namespace", default="", help="run the graph in this ROS namespace, e.g. /inv1 "
                         "(default: the root namespace)")
     parser.add_argument("--composed", action="store_true",
@@ -409,10 +512,10 @@ def main(argv: list[str] | None = None) -> int:
                         "instead of one process per node")
     args = parser.parse_args(argv)
     signal.signal(signal.SIGTERM, _terminate)
-    out = args.out or default_out(args.scenario, args.controller)
+    out = default_out(args.scenario, args.controller) if args.out is None else args.out
     try:
         result = run_scenario(args.scenario, out, args.controller, args.bridge, namespace=args.namespace,
-                              composed=args.composed)
+                              composed=args.composed, force=args.force, claim=claim)
     except (ScenarioError, ParameterError) as error:
         print(f"run_scenario: invalid scenario: {error}", file=sys.stderr)
         return 2
