@@ -200,6 +200,65 @@ def test_every_hinf_case_in_its_design_box_is_stable() -> None:
         assert figures["stable"] and figures["slowest_damping"] > 0.0 and math.isfinite(figures["si_peak"]), case
 
 
+
+def test_a_folder_of_no_sweep_or_with_foreign_rows_is_refused_in_one_line_and_left_as_it_is(
+        tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    spec = small_spec(tmp_path, GRID)
+    sweep = load_sweep(spec)
+    first = run_sweep(sweep, tmp_path / "a", workers=1, progress=False)
+    rows = (tmp_path / "a" / "cases.jsonl").read_text().splitlines(keepends=True)
+    # cases.jsonl and no sweep.json: rows of an unknown sweep were reused (another SPEC's l_th in the results).
+    (tmp_path / "b").mkdir()
+    (tmp_path / "b" / "cases.jsonl").write_text("".join(rows))
+    assert main([str(spec), "--out", str(tmp_path / "b"), "--no-progress"]) == 2
+    err = capsys.readouterr().err
+    assert "holds files already (cases.jsonl)" in err and len(err.splitlines()) == 1
+    # This SPEC's state, but rows that are not its runs: a foreign file (KeyError 'tripped' before), another
+    # SPEC's case values, a line in the middle that is not JSON. Each is named by its line; nothing is rewritten.
+    foreign = {"short": json.dumps({"controller": "hinf", "case": 0}) + "\n",
+               "values": json.dumps(json.loads(rows[1]) | {"l_th": 2.0e-4}) + "\n",
+               "garbage": "not json\n"}
+    for name, line in foreign.items():
+        out = tmp_path / name
+        out.mkdir()
+        (out / "sweep.json").write_text((tmp_path / "a" / "sweep.json").read_text())
+        text = rows[0] + line + rows[2]
+        (out / "cases.jsonl").write_text(text)
+        assert main([str(spec), "--out", str(out), "--no-progress", "--workers", "1"]) == 2
+        err = capsys.readouterr().err
+        assert f"{out / 'cases.jsonl'}:2: not a run of this sweep" in err and len(err.splitlines()) == 1, err
+        assert {"short": "lacks the column(s)", "values": "l_th = 0.0002 (the SPEC's: ",
+                "garbage": "not a JSON object"}[name] in err
+        assert (out / "cases.jsonl").read_text() == text
+        assert not (out / "results.csv").exists()
+    assert first.rows
+
+
+def test_a_sweep_folder_in_use_is_refused(tmp_path: Path) -> None:
+    from gfvsi_common.outdir import claim_output_dir
+
+    sweep = load_sweep(small_spec(tmp_path, GRID))
+    with claim_output_dir(tmp_path / "out", "another"), pytest.raises(SweepDirError, match="is in use by another"):
+        run_sweep(sweep, tmp_path / "out", workers=1, progress=False)
+
+
+def test_a_repeating_axis_or_a_duration_that_cuts_an_event_is_refused(tmp_path: Path) -> None:
+    spec = small_spec(tmp_path, "controllers: [pr]\ngrid:\n  r_th: {start: 1.0e-3, stop: 1.0e-3, num: 3}\n")
+    with pytest.raises(SpecError) as caught:  # three identical cases, which the list form refuses
+        load_sweep(spec)
+    [line] = caught.value.problems
+    assert line.startswith(f"{spec}:4: grid.r_th: ") and "repeats a value" in line
+    spec = small_spec(tmp_path, "controllers: [pr]\nduration_s: 0.025\ngrid:\n  r_th: [0.0]\n")
+    with pytest.raises(SpecError) as caught:  # the event at 0.03 s was dropped without a word
+        load_sweep(spec)
+    [line] = caught.value.problems
+    # The l_th event at 0.02 s is in the run; p_ref's at 0.03 s is not.
+    assert line.startswith(f"{spec}:3: duration_s: 0.025 s ends the run before the scenario's event(s) at t = "
+                           "0.03 s (p_ref)")
+    sweep = load_sweep(small_spec(tmp_path, "controllers: [pr]\nduration_s: 0.031\ngrid:\n"
+                                            "  r_th: {start: 1.0e-3, stop: 1.0e-3, num: 1}\n"))
+    assert len(sweep.cases) == 1
+
 @pytest.mark.slow
 def test_ctrl_c_keeps_the_finished_runs_and_the_rerun_continues(tmp_path: Path) -> None:
     import signal

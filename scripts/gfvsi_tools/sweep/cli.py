@@ -3,7 +3,9 @@
 Writes into DIR: ``results.parquet`` and ``results.csv`` (one row per case and controller), ``summary.json`` (per
 controller: stability boundary along each swept axis, worst cases, percentiles; the meaning of every column), and
 the figures that fit the sweep (``heatmaps.png``, ``boundary_scr.png``, ``histograms.png``). ``cases.jsonl`` and
-``sweep.json`` hold the runs as they finish: rerun the same command after an interruption and it continues.
+``sweep.json`` hold the runs as they finish: rerun the same command after an interruption and it continues. DIR is
+the sweep's alone while it runs, and one SPEC's: a folder with another SPEC's runs, or with files but no sweep
+state, is refused.
 """
 
 from __future__ import annotations
@@ -15,6 +17,8 @@ import sys
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
+
+from gfvsi_common.outdir import OutputDir
 
 __all__ = ["main", "write_results"]
 
@@ -90,8 +94,10 @@ def main(argv: Sequence[str] | None = None) -> int:
                "pll_k, pll_settling_time_s, pll_damping. Shipped SPECs: scripts/sweeps/*.yaml. "
                "Exit codes: 0 done, 1 a run failed, 2 bad SPEC or DIR, 130 interrupted (rerun to continue).")
     parser.add_argument("spec", type=Path, help="the sweep SPEC (YAML)")
-    parser.add_argument("--out", type=Path, required=True,
-                        help="output directory; an interrupted sweep continues from what is in it")
+    parser.add_argument("--out", required=True,
+                        help="output directory, new or empty; an interrupted sweep continues from what is in it")
+    parser.add_argument("--force", action="store_true",
+                        help="start a sweep in --out although it holds files of no sweep (they are left as they are)")
     parser.add_argument("--workers", type=int, default=None,
                         help="local worker processes (default: the cores available; 1: in this process)")
     engine = parser.add_mutually_exclusive_group()
@@ -112,7 +118,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
     os.environ.setdefault("OMP_NUM_THREADS", "1")
 
-    from .engine import SweepCaseError, SweepDirError, SweepInterrupted, run_sweep
+    from .engine import SweepDirError, claim_sweep_dir
     from .spec import SpecError, load_sweep
 
     try:
@@ -126,27 +132,41 @@ def main(argv: Sequence[str] | None = None) -> int:
     for note in sweep.notes:
         print(f"sweep: note: {note}", flush=True)
     try:
-        outcome = run_sweep(sweep, args.out, workers=args.workers, dask_address=args.dask,
-                            dask_local=args.dask_local, progress=not args.no_progress)
+        claim = claim_sweep_dir(args.out, force=args.force)
+    except SweepDirError as error:
+        print(f"sweep: {error}", file=sys.stderr)
+        return EXIT_USAGE
+    with claim:
+        return _run(args, sweep, claim)
+
+
+def _run(args: argparse.Namespace, sweep: Any, claim: OutputDir) -> int:
+    """Run the sweep into the claimed folder and write its results there; return the exit status."""
+    from .engine import SweepCaseError, SweepDirError, SweepInterrupted, run_sweep
+
+    out = claim.path
+    try:
+        outcome = run_sweep(sweep, out, workers=args.workers, dask_address=args.dask, dask_local=args.dask_local,
+                            progress=not args.no_progress, claim=claim)
     except SweepDirError as error:
         print(f"sweep: {error}", file=sys.stderr)
         return EXIT_USAGE
     except SweepCaseError as error:
-        print(f"sweep: run failed: {error}; the runs before it are kept in {args.out}", file=sys.stderr)
+        print(f"sweep: run failed: {error}; the runs before it are kept in {out}", file=sys.stderr)
         return EXIT_FAILED
     except SweepInterrupted as stop:
-        print(f"sweep: interrupted, {stop.done} of {stop.total} runs saved in {args.out}; rerun the same command "
+        print(f"sweep: interrupted, {stop.done} of {stop.total} runs saved in {out}; rerun the same command "
               "to continue", file=sys.stderr)
         return EXIT_INTERRUPTED
     rate = f", {outcome.computed / outcome.seconds:.2f} runs/s" if outcome.computed and outcome.seconds else ""
     print(f"sweep: {outcome.computed} runs computed, {outcome.reused} reused in {outcome.seconds:.1f} s{rate}",
           flush=True)
     try:
-        written = write_results(sweep, outcome.rows, args.out, figures=not args.no_figures)
+        written = write_results(sweep, outcome.rows, out, figures=not args.no_figures)
     except OSError as error:
-        print(f"sweep: cannot write to {args.out}: {error.strerror}", file=sys.stderr)
+        print(f"sweep: cannot write to {out}: {error.strerror}", file=sys.stderr)
         return EXIT_USAGE
-    summary = json.loads((args.out / "summary.json").read_text(encoding="utf-8"))
+    summary = json.loads((out / "summary.json").read_text(encoding="utf-8"))
     print("\n".join(_boundary_lines(summary)))
     print("sweep: wrote " + ", ".join(str(path) for path in written))
     return 0

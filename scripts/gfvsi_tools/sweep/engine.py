@@ -2,11 +2,14 @@
 
 Every finished run (one case with one controller) is appended at once to ``DIR/cases.jsonl``, one JSON row per
 line, so an interrupted sweep loses at most the runs in flight: the next call with the same SPEC and ``DIR`` reads
-the file and computes only the runs it lacks. ``DIR/sweep.json`` holds the SPEC's fingerprint
-(:meth:`~gfvsi_tools.sweep.spec.Sweep.fingerprint`); a ``DIR`` holding another SPEC's runs is refused rather than
-mixed. Each run is deterministic (the draws are made once, in the parent, from the SPEC's seed; a worker only
-evaluates), so the pool, Dask and the serial path give the same rows; they are put in SPEC order (controller,
-then case) whatever order they finished in.
+the file and computes only the runs it lacks. ``DIR`` is claimed for the sweep
+(:func:`gfvsi_common.outdir.claim_output_dir`: a second sweep on it is refused at once) and its state is keyed by
+the SPEC's digest: ``DIR/sweep.json`` holds the fingerprint (:meth:`~gfvsi_tools.sweep.spec.Sweep.fingerprint`), a
+``DIR`` holding another SPEC's runs, or files but no ``sweep.json``, is refused rather than mixed, and so is a row
+of ``cases.jsonl`` that is not one of this sweep's cases (each names its controller, case and parameter values).
+Only a last line cut short by an interruption is dropped. Each run is deterministic (the draws are made once, in the
+parent, from the SPEC's seed; a worker only evaluates), so the pool, Dask and the serial path give the same rows;
+they are put in SPEC order (controller, then case) whatever order they finished in.
 """
 
 from __future__ import annotations
@@ -21,7 +24,9 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from .evaluate import evaluate
+from gfvsi_common.outdir import OutputDir, OutputDirError, claim_output_dir
+
+from .evaluate import LOOP_COLUMNS, METRIC_COLUMNS, evaluate
 from .spec import Sweep
 
 __all__ = ["CASES_LOG", "SweepCaseError", "SweepDirError", "SweepInterrupted", "SweepOutcome", "run_sweep"]
@@ -71,43 +76,85 @@ class SweepOutcome:
     seconds: float
 
 
-def _read_log(path: Path) -> dict[Key, dict[str, Any]]:
-    """Rows of ``cases.jsonl``; a line cut short by an interruption is dropped and the file rewritten without it."""
+def _foreign(sweep: Sweep, row: Any) -> str | None:
+    """Say why ``row`` is not a run of ``sweep``; None if it is one."""
+    if not isinstance(row, dict):
+        return "not a JSON object"
+    lacking = [key for key in ("controller", "case", *LOOP_COLUMNS, *METRIC_COLUMNS) if key not in row]
+    if lacking:
+        return f"lacks the column(s) {', '.join(lacking)}"
+    if row["controller"] not in sweep.controllers:
+        return f"is a run of controller {row['controller']!r}, which the SPEC does not run"
+    index = row["case"]
+    if not isinstance(index, int) or not 0 <= index < len(sweep.cases):
+        return f"is case {index!r}; the SPEC has cases 0 to {len(sweep.cases) - 1}"
+    case = sweep.cases[index]
+    differs = [f"{name} = {row.get(name)!r} (the SPEC's: {value!r})" for name, value in case.values.items()
+               if row.get(name) != value]
+    if case.draw is not None and row.get("draw") != case.draw:
+        differs.append(f"draw = {row.get('draw')!r} (the SPEC's: {case.draw})")
+    return f"holds case {index} with {', '.join(differs)}" if differs else None
+
+
+def _read_log(sweep: Sweep, path: Path) -> dict[Key, dict[str, Any]]:
+    """Rows of ``cases.jsonl``, each checked to be one of ``sweep``'s runs.
+
+    A last line without its newline (cut short by an interruption) is cut off the file; any other line that is not
+    a row of this sweep is refused (:class:`SweepDirError`), the file left as it is.
+    """
     if not path.exists():
         return {}
+    data = path.read_bytes()
+    whole = data[: data.rfind(b"\n") + 1]
     rows: dict[Key, dict[str, Any]] = {}
-    lines = path.read_text(encoding="utf-8").splitlines(keepends=True)
-    good = []
-    for line in lines:
+    for number, line in enumerate(whole.decode("utf-8", errors="replace").splitlines(), start=1):
         try:
             row = json.loads(line)
         except json.JSONDecodeError:
-            continue
-        if not line.endswith("\n") or not isinstance(row, dict) or "controller" not in row or "case" not in row:
-            continue
+            row = line
+        if (reason := _foreign(sweep, row)) is not None:
+            raise SweepDirError(f"{path}:{number}: not a run of this sweep: the row {reason}; use another --out")
         rows[(row["controller"], row["case"])] = row
-        good.append(line)
-    if len(good) != len(lines):
-        path.write_text("".join(good), encoding="utf-8")
+    if len(whole) != len(data):
+        with path.open("r+b") as file:  # this sweep's own line, cut short when it was interrupted
+            file.truncate(len(whole))
     return rows
 
 
-def _prepare(sweep: Sweep, out: Path) -> dict[Key, dict[str, Any]]:
-    """Create ``out``, check that it belongs to this SPEC, and return the runs already in it."""
+def _prepare(sweep: Sweep, claim: OutputDir) -> dict[Key, dict[str, Any]]:
+    """Check that the claimed folder belongs to this SPEC (or is new), and return the runs already in it."""
+    out = claim.path
     try:
-        out.mkdir(parents=True, exist_ok=True)
         state_file = out / STATE_FILE
         state = {"schema": STATE_SCHEMA, "spec": str(sweep.path), "fingerprint": sweep.fingerprint()}
         if state_file.exists():
-            found = json.loads(state_file.read_text(encoding="utf-8"))
-            if found.get("fingerprint") != state["fingerprint"]:
-                raise SweepDirError(f"{out} holds the runs of another sweep (SPEC {found.get('spec')}, or this SPEC "
+            try:
+                found = json.loads(state_file.read_text(encoding="utf-8"))
+            except (json.JSONDecodeError, UnicodeDecodeError):
+                found = {}
+            if not isinstance(found, dict) or found.get("fingerprint") != state["fingerprint"]:
+                spec = found.get("spec") if isinstance(found, dict) else None
+                raise SweepDirError(f"{out} holds the runs of another sweep (SPEC {spec}, or this SPEC "
                                     "before a change); use another --out or remove that directory")
         else:
             state_file.write_text(json.dumps(state, indent=1) + "\n", encoding="utf-8")
-        return _read_log(out / CASES_LOG)
+        return _read_log(sweep, out / CASES_LOG)
     except OSError as error:
         raise SweepDirError(f"cannot use {out}: {error.strerror}") from error
+
+
+def claim_sweep_dir(out: Path | str, force: bool = False) -> OutputDir:
+    """Claim ``out`` for a sweep: new, empty, or holding a sweep's state (``sweep.json``); with ``force``, any folder.
+
+    Raises
+    ------
+    SweepDirError
+        ``out`` is another live tool's, a file, cannot be written, or holds files but no sweep state.
+    """
+    try:
+        return claim_output_dir(out, "sweep", force=force, reuse=lambda existing: STATE_FILE in existing)
+    except OutputDirError as error:
+        raise SweepDirError(str(error)) from None
 
 
 # The sweep a pool worker evaluates, set once per process by the pool's initializer.
@@ -191,7 +238,8 @@ def _dask(sweep: Sweep, tasks: list[Key], address: str | None, local_workers: in
 
 def run_sweep(sweep: Sweep, out: Path, *, workers: int | None = None, dask_address: str | None = None,
               dask_local: int | None = None, progress: bool = True,
-              on_row: Callable[[dict[str, Any]], None] | None = None) -> SweepOutcome:
+              on_row: Callable[[dict[str, Any]], None] | None = None, claim: OutputDir | None = None
+              ) -> SweepOutcome:
     """Run every case of ``sweep`` with every controller that ``out`` does not hold yet.
 
     Parameters
@@ -209,6 +257,9 @@ def run_sweep(sweep: Sweep, out: Path, *, workers: int | None = None, dask_addre
         Show a progress bar (runs done / total, rate, ETA) on stderr.
     on_row : callable, optional
         Called with each new row once it is saved.
+    claim : OutputDir, optional
+        ``out`` as the caller claimed it (:func:`claim_sweep_dir`), to write more there after the runs; by default
+        the sweep claims ``out`` itself for the runs.
 
     Returns
     -------
@@ -217,15 +268,21 @@ def run_sweep(sweep: Sweep, out: Path, *, workers: int | None = None, dask_addre
     Raises
     ------
     SweepDirError
-        ``out`` holds another SPEC's runs or cannot be written.
+        ``out`` is another live tool's, holds another SPEC's runs or rows, files but no sweep state, or cannot be
+        written.
     SweepCaseError
         A run failed (the runs finished before it are saved).
     SweepInterrupted
         On Ctrl-C (the runs finished before it are saved).
     """
+    if claim is None:
+        with claim_sweep_dir(out) as own:
+            return run_sweep(sweep, out, workers=workers, dask_address=dask_address, dask_local=dask_local,
+                             progress=progress, on_row=on_row, claim=own)
     from tqdm import tqdm
 
-    done = _prepare(sweep, out)
+    out = claim.path
+    done = _prepare(sweep, claim)
     keys = [(controller, case.index) for controller in sweep.controllers for case in sweep.cases]
     tasks = [key for key in keys if key not in done]
     reused = len(keys) - len(tasks)

@@ -150,6 +150,10 @@ class _Axis(ConfigModel):
             raise ValueError(f"{{start, stop, num}} lacks {', '.join(missing)}")
         if self.values is not None and len(set(self.values)) != len(self.values):
             raise ValueError(f"repeats a value: {self.values}")
+        if self.values is None and len(set(self.points())) != len(self.points()):
+            raise ValueError(f"{{start: {self.start:g}, stop: {self.stop:g}, num: {self.num}}} repeats a value "
+                             "(start equals stop, or the values are too close to tell apart); give num: 1 or "
+                             "another stop")
         return self
 
     def points(self) -> list[float]:
@@ -427,6 +431,13 @@ def load_sweep(path: str | Path) -> Sweep:
                 continue
             scenarios[controller] = _for_controller(scenario, controller, held)
             notes = _override_notes(scenario, held)
+        if spec.duration is not None and scenarios:
+            cut = [e for e in next(iter(scenarios.values())).events if e.t >= spec.duration]
+            if cut:
+                times, names = ", ".join(f"{e.t:g}" for e in cut), ", ".join(sorted({e.parameter for e in cut}))
+                problems.add(f"{spec.duration:g} s ends the run before the scenario's event(s) at t = {times} s "
+                             f"({names}); give a longer duration_s, or leave it out to run the scenario's",
+                             "duration_s")
     problems.check(SpecError)
     assert scenario_path is not None
     described = {name: f"{dist.name} {list(getattr(dist, dist.name))}"
