@@ -8,6 +8,7 @@ from collections.abc import Sequence
 from pathlib import Path
 
 from gfvsi_bringup.scenario import ScenarioError
+from gfvsi_common.outdir import OutputDirError, claim_output_dir
 from gfvsi_tools.analysis.bag_reader import BagFormatError, resolve_bag_path
 from gfvsi_tools.analysis.config import ConfigError, load_analysis_config
 from gfvsi_tools.analysis.pipeline import analyse_bag
@@ -28,7 +29,8 @@ examples:
   analyze_bag runs/case3_hinf/bag
   analyze_bag runs/case3_hinf runs/case3_pr --out report_case3
 
-exit status: 0 report written, 1 a bag or scenario could not be analysed, 2 usage error.
+exit status: 0 report written, 1 a bag or scenario could not be analysed, 2 usage error (or an output directory
+that holds files: pass --force to overwrite the report's files).
 """
 
 
@@ -39,7 +41,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     parser.add_argument("bags", nargs="+", type=Path, metavar="BAG",
                         help="bag directory (or a run directory holding bag/ and scenario.yaml)")
-    parser.add_argument("--out", type=Path, default=None, metavar="DIR",
+    parser.add_argument("--out", default=None, metavar="DIR",
                         help="output directory (default: <run>/analysis for one bag, ./analysis for several)")
     parser.add_argument("--config", type=Path, default=None, metavar="YAML",
                         help="analysis settings (default: the shipped gfvsi_tools/analysis/config/analysis.yaml)")
@@ -48,6 +50,8 @@ def build_parser() -> argparse.ArgumentParser:
                              "could reach with the +-V_dc bridge; up to a minute or two per segment)")
     parser.add_argument("--warmup", action="store_true", help="draw the warm-up (t < 0) in the figures too")
     parser.add_argument("--quiet", action="store_true", help="print only the summary table")
+    parser.add_argument("--force", action="store_true",
+                        help="write into the output directory although it holds files (e.g. an earlier report)")
     return parser
 
 
@@ -71,13 +75,22 @@ def main(argv: Sequence[str] | None = None) -> int:
             print(msg, file=sys.stderr, flush=True)
 
     try:
-        config = load_analysis_config(args.config)
-        analyses = []
-        for i, bag in enumerate(args.bags, start=1):
-            say(f"[{i}/{len(args.bags)}] reading and analysing {bag}")
-            analyses.append(analyse_bag(bag, config=config, limit=args.limit))
-        out = args.out or default_out_dir(args.bags)
-        files = build_report(analyses, out, progress=lambda m: say(f"  {m}"), warmup=args.warmup)
+        out = args.out if args.out is not None else default_out_dir(args.bags)
+        claim = claim_output_dir(out, "analyze_bag", force=args.force)
+    except OutputDirError as err:
+        print(f"analyze_bag: error: {err}", file=sys.stderr)
+        return 2
+    except BagFormatError as err:
+        print(f"analyze_bag: error: {err}", file=sys.stderr)
+        return 1
+    try:
+        with claim:
+            config = load_analysis_config(args.config)
+            analyses = []
+            for i, bag in enumerate(args.bags, start=1):
+                say(f"[{i}/{len(args.bags)}] reading and analysing {bag}")
+                analyses.append(analyse_bag(bag, config=config, limit=args.limit))
+            files = build_report(analyses, claim.path, progress=lambda m: say(f"  {m}"), warmup=args.warmup)
     except (BagFormatError, ScenarioError, ConfigError) as err:
         print(f"analyze_bag: error: {err}", file=sys.stderr)
         return 1

@@ -18,12 +18,16 @@ from pathlib import Path
 
 import numpy as np
 
+from gfvsi_common.outdir import OutputDirError, claim_output_dir
 from inverter_plant import SystemParameters, load_parameters
 from inverter_plant.margin_sweep import SI_LIMIT, l_th_axis, margin_sweep, scr
 
 from .presets import PRESETS, controller_system
 
-__all__ = ["main"]
+__all__ = ["MAX_POINTS", "main"]
+
+#: the most L_Th grid points: 41 take ~20 s for every preset, so 1001 take ~8 min
+MAX_POINTS = 1001
 
 def _where(params: SystemParameters, l_th: float | None) -> str:
     if l_th is None:
@@ -72,13 +76,24 @@ def main(argv: Sequence[str] | None = None) -> int:
                     "every controller preset over L_Th from 0 to 10 mH (log-spaced, with the SCR) at R_Th = 0 and "
                     "0.05 Ohm; the L_Th where |S_i| first exceeds 2 and where stability is lost. Writes "
                     "margins.json and margins.png to --out.")
-    parser.add_argument("--out", type=Path, required=True, help="output directory")
+    parser.add_argument("--out", required=True, help="output directory (new or empty; created if missing)")
+    parser.add_argument("--force", action="store_true", help="write into --out although it holds files")
     parser.add_argument("--presets", nargs="+", choices=PRESETS, default=list(PRESETS),
                         help="presets to analyse (default: all)")
-    parser.add_argument("--points", type=int, default=41, help="L_Th grid points (default 41)")
+    parser.add_argument("--points", type=int, default=41, help=f"L_Th grid points, 3 to {MAX_POINTS} (default 41)")
     args = parser.parse_args(argv)
-    if args.points < 3:
-        parser.error("--points must be at least 3")
+    if not 3 <= args.points <= MAX_POINTS:
+        parser.error(f"--points must be from 3 to {MAX_POINTS} (41 take ~20 s), got {args.points}")
+    try:
+        claim = claim_output_dir(args.out, "loop_margins", force=args.force)
+    except OutputDirError as error:
+        print(f"loop_margins: {error}", file=sys.stderr)
+        return 2
+    with claim:
+        return _sweep(args, claim.path)
+
+
+def _sweep(args: argparse.Namespace, out: Path) -> int:
     params = load_parameters()
     l_th = l_th_axis(points=args.points)
     results = {}
@@ -90,13 +105,12 @@ def main(argv: Sequence[str] | None = None) -> int:
             print(f"  R_Th = {r_th} Ohm: unstable {_where(params, lost)}; "
                   f"|S_i| > {SI_LIMIT:g} {_where(params, fragile)}; max |S_i| {figures['si_peak_max']:.2f}")
     try:
-        args.out.mkdir(parents=True, exist_ok=True)
-        (args.out / "margins.json").write_text(json.dumps(results, indent=1, allow_nan=True))
-        _figure(params, results, args.out / "margins.png")
+        (out / "margins.json").write_text(json.dumps(results, indent=1, allow_nan=True))
+        _figure(params, results, out / "margins.png")
     except OSError as error:
-        print(f"loop_margins: cannot write to {args.out}: {error.strerror}", file=sys.stderr)
+        print(f"loop_margins: cannot write to {out}: {error.strerror}", file=sys.stderr)
         return 2
-    print(f"loop_margins: {args.out / 'margins.json'}, {args.out / 'margins.png'}")
+    print(f"loop_margins: {out / 'margins.json'}, {out / 'margins.png'}")
     return 0
 
 

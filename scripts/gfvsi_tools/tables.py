@@ -7,6 +7,10 @@ table). The other topics keep their bag time: ``clock`` has ``clock_ns`` (simula
 ``inverter/trip_reason`` has ``bag_time_ns`` and ``reason``, ``/rosout`` has ``bag_time_ns``, ``stamp_ns`` (the
 node's clock, ns), ``level``, ``name``, ``msg``, ``file``, ``function``, ``line``. Topics without messages are left out.
 
+A bag that holds fewer messages than it says is read all the same, with an :class:`IncompleteRunWarning` naming
+the shortfall: fewer than its ``metadata.yaml`` lists for a topic, or fewer measurements than the steps of the
+``run.json`` beside it.
+
 Typical use (a notebook)::
 
     from gfvsi_tools import read_run
@@ -17,8 +21,10 @@ Typical use (a notebook)::
 from __future__ import annotations
 
 import argparse
+import json
 import re
 import sys
+import warnings
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any, Literal, get_type_hints
@@ -28,11 +34,16 @@ import pandas as pd
 from rosbags.highlevel import AnyReader, AnyReaderError
 from rosbags.typesys import Stores, get_typestore
 
+from gfvsi_common.outdir import OutputDirError, claim_output_dir
 from gfvsi_interfaces import schema
 
 from .analysis.bag_reader import ARRAY_TYPE, BagFormatError, resolve_bag_path
 
-__all__ = ["FORMATS", "export_run", "main", "read_run", "table_file_name"]
+__all__ = ["FORMATS", "IncompleteRunWarning", "export_run", "main", "read_run", "table_file_name"]
+
+
+class IncompleteRunWarning(UserWarning):
+    """A bag holds fewer messages than its metadata or its run record says."""
 
 FORMATS = ("parquet", "csv")
 #: The record of each labelled topic, by its name relative to the graph's namespace; it gives the columns' dtypes.
@@ -107,6 +118,11 @@ def read_run(path: str | Path) -> dict[str, pd.DataFrame]:
     ------
     BagFormatError
         If the path is not a readable bag, or a labelled topic changes its labels or sizes.
+
+    Warns
+    -----
+    IncompleteRunWarning
+        If the bag holds fewer messages than its metadata lists, or fewer steps than its ``run.json`` says.
     """
     bag = resolve_bag_path(path)
     typestore = get_typestore(Stores.ROS2_JAZZY)
@@ -115,6 +131,7 @@ def read_run(path: str | Path) -> dict[str, pd.DataFrame]:
     try:
         with AnyReader([bag], default_typestore=typestore) as reader:
             known = [c for c in reader.connections if c.msgtype == ARRAY_TYPE or c.msgtype in _ROWS]
+            listed = {c.topic: c.msgcount for c in known}
             for con, stamp, raw in reader.messages(connections=known):
                 msg = reader.deserialize(raw, con.msgtype)
                 if con.msgtype == ARRAY_TYPE:
@@ -124,9 +141,29 @@ def read_run(path: str | Path) -> dict[str, pd.DataFrame]:
                     other.setdefault(con.topic, []).append(_ROWS[con.msgtype](stamp, msg))
     except (AnyReaderError, FileNotFoundError) as err:
         raise BagFormatError(f"{bag}: not a readable rosbag2 bag: {err}") from err
+    held = {topic: len(rows) for topic, rows in (labelled | other).items()}
+    _warn_if_short(bag, listed, held)
     tables = {topic: _labelled(topic, rows, bag) for topic, rows in labelled.items()}
     tables |= {topic: pd.DataFrame(rows) for topic, rows in other.items()}
     return dict(sorted(tables.items()))
+
+
+def _warn_if_short(bag: Path, listed: dict[str, int], held: dict[str, int]) -> None:
+    """Warn when the bag holds fewer messages than its metadata lists, or fewer steps than its ``run.json`` says."""
+    short = {topic: (held.get(topic, 0), count) for topic, count in listed.items() if held.get(topic, 0) < count}
+    if short:
+        warnings.warn(f"{bag} holds fewer messages than its metadata.yaml lists: " + ", ".join(
+            f"{topic} {has} of {count}" for topic, (has, count) in short.items()), IncompleteRunWarning, stacklevel=3)
+    record = bag.parent / "run.json"
+    try:
+        steps = int(json.loads(record.read_text())["steps"])
+    except (OSError, ValueError, KeyError, TypeError):
+        return  # no run record (a bag on its own)
+    measured = max((count for topic, count in held.items() if topic.endswith("/" + schema.MEASUREMENT_TOPIC)),
+                   default=0)
+    if measured < steps:
+        warnings.warn(f"{bag} holds {measured} measurements but {record} says the run had {steps} steps; the bag "
+                      "is incomplete", IncompleteRunWarning, stacklevel=3)
 
 
 def table_file_name(topic: str, fmt: str) -> str:
@@ -134,34 +171,37 @@ def table_file_name(topic: str, fmt: str) -> str:
     return re.sub(r"[^A-Za-z0-9_]+", "_", topic.strip("/")) + "." + fmt
 
 
-def export_run(path: str | Path, out_dir: str | Path, fmt: Literal["parquet", "csv"] = "parquet") -> list[Path]:
+def export_run(path: str | Path, out_dir: str | Path, fmt: Literal["parquet", "csv"] = "parquet",
+               force: bool = False) -> list[Path]:
     """Write one table file per topic of a run (:func:`read_run`) into ``out_dir``; return the files.
 
-    Parquet (pyarrow) keeps the dtypes; CSV has a header line of column names and no index column.
+    Parquet (pyarrow) keeps the dtypes; CSV has a header line of column names and no index column. ``out_dir`` is
+    claimed for the export (:func:`gfvsi_common.outdir.claim_output_dir`): new or empty, unless ``force``.
 
     Raises
     ------
     BagFormatError
         As :func:`read_run`.
+    OutputDirError
+        ``out_dir`` is a file, another tool's while it runs, holds files (without ``force``) or cannot be written.
     ValueError
         If ``fmt`` is not one of :data:`FORMATS`.
     """
     if fmt not in FORMATS:
         raise ValueError(f"format {fmt!r} is not one of {', '.join(FORMATS)}")
-    tables = read_run(path)
-    out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
-    files = []
-    names = [table_file_name(topic, fmt) for topic in tables]
-    if len(set(names)) != len(names):
-        raise BagFormatError(f"{path}: two topics map to one file name ({', '.join(names)})")
-    for (_topic, frame), name in zip(tables.items(), names, strict=True):
-        file = out / name
-        if fmt == "parquet":
-            frame.to_parquet(file, engine="pyarrow", index=False)
-        else:
-            frame.to_csv(file, index=False)
-        files.append(file)
+    with claim_output_dir(out_dir, "bag_export", force=force) as claim:
+        tables = read_run(path)
+        files = []
+        names = [table_file_name(topic, fmt) for topic in tables]
+        if len(set(names)) != len(names):
+            raise BagFormatError(f"{path}: two topics map to one file name ({', '.join(names)})")
+        for (_topic, frame), name in zip(tables.items(), names, strict=True):
+            file = claim.path / name
+            if fmt == "parquet":
+                frame.to_parquet(file, engine="pyarrow", index=False)
+            else:
+                frame.to_csv(file, index=False)
+            files.append(file)
     return files
 
 
@@ -173,11 +213,19 @@ def main(argv: list[str] | None = None) -> int:
         "row per message, in step order) as Parquet or CSV.",
     )
     parser.add_argument("run", type=Path, help="run directory (holding bag/), bag directory or .mcap file")
-    parser.add_argument("--out", type=Path, required=True, help="directory for the tables (created if missing)")
+    parser.add_argument("--out", required=True, help="directory for the tables (new or empty; created if missing)")
     parser.add_argument("--format", choices=FORMATS, default="parquet", help="file format (default: parquet)")
+    parser.add_argument("--force", action="store_true", help="write into --out although it holds files")
     args = parser.parse_args(argv)
     try:
-        files = export_run(args.run, args.out, args.format)
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always", IncompleteRunWarning)
+            files = export_run(args.run, args.out, args.format, force=args.force)
+        for warning in caught:
+            print(f"bag_export: warning: {warning.message}", file=sys.stderr)
+    except OutputDirError as error:
+        print(f"bag_export: {error}", file=sys.stderr)
+        return 2
     except BagFormatError as error:
         print(f"bag_export: {error}", file=sys.stderr)
         return 1

@@ -7,6 +7,7 @@ import sys
 from pathlib import Path
 
 from gfvsi_common.config import ParameterError
+from gfvsi_common.outdir import OutputDirError, claim_output_dir
 
 from .config import DEFAULT_CONFIG, DesignConfigError, load_design_config
 from .synthesis import SynthesisError
@@ -27,7 +28,8 @@ def _parser() -> argparse.ArgumentParser:
     )
     parser.add_argument("--config", type=Path, default=DEFAULT_CONFIG,
                         help=f"weights file: the design's weights and limits (default: {DEFAULT_CONFIG})")
-    parser.add_argument("--out", type=Path, required=True, help="output directory (created if missing)")
+    parser.add_argument("--out", required=True, help="output directory (new or empty; created if missing)")
+    parser.add_argument("--force", action="store_true", help="write into --out although it holds files")
     parser.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
     return parser
 
@@ -66,8 +68,14 @@ def main(argv: list[str] | None = None) -> int:
     from .pipeline import run_design
 
     try:
-        run = run_design(config, args.out, progress=lambda message: print(message, file=sys.stderr, flush=True),
-                         figures=not args.no_figures)
+        claim = claim_output_dir(args.out, "hinf_design", force=args.force)
+    except OutputDirError as error:
+        print(f"hinf_design: {error}", file=sys.stderr)
+        return 2
+    try:
+        with claim:
+            run = run_design(config, claim.path, figures=not args.no_figures,
+                             progress=lambda message: print(message, file=sys.stderr, flush=True))
     except (SynthesisError, TimeLimitExceeded) as error:
         print(f"hinf_design: synthesis failed: {error}", file=sys.stderr)
         return 1
@@ -75,7 +83,7 @@ def main(argv: list[str] | None = None) -> int:
         print(f"hinf_design: {error}", file=sys.stderr)
         return 2
     print(_table(run.report))
-    print(f"  written to {args.out}")
+    print(f"  written to {claim.path}")
     if run.failures:
         print("hinf_design: verification FAILED:\n  " + "\n  ".join(run.failures), file=sys.stderr)
         return 1

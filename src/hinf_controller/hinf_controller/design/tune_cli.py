@@ -10,12 +10,13 @@ import time
 from collections.abc import Sequence
 from dataclasses import MISSING, fields
 from pathlib import Path
-from typing import Annotated
+from typing import Annotated, Any
 
 from pydantic import Field, create_model, model_validator
 
 from gfvsi_common.config import ConfigModel, load_model, shipped_config
 from gfvsi_common.design_box import DesignBox
+from gfvsi_common.outdir import OutputDirError, claim_output_dir
 from inverter_plant import load_parameters
 
 from ..design_file import ScheduleSettings, save_design
@@ -123,7 +124,9 @@ def _parser() -> argparse.ArgumentParser:
         description="Tune the default robust current controller (observer-based, internal model, band-pass PCC "
                     "feed-forward) for the whole grid box and write hinf_design.yaml for the hinf_controller node. "
                     "Takes several minutes (progress is printed).")
-    parser.add_argument("--out", required=True, type=Path, help="output directory (hinf_design.yaml, report.json)")
+    parser.add_argument("--out", required=True,
+                        help="output directory, new or empty (hinf_design.yaml, report.json)")
+    parser.add_argument("--force", action="store_true", help="write into --out although it holds files")
     parser.add_argument("--config", type=Path, default=None,
                         help="tuning YAML (default: the shipped config/hinf_tuning.yaml)")
     parser.add_argument("--no-search", action="store_true",
@@ -141,6 +144,16 @@ def main(argv: Sequence[str] | None = None) -> int:
     except ValueError as error:
         print(f"hinf_tune: {error}", file=sys.stderr)
         return 2
+    try:  # claimed before the search, so a folder in use or with files is refused at once
+        claim = claim_output_dir(args.out, "hinf_tune", force=args.force)
+    except OutputDirError as error:
+        print(f"hinf_tune: {error}", file=sys.stderr)
+        return 2
+    with claim:
+        return _tune(args, config, params, claim.path)
+
+
+def _tune(args: argparse.Namespace, config: Any, params: Any, out: Path) -> int:
     started = time.perf_counter()
     figures: dict | None = None
     if args.no_search:
@@ -164,10 +177,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     design = (build_design(params, gains, provenance) if config.schedule is None
               else scheduled_design(params, gains, config.schedule, provenance))
     design = dataclasses.replace(design, design_box=config.design_box)
-    args.out.mkdir(parents=True, exist_ok=True)
-    save_design(args.out / "hinf_design.yaml", design, header=_HEADER)
-    (args.out / "report.json").write_text(json.dumps({"figures": figures, "order": design.order}, indent=2))
-    print(f"hinf_tune: order {design.order}, figures {json.dumps(figures)} -> {args.out / 'hinf_design.yaml'}")
+    save_design(out / "hinf_design.yaml", design, header=_HEADER)
+    (out / "report.json").write_text(json.dumps({"figures": figures, "order": design.order}, indent=2))
+    print(f"hinf_tune: order {design.order}, figures {json.dumps(figures)} -> {out / 'hinf_design.yaml'}")
     return 0
 
 
