@@ -6,6 +6,8 @@ from __future__ import annotations
 
 import contextlib
 import re
+import subprocess
+import sys
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
@@ -144,3 +146,21 @@ def test_each_node_takes_its_params_file_and_a_changed_copy(tmp_path: Path) -> N
         [process] = bad.processes
         assert process.process.wait(60.0) == 2
     assert "grid_frequency out of range" in process.log_path.read_text()
+
+
+@pytest.mark.parametrize(("name", "bad"), [*((name, "invalid") for name in NODES), (io.PLANT_NODE, "missing"),
+                                           ("composed", "missing"), ("composed", "invalid")])
+def test_a_params_file_rcl_cannot_read_stops_the_node_in_one_line(tmp_path: Path, name: str, bad: str) -> None:
+    # rclpy.init raised RCLError (and the recorder's and composed's argument parsing RCLInvalidROSArgsError)
+    # past run_nodes: a traceback instead of the reason.
+    file = tmp_path / "params.yaml"
+    if bad == "invalid":
+        file.write_text("a: [\n")
+    module = ["gfvsi_bringup.composed", "--nodes", "pll_refgen"] if name == "composed" else [NODES[name].module]
+    done = subprocess.run([sys.executable, "-m", *module, "--ros-args", "--params-file", str(file)],
+                          capture_output=True, text=True, timeout=60, check=False)
+    mine = [line for line in done.stderr.splitlines() if not line.startswith("[ERROR] [")]  # rcl's own log line
+    assert done.returncode == 2 and "Traceback" not in done.stderr, done.stderr
+    assert len(mine) == 1 and mine[0].startswith(f"{name}: cannot start: ")
+    assert str(file) in mine[0]
+    assert ("Error opening YAML file" if bad == "missing" else "Error at line 1") in mine[0]

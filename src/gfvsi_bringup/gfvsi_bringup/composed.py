@@ -13,9 +13,7 @@ from __future__ import annotations
 import argparse
 import sys
 
-from rclpy.utilities import remove_ros_args
-
-from gfvsi_common.lockstep import run_nodes
+from gfvsi_common.lockstep import non_ros_args, run_nodes
 
 from .nodes import NODES
 
@@ -32,7 +30,7 @@ def main(args: list[str] | None = None) -> int:
         "node (its full name) and -r __ns:=/inv1 for the whole process.",
     )
     parser.add_argument("--nodes", required=True, help="comma-separated node names, e.g. inverter_plant,pll_refgen")
-    names = parser.parse_args(remove_ros_args(argv)[1:]).nodes.split(",")
+    names = parser.parse_args(non_ros_args(argv, "composed")).nodes.split(",")
     unknown = [name for name in names if name not in NODES]
     if unknown or len(set(names)) != len(names):
         parser.error(f"--nodes: {unknown or 'a repeated name'} in {names}; nodes are {list(NODES)}")

@@ -41,14 +41,13 @@ from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.serialization import deserialize_message
 from rclpy.subscription import Subscription
-from rclpy.utilities import remove_ros_args
 from rosbags.interfaces import Connection, Qos, QosDurability, QosHistory, QosLiveliness, QosReliability, QosTime
 from rosbags.rosbag2 import StoragePlugin, Writer
 from rosbags.typesys import Stores, get_typestore
 from rosgraph_msgs.msg import Clock
 from std_msgs.msg import Float64MultiArray, String
 
-from gfvsi_common.lockstep import IDLE_S, fast_subscriptions, run_nodes
+from gfvsi_common.lockstep import IDLE_S, fast_subscriptions, non_ros_args, run_nodes
 from gfvsi_interfaces import schema as io
 from gfvsi_interfaces import wire
 from inverter_plant import load_parameters
@@ -340,7 +339,7 @@ def main(args: list[str] | None = None) -> int:
         f"read-only 'topics' lists what is recorded: {', '.join(topic.name for topic in TOPICS)}. "
         f"Counts are published on {io.RECORDER_STATUS_TOPIC} (labels {wire.RECORDER_STATUS.label}).",
     )
-    parser.parse_args(remove_ros_args(argv)[1:])
+    parser.parse_args(non_ros_args(argv, NODE_NAME))
     return run_nodes([BagRecorder], NODE_NAME, argv)
 
 

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import contextlib
 import math
+import re
 import signal
 import sys
 import time
@@ -29,6 +30,7 @@ from rclpy.node import Node
 from rclpy.publisher import Publisher
 from rclpy.signals import uninstall_signal_handlers
 from rclpy.subscription import Subscription
+from rclpy.utilities import remove_ros_args
 
 __all__ = ["IDLE_S", "SERVE_PERIOD_S", "FastTake", "LockstepExecutor", "fast_subscriptions", "raw_publish",
            "readers_matched", "run_nodes", "take_all"]
@@ -198,9 +200,14 @@ def run_nodes(makers: Sequence[Callable[[], Node]], name: str, args: list[str] |
     closes its bag there), shut down. The signals stop the loop between messages rather than raising inside a
     callback, so no callback (e.g. a bag write) is cut in half. A ``ValueError`` while building (a bad file,
     parameter or set-point) or a start-up value rclpy refuses (out of its declared range, of the wrong type) is
-    printed and gives exit code 2.
+    printed and gives exit code 2, and so do ROS arguments rcl cannot take (a ``--params-file`` that is missing or
+    not valid YAML): one line each, no traceback.
     """
-    rclpy.init(args=args)
+    try:
+        rclpy.init(args=args)
+    except _rclpy.RCLError as error:
+        print(f"{name}: cannot start: {_rcl_reason(error)}", file=sys.stderr)
+        return 2
     nodes: list[Node] = []
     try:
         for make in makers:
@@ -243,6 +250,26 @@ def run_nodes(makers: Sequence[Callable[[], Node]], name: str, args: list[str] |
             node.destroy_node()
         rclpy.try_shutdown()
     return code
+
+
+def non_ros_args(argv: Sequence[str], name: str) -> list[str]:
+    """Return ``argv`` without its ROS arguments (:func:`rclpy.utilities.remove_ros_args`), the program name left out.
+
+    ROS arguments rcl cannot take (a ``--params-file`` that is missing or not valid YAML) end the process here with
+    one line and exit code 2, as :func:`run_nodes` does for the nodes that have no arguments of their own.
+    """
+    try:
+        return remove_ros_args(list(argv))[1:]
+    except _rclpy.RCLError as error:
+        print(f"{name}: cannot start: {_rcl_reason(error)}", file=sys.stderr)
+        raise SystemExit(2) from None
+
+
+def _rcl_reason(error: BaseException) -> str:
+    """Return rcl's message in one line, without its C source locations (``, at /project/src/parse.c:841``)."""
+    text = " ".join(str(error).split())
+    text = re.sub(r",? at [^ ,]+\.c:\d+", "", text)
+    return text.removeprefix("failed to initialize rcl: ")
 
 
 def _raising_node(error: BaseException, nodes: Sequence[Node]) -> str | None:

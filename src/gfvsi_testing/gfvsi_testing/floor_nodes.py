@@ -27,10 +27,9 @@ from pathlib import Path
 from typing import Any
 
 from rclpy.node import Node
-from rclpy.utilities import remove_ros_args
 from std_msgs.msg import Float64MultiArray
 
-from gfvsi_common.lockstep import IDLE_S, fast_subscriptions, readers_matched, run_nodes
+from gfvsi_common.lockstep import IDLE_S, fast_subscriptions, non_ros_args, readers_matched, run_nodes
 from gfvsi_interfaces import schema as io
 from gfvsi_interfaces import wire
 
@@ -178,7 +177,7 @@ def main(args: list[str] | None = None) -> int:
     argv = sys.argv if args is None else args
     parser = argparse.ArgumentParser(prog="floor_nodes", description=__doc__.split("\n\n")[0])
     parser.add_argument("--nodes", required=True, help=f"comma-separated roles from {list(ROLES)}")
-    names = parser.parse_args(remove_ros_args(argv)[1:]).nodes.split(",")
+    names = parser.parse_args(non_ros_args(argv, "floor_nodes")).nodes.split(",")
     if any(name not in ROLES for name in names):
         parser.error(f"--nodes: roles are {list(ROLES)}, got {names}")
     return run_nodes([ROLES[name] for name in names], "floor_nodes", argv)
