@@ -151,6 +151,25 @@ def test_bag_holds_every_step_once_in_order_and_reads_after_sigterm(tmp_path: Pa
     assert any("running" in log.msg for log in messages["/rosout"])
 
 
+
+def test_a_bag_moved_while_it_is_recorded_gets_its_metadata_and_the_bag_put_in_its_place_keeps_its_own(
+        tmp_path: Path) -> None:
+    # A second run's recovery moved a live bag away and put a partial copy in its place; the recorder then wrote
+    # its metadata.yaml (all its messages) beside the partial copy.
+    bag = tmp_path / "run" / "bag"
+    with _recording(tmp_path, bag) as run:
+        client, watch = run.client, run.watch
+        client.set_parameters("inverter_plant", {"run_until_step": N_STEPS})
+        client.spin_until(lambda: watch["measurement"] == N_STEPS, 60.0, f"{N_STEPS} measurements", run.died)
+        bag.rename(tmp_path / "run" / "moved")
+        bag.mkdir()
+        (bag / "metadata.yaml").write_text("another bag's\n")
+        os.killpg(run.recorder.process.pid, signal.SIGTERM)
+        assert run.recorder.process.wait(10.0) == 0
+    assert (bag / "metadata.yaml").read_text() == "another bag's\n"
+    assert _steps(tmp_path / "run" / "moved") == list(range(N_STEPS))  # _read checks metadata against the file
+    assert f"{bag} was moved to {tmp_path / 'run' / 'moved'}" in run.recorder.log_path.read_text()
+
 def test_bag_reads_after_a_watchdog_trip_and_sigint(tmp_path: Path) -> None:
     bag = tmp_path / "run" / "bag"
     with _recording(tmp_path, bag, watchdog_s=1.0) as run:

@@ -23,12 +23,17 @@ the operating system) once it spans :data:`CHUNK_SPAN_S` of simulated time, and 
 50 ms (the runner's gates), besides rosbags' own 1 MiB limit. A SIGKILLed recorder cannot finalise its bag
 (``metadata.yaml``, MCAP summary and footer are missing, so readers refuse it) but loses at most the open chunk:
 :func:`gfvsi_bringup.recover.recover_bag` (``recover_bag``) rebuilds a readable bag from the sealed chunks.
+
+``metadata.yaml`` is written at close into the directory the recorder created, through a descriptor held open on it:
+it lists what the recorder wrote into that MCAP file, and lands beside it even if someone moved the directory
+meanwhile (never into another bag put in its place).
 """
 
 from __future__ import annotations
 
 import argparse
 import contextlib
+import os
 import sys
 import time
 from collections.abc import Callable
@@ -205,6 +210,9 @@ class BagRecorder(Node):
         typestore = get_typestore(Stores.ROS2_JAZZY)
         self._writer: Writer | None = Writer(self.output, version=BAG_VERSION, storage_plugin=StoragePlugin.MCAP)
         self._writer.open()
+        self._dir_fd = os.open(self.output, os.O_RDONLY | os.O_DIRECTORY | os.O_CLOEXEC)
+        self._dir_path = self.output.resolve()
+        self._writer.metapath = Path(f"/proc/self/fd/{self._dir_fd}") / "metadata.yaml"  # rosbags writes it at close
         self._subscriptions_recorded: list[Subscription] = []
         for index, topic in enumerate(TOPICS):
             connection = self._writer.add_connection(
@@ -318,7 +326,13 @@ class BagRecorder(Node):
         if writer is None:
             return
         writer.close()
+        where = Path(os.readlink(f"/proc/self/fd/{self._dir_fd}"))
+        os.close(self._dir_fd)
         counts = ", ".join(f"{topic.field} {count}" for topic, count in zip(TOPICS, self.counts, strict=True))
+        if where != self._dir_path:
+            print(f"{NODE_NAME}: {self.output} was moved to {where} while it was recorded; closed it there "
+                  f"({counts})", file=sys.stderr)
+            return
         print(f"{NODE_NAME}: closed {self.output} ({counts})", file=sys.stderr)
 
     def destroy_node(self) -> None:
