@@ -18,6 +18,7 @@ from pathlib import Path
 from gfvsi_bringup.nodes import PRESETS
 from gfvsi_bringup.runner import RunError, run_scenario
 from gfvsi_bringup.scenario import shipped_scenario
+from gfvsi_common.outdir import OutputDirError, claim_output_dir
 from gfvsi_tools.analysis.bag_reader import BagFormatError
 from gfvsi_tools.analysis.pipeline import RunAnalysis, analyse_bag
 from gfvsi_tools.analysis.report import build_report
@@ -30,7 +31,10 @@ CLAIMED = ("hinf", "pr")
 
 
 def main(argv: list[str] | None = None) -> int:
-    """Run ``make run``: every job, its analysis and the comparison; return 0, or 1 if a run or analysis failed."""
+    """Run ``make run``: every job, its analysis and the comparison; return the exit status.
+
+    0 done, 1 a run or analysis failed, 2 the output folder is in use or holds files.
+    """
     parser = argparse.ArgumentParser(prog="make run", description=__doc__.split("\n\n")[1].replace("\n", " "))
     parser.add_argument("--out", type=Path, help="output folder (default: runs/<timestamp>; make run RUN_DIR=...)")
     parser.add_argument("--bridge", choices=("averaged", "switched"), default="averaged")
@@ -43,6 +47,17 @@ def main(argv: list[str] | None = None) -> int:
                         help="one process per node (default: each graph composed in one process; the same bags)")
     args = parser.parse_args(argv)
     out = args.out or Path("runs") / datetime.datetime.now().strftime("%Y%m%d-%H%M%S")
+    try:  # the whole job's folder, so a second job on it is refused at once rather than at its first run
+        claim = claim_output_dir(out, "make run", option="RUN_DIR", force_option=None)
+    except OutputDirError as error:
+        print(f"make run: {error}", file=sys.stderr)
+        return 2
+    with claim:
+        return _job(args, claim.path)
+
+
+def _job(args: argparse.Namespace, out: Path) -> int:
+    """Run every job into ``out`` (claimed), analyse, compare; return the exit status."""
     controllers = PRESETS if args.all else CLAIMED
     runs: dict[str, dict[str, RunAnalysis]] = {}
     run_dirs: dict[str, dict[str, str]] = {}

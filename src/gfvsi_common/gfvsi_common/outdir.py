@@ -85,7 +85,8 @@ def _holder(fd: int) -> str:
 
 
 def claim_output_dir(path: str | Path, tool: str, *, force: bool = False, option: str = "--out",
-                     reuse: Callable[[Sequence[str]], bool] | None = None) -> OutputDir:
+                     reuse: Callable[[Sequence[str]], bool] | None = None,
+                     force_option: str | None = "--force") -> OutputDir:
     """Create (if missing) and lock the output folder ``path`` for ``tool``.
 
     Parameters
@@ -101,6 +102,8 @@ def claim_output_dir(path: str | Path, tool: str, *, force: bool = False, option
     reuse : callable, optional
         ``reuse(existing)`` -> whether the tool can use a folder holding ``existing`` (names, sorted) without
         ``force``; it checks the contents itself then.
+    force_option : str or None
+        The option that sets ``force``, for the messages; None if the tool has none.
 
     Returns
     -------
@@ -144,6 +147,7 @@ def claim_output_dir(path: str | Path, tool: str, *, force: bool = False, option
     if claim.existing and not force and not (reuse is not None and reuse(claim.existing)):
         claim.release()
         shown = ", ".join(claim.existing[:5]) + (", ..." if len(claim.existing) > 5 else "")
-        raise OutputDirError(f"{path} holds files already ({shown}); choose another {option}, or pass --force to "
-                             f"overwrite the files {tool} writes there (nothing else is touched)")
+        hint = (f", or pass {force_option} to overwrite the files {tool} writes there (nothing else is touched)"
+                if force_option else "")
+        raise OutputDirError(f"{path} holds files already ({shown}); choose another {option}{hint}")
     return claim
