@@ -303,6 +303,11 @@ def test_a_second_run_on_one_out_is_refused_at_once_and_the_first_keeps_every_st
     first, out = _runner(tmp_path, composed=composed)
     try:
         time.sleep(delay_s)
+        # The bare start of a Python process that imports the claim, measured now: on a loaded machine it alone
+        # may take most of a second, which is not the tool's doing.
+        started = time.monotonic()
+        subprocess.run([sys.executable, "-c", "import gfvsi_common.outdir"], check=True)
+        bare = time.monotonic() - started
         started = time.monotonic()
         second = subprocess.run([sys.executable, "-m", "gfvsi_bringup.run_cli", str(tmp_path / "long.yaml"), "--out",
                                  str(out), *(["--composed"] if composed else [])],
@@ -314,7 +319,7 @@ def test_a_second_run_on_one_out_is_refused_at_once_and_the_first_keeps_every_st
             first.kill()
             first.wait()
     assert second.returncode == 2 and f"is in use by run_scenario (pid {first.pid}" in second.stderr, second.stderr
-    assert refused_in <= 1.0
+    assert refused_in <= bare + 1.0, (refused_in, bare)
     assert first.returncode == 0, stderr
     assert _recorded_steps(out) == list(range(LONG_STEPS))
     assert json.loads((out / "run.json").read_text())["steps"] == LONG_STEPS

@@ -270,7 +270,7 @@ def _run(claim: OutputDir, scenario_file: str | Path, scenario: Scenario, params
             failure = str(error)
         except KeyboardInterrupt as interrupt:
             how = "SIGTERM" if isinstance(interrupt, Terminated) else "Ctrl-C"
-            failure = f"interrupted ({how}); the bag holds what was recorded so far"
+            failure = f"interrupted ({how})"
         finally:
             graph.stop()
         if recorder_process is None:  # nothing was started
@@ -317,7 +317,7 @@ def _sealed_steps(bag: Path, n_steps: int, namespace: str) -> int:
                        "was changed while it was recorded")
     if any(count != n_steps for count in held.values()):
         raise RunError(f"the bag holds {held} messages, expected exactly {n_steps} of each")
-    return n_steps
+    return held[topics[0]]
 
 
 def _held(bag: Path, received: int, n_steps: int, namespace: str) -> str:
