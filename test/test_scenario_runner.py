@@ -152,6 +152,17 @@ def _start_long_run(tmp_path: Path, shared_memory: bool = False, composed: bool 
     return runner, out
 
 
+def _unused_since(before: set[str]) -> set[str]:
+    """The /dev/shm files that came since ``before`` and that no live process uses.
+
+    A Fast DDS port's mutex (``sem.<port>_mutex``) is mapped only while the port is written to: it is in use while
+    its port is.
+    """
+    in_use = shm_files_in_use()
+    return {name for name in set(os.listdir("/dev/shm")) - before - in_use
+            if not (name.startswith("sem.") and name[len("sem."):].removesuffix("_mutex") in in_use)}
+
+
 def _assert_quiet_shutdown(out: Path) -> None:
     """A node ended by a signal logs no traceback: the end was asked for."""
     noisy = [log.name for log in (out / "logs").glob("*.log") if "Traceback" in log.read_text(errors="replace")]
@@ -198,7 +209,7 @@ def test_a_run_on_shared_memory_leaves_dev_shm_as_it_found_it_even_when_a_node_i
             runner.wait()
     assert runner.returncode == 1 and "node 'hinf_controller' died" in stderr
     # Files another graph on this machine uses meanwhile may come and stay; none may be left that nobody uses.
-    assert set(os.listdir("/dev/shm")) - before - shm_files_in_use() == set()
+    assert _unused_since(before) == set()
     _recorded_steps(out)
 
 
@@ -359,14 +370,15 @@ def test_the_files_a_killed_runner_leaves_in_dev_shm_go_with_the_next_run(tmp_pa
     deadline = time.monotonic() + 20.0
     while any(Path(f"/proc/{pid}").exists() for pid in children) and time.monotonic() < deadline:
         time.sleep(0.05)  # polling for process exit: there is nothing to wait on for non-children
-    left = set(os.listdir("/dev/shm")) - before - shm_files_in_use()
+    left = _unused_since(before)
     assert left, "a SIGKILLed runner left nothing in /dev/shm: the test reproduces nothing"
     lines: list[str] = []
     next_run = tmp_path / "next"
     (next_run / "in").mkdir(parents=True)
     (next_run / "in" / "short.yaml").write_text(SHORT)
     run_scenario(next_run / "in" / "short.yaml", next_run / "run", show=lines.append)
+    # Said with a count; other graphs on the machine may clean some of the files first, so it may be fewer.
     said = next(line for line in lines if "Fast DDS shared-memory file(s) from /dev/shm" in line)
-    assert int(re.search(r"removed (\d+) ", said).group(1)) >= len(left)
-    assert set(os.listdir("/dev/shm")) & left == set()
-    assert set(os.listdir("/dev/shm")) - before - shm_files_in_use() == set()
+    assert int(re.search(r"removed (\d+) ", said).group(1)) >= 1
+    assert _unused_since(before) & left == set()
+    assert _unused_since(before) == set()
