@@ -23,12 +23,17 @@ the operating system) once it spans :data:`CHUNK_SPAN_S` of simulated time, and 
 50 ms (the runner's gates), besides rosbags' own 1 MiB limit. A SIGKILLed recorder cannot finalise its bag
 (``metadata.yaml``, MCAP summary and footer are missing, so readers refuse it) but loses at most the open chunk:
 :func:`gfvsi_bringup.recover.recover_bag` (``recover_bag``) rebuilds a readable bag from the sealed chunks.
+
+``metadata.yaml`` is written at close into the directory the recorder created, through a descriptor held open on it:
+it lists what the recorder wrote into that MCAP file, and lands beside it even if someone moved the directory
+meanwhile (never into another bag put in its place).
 """
 
 from __future__ import annotations
 
 import argparse
 import contextlib
+import os
 import sys
 import time
 from collections.abc import Callable
@@ -41,7 +46,6 @@ from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.serialization import deserialize_message
 from rclpy.subscription import Subscription
-from rclpy.utilities import remove_ros_args
 from rosbags.interfaces import Connection, Qos, QosDurability, QosHistory, QosLiveliness, QosReliability, QosTime
 from rosbags.rosbag2 import StoragePlugin, Writer
 from rosbags.rosbag2.storage_mcap import McapWriter
@@ -49,7 +53,7 @@ from rosbags.typesys import Stores, get_typestore
 from rosgraph_msgs.msg import Clock
 from std_msgs.msg import Float64MultiArray, String
 
-from gfvsi_common.lockstep import IDLE_S, fast_subscriptions, run_nodes
+from gfvsi_common.lockstep import IDLE_S, fast_subscriptions, non_ros_args, run_nodes
 from gfvsi_interfaces import schema as io
 from gfvsi_interfaces import wire
 from inverter_plant import load_parameters
@@ -208,6 +212,9 @@ class BagRecorder(Node):
         typestore = get_typestore(Stores.ROS2_JAZZY)
         self._writer: Writer | None = Writer(self.output, version=BAG_VERSION, storage_plugin=StoragePlugin.MCAP)
         self._writer.open()
+        self._dir_fd = os.open(self.output, os.O_RDONLY | os.O_DIRECTORY | os.O_CLOEXEC)
+        self._dir_path = self.output.resolve()
+        self._writer.metapath = Path(f"/proc/self/fd/{self._dir_fd}") / "metadata.yaml"  # rosbags writes it at close
         self._subscriptions_recorded: list[Subscription] = []
         for index, topic in enumerate(TOPICS):
             connection = self._writer.add_connection(
@@ -322,7 +329,13 @@ class BagRecorder(Node):
         if writer is None:
             return
         writer.close()
+        where = Path(os.readlink(f"/proc/self/fd/{self._dir_fd}"))
+        os.close(self._dir_fd)
         counts = ", ".join(f"{topic.field} {count}" for topic, count in zip(TOPICS, self.counts, strict=True))
+        if where != self._dir_path:
+            print(f"{NODE_NAME}: {self.output} was moved to {where} while it was recorded; closed it there "
+                  f"({counts})", file=sys.stderr)
+            return
         print(f"{NODE_NAME}: closed {self.output} ({counts})", file=sys.stderr)
 
     def destroy_node(self) -> None:
@@ -343,7 +356,7 @@ def main(args: list[str] | None = None) -> int:
         f"read-only 'topics' lists what is recorded: {', '.join(topic.name for topic in TOPICS)}. "
         f"Counts are published on {io.RECORDER_STATUS_TOPIC} (labels {wire.RECORDER_STATUS.label}).",
     )
-    parser.parse_args(remove_ros_args(argv)[1:])
+    parser.parse_args(non_ros_args(argv, NODE_NAME))
     return run_nodes([BagRecorder], NODE_NAME, argv)
 
 
