@@ -32,6 +32,9 @@ def test_lti_model_equals_the_runtime_controller(preset: str) -> None:
     n = 400
     signals = {"i_ref": rng.normal(0, 2, n), "i_inv": rng.normal(0, 2, n), "v_pcc": rng.normal(0, 5, n),
                "i_l": rng.normal(0, 2, n)}
+    # pr_paper_il's runtime takes the first difference of v_pcc as zero (no previous sample), its LTI law from a
+    # zero previous sample: the two agree from a first sample of 0.
+    signals["v_pcc"][0] = 0.0
     runtime = build_controller(preset, PARAMS)
     got = []
     for k in range(n):
