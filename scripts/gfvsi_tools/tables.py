@@ -25,12 +25,10 @@ from typing import Any, Literal, get_type_hints
 
 import numpy as np
 import pandas as pd
-from rosbags.highlevel import AnyReader, AnyReaderError
-from rosbags.typesys import Stores, get_typestore
 
 from gfvsi_interfaces import schema
 
-from .analysis.bag_reader import ARRAY_TYPE, BagFormatError, resolve_bag_path
+from .analysis.bag_reader import ARRAY_TYPE, BagFormatError, RecordedTopic, read_topics, resolve_bag_path
 
 __all__ = ["FORMATS", "export_run", "main", "read_run", "table_file_name"]
 
@@ -52,16 +50,24 @@ def _dtype(topic: str, label: str) -> type:
     return _DTYPES.get(annotation, np.float64)
 
 
-def _labelled(topic: str, rows: list[tuple[str, Any]], bag: Path) -> pd.DataFrame:
-    label = rows[0][0]
-    for index, (other, _data) in enumerate(rows):
-        if other != label:
-            raise BagFormatError(f"{bag}: {topic} labels change at message {index} ({label!r} -> {other!r}); "
-                                 "a table needs one layout per topic")
+def _labelled(topic: str, recorded: RecordedTopic, bag: Path) -> pd.DataFrame:
+    if recorded.values is not None:
+        assert recorded.label is not None
+        label, matrix = recorded.label, recorded.values
+    else:
+        rows = [(dims[0].label if (dims := m.layout.dim) else "", m.data) for m in recorded.messages or []]
+        label = rows[0][0]
+        for index, (other, _data) in enumerate(rows):
+            if other != label:
+                raise BagFormatError(f"{bag}: {topic} labels change at message {index} ({label!r} -> {other!r}); "
+                                     "a table needs one layout per topic")
+        try:
+            matrix = np.asarray([data for _label, data in rows], dtype=np.float64)
+        except ValueError:  # messages of different lengths
+            matrix = np.zeros(0)
     names = label.split(",") if label else []
     if len(set(names)) != len(names) or "step" not in names:
         raise BagFormatError(f"{bag}: {topic} is labelled {label!r}: the labels must be distinct and include step")
-    matrix = np.asarray([data for _label, data in rows], dtype=np.float64)
     if matrix.ndim != 2 or matrix.shape[1] != len(names):
         raise BagFormatError(f"{bag}: {topic} messages do not all hold {len(names)} values for the labels {label!r}")
     frame = pd.DataFrame({name: matrix[:, j] for j, name in enumerate(names)})
@@ -109,23 +115,18 @@ def read_run(path: str | Path) -> dict[str, pd.DataFrame]:
         If the path is not a readable bag, or a labelled topic changes its labels or sizes.
     """
     bag = resolve_bag_path(path)
-    typestore = get_typestore(Stores.ROS2_JAZZY)
-    labelled: dict[str, list[tuple[str, Any]]] = {}
-    other: dict[str, list[dict[str, Any]]] = {}
-    try:
-        with AnyReader([bag], default_typestore=typestore) as reader:
-            known = [c for c in reader.connections if c.msgtype == ARRAY_TYPE or c.msgtype in _ROWS]
-            for con, stamp, raw in reader.messages(connections=known):
-                msg = reader.deserialize(raw, con.msgtype)
-                if con.msgtype == ARRAY_TYPE:
-                    dims = msg.layout.dim
-                    labelled.setdefault(con.topic, []).append((dims[0].label if dims else "", msg.data))
-                else:
-                    other.setdefault(con.topic, []).append(_ROWS[con.msgtype](stamp, msg))
-    except (AnyReaderError, FileNotFoundError) as err:
-        raise BagFormatError(f"{bag}: not a readable rosbag2 bag: {err}") from err
-    tables = {topic: _labelled(topic, rows, bag) for topic, rows in labelled.items()}
-    tables |= {topic: pd.DataFrame(rows) for topic, rows in other.items()}
+    recorded = read_topics(bag, lambda types: {t for t, msgtype in types.items()
+                                               if msgtype == ARRAY_TYPE or msgtype in _ROWS})
+    tables = {}
+    for topic, messages in recorded.items():
+        if not len(messages.log_time_ns):
+            continue
+        if messages.msgtype == ARRAY_TYPE:
+            tables[topic] = _labelled(topic, messages, bag)
+        else:
+            row = _ROWS[messages.msgtype]
+            tables[topic] = pd.DataFrame([row(int(stamp), msg) for stamp, msg in
+                                          zip(messages.log_time_ns.tolist(), messages.messages or [], strict=True)])
     return dict(sorted(tables.items()))
 
 

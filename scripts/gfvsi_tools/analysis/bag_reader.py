@@ -4,25 +4,32 @@ Fields are found by the comma-separated labels in ``layout.dim[0].label`` (:mod:
 position. A graph run in a namespace (``/inv1/inverter/measurement``) is read the same way; a bag holding several
 namespaces needs ``namespace``. A bag whose required topics or labels are missing, whose labels are unknown, or
 that holds no messages is refused with a :class:`BagFormatError` that says which.
+
+An MCAP bag's per-step topics are read a chunk at a time (:mod:`.mcap_bulk`: their fixed CDR layout decoded with
+numpy, >1 M messages/s); anything else (a sqlite3 bag, a topic of another layout, the other message types) is
+deserialised by rosbags, with the same result, bit for bit.
 """
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 import numpy as np
-from rosbags.highlevel import AnyReader, AnyReaderError
-from rosbags.typesys import Stores, get_typestore
+from mcap.exceptions import McapError
 
 from gfvsi_interfaces import schema
+
+from .mcap_bulk import ARRAY_TYPE, read_mcap
 
 # Topics in the root namespace; a namespaced graph's are these with its namespace in front.
 MEASUREMENT = "/" + schema.MEASUREMENT_TOPIC
 REFERENCE = "/" + schema.REFERENCE_TOPIC
 COMMAND = "/" + schema.COMMAND_TOPIC
 ROSOUT = "/rosout"
-ARRAY_TYPE = "std_msgs/msg/Float64MultiArray"
+LOG_TYPE = "rcl_interfaces/msg/Log"
 
 #: Every label each per-step topic may carry; a label outside this set is refused.
 KNOWN_FIELDS: dict[str, tuple[str, ...]] = {
@@ -157,48 +164,117 @@ def _parse_labels(label: str, topic: str, bag: Path, index: int) -> tuple[str, .
     return names
 
 
-def _read_tables(reader: AnyReader, bag: Path, names: dict[str, str]) -> dict[str, TopicTable]:
-    """Read the per-step topics ``names`` (name in the bag -> root-namespace name) as tables keyed by the latter."""
-    topics = list(names.values())
-    connections = [c for c in reader.connections if c.topic in names]
-    for con in connections:
-        if con.msgtype != ARRAY_TYPE:
-            raise BagFormatError(f"{bag}: topic {con.topic} has type {con.msgtype}, expected {ARRAY_TYPE}")
-    rows: dict[str, list[np.ndarray]] = {topic: [] for topic in topics}
-    labels: dict[str, tuple[str, ...]] = {}
-    raw_labels: dict[str, str] = {}
-    for con, _stamp, raw in reader.messages(connections=connections):
-        msg = reader.deserialize(raw, con.msgtype)
-        topic = names[con.topic]
-        index = len(rows[topic])
-        dims = msg.layout.dim  # type: ignore[attr-defined]
+@dataclass
+class RecordedTopic:
+    """The messages of one recorded topic, in bag-time order.
+
+    Attributes
+    ----------
+    msgtype : str
+        ROS message type.
+    log_time_ns : ndarray of int64
+        Bag time of each message, ns.
+    label, values : str and ndarray, or None
+        A labelled array topic of one layout read in place: its label and the (n_messages, n_fields) values.
+    messages : list or None
+        Otherwise the messages as rosbags deserialises them.
+    """
+
+    msgtype: str
+    log_time_ns: np.ndarray
+    label: str | None = None
+    values: np.ndarray | None = None
+    messages: list[Any] | None = None
+
+
+def read_topics(path: str | Path, select: Callable[[dict[str, str]], set[str]]) -> dict[str, RecordedTopic]:
+    """Read the topics of a bag that ``select`` picks from every recorded ``{topic: message type}``.
+
+    MCAP bags are read in bulk (:func:`.mcap_bulk.read_mcap`), other storage with rosbags' ``AnyReader``; a topic
+    not read in place is deserialised by rosbags (the Jazzy type store). Every selected topic is in the result,
+    those without messages too.
+
+    Raises
+    ------
+    BagFormatError
+        If the bag cannot be read.
+    """
+    bag = resolve_bag_path(path)
+    try:
+        bulk = read_mcap(bag)
+    except (McapError, OSError, ValueError, IndexError) as err:
+        raise BagFormatError(f"{bag}: not a readable rosbag2 bag: {err}") from err
+    from rosbags.highlevel import AnyReader, AnyReaderError  # only here: rosbags and its type store take ~0.5 s
+    from rosbags.serde import SerdeError
+    from rosbags.typesys import Stores, get_typestore
+
+    try:
+        if bulk is not None:
+            wanted = select({name: topic.msgtype for name, topic in bulk.items()})
+            out = {}
+            typestore = None
+            for name in wanted:
+                topic = bulk[name]
+                if topic.raw is None:
+                    out[name] = RecordedTopic(topic.msgtype, topic.log_time_ns, topic.label, topic.values)
+                    continue
+                typestore = typestore or get_typestore(Stores.ROS2_JAZZY)
+                messages = [typestore.deserialize_cdr(raw, topic.msgtype) for raw in topic.raw]
+                out[name] = RecordedTopic(topic.msgtype, topic.log_time_ns, messages=messages)
+            return out
+        with AnyReader([bag], default_typestore=get_typestore(Stores.ROS2_JAZZY)) as reader:
+            wanted = select({c.topic: c.msgtype for c in reader.connections})
+            stamps: dict[str, list[int]] = {name: [] for name in wanted}
+            messages_of: dict[str, list[Any]] = {name: [] for name in wanted}
+            types = {c.topic: c.msgtype for c in reader.connections}
+            for con, stamp, raw in reader.messages(connections=[c for c in reader.connections if c.topic in wanted]):
+                stamps[con.topic].append(stamp)
+                messages_of[con.topic].append(reader.deserialize(raw, con.msgtype))
+        return {name: RecordedTopic(types[name], np.asarray(stamps[name], dtype=np.int64), messages=messages_of[name])
+                for name in wanted}
+    except (AnyReaderError, SerdeError, FileNotFoundError) as err:
+        raise BagFormatError(f"{bag}: not a readable rosbag2 bag: {err}") from err
+
+
+def _rows(recorded: RecordedTopic, topic: str, bag: Path) -> tuple[tuple[str, ...], np.ndarray]:
+    """Return the labels and the (n_messages, n_labels) values of a per-step topic, each message's labels checked."""
+    if recorded.values is not None:
+        assert recorded.label is not None
+        return _parse_labels(recorded.label, topic, bag, 0), recorded.values
+    rows: list[np.ndarray] = []
+    labels: tuple[str, ...] = ()
+    raw_label = ""
+    for index, msg in enumerate(recorded.messages or []):
+        dims = msg.layout.dim
         if not dims:
             raise BagFormatError(f"{bag}: {topic} message {index} has no layout.dim, so no field labels")
         label = dims[0].label
-        if topic not in labels:
-            labels[topic] = _parse_labels(label, topic, bag, index)
-            raw_labels[topic] = label
-        elif label != raw_labels[topic]:
+        if index == 0:
+            labels, raw_label = _parse_labels(label, topic, bag, index), label
+        elif label != raw_label:
             _parse_labels(label, topic, bag, index)
-            raise BagFormatError(
-                f"{bag}: {topic} labels change at message {index} ({raw_labels[topic]!r} -> {label!r})"
-            )
-        data = np.asarray(msg.data, dtype=np.float64)  # type: ignore[attr-defined]
-        if data.size != len(labels[topic]):
-            raise BagFormatError(
-                f"{bag}: {topic} message {index} has {data.size} values for {len(labels[topic])} labels"
-            )
-        rows[topic].append(data)
+            raise BagFormatError(f"{bag}: {topic} labels change at message {index} ({raw_label!r} -> {label!r})")
+        data = np.asarray(msg.data, dtype=np.float64)
+        if data.size != len(labels):
+            raise BagFormatError(f"{bag}: {topic} message {index} has {data.size} values for {len(labels)} labels")
+        rows.append(data)
+    return labels, np.vstack(rows) if rows else np.zeros((0, len(labels)))
 
+
+def _read_tables(recorded: dict[str, RecordedTopic], bag: Path, names: dict[str, str]) -> dict[str, TopicTable]:
+    """Return the per-step topics ``names`` (name in the bag -> root-namespace name) as tables keyed by the latter."""
+    for name in names:
+        if recorded[name].msgtype != ARRAY_TYPE:
+            raise BagFormatError(f"{bag}: topic {name} has type {recorded[name].msgtype}, expected {ARRAY_TYPE}")
     tables = {}
-    for topic, topic_rows in rows.items():
-        if not topic_rows:
+    for name, topic in names.items():
+        if not len(recorded[name].log_time_ns):
             continue
-        matrix = np.vstack(topic_rows)
-        columns = {name: matrix[:, j] for j, name in enumerate(labels[topic])}
+        labels, matrix = _rows(recorded[name], topic, bag)
+        columns = {label: matrix[:, j] for j, label in enumerate(labels)}
         step = np.rint(columns["step"]).astype(np.int64)
         order = np.argsort(step, kind="stable")
-        columns = {name: col[order] for name, col in columns.items()}
+        columns = {label: col[order] for label, col in columns.items()}
         columns["step"] = step[order]
         duplicates = np.flatnonzero(np.diff(columns["step"]) == 0)
         if duplicates.size:
@@ -210,15 +286,13 @@ def _read_tables(reader: AnyReader, bag: Path, names: dict[str, str]) -> dict[st
     return tables
 
 
-def _read_trip_log(reader: AnyReader) -> list[LogLine]:
+def _read_trip_log(recorded: RecordedTopic) -> list[LogLine]:
     lines = []
-    connections = [c for c in reader.connections if c.topic == ROSOUT and c.msgtype == "rcl_interfaces/msg/Log"]
-    for con, _stamp, raw in reader.messages(connections=connections):
-        msg = reader.deserialize(raw, con.msgtype)
-        text = str(msg.msg)  # type: ignore[attr-defined]
+    for msg in recorded.messages or []:
+        text = str(msg.msg)
         if "trip" in text.lower():
-            stamp = msg.stamp  # type: ignore[attr-defined]
-            lines.append(LogLine(stamp.sec + 1e-9 * stamp.nanosec, str(msg.name), text))  # type: ignore[attr-defined]
+            stamp = msg.stamp
+            lines.append(LogLine(stamp.sec + 1e-9 * stamp.nanosec, str(msg.name), text))
     return lines
 
 
@@ -258,26 +332,26 @@ def read_run(path: str | Path, *, default_ts: float | None = None, namespace: st
         If the bag cannot be opened, lacks a required topic or label, has unknown labels, or is empty.
     """
     bag = resolve_bag_path(path)
-    typestore = get_typestore(Stores.ROS2_JAZZY)
-    try:
-        with AnyReader([bag], default_typestore=typestore) as reader:
-            recorded = {c.topic for c in reader.connections}
-            storage = _storage_name(bag)
-            if not recorded:
-                raise BagFormatError(f"{bag}: the bag is empty (no topics); was the recorder started?")
-            prefix = _namespace(bag, recorded, namespace)
-            names = {prefix + topic: topic for topic in KNOWN_FIELDS if prefix + topic in recorded}
-            present = set(names.values()) | recorded
-            missing = [t for t in REQUIRED_TOPICS if t not in present]
-            if missing:
-                raise BagFormatError(
-                    f"{bag}: missing topic(s) {', '.join(missing)} (found: {', '.join(sorted(present))}); "
-                    "record every graph topic with the gfvsi recorder"
-                )
-            tables = _read_tables(reader, bag, names)
-            trip_log = _read_trip_log(reader) if ROSOUT in present else []
-    except (AnyReaderError, FileNotFoundError) as err:
-        raise BagFormatError(f"{bag}: not a readable rosbag2 bag: {err}") from err
+    names: dict[str, str] = {}  # per-step topic in the bag -> its root-namespace name
+
+    def select(recorded: dict[str, str]) -> set[str]:
+        if not recorded:
+            raise BagFormatError(f"{bag}: the bag is empty (no topics); was the recorder started?")
+        prefix = _namespace(bag, set(recorded), namespace)
+        names.update({prefix + topic: topic for topic in KNOWN_FIELDS if prefix + topic in recorded})
+        present = set(names.values()) | set(recorded)
+        missing = [t for t in REQUIRED_TOPICS if t not in present]
+        if missing:
+            raise BagFormatError(
+                f"{bag}: missing topic(s) {', '.join(missing)} (found: {', '.join(sorted(present))}); "
+                "record every graph topic with the gfvsi recorder"
+            )
+        return set(names) | ({ROSOUT} if recorded.get(ROSOUT) == LOG_TYPE else set())
+
+    recorded = read_topics(bag, select)
+    storage = _storage_name(bag)
+    tables = _read_tables(recorded, bag, names)
+    trip_log = _read_trip_log(recorded[ROSOUT]) if ROSOUT in recorded else []
 
     empty = [t for t in REQUIRED_TOPICS if t not in tables]
     if empty:

@@ -10,6 +10,7 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 from rclpy.serialization import deserialize_message, serialize_message
 from std_msgs.msg import Float64MultiArray, MultiArrayDimension
 
+from .cdr import array_layout
 from .schema import Command, LabelError, Measurement, RecorderStatus, Reference, Status, reorder
 
 __all__ = ["CLOCK_QOS", "COMMAND", "LATCHED_QOS", "MEASUREMENT", "RECORDER_STATUS", "REFERENCE", "STATUS", "STEP_QOS",
@@ -54,17 +55,22 @@ class Layout(Generic[R]):
         self._message.layout.dim = [
             MultiArrayDimension(label=self.label, size=len(self.fields), stride=len(self.fields))
         ]
-        # Where rclpy's serialisation of this layout puts the label, and how long its messages are: a message of
-        # that length with that label there holds this layout's values as its last bytes, little-endian float64
-        # (CDR_LE). Padding bytes are not compared: rmw leaves them uninitialised.
+        # Where the serialisation of this layout puts the label, and how long its messages are (.cdr, which the bag
+        # analysis reads by too, checked here against rclpy's): a message of that length with that label there
+        # holds this layout's values as its last bytes, little-endian float64 (CDR_LE). Padding bytes are not
+        # compared: rmw leaves them uninitialised.
         self._message.data = array("d", [0.0] * len(self.fields))
         cdr = serialize_message(self._message)
+        self.cdr_layout = array_layout(self.label, len(self.fields))
+        if not (len(cdr) == self.cdr_layout.size
+                and all(cdr[at:at + len(part)] == part for at, part in self.cdr_layout.signature)):
+            raise RuntimeError(f"rclpy serialises {self.label!r} other than gfvsi_interfaces.cdr says")
         self._cdr_header = cdr[:4]
         self._cdr_label = self.label.encode()
         self._cdr_label_at = cdr.index(self._cdr_label)
         self._cdr_label_end = self._cdr_label_at + len(self._cdr_label)
-        self._cdr_size = len(cdr)
-        self._cdr_values_at = len(cdr) - 8 * len(self.fields)
+        self._cdr_size = self.cdr_layout.size
+        self._cdr_values_at = self.cdr_layout.values_at
         self._values = struct.Struct(f"<{len(self.fields)}d")
         self._step = struct.Struct("<d")
         self._cdr_template = _zero_padding(cdr, self._message, self._cdr_label_at, self._cdr_label,
