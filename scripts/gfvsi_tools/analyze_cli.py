@@ -7,12 +7,6 @@ import sys
 from collections.abc import Sequence
 from pathlib import Path
 
-from gfvsi_bringup.scenario import ScenarioError
-from gfvsi_tools.analysis.bag_reader import BagFormatError, resolve_bag_path
-from gfvsi_tools.analysis.config import ConfigError, load_analysis_config
-from gfvsi_tools.analysis.pipeline import analyse_bag
-from gfvsi_tools.analysis.report import build_report
-
 DESCRIPTION = """\
 Analyse one or more recorded gfvsi bags (rosbag2, MCAP or sqlite3) and write report.md, summary.json and PNG figures.
 
@@ -53,6 +47,8 @@ def build_parser() -> argparse.ArgumentParser:
 
 def default_out_dir(bags: Sequence[Path]) -> Path:
     """``<run>/analysis`` beside a single bag, ``./analysis`` for several."""
+    from gfvsi_tools.analysis.bag_reader import resolve_bag_path
+
     if len(bags) == 1:
         return resolve_bag_path(bags[0]).parent / "analysis"
     return Path("analysis")
@@ -62,6 +58,13 @@ def main(argv: Sequence[str] | None = None) -> int:
     """Run the CLI; returns the exit status."""
     parser = build_parser()
     args = parser.parse_args(argv)
+    # The analysis loads only now, so that --help and usage errors answer at once.
+    from gfvsi_bringup.scenario import ScenarioError
+    from gfvsi_tools.analysis.bag_reader import BagFormatError
+    from gfvsi_tools.analysis.config import ConfigError, load_analysis_config
+    from gfvsi_tools.analysis.pipeline import analyse_bag
+    from gfvsi_tools.analysis.report import build_report
+
     missing = [str(b) for b in args.bags if not b.exists()]
     if missing:
         parser.error(f"no such bag: {', '.join(missing)}")

@@ -14,7 +14,6 @@ from inverter_plant import SystemParameters, load_parameters
 from .bag_reader import RunData, read_run
 from .config import AnalysisConfig, load_analysis_config
 from .harmonics import HarmonicSummary, HarmonicWindow, analyse_windows, summarise_windows
-from .limit import segment_limit_pct
 from .power import CyclePower, per_cycle_power
 from .stability import Oscillation, Trip, detect_growing_oscillation, find_trips
 from .transient import StepResponse, step_response
@@ -250,6 +249,8 @@ def analyse_run(
             continue
         segment = _segment(run, plan, slice(start, stop), prev_peak, params, config, trip_index)
         if limit and not plan.warmup and not segment.tripped:
+            from .limit import segment_limit_pct  # here: an analysis without the limit need not load its solver
+
             segment.tracking_limit_pct = segment_limit_pct(params, run.t, run.i_ref, run.i_inv, run.v_inv,
                                                            plan.t_start, plan.t_end, plan.l_th_h, plan.r_th_ohm)
         segments.append(segment)

@@ -20,7 +20,6 @@ from typing import Any
 
 from . import figures
 from .events import segment_text
-from .limit import segment_limit_pct
 from .pipeline import RunAnalysis, SegmentResult
 from .report import segment_dict
 
@@ -168,6 +167,8 @@ def _limit(analysis: RunAnalysis, segment: SegmentResult) -> float | None:
         return segment.tracking_limit_pct
     if segment.tripped:
         return None
+    from .limit import segment_limit_pct  # here: a comparison without the limit need not load its solver
+
     run, plan = analysis.run, segment.plan
     segment.tracking_limit_pct = segment_limit_pct(analysis.params, run.t, run.i_ref, run.i_inv, run.v_inv,
                                                    plan.t_start, plan.t_end, plan.l_th_h, plan.r_th_ohm)

@@ -8,7 +8,8 @@ computation delay of a digital controller (the command computed from the samples
 k + 1, exactly as :mod:`inverter_plant.closed_loop` and the lockstep graph do). :func:`closed_loop` closes that
 delayed plant with any discrete LTI controller (python-control ``StateSpace``, one output ``v_inv``) whose inputs are
 named from :data:`LOOP_SIGNALS`; the H-infinity verification, the PR loop analysis, the margin sweep and the
-observer design's tuning all take their loop from here.
+observer design's tuning all take their loop from here. Its matrices come from :mod:`inverter_plant.discretize`
+(no python-control), for code that needs only them.
 
 Loop-at-the-input quantities are those of the loop broken at the bridge command: ``L_i(z) = -K_y(z) G_y(z)`` with
 ``K_y`` the controller from the measurements and ``G_y`` the delayed plant (``z^-1`` included) from ``v_inv`` to
@@ -23,9 +24,9 @@ from dataclasses import dataclass
 
 import control
 import numpy as np
-import scipy.linalg
 
-from .model import INPUTS, OUTPUTS, STATES, state_space
+from .discretize import discrete_matrices
+from .model import INPUTS, OUTPUTS
 from .parameters import SystemParameters
 
 __all__ = [
@@ -60,15 +61,6 @@ def frequency_grid(params: SystemParameters) -> np.ndarray:
     return np.unique(np.concatenate([np.logspace(0.0, math.log10(0.4999 / params.ts), _N_FREQ), *bands]))
 
 
-def _zoh(a: np.ndarray, b: np.ndarray, ts: float) -> tuple[np.ndarray, np.ndarray]:
-    """Exact zero-order-hold ``(Phi, Gamma)`` of ``dx/dt = A x + B u`` over ``ts`` (one matrix exponential)."""
-    n, m = b.shape
-    block = np.zeros((n + m, n + m))
-    block[:n, :n], block[:n, n:] = a * ts, b * ts
-    expm = scipy.linalg.expm(block)
-    return expm[:n, :n], expm[:n, n:]
-
-
 def discrete_plant(params: SystemParameters, l_th: float = 0.0, r_th: float = 0.0, *,
                    outputs: Sequence[str] = OUTPUTS, delay: bool = False) -> control.StateSpace:
     """Return the plant a digital controller sees: eqs. (1)-(3) sampled exactly with a zero-order hold at ``params.ts``.
@@ -95,22 +87,7 @@ def discrete_plant(params: SystemParameters, l_th: float = 0.0, r_th: float = 0.
         held over the period too (an approximation: the simulator takes it linear in time) and is not delayed; it
         reaches ``v_pcc`` directly.
     """
-    unknown = [name for name in outputs if name not in OUTPUTS]
-    if unknown:
-        raise ValueError(f"outputs {unknown} are not among the plant outputs {OUTPUTS}")
-    continuous = state_space(params, l_th, r_th)
-    rows = [OUTPUTS.index(name) for name in outputs]
-    phi, gamma = _zoh(continuous.A, continuous.B, params.ts)
-    a, b, c, d = phi, gamma, continuous.C[rows], continuous.D[rows]
-    states = list(STATES)
-    if delay:
-        n = len(STATES)
-        a = np.zeros((n + 1, n + 1))
-        a[:n, :n], a[:n, n] = phi, gamma[:, 0]
-        b = np.zeros((n + 1, 2))
-        b[n, 0], b[:n, 1] = 1.0, gamma[:, 1]
-        c = np.hstack([c, np.zeros((len(rows), 1))])  # d stays: the plant has no direct term from v_inv
-        states.append("v_applied")
+    a, b, c, d, states = discrete_matrices(params, l_th, r_th, outputs=outputs, delay=delay)
     return control.ss(a, b, c, d, params.ts, states=states, inputs=list(INPUTS), outputs=list(outputs))
 
 

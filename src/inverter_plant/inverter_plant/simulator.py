@@ -12,8 +12,6 @@ import cmath
 import math
 
 import numpy as np
-import scipy.linalg
-import scipy.optimize
 
 from gfvsi_interfaces.schema import Measurement
 
@@ -35,6 +33,8 @@ def van_loan(a: np.ndarray, b: np.ndarray, duration: float) -> tuple[np.ndarray,
     block[:n, :n] = a * duration
     block[:n, n : n + m] = b * duration
     block[n : n + m, n + m :] = np.eye(m)
+    import scipy.linalg  # here, not at the top: the bag analysis reads the plant's defaults, and scipy takes ~0.7 s
+
     exponential = scipy.linalg.expm(block)
     return exponential[:n, :n], exponential[:n, n : n + m], exponential[:n, n + m :]
 
@@ -249,6 +249,8 @@ class InverterPlant:
 
             def i_l_at(tau: float) -> float:
                 return self._full.span(start, tau, clamp, v_th0, v_th0 + slope * tau)[0]
+
+            import scipy.optimize  # here, not at the top: as scipy.linalg above (loaded once, then a look-up)
 
             zero_at = scipy.optimize.brentq(i_l_at, 0.0, ts, xtol=1e-13)
             self._x = self._full.span(start, zero_at, clamp, v_th0, v_th0 + slope * zero_at)

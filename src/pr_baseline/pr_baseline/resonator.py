@@ -16,7 +16,6 @@ import math
 from typing import TYPE_CHECKING
 
 import numpy as np
-from scipy.optimize import minimize_scalar
 
 if TYPE_CHECKING:
     import control
@@ -105,6 +104,8 @@ def peak_frequency(system, f_guess: float, span: float = 0.05) -> float:
     grid = np.linspace(low, high, 2001)
     best = grid[int(np.argmin([negative_magnitude(f) for f in grid]))]
     step = grid[1] - grid[0]
+    from scipy.optimize import minimize_scalar  # here, not at the top: reading the gains must not load scipy
+
     result = minimize_scalar(negative_magnitude, bounds=(best - step, best + step), method="bounded",
                              options={"xatol": 1e-9})
     return float(result.x)
