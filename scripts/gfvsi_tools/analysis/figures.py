@@ -4,6 +4,12 @@ Time axes start at t = 0 (the scenario proper) unless the warm-up is asked for; 
 with what changed (``L_Th 0.53 mH``, ``150 % load``), trips a dashed red line; below the full view, a zoomed panel of
 +-2 fundamental cycles around each event. Legends sit outside the data, every axis has its unit. Figures are drawn on
 :class:`matplotlib.figure.Figure` objects and rendered with the Agg backend: no GUI, no pyplot global state.
+
+The layout is fixed in inches (:func:`_grids`: margins for the labels, a right margin sized to the longest legend
+entry) rather than solved by constrained layout, which measured every tick label's extent on each save and took half
+of a figure's time; titles are placed at the top of their axes (``y=1.0``: no axis has tick labels above, so the
+automatic placement, which measures the axes' tick labels again, has nothing to avoid); PNGs are written at zlib
+level 1.
 """
 
 from __future__ import annotations
@@ -14,7 +20,9 @@ from typing import Any
 
 import numpy as np
 from matplotlib.axes import Axes
-from matplotlib.figure import Figure, SubFigure
+from matplotlib.figure import Figure
+from matplotlib.ticker import FuncFormatter
+from matplotlib.transforms import ScaledTranslation
 
 from .events import segment_text
 from .pipeline import RunAnalysis, SegmentResult
@@ -23,8 +31,16 @@ __all__ = ["ZOOM_CYCLES", "overlay_figure", "overlay_plot", "power_figure", "spe
            "tracking_figure", "tracking_plot", "verdict_figure"]
 
 DPI = 120
+#: zlib level of the PNGs: level 1 writes them 2-3x faster than the default 6, files ~1.5x larger.
+PNG_COMPRESSION = 1
+#: Margins of every figure, inches: left (tick labels and y label), bottom (x label), between stacked axes sharing x.
+_LEFT_IN, _BOTTOM_IN, _GAP_IN = 0.9, 0.6, 0.22
+_XLABEL_IN, _YLABEL_IN = 0.26, 0.5  # axis labels from their axes: past the tick labels (4-5 digits at 10 pt)
+_CHAR_IN = 0.068  # width of one character of a "small" legend entry, inches (DejaVu Sans at 8.3 pt, on average)
 #: Half-width of the zoomed panels around an event, fundamental cycles.
 ZOOM_CYCLES = 2.0
+#: Log-axis tick labels as plain numbers (0.001 .. 100): the default's mathtext took a third of a spectrum figure.
+_PLAIN = FuncFormatter(lambda value, _pos: f"{value:g}")
 _LEGEND: dict[str, Any] = {"loc": "upper left", "bbox_to_anchor": (1.01, 1.0), "borderaxespad": 0.0,
                            "fontsize": "small"}
 
@@ -65,9 +81,61 @@ def _mark(ax: Axes, events: list[_Event], trips: list[float], label: bool) -> No
                         textcoords="offset points", fontsize="small", color="tab:red", ha="left", va="bottom")
 
 
-def _save(fig: Figure, path: Path) -> Path:
-    fig.savefig(path, dpi=DPI, format="png")
+def _place_labels(fig: Figure, xlabel_in: float) -> None:
+    """Put every axis label a fixed distance from its axes, below the x and left of the y tick labels.
+
+    Placed automatically, each label measures the tick labels of every axes sharing its axis, on every draw;
+    ``xlabel_in`` is the x labels' distance below their axes, inches.
+    """
+    for ax in fig.axes:
+        below = ax.transAxes + ScaledTranslation(0.0, -xlabel_in, fig.dpi_scale_trans)
+        left = ax.transAxes + ScaledTranslation(-_YLABEL_IN, 0.0, fig.dpi_scale_trans)
+        ax.xaxis.set_label_coords(0.5, 0.0, transform=below)
+        ax.yaxis.set_label_coords(0.0, 0.5, transform=left)
+
+
+def _save(fig: Figure, path: Path, xlabel_in: float = _XLABEL_IN) -> Path:
+    _place_labels(fig, xlabel_in)
+    fig.savefig(path, dpi=DPI, format="png", pil_kwargs={"compress_level": PNG_COMPRESSION})
     return path
+
+
+def _legend_in(labels: list[str]) -> float:
+    """Right margin for a legend of ``labels`` beside the axes (line handle and padding included), inches."""
+    return 0.2 + 0.75 + _CHAR_IN * max((len(label) for label in labels), default=0)
+
+
+def _grids(fig: Figure, rows: int, *, right_in: float, top_in: float, bottom_in: float = _BOTTOM_IN, zoom: int = 0,
+           zoom_share: float = 0.0) -> tuple[list[Axes], list[Axes]]:
+    """Add ``rows`` stacked axes sharing x and, below them, a row of ``zoom`` panels sharing y; return both lists.
+
+    Parameters
+    ----------
+    fig : Figure
+    rows : int
+        Stacked axes (the last one carries the x tick labels).
+    right_in, top_in : float
+        Right margin (the legends) and top margin (titles, event labels) of the stacked axes, inches.
+    bottom_in : float
+        Bottom margin (the x label and tick labels), inches.
+    zoom : int
+        Panels in the bottom row (none: the stacked axes fill the figure).
+    zoom_share : float
+        Share of the height below ``top_in`` given to the bottom row and the gap above it.
+    """
+    width, height = fig.get_size_inches()
+    split = bottom_in + zoom_share * (height - top_in - bottom_in) if zoom else bottom_in
+    block = height - top_in - split
+    main = fig.add_gridspec(rows, 1, left=_LEFT_IN / width, right=1 - right_in / width, top=1 - top_in / height,
+                            bottom=split / height, hspace=_GAP_IN * rows / max(block - _GAP_IN * (rows - 1), 1e-3))
+    stacked = list(main.subplots(sharex=True, squeeze=False)[:, 0])
+    panels: list[Axes] = []
+    if zoom:
+        # the gap above the panels holds the stacked axes' x label and the panels' titles
+        lower = fig.add_gridspec(1, zoom, left=_LEFT_IN / width, right=1 - 0.2 / width,
+                                 top=(split - 1.0) / height, bottom=bottom_in / height, wspace=0.08)
+        panels = list(lower.subplots(sharey=True, squeeze=False)[0])
+    return stacked, panels
 
 
 def _title(analysis: RunAnalysis) -> str:
@@ -75,12 +143,11 @@ def _title(analysis: RunAnalysis) -> str:
     return f"{analysis.label} ({controller})"
 
 
-def _zoom_row(sub: SubFigure, analyses: list[RunAnalysis], events: list[_Event], reference: bool) -> None:
+def _zoom_row(axes: list[Axes], analyses: list[RunAnalysis], events: list[_Event], reference: bool) -> None:
     """One panel of +-ZOOM_CYCLES cycles around each event: i_inv of every run (and the first run's i_ref)."""
     if not events:
         return
     half = ZOOM_CYCLES / analyses[0].params.f0
-    axes = np.atleast_1d(sub.subplots(1, len(events), sharey=True))
     for ax, event in zip(axes, events, strict=True):
         for i, analysis in enumerate(analyses):
             run = analysis.run
@@ -89,7 +156,7 @@ def _zoom_row(sub: SubFigure, analyses: list[RunAnalysis], events: list[_Event],
                 ax.plot(1e3 * (run.t[near] - event.t), run.i_ref[near], color="k", linestyle="--", linewidth=0.8)
             ax.plot(1e3 * (run.t[near] - event.t), run.i_inv[near], linewidth=0.8)
         ax.axvline(0.0, color="0.4", linestyle=":", linewidth=1.0)
-        ax.set_title(f"{event.text} (t = {event.t:.3f} s)", fontsize="small")
+        ax.set_title(f"{event.text} (t = {event.t:.3f} s)", fontsize="small", y=1.0)
         ax.set_xlabel("time from event (ms)")
         ax.grid(True, alpha=0.3)
     axes[0].set_ylabel("current (A)")
@@ -100,15 +167,15 @@ def tracking_plot(analysis: RunAnalysis, *, warmup: bool = False) -> Figure:
     run = analysis.run
     shown = _shown(analysis, warmup)
     events = _events(analysis, warmup)
-    fig = Figure(figsize=(12, 8.5 if events else 6), layout="constrained")
-    top, bottom = fig.subfigures(2, 1, height_ratios=[2.2, 1.0]) if events else (fig.subfigures(1, 1), None)
-    ax_i, ax_e = top.subplots(2, 1, sharex=True)
+    fig = Figure(figsize=(12, 8.5 if events else 6))
+    (ax_i, ax_e), zooms = _grids(fig, 2, right_in=_legend_in(["i_ref", "i_inv"]), top_in=0.85, zoom=len(events),
+                                 zoom_share=1.0 / 3.2)
     t = run.t[shown]
     ax_i.plot(t, run.i_ref[shown], color="tab:orange", linewidth=1.0, label="i_ref")
     ax_i.plot(t, run.i_inv[shown], color="tab:blue", linewidth=0.8, label="i_inv")
     ax_i.set_ylabel("current (A)")
     ax_i.legend(**_LEGEND)
-    ax_i.set_title(f"{_title(analysis)}: output current and reference", pad=28)
+    ax_i.set_title(f"{_title(analysis)}: output current and reference", pad=28, y=1.0)
     ax_e.plot(t, run.i_ref[shown] - run.i_inv[shown], color="tab:green", linewidth=0.8)
     ax_e.set_ylabel("error i_ref - i_inv (A)")
     ax_e.set_xlabel("time t (s)")
@@ -117,8 +184,7 @@ def tracking_plot(analysis: RunAnalysis, *, warmup: bool = False) -> Figure:
         _mark(ax, events, trips, label)
         ax.grid(True, alpha=0.3)
         ax.set_xlim(float(t[0]), float(t[-1] + run.ts))
-    if bottom is not None:
-        _zoom_row(bottom, [analysis], events, reference=True)
+    _zoom_row(zooms, [analysis], events, reference=True)
     return fig
 
 
@@ -131,8 +197,8 @@ def power_figure(analysis: RunAnalysis, path: Path, *, warmup: bool = False) -> 
     """Per-cycle P and Q with their set-points (top) and v_pcc (bottom), from t = 0 unless ``warmup``."""
     run = analysis.run
     shown = _shown(analysis, warmup)
-    fig = Figure(figsize=(12, 6), layout="constrained")
-    ax_p, ax_v = fig.subplots(2, 1, sharex=True)
+    fig = Figure(figsize=(12, 6))
+    (ax_p, ax_v), _ = _grids(fig, 2, right_in=_legend_in(["P_ref"]), top_in=0.85)
     first = True
     for segment in analysis.segments:
         if segment.plan.warmup and not warmup:
@@ -151,7 +217,7 @@ def power_figure(analysis: RunAnalysis, path: Path, *, warmup: bool = False) -> 
         first = False
     ax_p.set_ylabel("P (kW), Q (kvar) per cycle")
     ax_p.legend(**_LEGEND)
-    ax_p.set_title(f"{_title(analysis)}: power output and PCC voltage", pad=28)
+    ax_p.set_title(f"{_title(analysis)}: power output and PCC voltage", pad=28, y=1.0)
     t = run.t[shown]
     ax_v.plot(t, run.v_pcc[shown], color="tab:red", linewidth=0.8)
     ax_v.set_ylabel("v_pcc (V)")
@@ -182,12 +248,13 @@ def spectrum_plot(analysis: RunAnalysis, segment: SegmentResult) -> Figure | Non
     orders = np.arange(1, config.max_order + 1)
     pct = 100.0 * segment.harmonics.groups_a[1:] / analysis.params.i_rated_rms
     limits = np.array([np.nan] + [config.harmonic_limit_pct(h) for h in orders[1:]])
-    fig = Figure(figsize=(12, 4.8), layout="constrained")
-    ax = fig.subplots()
+    fig = Figure(figsize=(12, 4.8))
+    (ax,), _ = _grids(fig, 1, right_in=_legend_in(["harmonic group (red: over its limit)"]), top_in=0.6)
     colours = ["tab:blue"] + ["tab:red" if p > lim else "tab:green" for p, lim in zip(pct[1:], limits[1:], strict=True)]
     ax.bar(orders, np.maximum(pct, 1e-6), color=colours, width=0.7, label="harmonic group (red: over its limit)")
     ax.step(orders, limits, where="mid", color="k", linestyle="--", linewidth=1.0, label="IEEE 519 limit")
     ax.set_yscale("log")
+    ax.yaxis.set_major_formatter(_PLAIN)
     ax.set_ylim(1e-3, 200)
     ax.set_xlabel(f"harmonic order h (f = h x {analysis.params.f0:g} Hz)")
     ax.set_ylabel("harmonic group current (% of rated RMS)")
@@ -200,7 +267,7 @@ def spectrum_plot(analysis: RunAnalysis, segment: SegmentResult) -> Figure | Non
     ax.set_title(
         f"{_title(analysis)}, segment {segment.plan.index} ({segment_text(segment.plan, analysis.params.s_rated)}, "
         f"{segment.t_start:.3f}-{segment.t_end:.3f} s): THD {thd}, TDD {h.tdd_pct:.2f} %, "
-        f"limits {'pass' if h.limits_pass else 'FAIL'}\n{window}"
+        f"limits {'pass' if h.limits_pass else 'FAIL'}\n{window}", y=1.0
     )
     ax.legend(**_LEGEND)
     ax.grid(True, which="both", alpha=0.3)
@@ -211,9 +278,11 @@ def overlay_plot(analyses: list[RunAnalysis], *, title: str | None = None, warmu
     """Draw runs of one scenario on one time axis (i_inv, error, per-cycle P) with a zoom per event."""
     first = analyses[0]
     events = _events(first, warmup)
-    fig = Figure(figsize=(12, 10.5 if events else 8), layout="constrained")
-    top, bottom = fig.subfigures(2, 1, height_ratios=[3.0, 1.0]) if events else (fig.subfigures(1, 1), None)
-    ax_i, ax_e, ax_p = top.subplots(3, 1, sharex=True)
+    fig = Figure(figsize=(12, 10.5 if events else 8))
+    names = [_title(a) for a in analyses]
+    (ax_i, ax_e, ax_p), zooms = _grids(fig, 3, right_in=_legend_in([f"i_inv {n}" for n in names]
+                                                                   + [f"i_ref ({first.label})"]),
+                                       top_in=0.85, zoom=len(events), zoom_share=1.0 / 4.0)
     run0 = first.run
     shown0 = _shown(first, warmup)
     ax_i.plot(run0.t[shown0], run0.i_ref[shown0], color="k", linewidth=0.8, linestyle="--",
@@ -231,7 +300,7 @@ def overlay_plot(analyses: list[RunAnalysis], *, title: str | None = None, warmu
         p_cyc = np.concatenate([s.power.p_w for s in segments]) if segments else np.zeros(0)
         ax_p.step(t_cyc, p_cyc / 1e3, where="post", label=name)
     ax_i.set_ylabel("current (A)")
-    ax_i.set_title((title or "comparison") + ": " + " vs ".join(_title(a) for a in analyses), pad=28)
+    ax_i.set_title((title or "comparison") + ": " + " vs ".join(_title(a) for a in analyses), pad=28, y=1.0)
     ax_e.set_ylabel("error i_ref - i_inv (A)")
     ax_p.set_ylabel("P per cycle (kW)")
     ax_p.set_xlabel("time t (s)")
@@ -240,8 +309,7 @@ def overlay_plot(analyses: list[RunAnalysis], *, title: str | None = None, warmu
         ax.grid(True, alpha=0.3)
         ax.legend(**_LEGEND)
         ax.set_xlim(t_min, t_max)
-    if bottom is not None:
-        _zoom_row(bottom, analyses, events, reference=True)
+    _zoom_row(zooms, analyses, events, reference=True)
     return fig
 
 
@@ -270,8 +338,9 @@ def verdict_figure(entries: list[dict[str, Any]], metrics: dict[str, str], path:
              "settling_5pct_ms": "5 % settling (ms)", "thd_pct": "THD (%)", "tdd_pct": "TDD (%)"}
     segments = list(dict.fromkeys(e["segment"]["event"] for e in entries))
     controllers = list(dict.fromkeys(name for e in entries for name in e["values"]))
-    fig = Figure(figsize=(12, 2.3 * len(metrics) + 1.0), layout="constrained")
-    axes = np.atleast_1d(fig.subplots(len(metrics), 1, sharex=True))
+    fig = Figure(figsize=(12, 2.3 * len(metrics) + 1.0))
+    axes, _ = _grids(fig, len(metrics), right_in=_legend_in([*controllers, "physical limit"]), top_in=0.45,
+                     bottom_in=1.3)
     width = 0.8 / max(len(controllers), 1)
     x = np.arange(len(segments))
     for ax, metric in zip(axes, metrics, strict=True):
@@ -290,4 +359,4 @@ def verdict_figure(entries: list[dict[str, Any]], metrics: dict[str, str], path:
     axes[-1].set_xticks(x, segments, rotation=15, ha="right")
     axes[-1].set_xlabel("segment (what started it)")
     fig.suptitle(f"{title or 'comparison'}: verdict per segment (less is better; no bar: no value)")
-    return _save(fig, path)
+    return _save(fig, path, xlabel_in=0.8)  # below the slanted segment names
