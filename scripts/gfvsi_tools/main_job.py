@@ -110,54 +110,72 @@ def _steps(job: RunJob) -> int:
     return total_steps(load_scenario_file(job.scenario, job.controller, params), params.ts)
 
 
-def run_jobs(jobs: list[RunJob], workers: int, *, bar: bool = True) -> list[RunOutcome]:
+class Workers:
+    """The worker processes of a job (spawned: each starts rclpy and DDS afresh) and the queue of their progress.
+
+    A context manager; ``pool`` takes the runs, then the comparison's figures (its workers have the analysis loaded).
+    """
+
+    def __init__(self, count: int) -> None:
+        self.count = count
+        self._context = multiprocessing.get_context("spawn")
+
+    def __enter__(self) -> Workers:
+        """Start the manager of the progress queue and the pool."""
+        self._manager = self._context.Manager()
+        self.steps = self._manager.Queue()
+        self.pool = ProcessPoolExecutor(max_workers=self.count, mp_context=self._context)
+        return self
+
+    def __exit__(self, *_exc: object) -> None:
+        """End the pool (cancelling what has not started) and the manager."""
+        self.pool.shutdown(cancel_futures=True)
+        self._manager.shutdown()
+
+
+def run_jobs(jobs: list[RunJob], workers: int | Workers, *, bar: bool = True) -> list[RunOutcome]:
     """Run ``jobs`` on ``workers`` processes side by side (one at a time for 1); return their outcomes in order.
 
     One tqdm bar counts the simulated steps of the whole job. The first failure cancels the jobs not started yet.
     """
+    if isinstance(workers, int):
+        with Workers(workers) as started:
+            return run_jobs(jobs, started, bar=bar)
     from tqdm import tqdm
 
-    context = multiprocessing.get_context("spawn")  # the workers start rclpy afresh: no forked DDS threads
     totals = {job.name: _steps(job) for job in jobs}
     progress = tqdm(total=sum(totals.values()), unit="step", unit_scale=True, desc="make run", disable=not bar,
                     dynamic_ncols=True, file=sys.stderr)
     done: dict[str, int] = dict.fromkeys(totals, 0)
-    with context.Manager() as manager:
-        steps = manager.Queue()
 
-        def advance() -> None:
-            while True:
-                item = steps.get()
-                if item is None:
-                    return
-                name, step = item
-                progress.update(max(0, step - done[name]))
-                done[name] = max(done[name], step)
+    def advance() -> None:
+        while (item := workers.steps.get()) is not None:
+            name, step = item
+            progress.update(max(0, step - done[name]))
+            done[name] = max(done[name], step)
 
-        reader = threading.Thread(target=advance, daemon=True)
-        reader.start()
-        try:
-            with ProcessPoolExecutor(max_workers=workers, mp_context=context) as pool:
-                futures: list[Future[RunOutcome]] = [pool.submit(run_job, job, steps) for job in jobs]
-                pending = set(futures)
-                while pending:
-                    finished, pending = wait(pending, return_when=FIRST_COMPLETED)
-                    for future in finished:
-                        outcome = future.result()
-                        if outcome.error is not None:
-                            for other in pending:
-                                other.cancel()
-                        else:
-                            name = outcome.job.name
-                            progress.update(totals[name] - done[name])
-                            done[name] = totals[name]
-                            progress.write(f"  {name}: {outcome.steps} steps, {outcome.steps_per_s:,.0f} steps/s")
-                return [f.result() if not f.cancelled() else RunOutcome(jobs[i], error="cancelled")
-                        for i, f in enumerate(futures)]
-        finally:
-            steps.put(None)
-            reader.join(timeout=5.0)
-            progress.close()
+    reader = threading.Thread(target=advance, daemon=True)
+    reader.start()
+    try:
+        futures: list[Future[RunOutcome]] = [workers.pool.submit(run_job, job, workers.steps) for job in jobs]
+        pending = set(futures)
+        while pending:
+            finished, pending = wait(pending, return_when=FIRST_COMPLETED)
+            for future in finished:
+                outcome = future.result()
+                if outcome.error is not None:
+                    for other in pending:
+                        other.cancel()
+                else:
+                    name = outcome.job.name
+                    progress.update(totals[name] - done[name])
+                    done[name] = totals[name]
+                    progress.write(f"  {name}: {outcome.steps} steps, {outcome.steps_per_s:,.0f} steps/s")
+        return [RunOutcome(jobs[i], error="cancelled") if f.cancelled() else f.result() for i, f in enumerate(futures)]
+    finally:
+        workers.steps.put(None)
+        reader.join(timeout=5.0)
+        progress.close()
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -187,27 +205,29 @@ def main(argv: list[str] | None = None) -> int:
     jobs = [RunJob(case, controller, out / f"{case}-{controller}", scenarios / f"{case}.yaml", args.bridge,
                    not args.separate, args.warmup)
             for case in CASES for controller in (PRESETS if args.all else CLAIMED)]
-    outcomes = run_jobs(jobs, min(args.jobs, len(jobs)), bar=not args.no_progress)
-    failed = [o.error for o in outcomes if o.error is not None and o.error != "cancelled"]
-    if failed:
-        for error in failed:
-            print(f"make run: {error}", file=sys.stderr)
-        return 1
-    ran = time.perf_counter()
-    for outcome in outcomes:
-        print(outcome.console)
+    with Workers(min(args.jobs, len(jobs))) as workers:
+        outcomes = run_jobs(jobs, workers, bar=not args.no_progress)
+        failed = [o.error for o in outcomes if o.error is not None and o.error != "cancelled"]
+        if failed:
+            for error in failed:
+                print(f"make run: {error}", file=sys.stderr)
+            return 1
+        ran = time.perf_counter()
+        for outcome in outcomes:
+            print(outcome.console)
 
-    from gfvsi_tools.analysis.verdict import compare, write_comparison
+        from gfvsi_tools.analysis.verdict import compare, write_comparison
 
-    runs: dict[str, dict[str, Any]] = {}
-    run_dirs: dict[str, dict[str, str]] = {}
-    for outcome in outcomes:
-        runs.setdefault(outcome.job.case, {})[outcome.job.controller] = outcome.analysis
-        run_dirs.setdefault(outcome.job.case, {})[outcome.job.controller] = str(outcome.job.out)
-    comparison = compare(runs, limit=not args.no_limit, progress=lambda message: print(f"  {message}"))
-    compared = time.perf_counter()
-    written = write_comparison(comparison, runs, out / "comparison", run_dirs=run_dirs, warmup=args.warmup)
-    finished = time.perf_counter()
+        runs: dict[str, dict[str, Any]] = {}
+        run_dirs: dict[str, dict[str, str]] = {}
+        for outcome in outcomes:
+            runs.setdefault(outcome.job.case, {})[outcome.job.controller] = outcome.analysis
+            run_dirs.setdefault(outcome.job.case, {})[outcome.job.controller] = str(outcome.job.out)
+        comparison = compare(runs, limit=not args.no_limit, progress=lambda message: print(f"  {message}"))
+        compared = time.perf_counter()
+        written = write_comparison(comparison, runs, out / "comparison", run_dirs=run_dirs, warmup=args.warmup,
+                                   executor=workers.pool)
+        finished = time.perf_counter()
     parts = ("run_s", "startup_s", "sim_s", "read_s", "analysis_s", "figures_s")
     timing = {"wall_s": finished - started, "jobs": min(args.jobs, len(jobs)), "runs_wall_s": ran - started,
               "limits_s": compared - ran, "comparison_figures_s": finished - compared,

@@ -14,6 +14,7 @@ from __future__ import annotations
 import json
 from collections import Counter
 from collections.abc import Callable
+from concurrent.futures import Executor, Future
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -211,6 +212,15 @@ def _verdict_line(scenario: str, by_controller: dict[str, RunAnalysis], entries:
     return f"{scenario}: " + "; ".join(parts)
 
 
+def _draw(executor: Executor | None, function: Callable[..., Path], *args: Any, **kwargs: Any) -> Future[Path]:
+    """Draw a figure on ``executor``, or here when there is none (its future then done already)."""
+    if executor is not None:
+        return executor.submit(function, *args, **kwargs)
+    done: Future[Path] = Future()
+    done.set_result(function(*args, **kwargs))
+    return done
+
+
 @dataclass
 class ComparisonFiles:
     """What :func:`write_comparison` wrote, and the verdict lines."""
@@ -305,7 +315,8 @@ def _tripped_in(analysis: RunAnalysis, index: int) -> bool:
 
 
 def write_comparison(comparison: Comparison, runs: dict[str, dict[str, RunAnalysis]], out_dir: str | Path, *,
-                     run_dirs: dict[str, dict[str, str]] | None = None, warmup: bool = False) -> ComparisonFiles:
+                     run_dirs: dict[str, dict[str, str]] | None = None, warmup: bool = False,
+                     executor: Executor | None = None) -> ComparisonFiles:
     """Write ``report.md``, ``summary.json`` and ``figures/`` of a comparison into ``out_dir``.
 
     Parameters
@@ -320,6 +331,8 @@ def write_comparison(comparison: Comparison, runs: dict[str, dict[str, RunAnalys
         Scenario -> controller -> the run's directory, named in the report.
     warmup : bool
         Draw the warm-up in the overlays too (default: from t = 0).
+    executor : concurrent.futures.Executor, optional
+        Draw the figures there (e.g. a process pool), side by side; by default one after the other here.
 
     Returns
     -------
@@ -330,14 +343,19 @@ def write_comparison(comparison: Comparison, runs: dict[str, dict[str, RunAnalys
     fig_dir.mkdir(parents=True, exist_ok=True)
     figure_files: dict[str, list[str]] = {}
     written: list[Path] = []
+    drawing = []
     for scenario, names in comparison.controllers.items():
         analyses = [runs[scenario][name] for name in names]
-        overlay = figures.overlay_figure(analyses, fig_dir / f"{scenario}_overlay.png", title=scenario,
-                                         warmup=warmup)
-        bars = figures.verdict_figure([e for e in comparison.verdict if e["scenario"] == scenario], METRICS,
-                                      fig_dir / f"{scenario}_verdict.png", title=scenario)
-        written += [overlay, bars]
-        figure_files[scenario] = [str(p.relative_to(out)) for p in (overlay, bars)]
+        entries = [e for e in comparison.verdict if e["scenario"] == scenario]
+        drawing.append((scenario, [
+            _draw(executor, figures.overlay_figure, analyses, fig_dir / f"{scenario}_overlay.png", title=scenario,
+                  warmup=warmup),
+            _draw(executor, figures.verdict_figure, entries, METRICS, fig_dir / f"{scenario}_verdict.png",
+                  title=scenario)]))
+    for scenario, drawn in drawing:
+        paths = [d.result() for d in drawn]
+        written += paths
+        figure_files[scenario] = [str(p.relative_to(out)) for p in paths]
     params = next(iter(next(iter(runs.values())).values())).params
     summary = {
         "schema": SCHEMA,
