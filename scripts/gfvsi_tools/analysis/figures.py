@@ -20,8 +20,10 @@ from typing import Any
 
 import numpy as np
 from matplotlib.axes import Axes
+from matplotlib.collections import PolyCollection
 from matplotlib.figure import Figure
-from matplotlib.ticker import FuncFormatter
+from matplotlib.patches import Patch
+from matplotlib.ticker import FuncFormatter, LogLocator
 from matplotlib.transforms import ScaledTranslation
 
 from .events import segment_text
@@ -36,7 +38,7 @@ PNG_COMPRESSION = 1
 #: Margins of every figure, inches: left (tick labels and y label), bottom (x label), between stacked axes sharing x.
 _LEFT_IN, _BOTTOM_IN, _GAP_IN = 0.9, 0.6, 0.22
 _XLABEL_IN, _YLABEL_IN = 0.26, 0.5  # axis labels from their axes: past the tick labels (4-5 digits at 10 pt)
-_CHAR_IN = 0.068  # width of one character of a "small" legend entry, inches (DejaVu Sans at 8.3 pt, on average)
+_CHAR_IN = 0.056  # width of one character of a "small" legend entry, inches (DejaVu Sans at 8.3 pt, on average)
 #: Half-width of the zoomed panels around an event, fundamental cycles.
 ZOOM_CYCLES = 2.0
 #: Log-axis tick labels as plain numbers (0.001 .. 100): the default's mathtext took a third of a spectrum figure.
@@ -251,7 +253,11 @@ def spectrum_plot(analysis: RunAnalysis, segment: SegmentResult) -> Figure | Non
     fig = Figure(figsize=(12, 4.8))
     (ax,), _ = _grids(fig, 1, right_in=_legend_in(["harmonic group (red: over its limit)"]), top_in=0.6)
     colours = ["tab:blue"] + ["tab:red" if p > lim else "tab:green" for p, lim in zip(pct[1:], limits[1:], strict=True)]
-    ax.bar(orders, np.maximum(pct, 1e-6), color=colours, width=0.7, label="harmonic group (red: over its limit)")
+    # the bars as one collection: 50 Rectangle artists cost more to build and draw than the rest of the figure
+    heights = np.maximum(pct, 1e-6)
+    bars = [((h - 0.35, 1e-9), (h - 0.35, v), (h + 0.35, v), (h + 0.35, 1e-9))
+            for h, v in zip(orders, heights, strict=True)]
+    ax.add_collection(PolyCollection(bars, facecolors=colours, edgecolors="none"))
     ax.step(orders, limits, where="mid", color="k", linestyle="--", linewidth=1.0, label="IEEE 519 limit")
     ax.set_yscale("log")
     ax.yaxis.set_major_formatter(_PLAIN)
@@ -269,7 +275,9 @@ def spectrum_plot(analysis: RunAnalysis, segment: SegmentResult) -> Figure | Non
         f"{segment.t_start:.3f}-{segment.t_end:.3f} s): THD {thd}, TDD {h.tdd_pct:.2f} %, "
         f"limits {'pass' if h.limits_pass else 'FAIL'}\n{window}", y=1.0
     )
-    ax.legend(**_LEGEND)
+    ax.legend(handles=[*ax.get_lines(), Patch(color="tab:blue", label="harmonic group (red: over its limit)")],
+              **_LEGEND)
+    ax.yaxis.set_minor_locator(LogLocator(subs=(2.0, 5.0)))  # 2 and 5 x each decade: a quarter of the default grid
     ax.grid(True, which="both", alpha=0.3)
     return fig
 
