@@ -7,6 +7,7 @@ process (with and without the recorder's subscriptions). The targets are ratios:
 processes >= 0.9x the four-process floor, composed >= 0.75x the one-process floor with the recorder. The floor
 nodes publish message objects, as when the targets were set; the graph's nodes publish CDR bytes, so the bench
 also runs the floors that way (``*_bytes``) and gives each ratio against those too, for reading, without a target.
+``make run`` itself is timed part by part against the in-process loop doing its eight runs (``bench_make_run``).
 Everything printed is also written to ``bench.json`` (``--json``).
 """
 
@@ -22,6 +23,7 @@ from pathlib import Path
 from bench_analysis import bench_analysis
 from bench_hinf_design import bench_pipeline
 from bench_hinf_runtime import bench_runtime
+from bench_make_run import bench_make_run
 from bench_pll import bench_pll
 from bench_pr import bench_controller
 from bench_recorder import bench_recorder
@@ -163,6 +165,7 @@ def main(argv: list[str] | None = None) -> int:
         ("sweep: in-process loop, steps/s per worker (target >= 50 000)", bench_loop_throughput),
         ("sweep: loop figures per case, ms (target < 50)", bench_loop_figures),
         ("sweep: scr_boundary.yaml end to end, s (target < 120 on 2 cores)", bench_scr_boundary),
+        ("make run: its parts in s and as ratios to the same eight runs on the in-process loop", bench_make_run),
     ):
         figures = bench()
         report[name] = figures
