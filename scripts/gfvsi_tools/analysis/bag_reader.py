@@ -263,9 +263,6 @@ def _rows(recorded: RecordedTopic, topic: str, bag: Path) -> tuple[tuple[str, ..
 
 def _read_tables(recorded: dict[str, RecordedTopic], bag: Path, names: dict[str, str]) -> dict[str, TopicTable]:
     """Return the per-step topics ``names`` (name in the bag -> root-namespace name) as tables keyed by the latter."""
-    for name in names:
-        if recorded[name].msgtype != ARRAY_TYPE:
-            raise BagFormatError(f"{bag}: topic {name} has type {recorded[name].msgtype}, expected {ARRAY_TYPE}")
     tables = {}
     for name, topic in names.items():
         if not len(recorded[name].log_time_ns):
@@ -346,6 +343,9 @@ def read_run(path: str | Path, *, default_ts: float | None = None, namespace: st
                 f"{bag}: missing topic(s) {', '.join(missing)} (found: {', '.join(sorted(present))}); "
                 "record every graph topic with the gfvsi recorder"
             )
+        for name in names:
+            if recorded[name] != ARRAY_TYPE:
+                raise BagFormatError(f"{bag}: topic {name} has type {recorded[name]}, expected {ARRAY_TYPE}")
         return set(names) | ({ROSOUT} if recorded.get(ROSOUT) == LOG_TYPE else set())
 
     recorded = read_topics(bag, select)
