@@ -22,7 +22,7 @@ from mcap.exceptions import McapError
 
 from gfvsi_interfaces import schema
 
-from .mcap_bulk import ARRAY_TYPE, read_mcap
+from .mcap_bulk import ARRAY_TYPE, Topic, read_mcap
 
 # Topics in the root namespace; a namespaced graph's are these with its namespace in front.
 MEASUREMENT = "/" + schema.MEASUREMENT_TOPIC
@@ -204,24 +204,19 @@ def read_topics(path: str | Path, select: Callable[[dict[str, str]], set[str]]) 
         bulk = read_mcap(bag)
     except (McapError, OSError, ValueError, IndexError) as err:
         raise BagFormatError(f"{bag}: not a readable rosbag2 bag: {err}") from err
-    from rosbags.highlevel import AnyReader, AnyReaderError  # only here: rosbags and its type store take ~0.5 s
-    from rosbags.serde import SerdeError
+    if bulk is not None:
+        wanted = select({name: topic.msgtype for name, topic in bulk.items()})
+        out = {name: RecordedTopic(bulk[name].msgtype, bulk[name].log_time_ns, bulk[name].label, bulk[name].values)
+               for name in wanted if bulk[name].raw is None}
+        rest = {name: bulk[name] for name in wanted if bulk[name].raw is not None}
+        if rest:
+            out |= _deserialise(bag, rest)
+        return out
+    # rosbags only from here on: it and its type store take ~0.5 s to load
+    from rosbags.highlevel import AnyReader, AnyReaderError
     from rosbags.typesys import Stores, get_typestore
 
     try:
-        if bulk is not None:
-            wanted = select({name: topic.msgtype for name, topic in bulk.items()})
-            out = {}
-            typestore = None
-            for name in wanted:
-                topic = bulk[name]
-                if topic.raw is None:
-                    out[name] = RecordedTopic(topic.msgtype, topic.log_time_ns, topic.label, topic.values)
-                    continue
-                typestore = typestore or get_typestore(Stores.ROS2_JAZZY)
-                messages = [typestore.deserialize_cdr(raw, topic.msgtype) for raw in topic.raw]
-                out[name] = RecordedTopic(topic.msgtype, topic.log_time_ns, messages=messages)
-            return out
         with AnyReader([bag], default_typestore=get_typestore(Stores.ROS2_JAZZY)) as reader:
             wanted = select({c.topic: c.msgtype for c in reader.connections})
             stamps: dict[str, list[int]] = {name: [] for name in wanted}
@@ -230,9 +225,23 @@ def read_topics(path: str | Path, select: Callable[[dict[str, str]], set[str]]) 
             for con, stamp, raw in reader.messages(connections=[c for c in reader.connections if c.topic in wanted]):
                 stamps[con.topic].append(stamp)
                 messages_of[con.topic].append(reader.deserialize(raw, con.msgtype))
-        return {name: RecordedTopic(types[name], np.asarray(stamps[name], dtype=np.int64), messages=messages_of[name])
-                for name in wanted}
-    except (AnyReaderError, SerdeError, FileNotFoundError) as err:
+    except (AnyReaderError, FileNotFoundError) as err:
+        raise BagFormatError(f"{bag}: not a readable rosbag2 bag: {err}") from err
+    return {name: RecordedTopic(types[name], np.asarray(stamps[name], dtype=np.int64), messages=messages_of[name])
+            for name in wanted}
+
+
+def _deserialise(bag: Path, topics: dict[str, Topic]) -> dict[str, RecordedTopic]:
+    """Return the topics the bulk reader kept raw, each message deserialised by rosbags (the Jazzy type store)."""
+    from rosbags.serde import SerdeError
+    from rosbags.typesys import Stores, get_typestore
+
+    typestore = get_typestore(Stores.ROS2_JAZZY)
+    try:
+        return {name: RecordedTopic(topic.msgtype, topic.log_time_ns,
+                                    messages=[typestore.deserialize_cdr(raw, topic.msgtype) for raw in topic.raw or []])
+                for name, topic in topics.items()}
+    except (SerdeError, KeyError) as err:
         raise BagFormatError(f"{bag}: not a readable rosbag2 bag: {err}") from err
 
 
