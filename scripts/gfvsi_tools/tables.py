@@ -27,18 +27,17 @@ import sys
 import warnings
 from collections.abc import Callable
 from pathlib import Path
-from typing import Any, Literal, cast, get_type_hints
+from typing import Any, Literal, get_type_hints
 
 import numpy as np
 import pandas as pd
-from rosbags.highlevel import AnyReader, AnyReaderError
-from rosbags.typesys import Stores, get_typestore
-from rosbags.typesys.stores.ros2_jazzy import std_msgs__msg__Float64MultiArray as Float64MultiArray
+import yaml
 
 from gfvsi_common.outdir import OutputDirError, claim_output_dir
 from gfvsi_interfaces import schema
 
-from .analysis.bag_reader import ARRAY_TYPE, BagFormatError, resolve_bag_path
+from .analysis.bag_reader import BagFormatError, RecordedTopic, read_topics, resolve_bag_path
+from .analysis.mcap_bulk import ARRAY_TYPE
 
 __all__ = ["FORMATS", "IncompleteRunWarning", "export_run", "main", "read_run", "table_file_name"]
 
@@ -64,16 +63,24 @@ def _dtype(topic: str, label: str) -> type:
     return _DTYPES.get(annotation, np.float64)
 
 
-def _labelled(topic: str, rows: list[tuple[str, Any]], bag: Path) -> pd.DataFrame:
-    label = rows[0][0]
-    for index, (other, _data) in enumerate(rows):
-        if other != label:
-            raise BagFormatError(f"{bag}: {topic} labels change at message {index} ({label!r} -> {other!r}); "
-                                 "a table needs one layout per topic")
+def _labelled(topic: str, recorded: RecordedTopic, bag: Path) -> pd.DataFrame:
+    if recorded.values is not None:
+        assert recorded.label is not None
+        label, matrix = recorded.label, recorded.values
+    else:
+        rows = [(dims[0].label if (dims := m.layout.dim) else "", m.data) for m in recorded.messages or []]
+        label = rows[0][0]
+        for index, (other, _data) in enumerate(rows):
+            if other != label:
+                raise BagFormatError(f"{bag}: {topic} labels change at message {index} ({label!r} -> {other!r}); "
+                                     "a table needs one layout per topic")
+        try:
+            matrix = np.asarray([data for _label, data in rows], dtype=np.float64)
+        except ValueError:  # messages of different lengths
+            matrix = np.zeros(0)
     names = label.split(",") if label else []
     if len(set(names)) != len(names) or "step" not in names:
         raise BagFormatError(f"{bag}: {topic} is labelled {label!r}: the labels must be distinct and include step")
-    matrix = np.asarray([data for _label, data in rows], dtype=np.float64)
     if matrix.ndim != 2 or matrix.shape[1] != len(names):
         raise BagFormatError(f"{bag}: {topic} messages do not all hold {len(names)} values for the labels {label!r}")
     frame = pd.DataFrame({name: matrix[:, j] for j, name in enumerate(names)})
@@ -126,28 +133,30 @@ def read_run(path: str | Path) -> dict[str, pd.DataFrame]:
         If the bag holds fewer messages than its metadata lists, or fewer steps than its ``run.json`` says.
     """
     bag = resolve_bag_path(path)
-    typestore = get_typestore(Stores.ROS2_JAZZY)
-    labelled: dict[str, list[tuple[str, Any]]] = {}
-    other: dict[str, list[dict[str, Any]]] = {}
-    try:
-        with AnyReader([bag], default_typestore=typestore) as reader:
-            known = [c for c in reader.connections if c.msgtype == ARRAY_TYPE or c.msgtype in _ROWS]
-            listed = {c.topic: c.msgcount for c in known}
-            for con, stamp, raw in reader.messages(connections=known):
-                msg = reader.deserialize(raw, con.msgtype)
-                if con.msgtype == ARRAY_TYPE:
-                    msg = cast(Float64MultiArray, msg)  # rosbags returns object; con.msgtype says which class
-                    dims = msg.layout.dim
-                    labelled.setdefault(con.topic, []).append((dims[0].label if dims else "", msg.data))
-                else:
-                    other.setdefault(con.topic, []).append(_ROWS[con.msgtype](stamp, msg))
-    except (AnyReaderError, FileNotFoundError) as err:
-        raise BagFormatError(f"{bag}: not a readable rosbag2 bag: {err}") from err
-    held = {topic: len(rows) for topic, rows in (labelled | other).items()}
-    _warn_if_short(bag, listed, held)
-    tables = {topic: _labelled(topic, rows, bag) for topic, rows in labelled.items()}
-    tables |= {topic: pd.DataFrame(rows) for topic, rows in other.items()}
+    recorded = read_topics(bag, lambda types: {t for t, msgtype in types.items()
+                                               if msgtype == ARRAY_TYPE or msgtype in _ROWS})
+    _warn_if_short(bag, _listed_counts(bag), {topic: len(messages.log_time_ns) for topic, messages in recorded.items()})
+    tables = {}
+    for topic, messages in recorded.items():
+        if not len(messages.log_time_ns):
+            continue
+        if messages.msgtype == ARRAY_TYPE:
+            tables[topic] = _labelled(topic, messages, bag)
+        else:
+            row = _ROWS[messages.msgtype]
+            tables[topic] = pd.DataFrame([row(int(stamp), msg) for stamp, msg in
+                                          zip(messages.log_time_ns.tolist(), messages.messages or [], strict=True)])
     return dict(sorted(tables.items()))
+
+
+def _listed_counts(bag: Path) -> dict[str, int]:
+    """Each topic's message count as the bag's ``metadata.yaml`` lists it (empty if it has none or cannot be read)."""
+    try:
+        metadata = yaml.safe_load((bag / "metadata.yaml").read_text())
+        entries = metadata["rosbag2_bagfile_information"]["topics_with_message_count"]
+        return {str(e["topic_metadata"]["name"]): int(e["message_count"]) for e in entries}
+    except (OSError, yaml.YAMLError, KeyError, TypeError, ValueError):
+        return {}
 
 
 def _warn_if_short(bag: Path, listed: dict[str, int], held: dict[str, int]) -> None:

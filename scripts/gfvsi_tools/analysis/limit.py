@@ -5,7 +5,7 @@ Over a segment of samples ``k = 0 .. n-1`` on a fixed grid impedance the plant i
 
     dx[k+1] = Phi dx[k] + Gamma dv[k],   dx[0] = 0
 
-the plant sampled exactly with a zero-order hold (:func:`inverter_plant.model.zoh`). ``v[p]`` is the command
+the plant sampled exactly with a zero-order hold (:func:`inverter_plant.discretize.zoh`). ``v[p]`` is the command
 applied over period p, ``[t_p, t_{p+1})``, so it reaches the sample p + 1 first, exactly as in the plant node and
 the in-process loop. The command over the segment's first period was computed before the segment and cannot change;
 the one over its last period reaches no sample of it. The limit is the box-constrained least-squares problem
@@ -34,7 +34,8 @@ import numpy as np
 import scipy.sparse as sp
 
 from inverter_plant import SystemParameters
-from inverter_plant.model import INPUTS, STATES, matrices, zoh
+from inverter_plant.discretize import zoh
+from inverter_plant.model import INPUTS, STATES, matrices
 
 __all__ = ["SOLVERS", "LimitSolution", "optimal_commands", "segment_limit_pct", "tracking_limit"]
 

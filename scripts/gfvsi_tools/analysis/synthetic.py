@@ -17,7 +17,8 @@ from rosbags.typesys import Stores, get_typestore
 
 from gfvsi_interfaces.schema import sim_time_ns
 
-from .bag_reader import ARRAY_TYPE, COMMAND, KNOWN_FIELDS, MEASUREMENT, REFERENCE
+from .bag_reader import COMMAND, KNOWN_FIELDS, MEASUREMENT, REFERENCE
+from .mcap_bulk import ARRAY_TYPE
 
 _STORAGE = {"mcap": StoragePlugin.MCAP, "sqlite3": StoragePlugin.SQLITE3}
 
