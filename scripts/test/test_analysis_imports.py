@@ -43,6 +43,7 @@ def test_analysis_loads_neither_control_nor_rclpy(tmp_path):
             f"== 0\nfrom gfvsi_tools import read_run\nread_run({str(run)!r})\n"
             "from gfvsi_tools.analysis import analyse_bag\nfrom gfvsi_tools.analysis.verdict import compare, "
             f"write_comparison\nruns = {{'case': {{'hinf': analyse_bag({str(run)!r})}}}}\n"
-            f"write_comparison(compare(runs, limit=False), runs, {str(tmp_path / 'comparison')!r})")
+            f"write_comparison(compare(runs, limit=False), runs, {str(tmp_path / 'comparison')!r})\n"
+            "import gfvsi_tools.analysis.limit")  # the physical limit: the plant's matrices, no python-control
     assert _loaded(code, HEAVY) == []
     assert (out / "report.md").is_file() and (tmp_path / "comparison" / "report.md").is_file()
