@@ -165,10 +165,8 @@ class PRController:
         self._v_prev = None
         self.saturated = False
 
-    def _error(self, i_ref: float, i_inv: float, v_pcc: float, i_l: float) -> float:
-        """Return the regulated error of the module docstring; remember ``v_pcc`` for the next step's difference."""
-        if not self._il:
-            return i_ref - i_inv
+    def _error_il(self, i_ref: float, v_pcc: float, i_l: float) -> float:
+        """Return the ``i_l`` feedback error of the module docstring; remember ``v_pcc`` for the next difference."""
         previous = v_pcc if self._v_prev is None else self._v_prev
         self._v_prev = v_pcc
         return i_ref + self._kc * (v_pcc - previous) - i_l
@@ -200,7 +198,7 @@ class PRController:
             Measured inverter-side current in A (used with ``i_l`` feedback and if ``active_damping`` > 0;
             ``i_C = i_l - i_inv``).
         """
-        e = self._error(i_ref, i_inv, v_pcc, i_l)
+        e = self._error_il(i_ref, v_pcc, i_l) if self._il else i_ref - i_inv  # the common case inline: per step
         v = self._output(e, v_pcc, i_l, i_inv)
         limit = self.v_limit
         v_sat = limit if v > limit else (-limit if v < -limit else v)
@@ -214,7 +212,7 @@ class PRController:
         The states are conditioned exactly as under saturation, with ``v_applied`` in place of the clipped output;
         returns this controller's own (unconditioned) command for the step, in V.
         """
-        e = self._error(i_ref, i_inv, v_pcc, i_l)
+        e = self._error_il(i_ref, v_pcc, i_l) if self._il else i_ref - i_inv  # the common case inline: per step
         v = self._output(e, v_pcc, i_l, i_inv)
         self._update(e + (v_applied - v) / self._feedthrough)
         return v
