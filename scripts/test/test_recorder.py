@@ -5,6 +5,7 @@ from __future__ import annotations
 import contextlib
 import os
 import signal
+import struct
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 from pathlib import Path
@@ -12,7 +13,10 @@ from pathlib import Path
 import pytest
 import rclpy
 import yaml
+from mcap.exceptions import McapError
 from mcap.reader import make_reader
+from mcap.records import Chunk
+from mcap.stream_reader import StreamReader
 from mcap_ros2.decoder import DecoderFactory
 from rclpy.context import Context
 from rclpy.parameter import Parameter
@@ -218,17 +222,28 @@ def test_bad_output_is_refused_before_anything_is_written(tmp_path: Path, output
 def test_a_sigkilled_recorder_loses_at_most_the_open_chunk_and_recover_bag_rebuilds_the_rest(tmp_path: Path) -> None:
     bag = tmp_path / "run" / "bag"
     with _recording(tmp_path, bag) as run:
-        # Held at a gate with everything recorded, the recorder is idle and seals its chunk: nothing in memory.
+        # Held at a gate, the recorder is idle and seals its chunk; it reports only what its sealed chunks hold, so
+        # the kill may come the moment the count is seen (it once raced the seal, and a composed run lost its bag).
         run.client.run_to(N_STEPS, 60.0, run.died)
         run.client.spin_until(lambda: run.watch["measurement"] == N_STEPS, 10.0, "every measurement recorded",
                               run.died)
-        run.client.executor.spin_once(timeout_sec=0.3)
         os.killpg(run.recorder.process.pid, signal.SIGKILL)
         run.recorder.process.wait(10.0)
     assert not (bag / "metadata.yaml").exists()
     result = recover_bag(bag)
     assert result.damaged == bag.with_name("bag.damaged") and result.damaged.is_dir()
     assert _steps(bag) == list(range(N_STEPS))
+
+
+def _sealed_chunk_spans_s(mcap_file: Path) -> list[float]:
+    """The simulated time (s) each complete chunk of an MCAP file spans, first to last message."""
+    spans = []
+    with mcap_file.open("rb") as stream:
+        with contextlib.suppress(McapError, EOFError, struct.error):  # the chunk the kill cut short ends the list
+            for record in StreamReader(stream, emit_chunks=True).records:
+                if isinstance(record, Chunk):
+                    spans.append((record.message_end_time - record.message_start_time) * 1e-9)
+    return spans
 
 
 def test_a_recorder_killed_while_the_plant_runs_keeps_every_step_but_the_last_quarter_second(tmp_path: Path) -> None:
@@ -238,15 +253,19 @@ def test_a_recorder_killed_while_the_plant_runs_keeps_every_step_but_the_last_qu
         target = 3 * round(CHUNK_SPAN_S / TS)  # three chunk spans: at least two sealed by time
         run.client.spin_until(lambda: run.watch["measurement"] >= target, 120.0, f"{target} recorded measurements",
                               run.died)
-        seen = int(run.watch["measurement"])  # the recorder holds at least this many when killed
+        seen = int(run.watch["measurement"])  # reported: in its sealed chunks
         os.killpg(run.recorder.process.pid, signal.SIGKILL)
         run.recorder.process.wait(10.0)
     recover_bag(bag)
     steps = _steps(bag)
     assert steps == list(range(len(steps)))  # a gap-free prefix of the run
-    print(f"recorder killed holding >= {seen} measurements; recovered {len(steps)}")
-    # Lost: at most the open chunk, which spans < 0.25 s of simulated time (CHUNK_SPAN_S + one check interval).
-    assert len(steps) >= seen - round(0.25 / TS)
+    print(f"recorder killed having reported {seen} measurements sealed; recovered {len(steps)}")
+    # Nothing it reported is lost; what came after was sealed since or is in the open chunk, lost. No chunk spans
+    # 0.25 s of simulated time (CHUNK_SPAN_S + one check interval; stamps are simulated time), so neither does that.
+    assert len(steps) >= seen
+    [damaged] = bag.with_name("bag.damaged").glob("*.mcap")
+    spans_s = _sealed_chunk_spans_s(damaged)
+    assert len(spans_s) >= 2 and max(spans_s) < 0.25, spans_s
 
 
 def test_a_changed_topics_list_is_refused(tmp_path: Path) -> None:

@@ -17,6 +17,8 @@ namespace, every line. The recorder publishes its counts on ``recorder/status`` 
 :data:`STATUS_PERIOD_S` while messages arrive and as soon as it is idle after a change (its timer ticks every
 :data:`gfvsi_common.lockstep.IDLE_S`), so a runner can wait until
 the bag holds exactly N messages of each per-step topic, and how many publishers each per-step topic has matched.
+The counts are those of the sealed chunks (on disk, see below), never of messages held in memory only: what a runner
+has seen reported survives a SIGKILL of the recorder the moment after.
 
 Crash safety: the MCAP file is written in chunks, and the recorder seals the open chunk (writes it and flushes it to
 the operating system) once it spans :data:`CHUNK_SPAN_S` of simulated time, and whenever no message has come for
@@ -202,6 +204,8 @@ class BagRecorder(Node):
         if self.output.exists():
             raise ValueError(f"output {self.output} exists already; give a new directory (bags are never overwritten)")
         self.counts = [0] * len(TOPICS)
+        self._sealed_counts = [0] * len(TOPICS)  # what the sealed chunks hold: what the status reports
+        self._sealed_measurement: bytes | None = None  # the last measurement in them
         self._chunk_start_t: float | None = None  # simulated time of the first measurement in the open chunk
         self._unchecked = 0  # measurements since the chunk span was last checked
         self._last_measurement: bytes | None = None
@@ -285,6 +289,7 @@ class BagRecorder(Node):
             storage.close_chunk()
         storage.bio.flush()
         self._chunk_start_t = None
+        self._sealed_counts, self._sealed_measurement = list(self.counts), self._last_measurement
 
 
     def _own_log_line(self) -> Callable[[bytes], bool] | None:
@@ -300,28 +305,28 @@ class BagRecorder(Node):
         return lambda data: deserialize_message(data, Log).name.startswith(prefix)
 
     def status(self) -> io.RecorderStatus:
-        """Return what the recorder holds now: the last step and time, the counts per topic, the publishers."""
+        """Return what the sealed chunks hold (the last step and time, the counts per topic) and the publishers."""
         step, t = -1, float("nan")
-        if self._last_measurement is not None:
+        if self._sealed_measurement is not None:
             with contextlib.suppress(io.LabelError):  # a foreign layout is recorded all the same
-                last = wire.MEASUREMENT.decode_raw(self._last_measurement)
+                last = wire.MEASUREMENT.decode_raw(self._sealed_measurement)
                 step, t = last.step, last.t
         publishers = [self._subscriptions_recorded[i].get_publisher_count() for i in range(len(STEP_TOPICS))]
-        return io.RecorderStatus(step, t, *map(float, self.counts), *map(float, publishers))
+        return io.RecorderStatus(step, t, *map(float, self._sealed_counts), *map(float, publishers))
 
     def _publish_status(self) -> None:
         self._status_pub.publish(wire.RECORDER_STATUS.encode(self.status()))
 
     def _on_timer(self) -> None:
-        """Publish the counts when due or idle after a change; seal the chunk when idle (e.g. at a gate)."""
+        """Seal the chunk when idle (e.g. at a gate); publish the sealed counts when due or once they changed."""
         now = time.monotonic()
         idle = self.counts == self._counts_at_tick
         self._counts_at_tick = list(self.counts)
-        if now - self._last_status >= STATUS_PERIOD_S or (idle and self.counts != self._published_counts):
-            self._publish_status()
-            self._published_counts, self._last_status = list(self.counts), now
         if idle:
-            self.seal_chunk()  # nothing in memory only
+            self.seal_chunk()  # nothing in memory only, and sealed before it is reported
+        if now - self._last_status >= STATUS_PERIOD_S or (idle and self._sealed_counts != self._published_counts):
+            self._publish_status()
+            self._published_counts, self._last_status = list(self._sealed_counts), now
 
     def close_bag(self) -> None:
         """Finalise the bag (idempotent): MCAP summary and footer, then ``metadata.yaml``."""
