@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 from collections.abc import Sequence
 from pathlib import Path
@@ -27,6 +28,16 @@ that holds files: pass --force to overwrite the report's files).
 """
 
 
+def _positive(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a whole number of processes, got {text!r}") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"needs at least 1 process, got {value}")
+    return value
+
+
 def build_parser() -> argparse.ArgumentParser:
     """Build the command-line parser of ``analyze_bag``."""
     parser = argparse.ArgumentParser(
@@ -42,6 +53,8 @@ def build_parser() -> argparse.ArgumentParser:
                         help="also compute each segment's physical tracking limit (the least error any controller "
                              "could reach with the +-V_dc bridge; a sparse QP, ~0.1 s per segment)")
     parser.add_argument("--warmup", action="store_true", help="draw the warm-up (t < 0) in the figures too")
+    parser.add_argument("--jobs", type=_positive, default=os.cpu_count() or 1, metavar="N",
+                        help="processes drawing the figures side by side (default: one per core, here %(default)s)")
     parser.add_argument("--quiet", action="store_true", help="print only the summary table")
     parser.add_argument("--force", action="store_true",
                         help="write into the output directory although it holds files (e.g. an earlier report)")
@@ -93,7 +106,8 @@ def main(argv: Sequence[str] | None = None) -> int:
             for i, bag in enumerate(args.bags, start=1):
                 say(f"[{i}/{len(args.bags)}] reading and analysing {bag}")
                 analyses.append(analyse_bag(bag, config=config, limit=args.limit))
-            files = build_report(analyses, claim.path, progress=lambda m: say(f"  {m}"), warmup=args.warmup)
+            files = build_report(analyses, claim.path, progress=lambda m: say(f"  {m}"), warmup=args.warmup,
+                                 jobs=args.jobs)
     except (BagFormatError, ScenarioError, ConfigError) as err:
         print(f"analyze_bag: error: {err}", file=sys.stderr)
         return 1

@@ -77,6 +77,19 @@ def test_report_for_two_bags(tmp_path):
     assert "case3_pr" in files.console and "THD %" in files.console
 
 
+@pytest.mark.slow
+def test_figures_drawn_by_forked_processes_are_those_drawn_in_process_byte_for_byte(tmp_path):
+    analyses = [analyse_bag(_run(tmp_path, "case3_hinf", 1.0, 0) / "bag"),
+                analyse_bag(_run(tmp_path, "case3_pr", 8.0, 1) / "bag")]
+    alone = build_report(analyses, tmp_path / "alone", jobs=1)
+    forked = build_report(analyses, tmp_path / "forked", jobs=2)
+    names = [f.relative_to(tmp_path / "alone") for f in alone.figures]
+    assert names == [f.relative_to(tmp_path / "forked") for f in forked.figures] and len(names) >= 7
+    assert all((tmp_path / "alone" / n).read_bytes() == (tmp_path / "forked" / n).read_bytes() for n in names)
+    assert alone.summary_json.read_text() == forked.summary_json.read_text()  # figure paths are relative
+    assert alone.report_md.read_text() == forked.report_md.read_text()
+
+
 def test_cli_without_scenario_analyses_one_segment(tmp_path, capsys):
     run = _run(tmp_path, "bare", 1.0, 0, scenario=False)
     assert main([str(run), "--quiet"]) == 0

@@ -1,17 +1,21 @@
 """Outputs of the analysis: ``summary.json``, ``report.md`` and a short console table.
 
 ``summary.json`` holds every number (keys documented in :data:`SEGMENT_KEYS` and :data:`RUN_KEYS`, also written into
-the file under ``key_docs``); ``report.md`` has tables and embedded figures.
+the file under ``key_docs``); ``report.md`` has tables and embedded figures. The figures are independent, so with
+``jobs`` > 1 they are drawn by that many forked processes, which inherit the analysed runs instead of receiving
+them pickled.
 """
 
 from __future__ import annotations
 
 import json
 import math
+import multiprocessing
 from collections.abc import Callable
+from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, Literal, NamedTuple
 
 from . import figures
 from .pipeline import RunAnalysis, SegmentResult
@@ -290,9 +294,49 @@ def _unique_labels(analyses: list[RunAnalysis]) -> list[str]:
     return labels
 
 
+class _Drawing(NamedTuple):
+    """One figure to draw: of run ``run`` (``segment`` for a spectrum; every run for the overlay) into ``path``."""
+
+    kind: Literal["tracking", "power", "spectrum", "overlay"]
+    run: int
+    segment: int
+    path: Path
+
+
+_drawn_from: list[RunAnalysis] = []  # the runs a forked figure process draws from (set before the fork)
+
+
+def _draw(drawing: _Drawing, warmup: bool, analyses: list[RunAnalysis] | None = None) -> Path | None:
+    """Draw one figure; return its path, or None for a spectrum without harmonic windows."""
+    runs = _drawn_from if analyses is None else analyses
+    analysis = runs[drawing.run]
+    if drawing.kind == "tracking":
+        return figures.tracking_figure(analysis, drawing.path, warmup=warmup)
+    if drawing.kind == "power":
+        return figures.power_figure(analysis, drawing.path, warmup=warmup)
+    if drawing.kind == "spectrum":
+        return figures.spectrum_figure(analysis, analysis.segments[drawing.segment], drawing.path)
+    return figures.overlay_figure(runs, drawing.path, warmup=warmup)
+
+
+def _inherit(analyses: list[RunAnalysis]) -> None:
+    _drawn_from[:] = analyses
+
+
+def _draw_all(analyses: list[RunAnalysis], drawings: list[_Drawing], warmup: bool, jobs: int) -> list[Path | None]:
+    """Draw ``drawings`` in order, in ``jobs`` forked processes when there are several and fork is available."""
+    workers = min(jobs, len(drawings))
+    if workers <= 1 or "fork" not in multiprocessing.get_all_start_methods():
+        return [_draw(d, warmup, analyses) for d in drawings]
+    # fork: the children inherit the runs and matplotlib, already imported; nothing large is pickled
+    with ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("fork"), initializer=_inherit,
+                             initargs=(analyses,)) as pool:
+        return list(pool.map(_draw, drawings, [warmup] * len(drawings)))
+
+
 def build_report(
     analyses: list[RunAnalysis], out_dir: str | Path, progress: Callable[[str], None] | None = None, *,
-    warmup: bool = False,
+    warmup: bool = False, jobs: int = 1,
 ) -> ReportFiles:
     """Write figures, ``summary.json`` and ``report.md`` for analysed runs into ``out_dir``.
 
@@ -303,9 +347,11 @@ def build_report(
     out_dir : str or Path
         Created if missing; figures go to ``out_dir/figures``.
     progress : callable, optional
-        Called with a short message before each figure.
+        Called with a short message before the figures are drawn.
     warmup : bool
         Draw the warm-up (t < 0) in the time plots too; by default they start at t = 0.
+    jobs : int
+        Processes drawing the figures (forked; 1: in this process, as inside a worker of a pool).
 
     Returns
     -------
@@ -317,26 +363,22 @@ def build_report(
     fig_dir = out / "figures"
     fig_dir.mkdir(parents=True, exist_ok=True)
     say = progress or (lambda _msg: None)
-    written: list[Path] = []
-    runs = []
-    for analysis, label in zip(analyses, _unique_labels(analyses), strict=True):
+    drawings: list[_Drawing] = []
+    for i, (analysis, label) in enumerate(zip(analyses, _unique_labels(analyses), strict=True)):
         analysis.label = label
-        say(f"figures for {label}")
-        files = [figures.tracking_figure(analysis, fig_dir / f"{label}_tracking.png", warmup=warmup),
-                 figures.power_figure(analysis, fig_dir / f"{label}_power.png", warmup=warmup)]
-        for segment in analysis.segments:
-            name = f"{label}_spectrum_seg{segment.plan.index}.png"
-            spectrum = figures.spectrum_figure(analysis, segment, fig_dir / name)
-            if spectrum is not None:
-                files.append(spectrum)
-        written += files
-        runs.append(run_dict(analysis, [str(f.relative_to(out)) for f in files]))
-    overlay = None
+        drawings += [_Drawing("tracking", i, 0, fig_dir / f"{label}_tracking.png"),
+                     _Drawing("power", i, 0, fig_dir / f"{label}_power.png")]
+        drawings += [_Drawing("spectrum", i, j, fig_dir / f"{label}_spectrum_seg{segment.plan.index}.png")
+                     for j, segment in enumerate(analysis.segments)]
     if len(analyses) >= 2:
-        say("overlay figure")
-        overlay_path = figures.overlay_figure(analyses, fig_dir / "overlay.png", warmup=warmup)
-        written.append(overlay_path)
-        overlay = str(overlay_path.relative_to(out))
+        drawings.append(_Drawing("overlay", 0, 0, fig_dir / "overlay.png"))
+    say(f"drawing {len(drawings)} figures" + (f" in {min(jobs, len(drawings))} processes" if jobs > 1 else ""))
+    drawn = _draw_all(analyses, drawings, warmup, jobs)
+    written = [path for path in drawn if path is not None]
+    runs = [run_dict(analysis, [str(path.relative_to(out)) for drawing, path in zip(drawings, drawn, strict=True)
+                                if path is not None and drawing.kind != "overlay" and drawing.run == i])
+            for i, analysis in enumerate(analyses)]
+    overlay = str(drawn[-1].relative_to(out)) if len(analyses) >= 2 and drawn[-1] is not None else None
     params = analyses[0].params
     summary = {
         "schema": SCHEMA,

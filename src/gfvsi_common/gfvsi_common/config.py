@@ -27,6 +27,9 @@ __all__ = ["ConfigModel", "Document", "FromList", "Marks", "ParameterError", "Pr
 
 Model = TypeVar("Model", bound=BaseModel)
 
+#: libyaml's parser where PyYAML was built with it (the same documents, 10x faster), else the pure-Python one.
+_LOADER: type[yaml.SafeLoader] = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
+
 #: Marker for a tuple field, ``Annotated[tuple[float, float], FromList]``: YAML gives a list, its entries stay strict.
 FromList = Strict(False)
 
@@ -109,14 +112,19 @@ def read_document(file: Path, what: str, error: type[ParameterError] = Parameter
     except UnicodeDecodeError as failure:
         raise error(f"{file}: the {what} is not UTF-8 text (byte {failure.start}); save it as UTF-8") from failure
     try:
-        root = yaml.compose(text, Loader=yaml.SafeLoader)
-        duplicates = _duplicate_keys(root)
-        if duplicates:
-            # PyYAML keeps the last of repeated keys without a word; a repeated key is almost always a mistake.
-            lines = [f"{file}:{line}: key '{key}' appears again (first at line {first})" for key, first, line in
-                     duplicates]
-            raise error("\n".join(lines), tuple(lines))
-        return Document(yaml.safe_load(text), Marks(root), text)
+        # One parse, by libyaml where PyYAML has it: a design file's matrices took the pure-Python parser 0.4 s.
+        loader = _LOADER(text)
+        try:
+            root = loader.get_single_node()
+            duplicates = _duplicate_keys(root)
+            if duplicates:
+                # PyYAML keeps the last of repeated keys without a word; a repeated key is almost always a mistake.
+                lines = [f"{file}:{line}: key '{key}' appears again (first at line {first})" for key, first, line in
+                         duplicates]
+                raise error("\n".join(lines), tuple(lines))
+            return Document(None if root is None else loader.construct_document(root), Marks(root), text)
+        finally:
+            loader.dispose()
     except yaml.YAMLError as failure:
         raise error(f"{file}: not valid YAML: {failure}") from failure
 
