@@ -34,12 +34,14 @@ $(STAMP): requirements.txt requirements-dev.txt $(foreach p,$(PACKAGES),$(p)/set
 	$(PY) -m pip install --quiet --no-deps $(foreach p,$(PACKAGES),-e $(p)) -e scripts
 	@touch $@
 
-# make run RUN_DIR=runs/mine writes there instead of runs/<timestamp>/; run-all compares every controller preset.
+# make run RUN_DIR=runs/mine writes there instead of runs/<timestamp>/; SYSTEM=FILE runs another inverter's system
+# file; run-all compares every controller preset.
+RUN_ARGS = $(if $(RUN_DIR),--out $(RUN_DIR)) $(if $(SYSTEM),--system $(SYSTEM))
 run: $(STAMP)
-	$(PY) -m gfvsi_tools.main_job $(if $(RUN_DIR),--out $(RUN_DIR))
+	$(PY) -m gfvsi_tools.main_job $(RUN_ARGS)
 
 run-all: $(STAMP)
-	$(PY) -m gfvsi_tools.main_job --all $(if $(RUN_DIR),--out $(RUN_DIR))
+	$(PY) -m gfvsi_tools.main_job --all $(RUN_ARGS)
 
 test: $(STAMP)
 	$(PY) -m pytest

@@ -420,7 +420,7 @@ def test_a_second_run_on_one_out_is_refused_at_once_and_the_first_keeps_every_st
     assert _recorded_steps(out) == list(range(LONG_STEPS))
     assert json.loads((out / "run.json").read_text())["steps"] == LONG_STEPS
     assert sorted(p.name for p in out.iterdir()) == [".gfvsi-lock", "bag", "logs", "parameters.yaml", "run.json",
-                                                      "scenario.yaml"]
+                                                      "scenario.yaml", "system.yaml"]
 
 
 @pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGKILL])

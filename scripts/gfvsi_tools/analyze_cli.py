@@ -49,6 +49,9 @@ def build_parser() -> argparse.ArgumentParser:
                         help="output directory (default: <run>/analysis for one bag, ./analysis for several)")
     parser.add_argument("--config", type=Path, default=None, metavar="YAML",
                         help="analysis settings (default: the shipped gfvsi_tools/analysis/config/analysis.yaml)")
+    parser.add_argument("--system", type=Path, default=None, metavar="FILE",
+                        help="the inverter's system file for the ratings (default: the run's own system.yaml, which "
+                             "run_scenario writes; else the shipped one, with a note in the report)")
     parser.add_argument("--limit", action="store_true",
                         help="also compute each segment's physical tracking limit (the least error any controller "
                              "could reach with the +-V_dc bridge; a sparse QP, ~0.1 s per segment)")
@@ -81,6 +84,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     from gfvsi_tools.analysis.config import ConfigError, load_analysis_config
     from gfvsi_tools.analysis.pipeline import analyse_bag
     from gfvsi_tools.analysis.report import build_report
+    from inverter_plant import ParameterError, load_parameters
 
     missing = [str(b) for b in args.bags if not b.exists()]
     if missing:
@@ -102,13 +106,14 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         with claim:
             config = load_analysis_config(args.config)
+            params = load_parameters(args.system) if args.system is not None else None
             analyses = []
             for i, bag in enumerate(args.bags, start=1):
                 say(f"[{i}/{len(args.bags)}] reading and analysing {bag}")
-                analyses.append(analyse_bag(bag, config=config, limit=args.limit))
+                analyses.append(analyse_bag(bag, params=params, config=config, limit=args.limit))
             files = build_report(analyses, claim.path, progress=lambda m: say(f"  {m}"), warmup=args.warmup,
                                  jobs=args.jobs)
-    except (BagFormatError, ScenarioError, ConfigError) as err:
+    except (BagFormatError, ScenarioError, ConfigError, ParameterError) as err:
         print(f"analyze_bag: error: {err}", file=sys.stderr)
         return 1
     print(files.console)

@@ -62,6 +62,7 @@ def simulate_scenario(
     bridge: str = "averaged",
     duration: float | None = None,
     refgen: RefgenConfig | None = None,
+    nominal: SystemParameters | None = None,
 ) -> InProcessRun:
     """Run ``scenario`` on the in-process loop.
 
@@ -72,26 +73,30 @@ def simulate_scenario(
     controllers : list of str, optional
         Presets to run, the first active (default: the scenario's ``controllers``).
     params : SystemParameters, optional
-        The plant (the shipped Table I if omitted).
+        The plant (default: the scenario's system file, else the shipped one).
     bridge : {'averaged', 'switched'}
     duration : float, optional
         Simulated time after t = 0 in s (the scenario's duration if omitted).
     refgen : RefgenConfig, optional
         PLL tuning and reference limits (the shipped ``pll.yaml`` if omitted).
+    nominal : SystemParameters, optional
+        The inverter the controllers are built for, when the simulated plant departs from it (a sweep's component
+        tolerances); default ``params``. Their design and gains files must be made for it.
 
     Returns
     -------
     InProcessRun
     """
-    params = params or load_parameters()
+    params = params or load_parameters(scenario.system)
     names = list(controllers or scenario.controllers)
     ts = params.ts
     plant = InverterPlant(params, bridge_model=bridge)
     plant.time_origin = scenario.warmup
     pll_settings = refgen or load_config()
-    pll = SogiPll.from_settings(pll_settings.pll, ts, params.f0, params.v_rms)
-    reference = ReferenceGenerator(params, pll_settings.reference)
-    backends = {name: build_controller(name, params) for name in names}
+    board = nominal or params  # what the control board's software is set up for
+    pll = SogiPll.from_settings(pll_settings.pll, ts, board.f0, board.v_rms)
+    reference = ReferenceGenerator(board, pll_settings.reference)
+    backends = {name: build_controller(name, board) for name in names}
     active = {name: i == 0 for i, name in enumerate(names)}
     node_of = {CONTROLLER_NODES[name]: name for name in names}
 

@@ -43,6 +43,7 @@ class RunJob:
     bridge: str = "averaged"
     composed: bool = True
     warmup: bool = False
+    system: Path | None = None  # the inverter's system file (None: the scenario's, else the shipped one)
 
     @property
     def name(self) -> str:
@@ -80,13 +81,13 @@ def run_job(job: RunJob, progress: Any = None) -> RunOutcome:
     on_gate = None if progress is None else (lambda step: progress.put((job.name, step)))
     try:
         result = run_scenario(job.scenario, job.out, job.controller, job.bridge, show=lambda _line: None,
-                              composed=job.composed, on_gate=on_gate)
+                              composed=job.composed, on_gate=on_gate, system=job.system)
     except (RunError, OutputError, ScenarioError) as error:
         outcome.error = f"{job.name} failed: {error}"
         return outcome
     ran = time.perf_counter()
     outcome.steps, outcome.steps_per_s = result.steps, result.steps_per_s
-    params = load_parameters()
+    params = load_parameters(result.out / "system.yaml")  # the run's own copy
     try:
         run = read_run(result.out, default_ts=params.ts)
     except BagFormatError as error:
@@ -102,12 +103,34 @@ def run_job(job: RunJob, progress: Any = None) -> RunOutcome:
     return outcome
 
 
+def _invalid(jobs: list[RunJob]) -> list[str]:
+    """Return why the jobs that cannot run cannot, one message each (a message shared by several, once).
+
+    E.g. the scenario's system file is unreadable, or a preset's file was made for another inverter.
+    """
+    from gfvsi_bringup.scenario import ScenarioError
+    from inverter_plant import ParameterError
+
+    problems: list[str] = []
+    refused: set[str] = set()  # a preset refused once (e.g. made for another inverter) is not reported per case
+    for job in jobs:
+        if job.controller in refused:
+            continue
+        try:
+            _steps(job)
+        except (ScenarioError, ParameterError) as error:
+            problems.append(f"{job.name}: {error}")
+            refused.add(job.controller)
+    return problems
+
+
 def _steps(job: RunJob) -> int:
     from gfvsi_bringup.scenario_file import load_scenario_file, total_steps
     from inverter_plant import load_parameters
 
-    params = load_parameters()
-    return total_steps(load_scenario_file(job.scenario, job.controller, params), params.ts)
+    params = load_parameters(job.system) if job.system is not None else None
+    scenario = load_scenario_file(job.scenario, job.controller, params)
+    return total_steps(scenario, (params or load_parameters(scenario.system)).ts)
 
 
 class Workers:
@@ -198,6 +221,9 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--jobs", type=int, default=os.cpu_count() or 1, metavar="N",
                         help="runs side by side, each graph on a ROS domain of its own (default: the core count, "
                              f"{os.cpu_count() or 1} here)")
+    parser.add_argument("--system", type=Path, metavar="FILE",
+                        help="the inverter's system file for every run (make run SYSTEM=FILE; default: the shipped "
+                             "one); each preset's file must be made for it, else nothing runs")
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
     args = parser.parse_args(argv)
     if args.jobs < 1:
@@ -220,8 +246,12 @@ def _job(args: argparse.Namespace, out: Path, started: float) -> int:
 
     scenarios = shipped_scenario("case1.yaml").parent
     jobs = [RunJob(case, controller, out / f"{case}-{controller}", scenarios / f"{case}.yaml", args.bridge,
-                   not args.separate, args.warmup)
+                   not args.separate, args.warmup, args.system)
             for case in CASES for controller in (PRESETS if args.all else CLAIMED)]
+    if problems := _invalid(jobs):  # before any graph starts: e.g. a preset made for another inverter
+        for problem in problems:
+            print(f"make run: {problem}", file=sys.stderr)
+        return 2
     with Workers(min(args.jobs, len(jobs))) as workers:
         outcomes = run_jobs(jobs, workers, bar=not args.no_progress)
         failed = [o.error for o in outcomes if o.error is not None and o.error != "cancelled"]

@@ -63,9 +63,9 @@ def build_controller(preset: str, params: SystemParameters) -> _Hinf | _Pr:
     """Build the preset's runtime controller exactly as its node does (shipped files, saturation at V_dc)."""
     _check(preset)
     if preset in HINF_PRESETS:
-        design = load_design(default_design_path(preset), expected_ts=params.ts)
+        design = load_design(default_design_path(preset), plant=params)
         return _Hinf(StateSpaceController(design, v_limit=params.v_dc))
-    return _Pr(PRController(load_gains(default_gains_path(preset)), params.omega0, params.ts, params.v_dc,
+    return _Pr(PRController(load_gains(default_gains_path(preset), plant=params), params.omega0, params.ts, params.v_dc,
                             c_f=params.c_f))
 
 
@@ -77,5 +77,5 @@ def controller_system(preset: str, params: SystemParameters) -> control.StateSpa
     """
     _check(preset)
     if preset in HINF_PRESETS:
-        return load_design(default_design_path(preset), expected_ts=params.ts).to_statespace()
-    return linear_law(load_gains(default_gains_path(preset)), params.omega0, params.ts, params.c_f)
+        return load_design(default_design_path(preset), plant=params).to_statespace()
+    return linear_law(load_gains(default_gains_path(preset), plant=params), params.omega0, params.ts, params.c_f)

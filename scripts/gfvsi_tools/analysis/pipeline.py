@@ -8,10 +8,10 @@ from pathlib import Path
 import numpy as np
 
 from gfvsi_bringup.design_range import RangeWarning, range_warnings
-from gfvsi_bringup.scenario import Scenario, SegmentPlan, find_scenario, load_scenario, plan_segments
-from inverter_plant import SystemParameters, load_parameters
+from gfvsi_bringup.scenario import Scenario, ScenarioError, SegmentPlan, find_scenario, load_scenario, plan_segments
+from inverter_plant import ParameterError, SystemParameters, load_parameters
 
-from .bag_reader import RunData, read_run
+from .bag_reader import RunData, read_run, resolve_bag_path
 from .config import AnalysisConfig, load_analysis_config
 from .harmonics import HarmonicSummary, HarmonicWindow, analyse_windows, summarise_windows
 from .power import CyclePower, per_cycle_power
@@ -279,15 +279,31 @@ def analyse_bag(
 ) -> RunAnalysis:
     """Read a bag and its scenario file (``scenario.yaml`` beside the bag unless given) and analyse it.
 
+    The ratings, Ts and limits are those of ``params`` if given, else of the system file the run recorded (the
+    scenario's ``system``: ``<run>/system.yaml``, which the runner writes); a run that recorded none (made before
+    runs did, or a bag recorded by hand) is analysed with the shipped system file, and its notes say so.
+
     Raises
     ------
     BagFormatError
         If the bag is unusable.
     ScenarioError
-        If the scenario file is malformed.
+        If the scenario file is malformed, or the system file it names cannot be read.
     """
-    params = params or load_parameters()
-    run = read_run(path, default_ts=params.ts)
-    found = Path(scenario_path) if scenario_path is not None else find_scenario(run.bag)
+    bag = resolve_bag_path(path)
+    found = Path(scenario_path) if scenario_path is not None else find_scenario(bag)
     scenario = load_scenario(found) if found is not None else None
-    return analyse_run(run, scenario, params=params, config=config, limit=limit)
+    note = None
+    if params is None and scenario is not None and scenario.system is not None:
+        try:
+            params = load_parameters(scenario.system)
+        except ParameterError as error:
+            raise ScenarioError(f"{found}: the run's system file cannot be read: {error}") from None
+    elif params is None:
+        params = load_parameters()
+        note = (f"the run records no system file: analysed with the ratings of the shipped one "
+                f"({params.s_rated:g} VA, {params.v_rms:g} V, {params.f0:g} Hz); give its own with --system")
+    analysis = analyse_run(read_run(bag, default_ts=params.ts), scenario, params=params, config=config, limit=limit)
+    if note is not None:
+        analysis.notes.append(note)
+    return analysis

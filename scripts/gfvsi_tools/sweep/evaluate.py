@@ -154,7 +154,7 @@ def evaluate(sweep: Sweep, controller: str, case: Case) -> dict[str, Any]:
     row |= case.values
     row |= loop_figures(sweep, controller, case.values)
     run = simulate_scenario(scenario, [controller], params=params, bridge=sweep.bridge, duration=sweep.duration,
-                            refgen=refgen)
+                            refgen=refgen, nominal=sweep.params)
     analysis = analyse_run(run.data, scenario, params=params, config=sweep.analysis)
     segments = [s for s in analysis.segments if not s.plan.warmup]
     row |= {

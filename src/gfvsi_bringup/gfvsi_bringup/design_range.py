@@ -13,29 +13,58 @@ from __future__ import annotations
 import functools
 import inspect
 from dataclasses import dataclass
+from pathlib import Path
 
 from gfvsi_common.design_box import BOUNDED, DesignBox
-from gfvsi_interfaces.schema import PLANT_NODE
+from gfvsi_interfaces.schema import HINF_NODE, PLANT_NODE, PR_NODE
 from hinf_controller.design_file import PRESETS as HINF_PRESETS
 from hinf_controller.design_file import default_design_path, load_design
+from inverter_plant import SystemParameters
 from inverter_plant.simulator import InverterPlant
 from pr_baseline.gains import default_gains_path, load_gains
 
 from .nodes import CONTROLLER_NODES
 from .scenario import Scenario
 
-__all__ = ["RangeWarning", "design_box", "range_warnings"]
+__all__ = ["FILE_PARAMETER", "RangeWarning", "controller_file", "design_box", "load_controller_file",
+           "range_warnings"]
+
+#: controller node -> its start-up parameter naming the design or gains file it runs (unset: the preset's shipped)
+FILE_PARAMETER = {HINF_NODE: "design_file", PR_NODE: "gains_file"}
+
+
+def controller_file(scenario: Scenario, preset: str) -> Path:
+    """Return the file controller ``preset`` runs in ``scenario``: its ``initial`` file parameter, else shipped."""
+    node = CONTROLLER_NODES[preset]
+    given = scenario.initial.get(node, {}).get(FILE_PARAMETER[node])
+    if given:
+        return Path(given)
+    return Path(default_design_path(preset)) if preset in HINF_PRESETS else default_gains_path(preset)
+
+
+def load_controller_file(preset: str, file: Path, plant: SystemParameters | None = None) -> DesignBox | None:
+    """Load the design or gains ``file`` of ``preset``'s family; return its design box (None if it does not say).
+
+    Raises
+    ------
+    ParameterError
+        If the file is not a valid design or gains file, or (with ``plant``) was made for another inverter
+        (:class:`inverter_plant.identity.PlantMismatch`).
+    """
+    if preset in HINF_PRESETS:
+        return load_design(file, plant=plant).design_box
+    return load_gains(file, plant=plant).design_box
 
 
 @functools.cache
-def design_box(preset: str) -> DesignBox | None:
-    """Return the grid box the shipped file of controller ``preset`` was designed for (None if it does not say).
+def design_box(preset: str, file: Path | None = None) -> DesignBox | None:
+    """Return the grid box controller ``preset``'s ``file`` (default: its shipped one) was designed for.
 
-    Read once per process (the shipped files do not change while it runs).
+    Read once per process and file (the files do not change while it runs); None if the file does not say.
     """
-    if preset in HINF_PRESETS:
-        return load_design(default_design_path(preset)).design_box
-    return load_gains(default_gains_path(preset)).design_box
+    if file is None:
+        file = Path(default_design_path(preset)) if preset in HINF_PRESETS else default_gains_path(preset)
+    return load_controller_file(preset, file)
 
 
 @dataclass(frozen=True)
@@ -73,7 +102,7 @@ def range_warnings(scenario: Scenario) -> list[RangeWarning]:
     grid = {name: float(defaults[name].default) for name in BOUNDED}
     node_preset = {CONTROLLER_NODES[preset]: preset for preset in scenario.controllers}
     active = {preset: preset == scenario.controller for preset in scenario.controllers}
-    boxes = {preset: design_box(preset) for preset in scenario.controllers}
+    boxes = {preset: design_box(preset, controller_file(scenario, preset)) for preset in scenario.controllers}
     timeline = [(-scenario.warmup, [(node, name, value) for node, values in scenario.initial.items()
                                     for name, value in values.items()])]
     for event in scenario.events:

@@ -195,7 +195,7 @@ class BagRecorder(Node):
         system_file = self.declare_parameter(
             "system_file", "", ParameterDescriptor(
                 type=string, read_only=True,
-                description="YAML with the Table I parameters (Ts for the bag timestamps); empty: the shipped file"),
+                description="system file of the inverter (its Ts stamps the bag); empty: the shipped one"),
         ).value
         if not output:
             raise ValueError("parameter 'output' is required: the bag directory to create, e.g. runs/x/bag")

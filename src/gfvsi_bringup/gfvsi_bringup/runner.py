@@ -36,6 +36,7 @@ from gfvsi_common.outdir import OutputDir, OutputDirError, claim_output_dir
 from gfvsi_interfaces import schema as io
 from gfvsi_interfaces import wire
 from inverter_plant import load_parameters
+from inverter_plant.parameters import default_parameters_path
 
 from .design_range import RangeWarning, range_warnings
 from .graph_client import GraphClient, GraphError
@@ -67,7 +68,7 @@ class OutputError(ValueError):
 
 
 #: what a run writes into its directory (beside ``bag/``)
-RUN_FILES = ("scenario.yaml", "parameters.yaml", "run.json", "logs")
+RUN_FILES = ("scenario.yaml", "system.yaml", "parameters.yaml", "run.json", "logs")
 
 
 @dataclass
@@ -137,6 +138,7 @@ def run_scenario(
     on_gate: Callable[[int], None] | None = None,
     force: bool = False,
     claim: OutputDir | None = None,
+    system: str | Path | None = None,
 ) -> RunResult:
     """Run one scenario; see the module docstring.
 
@@ -144,7 +146,8 @@ def run_scenario(
     ----------
     scenario_file : path
     out : path
-        Run directory: ``bag/``, ``scenario.yaml``, ``parameters.yaml`` (the nodes' parameters as they started, a
+        Run directory: ``bag/``, ``scenario.yaml``, ``system.yaml`` (the inverter's system file the nodes ran on,
+        copied; the analysis reads its ratings), ``parameters.yaml`` (the nodes' parameters as they started, a
         standard params file), ``logs/``.
     controller : str, optional
         A preset (``gfvsi_bringup.nodes.CONTROLLER_NODES``) that replaces the scenario's controller(s).
@@ -169,6 +172,8 @@ def run_scenario(
     claim : OutputDir, optional
         ``out`` as the caller claimed it (:mod:`gfvsi_bringup.run_cli` does, before the imports); by default the run
         claims ``out`` itself.
+    system : path, optional
+        The inverter's system file, in place of the scenario's ``system`` (default: that, else the shipped one).
 
     Raises
     ------
@@ -180,8 +185,12 @@ def run_scenario(
         A node died, rejected a value or did not answer; everything started has been ended.
     """
     started = time.monotonic()
-    params = load_parameters()
-    scenario = load_scenario_file(scenario_file, controller, params)
+    if system is not None:
+        params = load_parameters(system)
+        scenario = dataclasses.replace(load_scenario_file(scenario_file, controller, params), system=Path(system))
+    else:
+        scenario = load_scenario_file(scenario_file, controller)
+        params = load_parameters(scenario.system)
     if bridge not in ("averaged", "switched"):
         raise ScenarioError(f"--bridge must be 'averaged' or 'switched', got {bridge!r}")
     try:
@@ -257,10 +266,13 @@ def _run(claim: OutputDir, scenario_file: str | Path, scenario: Scenario, params
         raise RunError(str(error)) from error
     with graph:
         _write_scenario(run_dir / "scenario.yaml", scenario, Path(scenario_file))
+        system_file = _copy_system(run_dir / "system.yaml", scenario.system)
         starts = {RECORDER: {"output": str(bag)}, PLANT: plant_start,
                   REFGEN: {**initial.get(REFGEN, {}), "min_readers": 2 + extra}}
         for i, (preset, node) in enumerate(zip(scenario.controllers, controller_nodes, strict=True)):
             starts[node] = {"active": i == 0, **initial.get(node, {}), "preset": preset, "min_readers": 3 + extra}
+        for values in starts.values():
+            values["system_file"] = system_file  # every node on the one inverter
         failure, recorder_process = None, None
         counts: dict[str, int] = {}
         try:
@@ -469,8 +481,20 @@ def _write_scenario(file: Path, scenario: Scenario, source: Path) -> None:
         "warmup_s": scenario.warmup,
         "initial": scenario.initial,
         "events": [e.model_dump(by_alias=True) for e in scenario.events],
+        "system": "system.yaml",
     }
     file.write_text(f"# Resolved from {source}\n" + yaml.safe_dump(data, sort_keys=False))
+
+
+def _copy_system(file: Path, source: Path | None) -> str:
+    """Copy the inverter's system file (the shipped one if ``source`` is None) to ``file``; return its path.
+
+    The copy is verbatim, comments and all, after one line saying where it came from; the nodes read the copy, so
+    what ran and what the analysis reads are one file.
+    """
+    origin = source if source is not None else default_parameters_path()
+    file.write_text(f"# The run's system file, copied from {origin.resolve()}\n" + origin.read_text())
+    return str(file.resolve())
 
 
 def _write_parameters(file: Path, client: GraphClient, nodes: tuple[str, ...]) -> None:
@@ -508,6 +532,10 @@ def main(argv: list[str] | None = None, claim: OutputDir | None = None) -> int:
                         help="scenario YAML (duration, controller, initial, events): a path, or a shipped "
                         "scenario's name such as case3")
     parser.add_argument("--controller", choices=sorted(CONTROLLER_NODES), help="override the scenario's controller")
+    parser.add_argument("--system", metavar="FILE",
+                        help="the inverter's system file (inverter_plant's config/system.yaml format) in place of the "
+                        "scenario's 'system' (default: that, else the shipped one); every node runs on it, the run "
+                        "keeps a copy as system.yaml, and each controller's file must be made for it")
     parser.add_argument("--bridge", choices=("averaged", "switched"), default="averaged",
                         help="bridge model (default: averaged)")
     parser.add_argument("--out", help="run directory, new or empty (default: runs/<timestamp>-<scenario>-<controller>)")
@@ -523,7 +551,7 @@ def main(argv: list[str] | None = None, claim: OutputDir | None = None) -> int:
     out = default_out(args.scenario, args.controller) if args.out is None else args.out
     try:
         result = run_scenario(args.scenario, out, args.controller, args.bridge, namespace=args.namespace,
-                              composed=args.composed, force=args.force, claim=claim)
+                              composed=args.composed, force=args.force, claim=claim, system=args.system)
     except (ScenarioError, ParameterError) as error:
         print(f"run_scenario: invalid scenario: {error}", file=sys.stderr)
         return 2

@@ -2,8 +2,10 @@
 
 The runner writes ``<run>/scenario.yaml`` next to ``<run>/bag/`` with keys ``duration_s``, ``controller`` (the
 preset active at the start), ``controllers`` (every preset running, the first active), ``warmup_s``, ``initial``
-(node -> {parameter: value}) and ``events`` (list of {t_s, node, parameter, value}): the keys of a scenario file,
-validated by the same schema (:class:`ScenarioSpec`).
+(node -> {parameter: value}), ``events`` (list of {t_s, node, parameter, value}) and ``system`` (``system.yaml``,
+the run's copy of the inverter's system file beside it): the keys of a scenario file, validated by the same schema
+(:class:`ScenarioSpec`). A scenario's ``system`` is a system file's path relative to the scenario's folder (or
+absolute); without one, the shipped ``inverter_plant`` system (:func:`scenario_system`).
 """
 
 from __future__ import annotations
@@ -81,6 +83,7 @@ class ScenarioSpec(ConfigModel):
     warmup: float = Field(0.0, alias="warmup_s", ge=0.0)
     initial: dict[str, dict[str, Any]] = Field(default_factory=dict)
     events: list[Event] = Field(default_factory=list)
+    system: str | None = Field(None, min_length=1)
 
     @field_validator("initial")
     @classmethod
@@ -113,6 +116,8 @@ class Scenario:
         Sorted by time.
     warmup : float
         s simulated before t = 0 with the initial parameters (samples at t < 0), so the run starts in steady state.
+    system : Path or None
+        The inverter's system file the scenario names, resolved (:func:`scenario_system`); None: the shipped one.
     """
 
     path: Path | None
@@ -122,6 +127,7 @@ class Scenario:
     events: tuple[Event, ...] = ()
     warmup: float = 0.0
     controllers: tuple[str, ...] = ()
+    system: Path | None = None
 
 
 @dataclass(frozen=True)
@@ -166,7 +172,20 @@ def scenario_from(spec: ScenarioSpec, path: Path | None = None, controllers: lis
     """Build the :class:`Scenario` of a validated file; ``controllers`` replaces the file's (the first active)."""
     listed = controllers or spec.controllers or ([spec.controller] if spec.controller else [])
     return Scenario(path, spec.duration, listed[0] if listed else None, {k: dict(v) for k, v in spec.initial.items()},
-                    tuple(sorted(spec.events, key=lambda e: e.t)), spec.warmup, tuple(listed))
+                    tuple(sorted(spec.events, key=lambda e: e.t)), spec.warmup, tuple(listed),
+                    scenario_system(spec.system, path))
+
+
+def scenario_system(system: str | None, scenario_path: Path | None) -> Path | None:
+    """Resolve a scenario's ``system`` key: relative to the scenario file's folder; None when it names none.
+
+    The file is not read here (the tools load it with :func:`inverter_plant.load_parameters`, which names the file
+    in every problem).
+    """
+    if system is None:
+        return None
+    path = Path(system).expanduser()
+    return path if path.is_absolute() or scenario_path is None else scenario_path.parent / path
 
 
 def parse_scenario(data: Any, path: Path | None = None) -> Scenario:

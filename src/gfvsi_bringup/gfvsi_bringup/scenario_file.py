@@ -18,6 +18,7 @@ k + 1 (the reference of step k was made from the samples of step k - 1, before t
 from __future__ import annotations
 
 import copy
+import dataclasses
 from pathlib import Path
 from typing import Any
 
@@ -31,8 +32,9 @@ from inverter_plant.plant_node import apply_plant_parameter
 from inverter_plant.simulator import InverterPlant
 from pll_refgen.reference import ReferenceGenerator, SetpointError
 
+from .design_range import FILE_PARAMETER, controller_file, load_controller_file
 from .nodes import CONTROLLER_NODES
-from .scenario import Scenario, ScenarioError, ScenarioSpec, scenario_from
+from .scenario import Scenario, ScenarioError, ScenarioSpec, scenario_from, scenario_system
 
 # Parameters the runner owns (the gate) or that only make sense at start-up.
 _RESERVED = {"run_until_step", "system_file", "watchdog_timeout", "startup_timeout", "clock_period_steps"}
@@ -86,7 +88,9 @@ class _Checker:
         """Check one parameter change against the node's own validation, keeping the state it leads to."""
         key = f"{node}.{parameter}"
         if parameter in _RESERVED:
-            self.problems.add(f"'{key}' is set by the runner, not by a scenario", *path)
+            self.problems.add(f"'{key}' is set by the runner, not by a scenario"
+                              + (" (name the inverter with the scenario's 'system' key or run_scenario --system)"
+                                 if parameter == "system_file" else ""), *path)
         elif node == PLANT:
             if parameter == "bridge_model":
                 self.problems.add("'bridge_model' is chosen on the command line (--bridge)", *path)
@@ -114,9 +118,13 @@ class _Checker:
                 self.problems.add(str(error), *path)
                 return
             self.setpoint_path = path
+        elif node in self.controller_nodes and parameter == FILE_PARAMETER[node] and path[0] == "initial":
+            if not isinstance(value, str) or not value:
+                self.problems.add(f"'{key}' must be a file's path (relative to the scenario's folder)", *path)
         elif node in self.controller_nodes:
             if parameter != "active" or not isinstance(value, bool):
-                self.problems.add(f"'{key}': a controller takes only 'active' (true/false)", *path)
+                self.problems.add(f"'{key}': a controller takes 'active' (true/false), and at start-up (initial) "
+                                  f"'{FILE_PARAMETER[node]}'", *path)
                 return
             self.active[node] = value
             self.setpoint_path = path
@@ -146,7 +154,8 @@ def load_scenario_file(
     controller : str, optional
         A preset that replaces the file's ``controller``/``controllers`` (the runner's ``--controller``).
     params : SystemParameters, optional
-        The plant's parameters (the shipped Table I if omitted): Ts, limits.
+        The plant's parameters (Ts, limits) when the caller chose the system (the runner's ``--system``); by
+        default those of the file's ``system`` key, else of the shipped system file.
 
     Raises
     ------
@@ -154,10 +163,15 @@ def load_scenario_file(
         Naming the file, and the line and key of every problem.
     """
     file = Path(path)
-    params = params or load_parameters()
     data, marks, _ = read_document(file, "scenario", ScenarioError)
     spec = validate(data, ScenarioFile, str(file), marks=marks, error=ScenarioError)
     problems = Problems(str(file), data, marks)
+    if params is None:
+        try:
+            params = load_parameters(scenario_system(spec.system, file))
+        except ParameterError as error:
+            raise ScenarioError(f"{file}:{marks.line('system')}: system: the system file cannot be used: "
+                                f"{error}") from None
     if not _on_step(spec.warmup, params.ts):
         problems.add(f"{spec.warmup} s is not a whole number of control steps (Ts = {params.ts} s)", "warmup_s")
     listed = [controller] if controller else spec.controllers or [spec.controller or ""]  # one is set (schema)
@@ -174,6 +188,17 @@ def load_scenario_file(
             check.apply(node, parameter, value, "initial", node, parameter)
     check.check_setpoint()
     check.check_active("initial")
+    scenario = scenario_from(spec, file, listed)
+    initial = {node: dict(values) for node, values in scenario.initial.items()}
+    for preset, node in zip(listed, controller_nodes, strict=True):
+        given = initial.get(node, {}).get(FILE_PARAMETER[node])
+        if given is not None and not (isinstance(given, str) and given):
+            continue  # reported as not a path
+        if given is not None:
+            initial[node][FILE_PARAMETER[node]] = str((file.parent / Path(given).expanduser()).resolve())
+        where = ("initial", node, FILE_PARAMETER[node]) if given is not None else ("system",) if spec.system else (key,)
+        _check_controller_file(problems, preset, controller_file(dataclasses.replace(scenario, initial=initial),
+                                                                 preset), params, where)
     previous = 0.0
     for i, event in enumerate(spec.events):
         if event.t < previous:
@@ -191,7 +216,24 @@ def load_scenario_file(
             check.check_setpoint()
             check.check_active("events", i)
     problems.check(ScenarioError)
-    return scenario_from(spec, file, listed)
+    return dataclasses.replace(scenario, initial=initial)
+
+
+def _check_controller_file(problems: Problems, preset: str, file: Path, params: SystemParameters,
+                           where: tuple[str, ...]) -> None:
+    """Check that controller ``preset`` can run ``file`` on this inverter; add the problem at ``where``.
+
+    ``where`` is the file's own key when the scenario names it, else the key that chose the inverter or the preset.
+    """
+    node = CONTROLLER_NODES[preset]
+    try:
+        load_controller_file(preset, file, plant=params)
+    except ParameterError as error:
+        if where[0] == "initial":
+            problems.add(str(error), *where)
+        else:
+            problems.add(f"{preset}'s shipped file cannot run on this system: {error}; name one made for it as "
+                         f"initial.{node}.{FILE_PARAMETER[node]}", *where)
 
 
 def event_step(t: float, ts: float) -> int:

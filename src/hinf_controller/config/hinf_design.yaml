@@ -1631,6 +1631,18 @@ schedule:
     - - 50.79224557957069
       - -1.4729651257863097
       - -0.422396918216526
+plant:
+  digest: 62aae3a4768d92c1
+  f_sw_hz: 20000.0
+  f0_hz: 60.0
+  v_rms: 240.0
+  s_rated: 11000.0
+  v_dc: 500.0
+  l_f_h: 0.002
+  c_f_f: 2.0e-05
+  l_g_h: 0.0004
+  r_f_ohm: 0.1
+  r_g_ohm: 0.05
 provenance:
   structure: observer_internal_model
   gains:

@@ -161,6 +161,18 @@ design_box:
   r_th_ohm:
   - 0.0
   - 0.05
+plant:
+  digest: 62aae3a4768d92c1
+  f_sw_hz: 20000.0
+  f0_hz: 60.0
+  v_rms: 240.0
+  s_rated: 11000.0
+  v_dc: 500.0
+  l_f_h: 0.002
+  c_f_f: 2.0e-05
+  l_g_h: 0.0004
+  r_f_ohm: 0.1
+  r_g_ohm: 0.05
 provenance:
   weights_yaml: src/hinf_controller/config/hinf_weights.yaml
   weights_yaml_sha256: d03e3dc3c178bc8f6a1dadf2255faf76912a6807ed37aaf6182b30f875914c7b

@@ -17,6 +17,8 @@ Format (YAML)::
       probe: {amplitude_a: 0.01, frequency_hz: 500.0, f0_hz: 60.0, window_cycles: 3, consistency: 0.2,
               min_current: 0.25, evaluate_every: 20}   # the L_Th estimator (grid_estimate.py)
       weak_grid: {a: ..., b: ..., c: ..., d: ...}      # same shapes and states as the design's own
+    plant: {digest: ..., f_sw_hz: ..., f0_hz: ..., ...}  # the inverter it was made for (inverter_plant.identity);
+                             #   a node refuses the file on another; a file without one runs with a warning
     provenance: {...}        # free-form mapping: weights-YAML hash, gamma, order, library versions, date
 
 so that ``x[k+1] = a x[k] + b u[k]`` and ``v_inv[k] = c x[k] + d u[k]`` with ``u`` the named inputs of step k:
@@ -41,11 +43,14 @@ from pydantic import Field, field_validator, model_validator
 
 from gfvsi_common.config import ConfigModel, ParameterError, load_model, shipped_config
 from gfvsi_common.design_box import DesignBox
+from inverter_plant.identity import check_made_for
 
 from .grid_estimate import ProbeSettings, probe_window
 
 if TYPE_CHECKING:
     import control
+
+    from inverter_plant import SystemParameters
 
 #: Signals a design may read, SI units: tracking error, reference and grid current (A), PCC voltage (V).
 InputSignal = Literal["e", "i_ref", "i_inv", "v_pcc"]
@@ -71,7 +76,8 @@ class Design:
 
     ``inputs`` names the m input columns (from :data:`INPUT_SIGNALS`); ``antiwindup`` (n, 1) or None (the runtime
     then derives one); ``design_box`` the grid the design is for, None if the file does not say; ``schedule`` the
-    weak-grid realisation and when to run it, or None.
+    weak-grid realisation and when to run it, or None; ``plant`` the stamp of the inverter it was made for
+    (:func:`inverter_plant.identity.plant_stamp`), None if the file records none.
     """
 
     ts: float
@@ -84,6 +90,7 @@ class Design:
     antiwindup: np.ndarray | None = None
     design_box: DesignBox | None = None
     schedule: Schedule | None = None
+    plant: dict[str, Any] | None = None
 
     @property
     def order(self) -> int:
@@ -101,7 +108,8 @@ class Design:
         if self.schedule is None:
             raise DesignFileError("this design has no schedule, hence no weak-grid realisation")
         s = self.schedule
-        return Design(self.ts, s.a, s.b, s.c, s.d, self.provenance, self.inputs, self.antiwindup, self.design_box)
+        return Design(self.ts, s.a, s.b, s.c, s.d, self.provenance, self.inputs, self.antiwindup, self.design_box,
+                      plant=self.plant)
 
     @classmethod
     def from_statespace(cls, system: control.StateSpace, provenance: dict[str, Any] | None = None,
@@ -195,6 +203,7 @@ class DesignFile(ConfigModel):
     antiwindup: Matrix | None = None
     design_box: DesignBox | None = None
     schedule: ScheduleFile | None = None
+    plant: dict[str, Any] | None = None
     provenance: dict[str, Any] = Field(default_factory=dict)
 
     @field_validator("inputs")
@@ -254,7 +263,7 @@ def _check_shapes(where: str, design: Design) -> None:
         raise DesignFileError(f"{where}: " + "; ".join(problems))
 
 
-def load_design(path: str | Path, expected_ts: float | None = None) -> Design:
+def load_design(path: str | Path, expected_ts: float | None = None, plant: SystemParameters | None = None) -> Design:
     """Read and validate a design file.
 
     Parameters
@@ -262,12 +271,17 @@ def load_design(path: str | Path, expected_ts: float | None = None) -> Design:
     path : str or Path
     expected_ts : float, optional
         The plant's control period in s; the file's ``ts`` must match it to 1e-9 relative.
+    plant : SystemParameters, optional
+        The system the design is to run on: its ``ts`` is expected, and a ``plant`` stamp of another inverter is
+        refused (a file without one is accepted: :func:`inverter_plant.identity.check_made_for` says so).
 
     Raises
     ------
     DesignFileError
         If the file is missing or not YAML, or naming the line and key of every missing key, non-finite entry or
         wrong size; or if its ``ts`` is not the plant's.
+    PlantMismatch
+        If ``plant`` is given and the file was made for another inverter.
     """
     where = str(path)
     f = load_model(path, DesignFile, "design file", DesignFileError)
@@ -283,7 +297,11 @@ def load_design(path: str | Path, expected_ts: float | None = None) -> Design:
         schedule = Schedule(settings, *(np.array(rows, dtype=float).reshape(_shape(rows))
                                         for rows in (weak.a, weak.b, weak.c, weak.d)))
     a, b, c, d = (np.array(rows, dtype=float).reshape(_shape(rows)) for rows in (f.a, f.b, f.c, f.d))
-    design = Design(f.ts, a, b, c, d, dict(f.provenance), tuple(f.inputs), antiwindup, f.design_box, schedule)
+    design = Design(f.ts, a, b, c, d, dict(f.provenance), tuple(f.inputs), antiwindup, f.design_box, schedule,
+                    f.plant)
+    if plant is not None:
+        check_made_for(f.plant, plant, where)
+        expected_ts = plant.ts
     if expected_ts is not None and not math.isclose(design.ts, expected_ts, rel_tol=1e-9):
         raise DesignFileError(
             f"{where}: 'ts' is {design.ts!r} s but the plant's control period is {expected_ts!r} s; "
@@ -313,6 +331,8 @@ def save_design(path: str | Path, design: Design, header: str = "") -> Path:
         data["design_box"] = design.design_box.as_dict()
     if design.schedule is not None:
         data["schedule"] = design.schedule.as_dict()
+    if design.plant is not None:
+        data["plant"] = design.plant
     data["provenance"] = design.provenance
     file.parent.mkdir(parents=True, exist_ok=True)
     comment = "".join(f"# {line}".rstrip() + "\n" for line in header.splitlines())

@@ -18,6 +18,7 @@ from gfvsi_common.controller_node import ControllerNode
 from gfvsi_common.lockstep import run_nodes
 from gfvsi_interfaces import schema as io
 from inverter_plant import load_parameters
+from inverter_plant.identity import check_made_for
 
 from .design_file import PRESETS, default_design_path, load_design
 from .runtime import StateSpaceController
@@ -36,7 +37,8 @@ class HinfNode(ControllerNode):
         """Load the preset's design and build the controller (before the per-step endpoints exist)."""
         preset = self.declare_preset(PRESETS, "hinf")
         system_file = self.declare_parameter("system_file", "", ParameterDescriptor(
-            type=_STRING, read_only=True, description="YAML with the Table I parameters; empty: the shipped file")
+            type=_STRING, read_only=True,
+            description="the inverter's system file (config/system.yaml format); empty: the shipped one")
         ).value
         design_file = self.declare_parameter("design_file", "", ParameterDescriptor(
             type=_STRING, read_only=True,
@@ -44,7 +46,9 @@ class HinfNode(ControllerNode):
         ).value
         params = load_parameters(system_file or None)
         design_file = design_file or default_design_path(preset)
-        design = load_design(design_file, expected_ts=params.ts)
+        design = load_design(design_file, plant=params)  # refused if made for another inverter
+        if unchecked := check_made_for(design.plant, params, design_file):
+            self.get_logger().warning(unchecked)
         self.controller = StateSpaceController(design, v_limit=params.v_dc)
         self._weak_variant = False
         self.get_logger().info(

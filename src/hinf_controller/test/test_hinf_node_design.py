@@ -51,6 +51,7 @@ def assert_same_design(actual: Design, expected: Design) -> None:
     """Same order, gamma and K at FREQUENCIES_HZ to REL_TOL (as transfer functions: a realisation is only defined
     up to a state transformation)."""
     assert actual.order == expected.order
+    assert actual.plant == expected.plant  # made for the same inverter (the stamp is written by the pipeline)
     gamma = expected.provenance["gamma"]
     assert abs(actual.provenance["gamma"] - gamma) <= REL_TOL * gamma, "gamma differs"
     for f_hz in FREQUENCIES_HZ:

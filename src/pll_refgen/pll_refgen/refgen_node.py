@@ -49,7 +49,8 @@ class RefgenNode(Node):
         super().__init__(NODE_NAME, **kwargs)
         system_file = self.declare_parameter(
             "system_file", "",
-            describe(_STRING, "YAML with the Table I parameters; empty: the shipped file", read_only=True),
+            describe(_STRING, "the inverter's system file (config/system.yaml format); empty: the shipped one",
+                     read_only=True),
         ).value
         pll_file = self.declare_parameter(
             "pll_file", "",

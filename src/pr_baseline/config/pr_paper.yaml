@@ -27,3 +27,5 @@ feedforward: true
 # The grid these gains were designed and checked for (paper Table I); the runner warns when a run leaves it.
 # R_Th is checked at 0, the least damped end: resistance in series with L_Th only adds damping.
 design_box: {l_th_h: [0.0, 5.3e-4], r_th_ohm: [0.0, 0.05]}
+# The inverter these gains were made for (inverter_plant.identity: the system file's digest); refused on another.
+plant: {digest: 62aae3a4768d92c1, f_sw_hz: 20000.0, f0_hz: 60.0, v_rms: 240.0, s_rated: 11000.0, v_dc: 500.0, l_f_h: 0.002, c_f_f: 2.0e-05, l_g_h: 0.0004, r_f_ohm: 0.1, r_g_ohm: 0.05}

@@ -5,11 +5,13 @@ from __future__ import annotations
 import argparse
 import sys
 from collections.abc import Sequence
+from pathlib import Path
 
 import yaml
 
 from gfvsi_common.design_box import DesignBox
 from inverter_plant import ParameterError, load_parameters
+from inverter_plant.identity import PlantMismatch, plant_stamp
 
 from .design import Option, Spec, design
 from .gains import GainsError, load_gains
@@ -26,7 +28,9 @@ def _parser() -> argparse.ArgumentParser:
             "inductances. With --check, analyse a gains file instead (exit 1 if it is unstable at the stiff grid)."
         ),
     )
-    parser.add_argument("--params", help="plant parameter YAML (default: inverter_plant's shipped Table I)")
+    parser.add_argument("--system", "--params", dest="system", metavar="FILE",
+                        help="system file of the inverter (default: inverter_plant's shipped config/system.yaml); "
+                             "the gains written are stamped with it")
     parser.add_argument("--crossover", type=float, default=1500.0, help="target bandwidth (crossover) in Hz [1500]")
     parser.add_argument("--pm", type=float, default=45.0, help="required phase margin in deg [45]")
     parser.add_argument("--gm", type=float, default=40.0, help="requested gain margin in dB [40]")
@@ -38,7 +42,10 @@ def _parser() -> argparse.ArgumentParser:
                              "'budget' keeps the rule's gains (5 deg at the crossover) [margins]")
     parser.add_argument("--check", metavar="GAINS_YAML", nargs="?", const="", default=None,
                         help="analyse this PR gains file (the shipped config/pr.yaml if no path is given)")
-    parser.add_argument("--yaml", action="store_true", help="print the recommended gains as YAML")
+    parser.add_argument("--yaml", action="store_true", help="print the recommended gains as YAML (after the report)")
+    parser.add_argument("--out", type=Path, metavar="GAINS_YAML",
+                        help="write the recommended gains to this file (a gains file for the PR node's gains_file, "
+                             "stamped with the system); refused, and nothing written, if they are unstable")
     return parser
 
 
@@ -57,15 +64,15 @@ def main(argv: Sequence[str] | None = None) -> int:
     if args.crossover <= 0 or args.pm <= 0 or any(value < 0 for value in args.l_th):
         _parser().error("--crossover and --pm must be > 0 and --l-th values >= 0")
     try:
-        params = load_parameters(args.params)
+        params = load_parameters(args.system)
     except ParameterError as error:
         print(f"pr_design: {error}", file=sys.stderr)
         return 2
     l_th = tuple(value * 1e-3 for value in args.l_th)
     if args.check is not None:
         try:
-            gains = load_gains(args.check or None)
-        except GainsError as error:
+            gains = load_gains(args.check or None, plant=params)
+        except (GainsError, PlantMismatch) as error:
             print(f"pr_design: {error}", file=sys.stderr)
             return 2
         reports = [analyse(params, gains, value) for value in (0.0, *[v for v in l_th if v != 0.0])]
@@ -80,12 +87,22 @@ def main(argv: Sequence[str] | None = None) -> int:
     print(f"recommended: {result.recommended.name}")
     for note in result.notes:
         print(f"note: {note}")
+    stable = result.recommended.stiff.stable
+    # R_Th is analysed at 0 only, the least damped end: resistance in series with L_Th only adds damping.
+    box = DesignBox(l_th=(0.0, max((0.0, *l_th))), r_th=params.r_th_range)
+    text = yaml.safe_dump(result.recommended.gains.with_changes(design_box=box, plant=plant_stamp(params)).as_dict(),
+                          sort_keys=False)
     if args.yaml:
-        # R_Th is analysed at 0 only, the least damped end: resistance in series with L_Th only adds damping.
-        box = DesignBox(l_th=(0.0, max((0.0, *l_th))), r_th=params.r_th_range)
-        gains = result.recommended.gains.with_changes(design_box=box)
-        print(yaml.safe_dump(gains.as_dict(), sort_keys=False), end="")
-    return 0 if result.recommended.stiff.stable else 1
+        print(text, end="")
+    if args.out is not None and not stable:
+        print(f"pr_design: {result.recommended.name} is unstable at the stiff grid; {args.out} not written (change "
+              "--crossover or --pm)", file=sys.stderr)
+    elif args.out is not None:
+        args.out.parent.mkdir(parents=True, exist_ok=True)
+        args.out.write_text(f"# PR gains by pr_design ({result.recommended.name}); check: pr_design --check FILE\n"
+                            + text)
+        print(f"wrote {args.out}")
+    return 0 if stable else 1
 
 
 if __name__ == "__main__":

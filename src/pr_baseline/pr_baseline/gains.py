@@ -3,14 +3,18 @@
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Annotated, Any, Literal, get_args
+from typing import TYPE_CHECKING, Annotated, Any, Literal, get_args
 
 from pydantic import Field, field_validator, model_validator
 
 from gfvsi_common.config import ConfigModel, ParameterError, load_model, shipped_config, validate
 from gfvsi_common.design_box import DesignBox
+from inverter_plant.identity import check_made_for
 
 from .resonator import Method
+
+if TYPE_CHECKING:
+    from inverter_plant import SystemParameters
 
 HarmonicOrder = Literal[1, 3, 5, 7]
 HARMONICS: tuple[HarmonicOrder, ...] = get_args(HarmonicOrder)
@@ -47,6 +51,9 @@ class PRGains(ConfigModel):
         filter capacitor draws.
     design_box : DesignBox or None
         The grid the gains were designed and checked for (:mod:`gfvsi_common.design_box`); None if not said.
+    plant : dict or None
+        The stamp of the inverter the gains were made for (:func:`inverter_plant.identity.plant_stamp`); None if
+        the file records none.
     """
 
     kp: float = Field(alias="kp_ohm", gt=0.0)
@@ -59,6 +66,7 @@ class PRGains(ConfigModel):
     feedback: Literal["i_inv", "i_l"] = "i_inv"
     capacitor_correction: bool = False
     design_box: DesignBox | None = None
+    plant: dict[str, Any] | None = None
 
     @field_validator("resonant_gains")
     @classmethod
@@ -77,8 +85,9 @@ class PRGains(ConfigModel):
 
     def as_dict(self) -> dict[str, Any]:
         """Return the gains as the content of a gains file (its keys)."""
-        data = self.model_dump(by_alias=True, exclude={"design_box"})
-        return data if self.design_box is None else data | {"design_box": self.design_box.as_dict()}
+        data = self.model_dump(by_alias=True, exclude={"design_box", "plant"})
+        data |= {} if self.design_box is None else {"design_box": self.design_box.as_dict()}
+        return data if self.plant is None else data | {"plant": self.plant}
 
 
 def gains_from_dict(data: Any, where: str = "<dict>") -> PRGains:
@@ -99,10 +108,16 @@ def default_gains_path(preset: str = "pr") -> Path:
     return shipped_config("pr_baseline", PRESETS[preset])
 
 
-def load_gains(path: str | Path | None = None) -> PRGains:
+def load_gains(path: str | Path | None = None, plant: SystemParameters | None = None) -> PRGains:
     """Load and validate PR gains from ``path`` (the shipped ``config/pr.yaml`` if omitted).
 
-    :class:`GainsError` names the file, and the line and key of every problem.
+    :class:`GainsError` names the file, and the line and key of every problem. With ``plant`` (the system the
+    gains are to run on), gains stamped for another inverter are refused (:class:`inverter_plant.identity.
+    PlantMismatch`); a file without a stamp is accepted (:func:`inverter_plant.identity.check_made_for` says so).
     """
-    return load_model(path if path is not None else default_gains_path(), PRGains, "PR gains file", GainsError)
+    file = path if path is not None else default_gains_path()
+    gains = load_model(file, PRGains, "PR gains file", GainsError)
+    if plant is not None:
+        check_made_for(gains.plant, plant, str(file))
+    return gains
 

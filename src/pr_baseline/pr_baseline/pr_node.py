@@ -19,6 +19,7 @@ from gfvsi_common.controller_node import ControllerNode
 from gfvsi_common.lockstep import run_nodes
 from gfvsi_interfaces import schema as io
 from inverter_plant import load_parameters
+from inverter_plant.identity import check_made_for
 
 from .controller import PRController
 from .gains import PRESETS, default_gains_path, load_gains
@@ -37,14 +38,18 @@ class PrNode(ControllerNode):
         """Load the preset's gains and build the controller (before the per-step endpoints exist)."""
         preset = self.declare_preset(PRESETS, "pr")
         system_file = self.declare_parameter("system_file", "", ParameterDescriptor(
-            type=_STRING, read_only=True, description="YAML with the Table I parameters; empty: the shipped file")
+            type=_STRING, read_only=True,
+            description="the inverter's system file (config/system.yaml format); empty: the shipped one")
         ).value
         gains_file = self.declare_parameter("gains_file", "", ParameterDescriptor(
             type=_STRING, read_only=True, description="YAML with the PR gains; empty: the preset's shipped file")
         ).value
         params = load_parameters(system_file or None)
         gains_file = gains_file or str(default_gains_path(preset))
-        self.controller = PRController(load_gains(gains_file), params.omega0, params.ts, params.v_dc, c_f=params.c_f)
+        gains = load_gains(gains_file, plant=params)  # refused if made for another inverter
+        if unchecked := check_made_for(gains.plant, params, gains_file):
+            self.get_logger().warning(unchecked)
+        self.controller = PRController(gains, params.omega0, params.ts, params.v_dc, c_f=params.c_f)
         self.get_logger().info(
             f"{preset}: gains {gains_file}: kp {self.controller.gains.kp:g} Ohm, active damping "
             f"{self.controller.gains.active_damping:g} Ohm; {'active' if self.active else 'inactive (tracking)'}"

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import datetime
 import hashlib
 import json
@@ -19,6 +20,7 @@ import slycot
 
 from gfvsi_common.design_box import DesignBox
 from inverter_plant import SystemParameters, load_parameters, resonance_frequency
+from inverter_plant.identity import plant_stamp
 from inverter_plant.margin_sweep import l_th_axis, margin_sweep
 from inverter_plant.sampled_loop import pole_radius
 
@@ -214,8 +216,10 @@ def run_design(config: DesignConfig, out: str | Path | None = None,
             "gamma": float(gamma_reduced), "gamma_unscaled": float(unscaled.gamma), "order": int(discrete.nstates),
             "libraries": _versions(), "date": datetime.datetime.now(datetime.UTC).isoformat(timespec="seconds"),
         }
-        design = Design.from_statespace(discrete, provenance,
-                                        design_box=DesignBox(l_th=box.l_th_range, r_th=box.r_th_range))
+        design = dataclasses.replace(
+            Design.from_statespace(discrete, provenance, design_box=DesignBox(l_th=box.l_th_range,
+                                                                              r_th=box.r_th_range)),
+            plant=plant_stamp(params))
         save_design(directory / "hinf_design.yaml", design)
         write_c(design, directory)
     run = DesignRun(params, box, weights, full, reduction, discrete, tracks, radius, report, failures)

@@ -18,6 +18,7 @@ from gfvsi_common.config import ConfigModel, load_model, shipped_config
 from gfvsi_common.design_box import DesignBox
 from gfvsi_common.outdir import OutputDirError, claim_output_dir
 from inverter_plant import load_parameters
+from inverter_plant.identity import plant_stamp
 
 from ..design_file import ScheduleSettings, save_design
 from .config import DesignConfigError
@@ -132,6 +133,9 @@ def _parser() -> argparse.ArgumentParser:
     parser.add_argument("--force", action="store_true", help="write into --out although it holds files")
     parser.add_argument("--config", type=Path, default=None,
                         help="tuning YAML (default: the shipped config/hinf_tuning.yaml)")
+    parser.add_argument("--system", type=Path, default=None, metavar="FILE",
+                        help="the inverter's system file, in place of the tuning file's 'plant' (default: that, else "
+                             "the shipped one); the design is stamped with it and refused on any other")
     parser.add_argument("--no-search", action="store_true",
                         help="build the design from the start gains (no optimisation); the taps of ff_shaping and "
                              "the schedule are still added as the file says")
@@ -143,7 +147,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = _parser().parse_args(argv)
     try:
         config = load_tuning(args.config)
-        params = load_parameters(config.plant)
+        params = load_parameters(args.system if args.system is not None else config.plant)
     except ValueError as error:
         print(f"hinf_tune: {error}", file=sys.stderr)
         return 2
@@ -179,7 +183,7 @@ def _tune(args: argparse.Namespace, config: Any, params: Any, out: Path) -> int:
                   "tuning_s": round(time.perf_counter() - started, 1)}
     design = (build_design(params, gains, provenance) if config.schedule is None
               else scheduled_design(params, gains, config.schedule, provenance))
-    design = dataclasses.replace(design, design_box=config.design_box)
+    design = dataclasses.replace(design, design_box=config.design_box, plant=plant_stamp(params))
     save_design(out / "hinf_design.yaml", design, header=_HEADER)
     (out / "report.json").write_text(json.dumps({"figures": figures, "order": design.order}, indent=2))
     print(f"hinf_tune: order {design.order}, figures {json.dumps(figures)} -> {out / 'hinf_design.yaml'}")
