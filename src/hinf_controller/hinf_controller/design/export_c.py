@@ -9,6 +9,12 @@ import numpy as np
 
 from ..design_file import Design
 
+__all__ = ["ExportError", "Footprint", "float32_error_bound", "float32_error_scale", "simulate", "write_c"]
+
+
+class ExportError(ValueError):
+    """The design holds something the C export cannot reproduce exactly; the message says what."""
+
 
 @dataclass(frozen=True)
 class Footprint:
@@ -34,12 +40,25 @@ def _array(values: np.ndarray) -> str:
     return ", ".join(f"{float(v):.9e}f" for v in np.ravel(values))
 
 
+def export_problems(design: Design) -> list[str]:
+    """List why ``design`` cannot be exported exactly (empty if it can)."""
+    problems = []
+    if design.inputs != ("e",):
+        problems.append(f"it reads inputs {list(design.inputs)}; the export handles the 1-DOF input [e] only")
+    if design.schedule is not None:
+        problems.append("it has a schedule (a second realisation and the L_Th estimator); the export has none")
+    return problems
+
+
 def write_c(design: Design, directory: str | Path, name: str = "hinf_controller") -> tuple[Path, Path]:
     """Write ``<name>.h`` and ``<name>.c``: ``<name>_reset(state)`` and ``float <name>_step(state, e)``.
 
     ``<name>_step`` returns ``v_inv[k] = C x[k] + D e[k]`` (V) and advances ``x[k+1] = A x[k] + B e[k]``;
     ``e`` is ``i_ref - i_inv`` in A. Coefficients are float32 (9 significant digits round to the nearest float).
     """
+    problems = export_problems(design)
+    if problems:
+        raise ExportError("cannot export this design to C exactly: " + "; ".join(problems))
     out = Path(directory)
     out.mkdir(parents=True, exist_ok=True)
     n = design.order
