@@ -79,13 +79,15 @@ def test_c_export_matches_python(shipped_design_run, tmp_path: Path) -> None:
     main_c = tmp_path / "main.c"
     main_c.write_text(
         '#include <stdio.h>\n#include "hinf_controller.h"\n'
-        "int main(void) {\n    hinf_controller_state_t s;\n    hinf_controller_reset(&s);\n    float e;\n"
-        '    while (scanf("%f", &e) == 1) {\n        printf("%.9e\\n", (double)hinf_controller_step(&s, e));\n'
+        "int main(void) {\n    hinf_controller_state_t s;\n"
+        f"    hinf_controller_init(&s, {PARAMS.v_dc!r}f);\n    float e;\n"  # the runtime's clamp, not reached here
+        '    while (scanf("%f", &e) == 1) {\n'
+        '        printf("%.9e\\n", (double)hinf_controller_step(&s, e, 0.0f, 0.0f));  /* i_ref - i_inv = e */\n'
         "    }\n    return 0;\n}\n"
     )
     binary = tmp_path / "hinf_test"
-    subprocess.run([gcc, "-std=c99", "-O2", "-Wall", "-Werror", "-I", str(out), str(main_c),
-                    str(out / "hinf_controller.c"), "-o", str(binary)], check=True, timeout=60)
+    subprocess.run([gcc, "-std=c99", "-O2", "-Wall", "-Wextra", "-Werror", "-I", str(out), str(main_c),
+                    str(out / "hinf_controller.c"), "-o", str(binary), "-lm"], check=True, timeout=60)
     result = subprocess.run([str(binary)], input="\n".join(f"{x:.9e}" for x in e), capture_output=True,
                             text=True, check=True, timeout=60)
     v_c = np.array([float(line) for line in result.stdout.split()])

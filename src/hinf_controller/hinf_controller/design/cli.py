@@ -23,8 +23,9 @@ def _parser() -> argparse.ArgumentParser:
             "YAML: uncertainty LFT, weights W_S/W_CS/W_d, hinfsyn with D-scales and the digital delay, balanced "
             "truncation, Tustin discretisation, verification with the one-sample delay and the bridge ZOH over the "
             "whole grid-impedance box, and export. Writes <out>/hinf_design.yaml (for the controller node), "
-            "<out>/hinf_controller.{h,c} (float32), <out>/report.json and PNG figures. Exit code 1 when a "
-            "verification check fails (the reasons are printed), 2 for bad arguments or an invalid YAML."
+            "<out>/hinf_controller.{h,c} (float32; -DHINF_CONTROLLER_DOUBLE for float64), <out>/report.json and "
+            "PNG figures. Exit code 1 when a verification check fails (the reasons are printed), 2 for bad "
+            "arguments or an invalid YAML."
         ),
     )
     parser.add_argument("--config", type=Path, default=DEFAULT_CONFIG,
