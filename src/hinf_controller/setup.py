@@ -24,6 +24,7 @@ setup(
     entry_points={
         'console_scripts': [
             'hinf_design = hinf_controller.design.cli:main',
+            'hinf_export_c = hinf_controller.design.export_cli:main',
             'hinf_node = hinf_controller.hinf_node:main',
             'hinf_tune = hinf_controller.design.tune_cli:main',
         ],

@@ -15,6 +15,7 @@ import numpy as np
 import pytest
 
 from hinf_controller.design.export_c import ExportError, footprint, write_c
+from hinf_controller.design.export_cli import main
 from hinf_controller.design_file import default_design_path, load_design
 
 DEFAULT = load_design(default_design_path("hinf"))
@@ -47,6 +48,7 @@ def _sizes(directory: Path, double: bool) -> tuple[int, int]:
     return lib.hinf_controller_table_bytes(), lib.hinf_controller_state_bytes()
 
 
+@pytest.mark.slow  # two gcc builds of each
 @pytest.mark.parametrize("design", [DEFAULT, PAPER], ids=["hinf", "hinf_paper"])
 def test_footprint_counts_what_the_c_holds(tmp_path: Path, design: object) -> None:
     assert isinstance(design, type(DEFAULT))
@@ -64,3 +66,17 @@ def test_default_footprint_meets_the_dsp_budget() -> None:
     # sparse: the reference's delay line (12 states) is copied, not multiplied
     assert cost.copies_per_sample == 12
     assert cost.macs_mean < cost.macs_per_sample
+
+
+def test_the_cli_exports_the_default_and_prints_its_footprint(tmp_path: Path,
+                                                              capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["--out", str(tmp_path / "c")]) == 0
+    printed = capsys.readouterr().out
+    cost = footprint(DEFAULT)
+    assert f"{cost.macs_per_sample} worst" in printed and "schedule" in printed
+    assert {p.name for p in (tmp_path / "c").iterdir()} >= {"hinf_controller.h", "hinf_controller.c"}
+
+
+def test_the_cli_refuses_a_bad_design_with_exit_2(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["--design", str(tmp_path / "missing.yaml"), "--out", str(tmp_path / "c")]) == 2
+    assert "missing.yaml" in capsys.readouterr().err

@@ -62,23 +62,11 @@ class Footprint:
     macs_per_sample: int
     memory_bytes: int
     cpu_share: float
-    macs_mean: float = 0.0
-    copies_per_sample: int = 0
-    table_bytes: int = 0
-    state_bytes: int = 0
-    clock_hz: float = 200e6
-
-    @classmethod
-    def of(cls, order: int, ts: float, clock_hz: float = 200e6) -> Footprint:
-        """Count the cost of a dense realisation of ``order`` states at period ``ts`` (s) and ``clock_hz``.
-
-        n^2 + n (state update) + n + 1 (output) MACs; memory for the float32 coefficients, the state and a scratch
-        copy of the state.
-        """
-        macs = order * order + 2 * order + 1
-        memory = 4 * (order * order + 2 * order + 1) + 4 * 2 * order
-        return cls(macs, memory, macs / (clock_hz * ts), float(macs), 0, 4 * (order * order + 2 * order + 1),
-                   4 * 2 * order, clock_hz)
+    macs_mean: float
+    copies_per_sample: int
+    table_bytes: int
+    state_bytes: int
+    clock_hz: float
 
     @property
     def step_time_s(self) -> float:

@@ -8,7 +8,7 @@ import json
 import math
 import time
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
@@ -25,7 +25,7 @@ from inverter_plant.sampled_loop import pole_radius
 from ..design_file import Design, save_design
 from .config import DesignConfig
 from .discretize import discretize
-from .export_c import Footprint, write_c
+from .export_c import footprint, write_c
 from .generalized_plant import generalized_plant, pade_delay
 from .reduction import Reduction, hankel_values, reduce_controller
 from .synthesis import SynthesisResult, closed_loop_norm, optimize_d_scales, synthesize
@@ -176,7 +176,8 @@ def run_design(config: DesignConfig, out: str | Path | None = None,
                      if y >= config.y_max]
 
     stages.start("export")
-    footprint = Footprint.of(discrete.nstates, params.ts)
+    design = Design.from_statespace(discrete, design_box=DesignBox(l_th=box.l_th_range, r_th=box.r_th_range))
+    cost = footprint(design)  # of the C export, clamp and anti-windup included
     nominal = tracks[0]
     report: dict[str, Any] = {
         "gamma": gamma_reduced,
@@ -200,9 +201,9 @@ def run_design(config: DesignConfig, out: str | Path | None = None,
         # per R_Th end of the box: where |S_i| first exceeds 2 and where stability is lost (None: not up to
         # l_th_limit_h), from inverter_plant.margin_sweep, the same code as `loop_margins`
         "margins": sweep,
-        "macs_per_sample": footprint.macs_per_sample,
-        "memory_bytes": footprint.memory_bytes,
-        "cpu_share_50us_200MHz": footprint.cpu_share,
+        "macs_per_sample": cost.macs_per_sample,
+        "memory_bytes": cost.memory_bytes,
+        "cpu_share_50us_200MHz": cost.cpu_share,
         "failures": failures,
     }
     if out is not None:
@@ -214,8 +215,7 @@ def run_design(config: DesignConfig, out: str | Path | None = None,
             "gamma": float(gamma_reduced), "gamma_unscaled": float(unscaled.gamma), "order": int(discrete.nstates),
             "libraries": _versions(), "date": datetime.datetime.now(datetime.UTC).isoformat(timespec="seconds"),
         }
-        design = Design.from_statespace(discrete, provenance,
-                                        design_box=DesignBox(l_th=box.l_th_range, r_th=box.r_th_range))
+        design = replace(design, provenance=provenance)
         save_design(directory / "hinf_design.yaml", design)
         write_c(design, directory)
     run = DesignRun(params, box, weights, full, reduction, discrete, tracks, radius, report, failures)
