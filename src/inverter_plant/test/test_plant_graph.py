@@ -113,8 +113,10 @@ def test_the_plant_waits_for_a_slow_controller_trips_when_it_goes_and_fails_a_st
         with GraphClient(graph.domain_id, collect=True) as client:
             publisher = client.node.create_publisher(Float64MultiArray, io.COMMAND_TOPIC, wire.STEP_QOS)
             client.spin_until(lambda: client.held_at(0), 30.0, "the plant to hold at step 0", graph.first_death)
-            client.set_parameters("inverter_plant", {"run_until_step": -1})
+            # Read before the request: the plant starts its start-up clock only once it has the request, so at least
+            # 2 s pass from here to the failure (read after the reply, a slow reply made it 1.998 s under load).
             released = time.monotonic()
+            client.set_parameters("inverter_plant", {"run_until_step": -1})
             client.spin_until(lambda: client.trip_reason != "", 15.0, "the start-up failure", graph.first_death)
             # Not before the start-up limit, although the watchdog's time-out had passed long before.
             assert time.monotonic() - released > 2.0
