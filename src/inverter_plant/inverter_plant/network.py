@@ -1,0 +1,239 @@
+"""Several grid-feeding inverters on one radial feeder: the network's model and its exact sampled simulation.
+
+Each unit k is the plant of :mod:`inverter_plant.model` (states ``i_l``, ``v_c``, ``i_inv``; its own system file),
+connected through its grid-side inductor to a bus of a radial feeder: line segments (R + L) from the source's
+terminals out to the buses, the Thevenin source (emf and ``L_Th``, ``R_Th``) at the head. Inductors only meet at the
+buses, so the units' grid-side currents are the independent currents of the network: a line carries the sum of the
+currents of the units downstream of it (the path matrix ``P``, lines x units, the Thevenin impedance a line on every
+path), and the voltage of unit k's bus (its ``v_pcc``, as in the one-unit model) is the emf plus the drops along its
+path. Eq. (2) of every unit together reads
+
+    M di_inv/dt = v_c - R i_inv - 1 v_th,   M = diag(L_g) + P' diag(L_line) P,   R = diag(R_g) + P' diag(R_line) P,
+
+with eqs. (1) and (3) of each unit unchanged. One unit behind the Thevenin impedance alone is today's plant
+(``M = L_g + L_Th``); N identical units on one bus driven alike each see N times the impedance upstream of it (the
+fleet's common mode), while their differences (the differential modes) see only their own filters.
+
+:class:`NetworkPlant` advances the network one control period at a time as :class:`~inverter_plant.simulator.
+InverterPlant` advances one unit: the averaged bridges' commands held over the period, the emf on its chord, the
+unipolar PWM pulses of every bridge (centred at ``ts/4`` and ``3ts/4``) added in closed form per mode. All units share
+the control period. An over-current trip stops the network: unlike the one-unit plant it has no model yet of a
+blocked bridge's freewheeling diodes in the network, so it does not pretend to go on.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from gfvsi_interfaces.schema import Measurement
+
+from .bridge import BRIDGE_MODELS, saturate, unipolar_pulse
+from .grid import GridSource
+from .model import check_grid_impedance
+from .parameters import ParameterError, SystemParameters
+from .simulator import van_loan
+
+__all__ = ["FeederLine", "NetworkPlant", "NetworkTripped", "Unit", "network_matrices", "path_matrix"]
+
+#: Outputs of each unit, in this order: grid current (A), its bus voltage (V), inverter-side current (A), v_c (V).
+UNIT_OUTPUTS = ("i_inv", "v_pcc", "i_l", "v_c")
+
+
+@dataclass(frozen=True)
+class FeederLine:
+    """A line segment from bus ``parent`` (-1: the source's terminals) to the next bus; ``l_h`` H, ``r_ohm`` Ohm.
+
+    Bus b is the far end of line b, so the lines list the buses in order, each after its parent.
+    """
+
+    parent: int
+    l_h: float
+    r_ohm: float
+
+
+@dataclass(frozen=True)
+class Unit:
+    """An inverter (its system file's values) and the bus it connects to (-1: the source's terminals)."""
+
+    params: SystemParameters
+    bus: int = -1
+
+
+class NetworkTripped(RuntimeError):
+    """A unit tripped on over-current; the network does not model a blocked bridge, so it stops."""
+
+
+def _check_feeder(units: Sequence[Unit], lines: Sequence[FeederLine]) -> None:
+    if not units:
+        raise ParameterError("a network needs at least one unit")
+    for b, line in enumerate(lines):
+        if not -1 <= line.parent < b:
+            raise ParameterError(f"line {b}: its parent bus {line.parent} must be -1 (the source) or a bus before it "
+                                 f"(0..{b - 1})")
+        for name, value in (("l_h", line.l_h), ("r_ohm", line.r_ohm)):
+            if not math.isfinite(value) or value < 0.0:
+                raise ParameterError(f"line {b}: '{name}' must be a finite value >= 0, got {value!r}")
+    for k, unit in enumerate(units):
+        if not -1 <= unit.bus < len(lines):
+            raise ParameterError(f"unit {k}: bus {unit.bus} does not exist (buses -1..{len(lines) - 1})")
+        if not math.isclose(unit.params.ts, units[0].params.ts, rel_tol=1e-12):
+            raise ParameterError(f"unit {k}: Ts {unit.params.ts!r} s differs from unit 0's {units[0].params.ts!r} s; "
+                                 "the network runs one control period")
+
+
+def path_matrix(units: Sequence[Unit], lines: Sequence[FeederLine]) -> np.ndarray:
+    """Return the path matrix ``P``, shape (1 + lines, units): which impedances each unit's current flows through.
+
+    Row 0 is the Thevenin impedance (every unit), row 1 + b line b (the units at bus b and downstream of it).
+    """
+    _check_feeder(units, lines)
+    p = np.zeros((1 + len(lines), len(units)))
+    for k, unit in enumerate(units):
+        p[0, k] = 1.0
+        bus = unit.bus
+        while bus >= 0:
+            p[1 + bus, k] = 1.0
+            bus = lines[bus].parent
+    return p
+
+
+def network_matrices(units: Sequence[Unit], lines: Sequence[FeederLine] = (), l_th: float = 0.0,
+                     r_th: float = 0.0) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Return ``(A, B, C, D)`` of the network, SI units.
+
+    States ``[i_l, v_c, i_inv]`` of unit 0, then of unit 1, ... (3N); inputs ``[v_inv of each unit, v_th]`` (N + 1);
+    outputs :data:`UNIT_OUTPUTS` of unit 0, then of unit 1, ... (4N). Shapes (3N, 3N), (3N, N+1), (4N, 3N), (4N, N+1).
+    """
+    check_grid_impedance(l_th, r_th)
+    p = path_matrix(units, lines)
+    n = len(units)
+    l_line = np.array([l_th, *(line.l_h for line in lines)])
+    r_line = np.array([r_th, *(line.r_ohm for line in lines)])
+    m = np.diag([u.params.l_g for u in units]) + p.T @ np.diag(l_line) @ p
+    r = np.diag([u.params.r_g for u in units]) + p.T @ np.diag(r_line) @ p
+    m_inv = np.linalg.inv(m)  # symmetric positive definite: every unit has its own L_g > 0
+    a, b = np.zeros((3 * n, 3 * n)), np.zeros((3 * n, n + 1))
+    i_l, v_c, i_g = (np.arange(n) * 3 + j for j in range(3))
+    for k, unit in enumerate(units):
+        q = unit.params
+        a[i_l[k], i_l[k]], a[i_l[k], v_c[k]], b[i_l[k], k] = -q.r_f / q.l_f, -1.0 / q.l_f, 1.0 / q.l_f
+        a[v_c[k], i_l[k]], a[v_c[k], i_g[k]] = 1.0 / q.c_f, -1.0 / q.c_f
+    # M di/dt = v_c - R i - 1 v_th
+    a[np.ix_(i_g, v_c)] = m_inv
+    a[np.ix_(i_g, i_g)] = -m_inv @ r
+    b[i_g, n] = -m_inv @ np.ones(n)
+    # The bus voltages: v_bus = 1 v_th + P' (L_line P di/dt + R_line P i), the drops along each unit's path.
+    drop_l, drop_r = p.T @ np.diag(l_line) @ p, p.T @ np.diag(r_line) @ p
+    c, d = np.zeros((4 * n, 3 * n)), np.zeros((4 * n, n + 1))
+    rows = {name: np.arange(n) * 4 + j for j, name in enumerate(UNIT_OUTPUTS)}
+    c[rows["i_inv"], i_g] = 1.0
+    c[rows["i_l"], i_l] = 1.0
+    c[rows["v_c"], v_c] = 1.0
+    c[np.ix_(rows["v_pcc"], np.arange(3 * n))] = drop_l @ a[i_g, :]
+    c[np.ix_(rows["v_pcc"], i_g)] += drop_r
+    d[rows["v_pcc"], :] = drop_l @ b[i_g, :]
+    d[rows["v_pcc"], n] += 1.0
+    return a, b, c, d
+
+
+class NetworkPlant:
+    """The units and the feeder, advanced one control period at a time (see the module docstring).
+
+    Parameters
+    ----------
+    units : sequence of Unit
+    lines : sequence of FeederLine
+    l_th, r_th : float
+        Thevenin inductance (H) and resistance (Ohm) at the head.
+    bridge_model : {'averaged', 'switched'}
+        Of every unit.
+    grid : GridSource, optional
+        The Thevenin emf; by default unit 0's system file's grid (``v_rms``, ``f0``, harmonics).
+    """
+
+    def __init__(self, units: Sequence[Unit], lines: Sequence[FeederLine] = (), l_th: float = 0.0,
+                 r_th: float = 0.0, bridge_model: str = "averaged", grid: GridSource | None = None) -> None:
+        if bridge_model not in BRIDGE_MODELS:
+            raise ParameterError(f"'bridge_model' must be one of {BRIDGE_MODELS}, got {bridge_model!r}")
+        self.units, self.lines = tuple(units), tuple(lines)
+        first = self.units[0].params
+        self.grid = grid if grid is not None else GridSource(first.v_rms, first.f0, harmonics=dict(first.harmonics))
+        self.bridge_model, self.step_index, self.time_origin = bridge_model, 0, 0.0
+        self.trip_reason = ""
+        self._ts = first.ts
+        self._v_dc = np.array([u.params.v_dc for u in self.units])
+        self._trip = np.array([u.params.trip_current for u in self.units])
+        self._x = np.zeros(3 * len(self.units))
+        self.set_grid_impedance(l_th, r_th)
+
+    def set_grid_impedance(self, l_th: float, r_th: float) -> None:
+        """Change the Thevenin L_Th (H) and R_Th (Ohm) at the head; the states carry over."""
+        a, b, self._c, self._d = network_matrices(self.units, self.lines, l_th, r_th)
+        self.l_th, self.r_th = l_th, r_th
+        n, ts = len(self.units), self._ts
+        self._phi, gamma0, gamma1 = van_loan(a, b, ts)
+        self._gamma_bridges, self._gamma_th0, self._gamma_th1 = gamma0[:, :n], gamma0[:, n], gamma1[:, n]
+        eigenvalues, vectors = np.linalg.eig(a)
+        weights = np.linalg.solve(vectors, b[:, :n])  # (modes, units): each bridge's share of each mode
+        placement = np.exp(0.75 * eigenvalues * ts) + np.exp(0.25 * eigenvalues * ts)
+        self._half_lambda = eigenvalues / 2.0
+        # unit k's pulses move the state by  vectors @ (pulse_weight[:, k] * sinh(lambda w_k / 2))  (lossy: no lambda 0)
+        self._vectors, self._pulse_weight = vectors, (2.0 * placement / eigenvalues)[:, None] * weights
+
+    @property
+    def state(self) -> np.ndarray:
+        """``[i_l, v_c, i_inv]`` of every unit in turn (A, V, A), a copy."""
+        return self._x.copy()
+
+    @state.setter
+    def state(self, value: Sequence[float]) -> None:
+        self._x = np.array(value, dtype=float).reshape(3 * len(self.units))
+
+    @property
+    def time(self) -> float:
+        """Simulation time of the current sample, s: ``step_index ts - time_origin``."""
+        return self.step_index * self._ts - self.time_origin
+
+    def measure(self) -> list[Measurement]:
+        """Return each unit's samples at the current time (its ``v_pcc`` is its bus voltage)."""
+        v_th = self.grid.value()
+        y = self._c @ self._x + self._d[:, -1] * v_th
+        tripped = bool(self.trip_reason)
+        return [Measurement(self.step_index, self.time, float(y[4 * k]), float(y[4 * k + 1]), float(y[4 * k + 2]),
+                            float(y[4 * k + 3]), v_th, self.l_th, self.r_th, tripped) for k in range(len(self.units))]
+
+    def advance(self, v_commands: Sequence[float]) -> None:
+        """Apply each unit's command (V, saturated to its +-v_dc) over ``[t_k, t_k + ts)`` and move to k + 1.
+
+        Raises
+        ------
+        NetworkTripped
+            Once a unit's ``|i_l|`` or ``|i_inv|`` has exceeded its trip current (now or before).
+        """
+        if self.trip_reason:
+            raise NetworkTripped(self.trip_reason)
+        if len(v_commands) != len(self.units):
+            raise ValueError(f"{len(v_commands)} commands for {len(self.units)} units")
+        ts, grid = self._ts, self.grid
+        v_th0, v_th1 = grid.value(), grid.value(ts)
+        base = self._phi @ self._x + self._gamma_th0 * v_th0 + self._gamma_th1 * (v_th1 - v_th0)
+        if self.bridge_model == "averaged":
+            held = np.array([saturate(v, v_dc) for v, v_dc in zip(v_commands, self._v_dc, strict=True)])
+            self._x = base + self._gamma_bridges @ held
+        else:
+            pulses = np.array([unipolar_pulse(v, v_dc, ts) for v, v_dc in zip(v_commands, self._v_dc, strict=True)])
+            levels, widths = pulses[:, 0], pulses[:, 1]
+            modal = (self._pulse_weight * np.sinh(np.outer(self._half_lambda, widths))) @ levels
+            self._x = base + (self._vectors @ modal).real
+        grid.advance(ts)
+        self.step_index += 1
+        currents = np.abs(self._x.reshape(-1, 3)[:, [0, 2]]).max(axis=1)
+        over = np.flatnonzero(currents > self._trip)
+        if over.size:
+            k = int(over[0])
+            self.trip_reason = (f"over-current: unit {k} |i| = {currents[k]:.1f} A > trip_current "
+                                f"{self._trip[k]:.1f} A at step {self.step_index}")
