@@ -44,6 +44,7 @@ def simulate_fleet(
     bridge: str = "averaged",
     duration: float | None = None,
     refgen: RefgenConfig | None = None,
+    connect_at_s: Sequence[float | None] | None = None,
 ) -> list[InProcessRun]:
     """Run ``scenario`` with one unit per preset in ``presets`` on a feeder; return each unit's run.
 
@@ -64,6 +65,11 @@ def simulate_fleet(
         Simulated time after t = 0 in s (the scenario's if omitted).
     refgen : RefgenConfig, optional
         PLL tuning and reference limits (the shipped ``pll.yaml`` if omitted).
+    connect_at_s : sequence of float or None, optional
+        When each unit closes its breaker (scenario time, s, on a control step; None: connected from the start).
+        Until then its PLL runs on its bus voltage, its controller does not run (its command is 0 V in the
+        record) and it carries no current; it connects pre-charged, its bridge holding the bus voltage for the
+        step before its controller's first command takes over.
 
     Returns
     -------
@@ -75,7 +81,9 @@ def simulate_fleet(
     params = params or load_parameters(scenario.system)
     n = len(presets)
     units = [Unit(params, -1 if buses is None else buses[k]) for k in range(n)]
-    network = NetworkPlant(units, lines, bridge_model=bridge)
+    connect_step = [None if t is None else event_step(t + scenario.warmup, params.ts)
+                    for t in (connect_at_s or [None] * n)]
+    network = NetworkPlant(units, lines, bridge_model=bridge, connected=[step is None for step in connect_step])
     network.time_origin = scenario.warmup
     settings = refgen or load_config()
     plls = [SogiPll.from_settings(settings.pll, params.ts, params.f0, params.v_rms) for _ in range(n)]
@@ -116,10 +124,14 @@ def simulate_fleet(
     for k in range(n_steps):
         for node, parameter, value in events.get(k, ()):
             apply(node, parameter, value)
+        for j, step in enumerate(connect_step):
+            if step == k:
+                network.connect(j)
+                held[j] = network.measure()[j].v_c  # the bridge holds the pre-charged capacitor for this step
         samples = network.measure()
         commands = []
         for j, (sample, backend, record) in enumerate(zip(samples, backends, signals, strict=True)):
-            v = backend.step(i_ref[j], sample)
+            v = backend.step(i_ref[j], sample) if network.connected[j] else 0.0
             commands.append(v)
             for key, value in (("t", sample.t), ("i_inv", sample.i_inv), ("v_pcc", sample.v_pcc),
                                ("i_l", sample.i_l), ("i_ref", i_ref[j]), ("v_inv", v)):

@@ -90,3 +90,25 @@ def test_a_feeder_stiff_for_one_unit_is_too_weak_for_three_pr_units_and_not_for_
             assert analyse_loop(params, law, n * 1.15e-3, 0.0).stable == (tails[preset, n] <= 1.0), (preset, n)
     assert tails["pr", 2] <= 1.0 < 10.0 < tails["pr", 3]  # measured 0.82 % and 25 %: a saturated limit cycle
     assert tails["hinf", 4] <= 0.1  # measured 0.018 %
+
+
+def test_units_plugging_in_one_by_one_make_the_feeder_too_weak_for_pr_from_the_third(tmp_path) -> None:
+    # Four units on the 1.15 mH feeder, connecting every 0.1 s (the feeder_plugin): each unit's tail over
+    # the last 50 ms of each stretch. PR turns into a saturated limit cycle once three share the feeder.
+    from inverter_plant import load_parameters
+
+    rated_rms = load_parameters().i_rated_rms
+    plugin = PLUGIN.replace("duration_s: 0.3", "duration_s: 0.4").split("events:")[0] + "events: []\n"
+    (tmp_path / "plugin.yaml").write_text(plugin)  # rated set-points throughout
+    worst = {}
+    for preset in ("pr", "hinf"):
+        scenario = load_scenario_file(tmp_path / "plugin.yaml", preset)
+        runs = simulate_fleet(scenario, [preset] * 4, connect_at_s=[None, 0.1, 0.2, 0.3])
+        assert all(not run.trip_reason for run in runs)
+        t = runs[0].data.t
+        for connected, end in ((2, 0.2), (3, 0.3), (4, 0.4)):
+            window = (t >= end - 0.05) & (t < end)
+            errors = [np.sqrt(np.mean((r.data.i_ref[window] - r.data.i_inv[window]) ** 2)) for r in runs[:connected]]
+            worst[preset, connected] = 100 * max(errors) / rated_rms
+    assert worst["pr", 2] <= 1.0 and worst["pr", 3] > 10.0  # stable with two, not with three
+    assert max(worst["hinf", n] for n in (2, 3, 4)) <= 0.1  # measured: pr 0.67 % / 26 %, hinf <= 0.081 %

@@ -19,6 +19,11 @@ InverterPlant` advances one unit: the averaged bridges' commands held over the p
 unipolar PWM pulses of every bridge (centred at ``ts/4`` and ``3ts/4``) added in closed form per mode. All units share
 the control period. An over-current trip stops the network: unlike the one-unit plant it has no model yet of a
 blocked bridge's freewheeling diodes in the network, so it does not pretend to go on.
+
+A unit may start disconnected and connect later (:meth:`NetworkPlant.connect`, its breaker at its bus): until then it
+carries no current and its filter capacitor is taken as pre-charged to its bus voltage (what a unit synchronises to
+before it closes its breaker), so it connects with ``i_l = i_inv = 0`` and ``v_c`` = the bus voltage, without inrush.
+It measures its bus voltage all along, so its PLL can lock before it connects.
 """
 
 from __future__ import annotations
@@ -37,7 +42,8 @@ from .model import check_grid_impedance
 from .parameters import ParameterError, SystemParameters
 from .simulator import van_loan
 
-__all__ = ["FeederLine", "NetworkPlant", "NetworkTripped", "Unit", "network_matrices", "path_matrix"]
+__all__ = ["FeederLine", "NetworkPlant", "NetworkTripped", "Unit", "bus_voltage", "network_matrices",
+           "path_matrix"]
 
 #: Outputs of each unit, in this order: grid current (A), its bus voltage (V), inverter-side current (A), v_c (V).
 UNIT_OUTPUTS = ("i_inv", "v_pcc", "i_l", "v_c")
@@ -140,6 +146,31 @@ def network_matrices(units: Sequence[Unit], lines: Sequence[FeederLine] = (), l_
     return a, b, c, d
 
 
+def bus_voltage(units: Sequence[Unit], lines: Sequence[FeederLine], l_th: float, r_th: float,
+                bus: int) -> tuple[np.ndarray, float]:
+    """Return ``(c, d)`` with ``v_bus = c . x + d v_th`` (V) at ``bus`` (-1: the source's terminals).
+
+    ``x`` is the state of :func:`network_matrices` for ``units`` (3N; none: ``v_bus = v_th``). The bus voltage is the
+    emf plus the drops along the bus's path of the currents the lines carry.
+    """
+    n = len(units)
+    if n == 0:
+        return np.zeros(0), 1.0
+    a, b, _, _ = network_matrices(units, lines, l_th, r_th)
+    p = path_matrix(units, lines)
+    on_path = np.zeros(1 + len(lines))
+    on_path[0] = 1.0
+    while bus >= 0:
+        on_path[1 + bus] = 1.0
+        bus = lines[bus].parent
+    l_line = np.array([l_th, *(line.l_h for line in lines)]) * on_path
+    r_line = np.array([r_th, *(line.r_ohm for line in lines)]) * on_path
+    i_g = np.arange(n) * 3 + 2
+    c = (l_line @ p) @ a[i_g, :]
+    c[i_g] += r_line @ p
+    return c, 1.0 + float((l_line @ p) @ b[i_g, n])
+
+
 class NetworkPlant:
     """The units and the feeder, advanced one control period at a time (see the module docstring).
 
@@ -153,10 +184,13 @@ class NetworkPlant:
         Of every unit.
     grid : GridSource, optional
         The Thevenin emf; by default unit 0's system file's grid (``v_rms``, ``f0``, harmonics).
+    connected : sequence of bool, optional
+        Which units are connected at the start (default: all).
     """
 
     def __init__(self, units: Sequence[Unit], lines: Sequence[FeederLine] = (), l_th: float = 0.0,
-                 r_th: float = 0.0, bridge_model: str = "averaged", grid: GridSource | None = None) -> None:
+                 r_th: float = 0.0, bridge_model: str = "averaged", grid: GridSource | None = None,
+                 connected: Sequence[bool] | None = None) -> None:
         if bridge_model not in BRIDGE_MODELS:
             raise ParameterError(f"'bridge_model' must be one of {BRIDGE_MODELS}, got {bridge_model!r}")
         self.units, self.lines = tuple(units), tuple(lines)
@@ -168,13 +202,38 @@ class NetworkPlant:
         self._v_dc = np.array([u.params.v_dc for u in self.units])
         self._trip = np.array([u.params.trip_current for u in self.units])
         self._x = np.zeros(3 * len(self.units))
+        self.connected = [True] * len(self.units) if connected is None else [bool(c) for c in connected]
+        if len(self.connected) != len(self.units):
+            raise ParameterError(f"'connected' names {len(self.connected)} units, the network has {len(self.units)}")
+        _check_feeder(self.units, self.lines)
         self.set_grid_impedance(l_th, r_th)
 
     def set_grid_impedance(self, l_th: float, r_th: float) -> None:
         """Change the Thevenin L_Th (H) and R_Th (Ohm) at the head; the states carry over."""
-        a, b, self._c, self._d = network_matrices(self.units, self.lines, l_th, r_th)
+        check_grid_impedance(l_th, r_th)
         self.l_th, self.r_th = l_th, r_th
-        n, ts = len(self.units), self._ts
+        self._rebuild()
+
+    def connect(self, k: int) -> None:
+        """Close unit ``k``'s breaker now: it joins with no current and ``v_c`` at its bus voltage (pre-charged)."""
+        if self.connected[k]:
+            raise ParameterError(f"unit {k} is connected already")
+        v_bus = self._bus_voltages()[k]
+        self._x[3 * k:3 * k + 3] = (0.0, v_bus, 0.0)
+        self.connected[k] = True
+        self._rebuild()
+
+    def _rebuild(self) -> None:
+        """Compute the matrices of the connected units (the others hold no current) and every bus-voltage row."""
+        self._on = np.flatnonzero(self.connected)
+        self._rows = np.concatenate([np.arange(3 * k, 3 * k + 3) for k in self._on]) if self._on.size else \
+            np.zeros(0, dtype=int)
+        on_units = [self.units[k] for k in self._on]
+        self._bus_rows = [bus_voltage(on_units, self.lines, self.l_th, self.r_th, unit.bus) for unit in self.units]
+        if not on_units:
+            return
+        a, b, self._c, self._d = network_matrices(on_units, self.lines, self.l_th, self.r_th)
+        n, ts = len(on_units), self._ts
         self._phi, gamma0, gamma1 = van_loan(a, b, ts)
         self._gamma_bridges, self._gamma_th0, self._gamma_th1 = gamma0[:, :n], gamma0[:, n], gamma1[:, n]
         eigenvalues, vectors = np.linalg.eig(a)
@@ -198,16 +257,30 @@ class NetworkPlant:
         """Simulation time of the current sample, s: ``step_index ts - time_origin``."""
         return self.step_index * self._ts - self.time_origin
 
+    def _bus_voltages(self) -> list[float]:
+        v_th, x = self.grid.value(), self._x[self._rows]
+        return [float(c @ x + d * v_th) for c, d in self._bus_rows]
+
     def measure(self) -> list[Measurement]:
-        """Return each unit's samples at the current time (its ``v_pcc`` is its bus voltage)."""
+        """Return each unit's samples at the current time (its ``v_pcc`` is its bus voltage).
+
+        A disconnected unit measures its bus voltage (as ``v_pcc`` and, pre-charged, ``v_c``) and no current.
+        """
         v_th = self.grid.value()
-        y = self._c @ self._x + self._d[:, -1] * v_th
         tripped = bool(self.trip_reason)
-        return [Measurement(self.step_index, self.time, float(y[4 * k]), float(y[4 * k + 1]), float(y[4 * k + 2]),
-                            float(y[4 * k + 3]), v_th, self.l_th, self.r_th, tripped) for k in range(len(self.units))]
+        out = [Measurement(self.step_index, self.time, 0.0, v, 0.0, v, v_th, self.l_th, self.r_th, tripped)
+               for v in self._bus_voltages()]
+        if self._on.size:
+            y = self._c @ self._x[self._rows] + self._d[:, -1] * v_th
+            for j, k in enumerate(self._on):
+                out[k] = Measurement(self.step_index, self.time, float(y[4 * j]), float(y[4 * j + 1]),
+                                     float(y[4 * j + 2]), float(y[4 * j + 3]), v_th, self.l_th, self.r_th, tripped)
+        return out
 
     def advance(self, v_commands: Sequence[float]) -> None:
         """Apply each unit's command (V, saturated to its +-v_dc) over ``[t_k, t_k + ts)`` and move to k + 1.
+
+        A disconnected unit's command is ignored (it carries no current).
 
         Raises
         ------
@@ -219,16 +292,18 @@ class NetworkPlant:
         if len(v_commands) != len(self.units):
             raise ValueError(f"{len(v_commands)} commands for {len(self.units)} units")
         ts, grid = self._ts, self.grid
-        v_th0, v_th1 = grid.value(), grid.value(ts)
-        base = self._phi @ self._x + self._gamma_th0 * v_th0 + self._gamma_th1 * (v_th1 - v_th0)
-        if self.bridge_model == "averaged":
-            held = np.array([saturate(v, v_dc) for v, v_dc in zip(v_commands, self._v_dc, strict=True)])
-            self._x = base + self._gamma_bridges @ held
-        else:
-            pulses = np.array([unipolar_pulse(v, v_dc, ts) for v, v_dc in zip(v_commands, self._v_dc, strict=True)])
-            levels, widths = pulses[:, 0], pulses[:, 1]
-            modal = (self._pulse_weight * np.sinh(np.outer(self._half_lambda, widths))) @ levels
-            self._x = base + (self._vectors @ modal).real
+        if self._on.size:
+            v_th0, v_th1 = grid.value(), grid.value(ts)
+            x = self._x[self._rows]
+            base = self._phi @ x + self._gamma_th0 * v_th0 + self._gamma_th1 * (v_th1 - v_th0)
+            commands = [(float(v_commands[int(k)]), self._v_dc[k]) for k in self._on]
+            if self.bridge_model == "averaged":
+                self._x[self._rows] = base + self._gamma_bridges @ np.array([saturate(v, v_dc) for v, v_dc in commands])
+            else:
+                pulses = np.array([unipolar_pulse(v, v_dc, ts) for v, v_dc in commands])
+                levels, widths = pulses[:, 0], pulses[:, 1]
+                modal = (self._pulse_weight * np.sinh(np.outer(self._half_lambda, widths))) @ levels
+                self._x[self._rows] = base + (self._vectors @ modal).real
         grid.advance(ts)
         self.step_index += 1
         currents = np.abs(self._x.reshape(-1, 3)[:, [0, 2]]).max(axis=1)

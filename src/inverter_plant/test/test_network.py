@@ -190,3 +190,38 @@ def test_the_van_loan_reference_is_the_matrix_exponential() -> None:
     units, lines, _, _ = _hand_written_feeder()
     a, b, _, _ = network_matrices(units, lines, L_TH, R_TH)
     np.testing.assert_allclose(van_loan(a, b, P.ts)[0], scipy.linalg.expm(a * P.ts), rtol=1e-12, atol=1e-14)
+
+
+def test_a_unit_connecting_mid_run_joins_pre_charged_and_the_network_is_exact_across_it() -> None:
+    # Before: units 0 and 2 on the hand-written feeder, unit 1 (at bus 1, beside unit 0) disconnected. It measures
+    # its bus voltage, which is unit 0's (the same bus). After step 200 it joins with v_c at that voltage and no
+    # current; the reference integrates the two topologies in fine sub-steps, switching at the same instant.
+    units, lines, _, _ = _hand_written_feeder()
+    plant = NetworkPlant(units, lines, L_TH, R_TH, connected=[True, False, True])
+    before = network_matrices([units[0], units[2]], lines, L_TH, R_TH)
+    after = network_matrices(units, lines, L_TH, R_TH)
+    commands = np.column_stack([_commands(400, s, 0.95) for s in (9, 10, 11)])
+    x = np.zeros(9)
+    for k, row in enumerate(commands):
+        if k == 200:
+            plant.connect(1)
+            m = plant.measure()
+            assert m[1].v_c == pytest.approx(m[0].v_pcc, abs=1e-9) and m[1].i_inv == 0.0 and m[1].i_l == 0.0
+            x[3:6] = (0.0, m[0].v_pcc, 0.0)
+        samples = plant.measure()
+        if k < 200:
+            assert samples[1].i_inv == 0.0 and samples[1].v_pcc == pytest.approx(samples[0].v_pcc, abs=1e-9)
+        rows = [0, 1, 2, 6, 7, 8] if k < 200 else list(range(9))
+        a, b, _, _ = before if k < 200 else after
+        on = [0, 2] if k < 200 else [0, 1, 2]
+        phi, g0, g1 = van_loan(a, b, P.ts / 16)
+        v0, v1 = plant.grid.value(), plant.grid.value(P.ts)
+        held = np.clip(row[on], -P.v_dc, P.v_dc)
+        sub = x[rows]
+        for j in range(16):
+            a0, a1 = v0 + (v1 - v0) * j / 16, v0 + (v1 - v0) * (j + 1) / 16
+            sub = phi @ sub + g0 @ np.array([*held, a0]) + g1[:, -1] * (a1 - a0)
+        x[rows] = sub
+        plant.advance(list(row))
+        assert np.max(np.abs(x - plant.state)) <= 1e-9
+    assert np.max(np.abs(plant.state[[3, 5]])) > 1.0  # unit 1 carries current once connected
