@@ -20,7 +20,7 @@ export OMP_NUM_THREADS ?= 1
 
 venv: $(STAMP)
 
-$(STAMP): requirements.txt requirements-dev.txt $(foreach p,$(PACKAGES),$(p)/setup.py)
+$(STAMP): requirements.txt requirements-dev.txt scripts/pyproject.toml $(foreach p,$(PACKAGES),$(p)/setup.py)
 	@command -v $(PYTHON) >/dev/null 2>&1 || { \
 	  echo "error: '$(PYTHON)' not found. The ROS 2 Jazzy wheels on PyPI are built for CPython 3.11 (x86_64) only;"; \
 	  echo "       install Python 3.11 or point to it: make PYTHON=/path/to/python3.11 ..."; exit 1; }

@@ -112,3 +112,40 @@ def test_units_plugging_in_one_by_one_make_the_feeder_too_weak_for_pr_from_the_t
             worst[preset, connected] = 100 * max(errors) / rated_rms
     assert worst["pr", 2] <= 1.0 and worst["pr", 3] > 10.0  # stable with two, not with three
     assert max(worst["hinf", n] for n in (2, 3, 4)) <= 0.1  # measured: pr 0.67 % / 26 %, hinf <= 0.081 %
+
+
+@pytest.mark.parametrize(("text", "problem"), [
+    ("source: {l_th_h: 1.0e-3}\nlines: [{parent: 0, l_h: 1.0e-4}]\nunits: [{preset: hinf}]\n",
+     r"feeder\.yaml:1: .*lines\[0\]\.parent is 0"),
+    ("source: {l_th_h: 1.0e-3}\nunits: [{preset: hinf, bus: 2}]\n", r"units\[0\]\.bus is 2"),
+    ("source: {l_th_h: 1.0e-3}\nunits: [{preset: hinf, connect_at_s: 0.1}]\n", "at least one must be connected"),
+    ("source: {l_th_h: 1.0e-3}\nunits: [{preset: pi}]\n", r"feeder\.yaml:2: units\[0\]\.preset"),
+    ("source: {l_th_h: -1.0e-3}\nunits: [{preset: hinf}]\n", r"feeder\.yaml:1: source\.l_th_h"),
+    ("source: {l_th_h: 1.0e-3}\nunits: [{preset: hinf, system: missing.yaml}]\n", r"units\[0\]\.system: .*missing"),
+])
+def test_a_bad_feeder_file_is_refused_naming_file_line_and_key(tmp_path, text: str, problem: str) -> None:
+    from gfvsi_bringup.feeder import FeederError, load_feeder
+
+    (tmp_path / "feeder.yaml").write_text(text)
+    with pytest.raises(FeederError, match=problem):
+        load_feeder(tmp_path / "feeder.yaml")
+
+
+def test_the_fleet_tool_runs_a_feeder_and_its_margins_say_where_a_pr_fleet_stops_being_stable(tmp_path) -> None:
+    import json
+
+    from gfvsi_bringup.feeder import load_feeder, shipped_feeder
+    from gfvsi_tools.fleet import main
+
+    shipped = load_feeder(shipped_feeder("feeder_plugin"))
+    assert shipped.presets == ("hinf",) * 4 and shipped.connect_at_s == (None, 0.1, 0.2, 0.3)
+    (tmp_path / "pr.yaml").write_text(shipped_feeder("feeder_plugin").read_text().replace("preset: hinf", "preset: pr"))
+    assert main([str(tmp_path / "pr.yaml"), "fleet_rated", "--out", str(tmp_path / "out")]) == 1  # unstable
+    stages = json.loads((tmp_path / "out" / "margins.json").read_text())["stages"]
+    assert [s["connected"] for s in stages] == [[0], [0, 1], [0, 1, 2], [0, 1, 2, 3]]
+    assert [s["stable"] for s in stages] == [True, True, False, False]
+    summary = json.loads((tmp_path / "out" / "summary.json").read_text())
+    assert [run["label"] for run in summary["runs"]] == [f"unit{k}-pr" for k in range(4)]
+    # the unit connecting at 0.1 s has a segment of its own from then, and no current before
+    unit1 = summary["runs"][1]["segments"]
+    assert [round(s["t_start"], 3) for s in unit1][:3] == [-0.2, 0.0, 0.1] and unit1[1]["tracking_rms_a"] == 0.0

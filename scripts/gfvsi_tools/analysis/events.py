@@ -24,6 +24,8 @@ def event_text(event: Event) -> str:
             return f"f_grid {float(value):.4g} Hz"
         if name.startswith("harmonic_") and name.endswith("_amplitude"):
             return f"h{name.split('_')[1]} {float(value) * 100:.3g} %"
+        if name == "breaker":  # a unit of a fleet (gfvsi_tools.fleet) closing its breaker
+            return "connects" if value == "closed" else f"breaker {value}"
     if name == "active" and value is True:
         return f"{event.node} active"
     if name == "active" and value is False:

@@ -97,9 +97,21 @@ class FleetMode:
 
 def fleet_modes(units: Sequence[Unit], controllers: Sequence[control.StateSpace], lines: Sequence[FeederLine] = (),
                 l_th: float = 0.0, r_th: float = 0.0, count: int = 3) -> list[FleetMode]:
-    """Return the ``count`` least damped closed-loop modes (largest pole modulus first) of :func:`fleet_closed_loop`."""
+    """Return the ``count`` closed-loop modes of largest pole modulus of :func:`fleet_closed_loop`, one per pair.
+
+    The controllers' internal-model resonators (their own poles damped less than
+    :data:`~inverter_plant.sampled_loop.RESONATOR_DAMPING`) stay nearly where they are in closed loop by design; the
+    modes within :data:`~inverter_plant.sampled_loop.RESONATOR_NEIGHBOURHOOD` of one (relative, s-plane) are left
+    out, as :func:`~inverter_plant.sampled_loop.analyse_loop` leaves them out of its damping. The stability of the
+    whole loop is the largest modulus of every pole (``np.linalg.eigvals`` of :func:`fleet_closed_loop`).
+    """
+    from .sampled_loop import RESONATOR_DAMPING, RESONATOR_NEIGHBOURHOOD
+
     a, plant = fleet_closed_loop(units, controllers, lines, l_th, r_th)
     ts = units[0].params.ts
+    own = np.concatenate([np.linalg.eigvals(np.asarray(k.A)) for k in controllers if k.nstates])
+    own = np.log(own[np.abs(own) > 0.0].astype(complex)) / ts
+    resonators = own[(-own.real / np.maximum(np.abs(own), 1e-12) < RESONATOR_DAMPING) & (np.abs(own.imag) > 0.0)]
     poles, vectors = np.linalg.eig(a)
     order = np.argsort(-np.abs(poles))
     modes: list[FleetMode] = []
@@ -107,6 +119,8 @@ def fleet_modes(units: Sequence[Unit], controllers: Sequence[control.StateSpace]
         if poles[i].imag < 0.0:  # one of each conjugate pair
             continue
         s = np.log(poles[i].astype(complex)) / ts if abs(poles[i]) > 0.0 else complex(-math.inf)
+        if resonators.size and np.min(np.abs(resonators - s) / np.abs(resonators)) < RESONATOR_NEIGHBOURHOOD:
+            continue
         weight = np.array([float(np.linalg.norm(vectors[rows, i])) for rows in plant])
         share = weight / weight.sum() if weight.sum() > 0.0 else weight
         modes.append(FleetMode(float(abs(poles[i])), float(abs(s.imag) / (2 * math.pi)),
