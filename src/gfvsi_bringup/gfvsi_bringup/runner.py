@@ -35,6 +35,7 @@ from gfvsi_common.config import ParameterError
 from gfvsi_common.outdir import OutputDir, OutputDirError, claim_output_dir
 from gfvsi_interfaces import schema as io
 from gfvsi_interfaces import wire
+from hinf_controller.c_backend import BACKENDS
 from inverter_plant import load_parameters
 from inverter_plant.parameters import default_parameters_path
 
@@ -46,7 +47,7 @@ from .recover import RecoveryError, recover_bag, sealed_counts
 from .scenario import Scenario, ScenarioError, resolve_scenario
 from .scenario_file import event_step, load_scenario_file, total_steps
 
-PLANT, REFGEN, RECORDER = io.PLANT_NODE, io.REFGEN_NODE, io.RECORDER_NODE
+PLANT, REFGEN, RECORDER, HINF = io.PLANT_NODE, io.REFGEN_NODE, io.RECORDER_NODE, io.HINF_NODE
 PROGRESS_STEPS = 20_000  # gate at least this often to report progress (1 s of simulated time)
 GATE_TIMEOUT_S = 600.0  # wall clock s a node may take to answer at a gate, the plant to reach the next gate
 
@@ -139,6 +140,7 @@ def run_scenario(
     force: bool = False,
     claim: OutputDir | None = None,
     system: str | Path | None = None,
+    backend: str = "python",
 ) -> RunResult:
     """Run one scenario; see the module docstring.
 
@@ -174,6 +176,9 @@ def run_scenario(
         claims ``out`` itself.
     system : path, optional
         The inverter's system file, in place of the scenario's ``system`` (default: that, else the shipped one).
+    backend : {'python', 'c'}
+        What computes the H-infinity node's step (its ``backend`` parameter): the Python runtime, or the design's C
+        export in float32 (:mod:`hinf_controller.c_backend`); a scenario without an H-infinity preset refuses 'c'.
 
     Raises
     ------
@@ -193,12 +198,17 @@ def run_scenario(
         params = load_parameters(scenario.system)
     if bridge not in ("averaged", "switched"):
         raise ScenarioError(f"--bridge must be 'averaged' or 'switched', got {bridge!r}")
+    if backend not in BACKENDS:
+        raise ScenarioError(f"--backend must be one of {list(BACKENDS)}, got {backend!r}")
     try:
         check_namespace(namespace)
     except ValueError as error:
         raise ScenarioError(f"--namespace: {error}") from None
     assert scenario.controller is not None and scenario.duration is not None
     controller_nodes = [CONTROLLER_NODES[preset] for preset in scenario.controllers]
+    if backend != "python" and HINF not in controller_nodes:
+        raise ScenarioError(f"--backend {backend} runs on the H-infinity node, but this run has only "
+                            f"{list(scenario.controllers)}")
     own = _claim(out, Path(scenario_file), force) if claim is None else None
     held = claim if claim is not None else own
     assert held is not None
@@ -206,7 +216,7 @@ def run_scenario(
         if claim is not None:
             _check_claimed(claim, Path(scenario_file))
         return _run(held, scenario_file, scenario, params, controller_nodes, bridge, show, udp_only,
-                    namespace, domain, composed, on_gate, started)
+                    namespace, domain, composed, on_gate, started, backend)
     finally:
         if own is not None:
             own.release()
@@ -242,7 +252,7 @@ def _check_claimed(claim: OutputDir, scenario_file: Path) -> None:
 
 def _run(claim: OutputDir, scenario_file: str | Path, scenario: Scenario, params: Any, controller_nodes: list[str],
          bridge: str, show: Callable[[str], None], udp_only: bool, namespace: str, domain: DomainLease | None,
-         composed: bool, on_gate: Callable[[int], None] | None, started: float) -> RunResult:
+         composed: bool, on_gate: Callable[[int], None] | None, started: float, backend: str) -> RunResult:
     """Run the validated scenario into the claimed directory (:func:`run_scenario`)."""
     run_dir = claim.path
     bag = run_dir / "bag"
@@ -256,7 +266,8 @@ def _run(claim: OutputDir, scenario_file: str | Path, scenario: Scenario, params
     # subscriptions count: a controller reads the command topic too).
     plant_start = {**initial.get(PLANT, {}), "bridge_model": bridge, "run_until_step": 0, "min_readers": 3 + extra,
                    "time_origin": scenario.warmup}
-    show(f"run_scenario: {Path(scenario_file).name} with {' + '.join(scenario.controllers)}, {bridge} bridge, "
+    on_c = " (C back-end)" if backend == "c" else ""
+    show(f"run_scenario: {Path(scenario_file).name} with {' + '.join(scenario.controllers)}{on_c}, {bridge} bridge, "
          f"{scenario.warmup} s warm-up + {scenario.duration} s = {n_steps} steps -> {run_dir}")
     warnings = range_warnings(scenario)
 
@@ -271,6 +282,8 @@ def _run(claim: OutputDir, scenario_file: str | Path, scenario: Scenario, params
                   REFGEN: {**initial.get(REFGEN, {}), "min_readers": 2 + extra}}
         for i, (preset, node) in enumerate(zip(scenario.controllers, controller_nodes, strict=True)):
             starts[node] = {"active": i == 0, **initial.get(node, {}), "preset": preset, "min_readers": 3 + extra}
+            if node == HINF:
+                starts[node]["backend"] = backend
         for values in starts.values():
             values["system_file"] = system_file  # every node on the one inverter
         failure, recorder_process = None, None
@@ -303,7 +316,7 @@ def _run(claim: OutputDir, scenario_file: str | Path, scenario: Scenario, params
     sealed = _sealed_steps(bag, n_steps, namespace)
     result = dataclasses.replace(result, wall_s=time.monotonic() - started, steps=sealed)
     _write_run_record(run_dir / "run.json", result, composed=composed, bridge=bridge, scenario=scenario,
-                      ts=params.ts)
+                      ts=params.ts, backend=backend)
     return result
 
 
@@ -349,13 +362,14 @@ def _held(bag: Path, received: int, n_steps: int, namespace: str) -> str:
 
 
 def _write_run_record(file: Path, result: RunResult, *, composed: bool, bridge: str, scenario: Scenario,
-                      ts: float) -> None:
+                      ts: float, backend: str) -> None:
     """Write ``run.json``: what ran, how long it took (s, wall clock) and the design-range warnings."""
     record = {
         "steps": result.steps, "wall_s": result.wall_s, "startup_s": result.startup_s,
         "sim_wall_s": result.sim_wall_s, "steps_per_s": result.steps_per_s,
         "realtime_factor": result.steps_per_s * ts, "composed": composed,
-        "bridge": bridge, "controller": "+".join(scenario.controllers), "warnings": result.warnings,
+        "bridge": bridge, "controller": "+".join(scenario.controllers), "backend": backend,
+        "warnings": result.warnings,
         "bag": str(result.bag),
     }
     file.write_text(json.dumps(record, indent=2) + "\n")
@@ -538,6 +552,9 @@ def main(argv: list[str] | None = None, claim: OutputDir | None = None) -> int:
                         "keeps a copy as system.yaml, and each controller's file must be made for it")
     parser.add_argument("--bridge", choices=("averaged", "switched"), default="averaged",
                         help="bridge model (default: averaged)")
+    parser.add_argument("--backend", choices=BACKENDS, default="python",
+                        help="what computes the H-infinity node's step: python (the runtime, default) or c (the "
+                        "design exported to C, built by gcc, float32 as on the DSP)")
     parser.add_argument("--out", help="run directory, new or empty (default: runs/<timestamp>-<scenario>-<controller>)")
     parser.add_argument("--force", action="store_true",
                         help="write into --out although it holds files (the run's own are overwritten; never a bag)")
@@ -551,7 +568,8 @@ def main(argv: list[str] | None = None, claim: OutputDir | None = None) -> int:
     out = default_out(args.scenario, args.controller) if args.out is None else args.out
     try:
         result = run_scenario(args.scenario, out, args.controller, args.bridge, namespace=args.namespace,
-                              composed=args.composed, force=args.force, claim=claim, system=args.system)
+                              composed=args.composed, force=args.force, claim=claim, system=args.system,
+                              backend=args.backend)
     except (ScenarioError, ParameterError) as error:
         print(f"run_scenario: invalid scenario: {error}", file=sys.stderr)
         return 2

@@ -87,3 +87,11 @@ def test_an_unknown_scenario_name_is_refused_with_exit_2(tmp_path: Path, capsys:
     assert main(["case9_no_such", "--out", str(tmp_path / "run")]) == 2
     err = capsys.readouterr().err
     assert "case9_no_such" in err and "cannot read the scenario" in err and "Traceback" not in err
+
+
+def test_the_c_backend_without_an_hinf_controller_is_refused_before_anything_starts(
+        tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    assert main([CASE3, "--controller", "pr", "--backend", "c", "--out", str(tmp_path / "run")]) == 2
+    err = capsys.readouterr().err
+    assert "--backend c runs on the H-infinity node, but this run has only ['pr']" in err and "Traceback" not in err
+    assert not (tmp_path / "run" / "logs").exists()

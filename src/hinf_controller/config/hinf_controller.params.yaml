@@ -6,6 +6,9 @@
   ros__parameters:
     preset: hinf                # shipped design: hinf (robust 2-DOF) or hinf_paper (the paper's 1-DOF) (read-only)
     design_file: ""             # design file of hinf_design / hinf_tune; "": the preset's shipped file (read-only)
+    backend: python             # what computes the step: python (the runtime) or c (its C export, gcc + ctypes)
+                                # (read-only)
+    c_real: float32             # the C back-end's number type: float32 (as on the DSP) or float64 (read-only)
     system_file: ""             # YAML with the Table I parameters; "": the shipped inverter_plant config (read-only)
     active: true                # true: publish the voltage command; false: track the active controller's (swap)
     active_from_step: -1        # step from which a change of active applies (the runner sets it with active at a

@@ -5,6 +5,9 @@
 are :class:`gfvsi_common.controller_node.ControllerNode`'s. Parameter ``preset`` picks a shipped design
 (:data:`PRESETS`): ``hinf`` the robust two-degree-of-freedom default, ``hinf_paper`` the paper's 1-DOF design.
 A design with a feed-forward schedule logs each change of its running realisation with the L_Th estimate.
+Parameter ``backend`` picks what computes the step: ``python`` (:class:`StateSpaceController`) or ``c``, the design
+exported to C, compiled by gcc and loaded by ctypes (:mod:`.c_backend`), in ``c_real`` (float32 by default, as on
+the DSP), so a scenario runs the very code a DSP would.
 """
 
 from __future__ import annotations
@@ -20,8 +23,8 @@ from gfvsi_interfaces import schema as io
 from inverter_plant import load_parameters
 from inverter_plant.identity import check_made_for
 
+from .c_backend import BACKENDS, REALS, make_controller
 from .design_file import PRESETS, default_design_path, load_design
-from .runtime import StateSpaceController
 
 NODE_NAME = io.HINF_NODE
 _STRING = ParameterType.PARAMETER_STRING
@@ -44,12 +47,21 @@ class HinfNode(ControllerNode):
             type=_STRING, read_only=True,
             description="design file written by hinf_design / hinf_tune; empty: the preset's shipped file")
         ).value
+        backend = self.declare_parameter("backend", "python", ParameterDescriptor(
+            type=_STRING, read_only=True,
+            description=f"what computes the step {list(BACKENDS)}: the Python runtime, or the design exported to C "
+                        "(hinf_export_c), built by gcc into the user's cache and loaded by ctypes")
+        ).value
+        c_real = self.declare_parameter("c_real", "float32", ParameterDescriptor(
+            type=_STRING, read_only=True,
+            description=f"the C back-end's number type {list(REALS)} (float32: as on the DSP's FPU)")
+        ).value
         params = load_parameters(system_file or None)
         design_file = design_file or default_design_path(preset)
         design = load_design(design_file, plant=params)  # refused if made for another inverter
         if unchecked := check_made_for(design.plant, params, design_file):
             self.get_logger().warning(unchecked)
-        self.controller = StateSpaceController(design, v_limit=params.v_dc)
+        self.controller = make_controller(design, design_file, params.v_dc, backend, c_real)
         self._weak_variant = False
         self.get_logger().info(
             f"{preset}: design {design_file}, inputs {list(design.inputs)}, order {design.order}, backend "

@@ -23,3 +23,14 @@ def test_hinf_node_refuses_a_design_for_another_control_period(tmp_path: Path) -
         assert node.process.wait(30.0) == 2
     log = node.log_path.read_text()
     assert f"hinf_controller: {bad}: 'ts' is 0.0001 s but the plant's control period is 5e-05 s" in log
+
+
+def test_hinf_node_without_gcc_says_so_in_one_line(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setenv("PATH", str(tmp_path / "empty"))  # the node runs by sys.executable's absolute path
+    monkeypatch.setenv("GFVSI_CACHE_DIR", str(tmp_path / "cache"))
+    with Graph(tmp_path, udp_only=True) as graph:
+        node = graph.start("hinf", "hinf_controller.hinf_node", {"backend": "c"})
+        assert node.process.wait(30.0) == 2
+    lines = [line for line in node.log_path.read_text().splitlines() if "gcc" in line]
+    assert lines == ["hinf_controller: the C back-end needs gcc on PATH to build the exported controller (install "
+                     "gcc, e.g. 'apt-get install gcc', or run with backend 'python')"]
