@@ -39,11 +39,16 @@ __all__ = ["InProcessRun", "simulate_scenario"]
 
 @dataclass
 class InProcessRun:
-    """Signals of one in-process run, shape (n_steps,), and the controller that was active at each step."""
+    """Signals of one in-process run, shape (n_steps,), and the controller that was active at each step.
+
+    ``data`` holds what the nodes see (with the system file's sensors, their readings); ``true_i_inv`` the plant's
+    true grid current (A), equal to ``data.i_inv`` without sensors.
+    """
 
     data: RunData
     active: list[str]
     trip_reason: str
+    true_i_inv: np.ndarray
 
 
 def _plan(scenario: Scenario, ts: float) -> dict[int, list[tuple[str, str, object]]]:
@@ -120,7 +125,7 @@ def simulate_scenario(
     n_steps = total_steps(scenario, ts, duration)
     # Python lists per signal, made arrays once at the end: a numpy element write per signal and step would cost
     # more than the controller step itself.
-    t, i_inv, v_pcc, i_l, i_ref_out, v_inv, tripped = [], [], [], [], [], [], []
+    t, i_inv, v_pcc, i_l, i_ref_out, v_inv, tripped, true_i_inv = [], [], [], [], [], [], [], []
     running: list[str] = []
     i_ref, held = 0.0, 0.0
     current, others = "", []
@@ -147,6 +152,7 @@ def simulate_scenario(
         i_ref_out.append(i_ref)
         v_inv.append(v)
         tripped.append(sample.tripped)
+        true_i_inv.append(plant.state[2])
         theta, v_rms, freq = pll.step(sample.v_pcc)
         i_ref = reference.i_ref_next(theta, v_rms, freq)
         plant.advance(held)
@@ -158,4 +164,4 @@ def simulate_scenario(
         i_inv=out["i_inv"], v_pcc=out["v_pcc"], i_ref=out["i_ref"], v_inv=out["v_inv"], i_l=out["i_l"],
         tripped=np.array(tripped, dtype=bool), controller=names[0],
     )
-    return InProcessRun(data, running, plant.trip_reason)
+    return InProcessRun(data, running, plant.trip_reason, np.array(true_i_inv))

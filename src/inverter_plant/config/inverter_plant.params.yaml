@@ -11,6 +11,7 @@
     l_th: 0.0                   # H, Thevenin grid inductance, >= 0
     r_th: 0.0                   # Ohm, Thevenin grid resistance, >= 0
     grid_voltage_scale: 1.0     # grid emf scale, 1 = nominal, 0.8 = 20 % sag, [0, 2]
+    sensor_noise_scale: 1.0     # multiplies the system file's sensors' noise_rms, [0, 100]; 0: no noise
     # grid_frequency: 60.0      # Hz, grid frequency, [1, 1000]; default: the system file's f0
     # harmonic_3_amplitude: 0.0 # 3rd harmonic of the emf, fraction of the fundamental, [0, 1]; default: system file
     # harmonic_3_phase: 0.0     # rad, phase of the 3rd harmonic; default: system file

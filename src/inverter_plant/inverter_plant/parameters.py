@@ -11,6 +11,8 @@ from pydantic import Field, field_validator
 from gfvsi_common.config import ConfigModel, ParameterError, load_model, shipped_config, validate
 from gfvsi_common.design_box import Range
 
+from .sensors import SensorsSpec
+
 __all__ = ["HARMONIC_ORDERS", "Harmonic", "ParameterError", "SystemParameters", "default_parameters_path",
            "load_parameters", "parameters_from_dict"]
 
@@ -60,6 +62,9 @@ class SystemParameters(ConfigModel):
     r_th_range: Range = Field(alias="r_th_range_ohm")
     trip_current_pu: Positive = 2.0
     grid: GridSpec = Field(default_factory=GridSpec)
+    #: the measurement chain of each measured signal (:mod:`.sensors`); off by default. Not part of the inverter's
+    #: identity (:data:`.identity.IDENTITY_KEYS`): a controller is designed for the power stage, not its sensors.
+    sensors: SensorsSpec = Field(default_factory=SensorsSpec)
 
     @property
     def harmonics(self) -> dict[int, Harmonic]:

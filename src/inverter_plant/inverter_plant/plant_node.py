@@ -93,6 +93,10 @@ def apply_plant_parameter(plant: InverterPlant, name: str, value: Any) -> bool:
         plant.set_bridge_model(value)
     elif name == "trip_current":
         plant.set_trip_current(value)
+    elif name == "sensor_noise_scale":
+        if not (math.isfinite(value) and value >= 0.0):
+            raise ParameterError(f"'sensor_noise_scale' must be a number >= 0, got {value!r}")
+        plant.sensors.noise_scale = float(value)
     else:
         return False
     return True
@@ -139,7 +143,8 @@ class PlantNode(Node):
             "clock_period_steps", 20, describe(_INT, "publish the clock every this many steps (20 = 1 ms)",
                                                value_range=integer_range(1))
         ).value
-        for name in ("l_th", "r_th", "grid_voltage_scale", "grid_frequency", "bridge_model", "trip_current"):
+        for name in ("l_th", "r_th", "grid_voltage_scale", "grid_frequency", "bridge_model", "trip_current",
+                     "sensor_noise_scale"):
             apply_plant_parameter(self.plant, name, self.get_parameter(name).value)
         for order in HARMONIC_ORDERS:
             apply_plant_parameter(self.plant, f"harmonic_{order}_amplitude",
@@ -200,6 +205,9 @@ class PlantNode(Node):
         )
         self.declare_parameter("trip_current", params.trip_current, describe(
             _DOUBLE, "over-current trip level on |i_l|, |i_inv|, A (> 0)", value_range=float_range(0.0)))
+        self.declare_parameter("sensor_noise_scale", 1.0, describe(
+            _DOUBLE, "multiplies every sensor's noise_rms of the system file's 'sensors' (0: no noise; no effect "
+            "without sensors)", value_range=float_range(0.0, 100.0)))
 
     @staticmethod
     def _check_node_parameter(name: str, value: Any) -> None:

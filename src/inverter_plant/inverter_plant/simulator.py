@@ -19,6 +19,7 @@ from .bridge import BRIDGE_MODELS, saturate, unipolar_pulse
 from .grid import GridSource
 from .model import INPUTS, OUTPUTS, check_grid_impedance, matrices
 from .parameters import ParameterError, SystemParameters
+from .sensors import SensorChain
 
 
 def van_loan(a: np.ndarray, b: np.ndarray, duration: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -146,6 +147,7 @@ class InverterPlant:
         self.tripped = False
         self.trip_reason = ""
         self._x = [0.0, 0.0, 0.0]
+        self.sensors = SensorChain(params.sensors, params.ts)
         self.set_bridge_model(bridge_model)
         self.set_trip_current(params.trip_current if trip_current is None else trip_current)
         self.set_grid_impedance(l_th, r_th)
@@ -204,11 +206,18 @@ class InverterPlant:
 
     # -- simulation ----------------------------------------------------------------------------------------
     def measure(self) -> Measurement:
-        """Return the samples at the current time ``t_k = k ts``."""
+        """Return the samples at the current time ``t_k = k ts``, once per step.
+
+        ``i_inv``, ``v_pcc``, ``i_l``, ``v_c`` are what the system file's sensors read (:mod:`.sensors`; exact
+        without them); ``v_th``, ``l_th``, ``r_th`` and :attr:`state` are the plant's truth.
+        """
         i_l, v_c, i_inv = self._x
         v_th = self.grid.value()
         c_l, c_c, c_i, d_th = self._pcc
         v_pcc = c_l * i_l + c_c * v_c + c_i * i_inv + d_th * v_th
+        if self.sensors.active:
+            sensed = self.sensors.sense({"i_inv": i_inv, "v_pcc": v_pcc, "i_l": i_l, "v_c": v_c})
+            i_inv, v_pcc, i_l, v_c = sensed["i_inv"], sensed["v_pcc"], sensed["i_l"], sensed["v_c"]
         return Measurement(
             self.step_index, self.time, i_inv, v_pcc, i_l, v_c, v_th, self.l_th, self.r_th, self.tripped
         )
