@@ -135,6 +135,7 @@ def simulate_fleet(
     signals: list[dict[str, list[float]]] = [{key: [] for key in ("t", "i_inv", "v_pcc", "i_l", "i_ref", "v_inv")}
                                              for _ in range(n)]
     i_ref, held = [0.0] * n, [0.0] * n
+    true_i: list[np.ndarray] = []
     trip_reason = ""
     for k in range(n_steps):
         for node, parameter, value in events.get(k, ()):
@@ -144,6 +145,7 @@ def simulate_fleet(
                 network.connect(j)
                 held[j] = network.measure()[j].v_c  # the bridge holds the pre-charged capacitor for this step
         samples = network.measure()
+        true_i.append(network.true_i_inv())
         commands = []
         for j, (sample, backend, record) in enumerate(zip(samples, backends, signals, strict=True)):
             on = network.connected[j]
@@ -160,13 +162,14 @@ def simulate_fleet(
             trip_reason = network.trip_reason
             break
     runs = []
-    for preset, record, unit in zip(presets, signals, units, strict=True):
+    true = np.array(true_i).reshape(-1, n)
+    for j, (preset, record, unit) in enumerate(zip(presets, signals, units, strict=True)):
         out = {key: np.array(values, dtype=float) for key, values in record.items()}
         steps = len(out["t"])
         data = RunData(bag=Path(scenario.path or "in-process"), storage="in-process", step=np.arange(steps),
                        t=out["t"], ts=unit.params.ts, i_inv=out["i_inv"], v_pcc=out["v_pcc"], i_ref=out["i_ref"],
                        v_inv=out["v_inv"], i_l=out["i_l"], tripped=np.zeros(steps, dtype=bool), controller=preset)
-        runs.append(InProcessRun(data, [preset] * steps, trip_reason))
+        runs.append(InProcessRun(data, [preset] * steps, trip_reason, true[:steps, j]))
     return runs
 
 

@@ -24,6 +24,9 @@ A unit may start disconnected and connect later (:meth:`NetworkPlant.connect`, i
 carries no current and its filter capacitor is taken as pre-charged to its bus voltage (what a unit synchronises to
 before it closes its breaker), so it connects with ``i_l = i_inv = 0`` and ``v_c`` = the bus voltage, without inrush.
 It measures its bus voltage all along, so its PLL can lock before it connects.
+
+Each unit's measurements go through its system file's sensors (:mod:`inverter_plant.sensors`), as the one-unit
+plant's do; unit k's noise is seeded with its file's seed + k, so identical units do not read identical noise.
 """
 
 from __future__ import annotations
@@ -40,6 +43,7 @@ from .bridge import BRIDGE_MODELS, saturate, unipolar_pulse
 from .grid import GridSource
 from .model import check_grid_impedance
 from .parameters import ParameterError, SystemParameters
+from .sensors import SensorChain
 from .simulator import van_loan
 
 __all__ = ["FeederLine", "NetworkPlant", "NetworkTripped", "Unit", "bus_voltage", "network_matrices",
@@ -202,6 +206,8 @@ class NetworkPlant:
         self._v_dc = np.array([u.params.v_dc for u in self.units])
         self._trip = np.array([u.params.trip_current for u in self.units])
         self._x = np.zeros(3 * len(self.units))
+        self.sensors = [SensorChain(u.params.sensors.model_copy(update={"seed": u.params.sensors.seed + k}), self._ts)
+                        for k, u in enumerate(self.units)]
         self.connected = [True] * len(self.units) if connected is None else [bool(c) for c in connected]
         if len(self.connected) != len(self.units):
             raise ParameterError(f"'connected' names {len(self.connected)} units, the network has {len(self.units)}")
@@ -262,20 +268,29 @@ class NetworkPlant:
         return [float(c @ x + d * v_th) for c, d in self._bus_rows]
 
     def measure(self) -> list[Measurement]:
-        """Return each unit's samples at the current time (its ``v_pcc`` is its bus voltage).
+        """Return each unit's samples at the current time (its ``v_pcc`` is its bus voltage), once per step.
 
-        A disconnected unit measures its bus voltage (as ``v_pcc`` and, pre-charged, ``v_c``) and no current.
+        A disconnected unit measures its bus voltage (as ``v_pcc`` and, pre-charged, ``v_c``) and no current. With
+        sensors in a unit's system file, its ``i_inv``, ``v_pcc``, ``i_l``, ``v_c`` are their readings.
         """
         v_th = self.grid.value()
         tripped = bool(self.trip_reason)
-        out = [Measurement(self.step_index, self.time, 0.0, v, 0.0, v, v_th, self.l_th, self.r_th, tripped)
-               for v in self._bus_voltages()]
+        true = [(0.0, v, 0.0, v) for v in self._bus_voltages()]
         if self._on.size:
             y = self._c @ self._x[self._rows] + self._d[:, -1] * v_th
             for j, k in enumerate(self._on):
-                out[k] = Measurement(self.step_index, self.time, float(y[4 * j]), float(y[4 * j + 1]),
-                                     float(y[4 * j + 2]), float(y[4 * j + 3]), v_th, self.l_th, self.r_th, tripped)
+                true[k] = (float(y[4 * j]), float(y[4 * j + 1]), float(y[4 * j + 2]), float(y[4 * j + 3]))
+        out = []
+        for values, chain in zip(true, self.sensors, strict=True):
+            read = chain.sense(dict(zip(UNIT_OUTPUTS, values, strict=True))) if chain.active else None
+            i_inv, v_pcc, i_l, v_c = values if read is None else (read[name] for name in UNIT_OUTPUTS)
+            out.append(Measurement(self.step_index, self.time, i_inv, v_pcc, i_l, v_c, v_th, self.l_th, self.r_th,
+                                   tripped))
         return out
+
+    def true_i_inv(self) -> np.ndarray:
+        """Return every unit's true grid current now (A; 0 for a disconnected unit), whatever its sensors read."""
+        return self._x[2::3].copy()
 
     def advance(self, v_commands: Sequence[float]) -> None:
         """Apply each unit's command (V, saturated to its +-v_dc) over ``[t_k, t_k + ts)`` and move to k + 1.

@@ -225,3 +225,20 @@ def test_a_unit_connecting_mid_run_joins_pre_charged_and_the_network_is_exact_ac
         plant.advance(list(row))
         assert np.max(np.abs(x - plant.state)) <= 1e-9
     assert np.max(np.abs(plant.state[[3, 5]])) > 1.0  # unit 1 carries current once connected
+
+
+def test_a_unit_reads_through_its_sensors_as_the_one_unit_plant_does_and_each_unit_has_its_own_noise() -> None:
+    from inverter_plant.parameters import default_parameters_path
+
+    sensed = load_parameters(default_parameters_path().with_name("system_sensors_12bit.yaml"))
+    assert NetworkPlant([Unit(sensed)]).sensors[0].active
+    commands = _commands(300, 12)
+    single, network = InverterPlant(sensed, L_TH, R_TH), NetworkPlant([Unit(sensed)] * 2, (), L_TH / 2, R_TH / 2)
+    for v in commands:
+        one, (first, second) = single.measure(), network.measure()
+        # unit 0 has the file's seed: its readings are the one-unit plant's (two units on Z/2 are one on Z, each)
+        assert abs(first.i_inv - one.i_inv) <= 1e-9 and abs(first.v_pcc - one.v_pcc) <= 1e-7
+        single.advance(float(v))
+        network.advance([float(v), float(v)])
+    assert np.max(np.abs(network.true_i_inv() - single.state[2])) <= 1e-9  # identical units: identical currents
+    assert first.i_inv != second.i_inv  # ... read through noise of their own
