@@ -160,7 +160,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     for weight in args.shaped_ff:
         shipped = replace(tuning.start_gains, ff_taps=())
         rows[f"shaped_ff {weight:g}"] = measure(params, replace(
-            shipped, ff_taps=shaped_taps(params, shipped, weak_weight=weight)))
+            shipped, ff_taps=shaped_taps(params, shipped, tuning.ff_shaping.grid(params, tuning), weak_weight=weight)))
     for bound in args.si_bounds:
         started = time.perf_counter()
         gains, _ = tune(params, tuning.start_gains, si_bound=bound, l_th_box=tuning.l_th_box,

@@ -54,7 +54,8 @@ def test_pr_paper_il_is_stable_on_the_papers_box_with_the_phase_margin() -> None
 
 
 def test_the_shipped_resonators_are_the_largest_that_keep_the_spec() -> None:
-    """PM >= 45 deg at the stiff grid and stable at 0, 0.1, 0.53 mH; 2 % more resonator gain fails (the sizing's
+    """PM >= 45 deg at the stiff grid and stable at the five check points over 0..0.53 mH; 2 % more resonator gain
+    fails (the sizing's
     resolution is 1 %), so no larger resonator gain, and no smaller CASE-2 tail, is allowed by the recipe."""
     assert meets_everywhere(PARAMS, SHIPPED, SPEC)
     assert analyse(PARAMS, SHIPPED, 0.0).margins.pm_deg >= 45.0

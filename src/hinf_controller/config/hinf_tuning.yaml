@@ -44,6 +44,12 @@ ff_shaping:                 # {n_taps, weak_weight, ring_weight, ridge} (default
   weak_weight: 1.0
   ring_weight: 2.0
   ridge: 10.0
+  l_th_h: [0.0, 1.25e-4, 2.65e-4, 5.0e-4, 1.0e-3, 2.0e-3, 4.6e-3]   # where the taps are weighed (left out: the
+                            # points of l_th_box_h); R_Th is the middle of r_th_box_ohm, the ringing counts on the
+                            # system's own l_th_range_h (0.53 mH), the weak weight from schedule.weak_from_h
+                            # (feedforward.shaping_grid)
+  highpass_hz: 1000.0       # the ringing term's high-pass (left out: half the LCL resonance at the top of
+                            # l_th_range_h, 706 Hz here); 1 kHz, below the 1.4-1.95 kHz resonance over that box
 schedule:                   # the single-tap feed-forward as the weak-grid realisation (feedforward.scheduled_design),
                             # run while the online L_Th estimate (grid_estimate.py) reads a weak grid; null: none
   weak_from_h: 1.5e-3       # weak above 1.5 mH (SCR 9.2), stiff again below 1 mH. Measured on case5's step moved to
@@ -52,11 +58,12 @@ schedule:                   # the single-tap feed-forward as the weak-grid reali
                             # shaped taps pass to 1.5 mH; between the two thresholds either passes. CASE-3's 0.53 mH
                             # stays stiff, case4's 4.6 mH turns weak
   reference_change_a: 0.05  # the realisation changes only at a reference change this large (a set-point step)
-  probe:                    # 10 mA at 500 Hz added to the reference (0.02 % of rated RMS in the tails), estimated
-    amplitude_a: 0.01       # over 3 cycles (50 ms) with Hann weights; a window is used only if a second bin (460 Hz)
-    frequency_hz: 500.0     # shows the same impedance to 20 % and the probe current flows (25 %)
-    f0_hz: 60.0
-    window_cycles: 3
+  probe:                    # 10 mA added to the reference (0.02 % of rated RMS in the tails), estimated over 3
+    amplitude_a: 0.01       # cycles with Hann weights; a window is used only if a second bin shows the same
+    window_cycles: 3        # impedance to 20 % and the probe current flows (25 %). f0_hz is the plant's and
+                            # frequency_hz is derived from it (grid_estimate.derived_probe_hz: a third of f0 above
+                            # the 8th harmonic, 500 Hz and the check bin 460 Hz on Table I); either may be given,
+                            # an f0_hz that is not the plant's is refused
     consistency: 0.2
     min_current: 0.25
     evaluate_every: 20

@@ -15,7 +15,8 @@ Format (YAML)::
       stiff_below_h: 1.0e-3  #   ... and below which it is stiff again (hysteresis)
       reference_change_a: 0.05   # the realisation changes only at a reference change of at least this (A)
       probe: {amplitude_a: 0.01, frequency_hz: 500.0, f0_hz: 60.0, window_cycles: 3, consistency: 0.2,
-              min_current: 0.25, evaluate_every: 20}   # the L_Th estimator (grid_estimate.py)
+              min_current: 0.25, evaluate_every: 20}   # the L_Th estimator (grid_estimate.py); f0_hz must be
+                             #   the plant's, and with frequency_hz may be left out (derived from the plant)
       weak_grid: {a: ..., b: ..., c: ..., d: ...}      # same shapes and states as the design's own
     plant: {digest: ..., f_sw_hz: ..., f0_hz: ..., ...}  # the inverter it was made for (inverter_plant.identity);
                              #   a node refuses the file on another; a file without one runs with a warning
@@ -45,7 +46,7 @@ from gfvsi_common.config import ConfigModel, ParameterError, load_model, shipped
 from gfvsi_common.design_box import DesignBox
 from inverter_plant.identity import check_made_for
 
-from .grid_estimate import ProbeSettings, probe_window
+from .grid_estimate import ProbeSettings, ProbeSpec
 
 if TYPE_CHECKING:
     import control
@@ -133,19 +134,39 @@ class Design:
         return design
 
 
-class ScheduleSettings(ConfigModel):
-    """When to run the weak-grid realisation (SI; YAML keys with their unit suffix); see :class:`Schedule`."""
+class ScheduleSpec(ConfigModel):
+    """When to run the weak-grid realisation as a file gives it (SI; YAML keys with their unit suffix).
+
+    The probe's grid frequency and frequency may be left out; :meth:`resolve` derives them for a plant.
+    """
 
     weak_from: float = Field(1.5e-3, gt=0.0, alias="weak_from_h")
     stiff_below: float = Field(1.0e-3, gt=0.0, alias="stiff_below_h")
     reference_change: float = Field(0.05, gt=0.0, alias="reference_change_a")
-    probe: ProbeSettings = ProbeSettings()
+    probe: ProbeSpec = ProbeSpec()
 
     @model_validator(mode="after")
-    def _hysteresis(self) -> ScheduleSettings:
+    def _hysteresis(self) -> ScheduleSpec:
         if self.stiff_below > self.weak_from:
             raise ValueError(f"stiff_below_h ({self.stiff_below}) must not exceed weak_from_h ({self.weak_from})")
         return self
+
+    def resolve(self, f0_hz: float, ts: float) -> ScheduleSettings:
+        """Return the settings with the probe resolved for grid frequency ``f0_hz`` (Hz) and period ``ts`` (s).
+
+        Raises
+        ------
+        ValueError
+            As :meth:`.grid_estimate.ProbeSpec.resolve`.
+        """
+        return ScheduleSettings(weak_from=self.weak_from, stiff_below=self.stiff_below,
+                                reference_change=self.reference_change, probe=self.probe.resolve(f0_hz, ts))
+
+
+class ScheduleSettings(ScheduleSpec):
+    """When to run the weak-grid realisation, resolved for one plant; see :class:`Schedule`."""
+
+    probe: ProbeSettings
 
 
 @dataclass(frozen=True)
@@ -181,10 +202,11 @@ class VariantFile(ConfigModel):
     d: Matrix
 
 
-class ScheduleFile(ScheduleSettings):
+class ScheduleFile(ScheduleSpec):
     """``schedule`` of a design file (see :class:`Schedule`): the settings and the matrices.
 
-    Its own keys must all be given; a probe key left out takes the default of :class:`.grid_estimate.ProbeSettings`.
+    Its own keys must all be given; a probe key left out takes the default of :class:`.grid_estimate.ProbeSpec`
+    (``f0_hz`` and ``frequency_hz``: derived from the plant).
     """
 
     complete_in_file: ClassVar[bool] = True
@@ -275,11 +297,15 @@ def load_design(path: str | Path, expected_ts: float | None = None, plant: Syste
         The system the design is to run on: its ``ts`` is expected, and a ``plant`` stamp of another inverter is
         refused (a file without one is accepted: :func:`inverter_plant.identity.check_made_for` says so).
 
+    A schedule's probe is resolved for the plant's grid frequency: ``plant``'s, else the file's stamp's, else the
+    probe's own ``f0_hz`` (a file with none of the three is refused); a probe ``f0_hz`` that is not it is refused.
+
     Raises
     ------
     DesignFileError
         If the file is missing or not YAML, or naming the line and key of every missing key, non-finite entry or
-        wrong size; or if its ``ts`` is not the plant's.
+        wrong size; if its ``ts`` is not the plant's; or if its probe does not fit the plant (another f0, a
+        frequency the window cannot isolate).
     PlantMismatch
         If ``plant`` is given and the file was made for another inverter.
     """
@@ -287,11 +313,19 @@ def load_design(path: str | Path, expected_ts: float | None = None, plant: Syste
     f = load_model(path, DesignFile, "design file", DesignFileError)
     antiwindup = None if f.antiwindup is None else np.array(f.antiwindup, dtype=float).reshape(_shape(f.antiwindup))
     schedule = None
+    if plant is not None:  # another inverter's file: say that first, not what follows from it
+        check_made_for(f.plant, plant, where)
+        expected_ts = plant.ts
+    if expected_ts is not None and not math.isclose(f.ts, expected_ts, rel_tol=1e-9):
+        raise DesignFileError(
+            f"{where}: 'ts' is {f.ts!r} s but the plant's control period is {expected_ts!r} s; "
+            "rerun hinf_design for this plant"
+        )
     if f.schedule is not None:
         weak = f.schedule.weak_grid
-        settings = ScheduleSettings.model_validate(f.schedule.model_dump(exclude={"weak_grid"}))
-        try:  # the probe must fit the window at this file's ts; say so now, not when a node starts
-            probe_window(f.ts, settings.probe)
+        f0_hz = _grid_frequency(where, f.schedule.probe.f0, f.plant, plant)
+        try:  # the probe must fit the plant and the window at this file's ts; say so now, not when a node starts
+            settings = f.schedule.resolve(f0_hz, f.ts)
         except ValueError as error:
             raise DesignFileError(f"{where}: schedule.probe: {error}") from None
         schedule = Schedule(settings, *(np.array(rows, dtype=float).reshape(_shape(rows))
@@ -299,15 +333,20 @@ def load_design(path: str | Path, expected_ts: float | None = None, plant: Syste
     a, b, c, d = (np.array(rows, dtype=float).reshape(_shape(rows)) for rows in (f.a, f.b, f.c, f.d))
     design = Design(f.ts, a, b, c, d, dict(f.provenance), tuple(f.inputs), antiwindup, f.design_box, schedule,
                     f.plant)
-    if plant is not None:
-        check_made_for(f.plant, plant, where)
-        expected_ts = plant.ts
-    if expected_ts is not None and not math.isclose(design.ts, expected_ts, rel_tol=1e-9):
-        raise DesignFileError(
-            f"{where}: 'ts' is {design.ts!r} s but the plant's control period is {expected_ts!r} s; "
-            "rerun hinf_design for this plant"
-        )
     return design
+
+
+def _grid_frequency(where: str, probe_f0: float | None, stamp: dict[str, Any] | None,
+                    plant: SystemParameters | None) -> float:
+    """Return the grid frequency (Hz) a design file's probe is for: the plant's, the stamp's, or the probe's own."""
+    if plant is not None:
+        return plant.f0
+    if stamp is not None and isinstance(stamp.get("f0_hz"), int | float):
+        return float(stamp["f0_hz"])
+    if probe_f0 is not None:
+        return probe_f0
+    raise DesignFileError(f"{where}: schedule.probe has no f0_hz and the file records no plant; load it with its "
+                          "system file, or give the probe's f0_hz")
 
 
 def save_design(path: str | Path, design: Design, header: str = "") -> Path:

@@ -10,8 +10,14 @@ Both DFTs run over a sliding window of ``window_cycles`` fundamental cycles, Han
 harmonic of ``f0_hz`` falls on a bin and the probe between two, so the grid emf contributes nothing; Hann keeps the
 fundamental's leakage out when its amplitude moves (a load step, the PLL after a jump), which a rectangular window
 would let through as ``Z(w0) I`` instead of ``Z(w_p) I``. The Hann combination reaches the neighbouring bins: an emf
-harmonic next to the probe bin (the 8th, 480 Hz, for 500 Hz) would bias the estimate; the shipped scenarios have
-none.
+harmonic next to the probe bin would bias the estimate; the shipped scenarios have none.
+
+The probe follows from the plant (:meth:`ProbeSpec.resolve`): ``f0_hz`` is the plant's nominal frequency (a file
+giving another is refused), and a probe without ``frequency_hz`` sits at ``(h + 1 / window_cycles) f0`` with ``h``
+the first even harmonic above the highest one the grid model carries (:data:`inverter_plant.HARMONIC_ORDERS`, 3, 5
+and 7, so ``h`` = 8): the probe bin and the check bin two below it then fall between harmonics, the one harmonic
+their Hann weights reach is even (a grid's half-wave symmetry keeps those small) and none the emf model has. Table I
+(60 Hz, three cycles): 500 Hz, the check bin at 460 Hz; a 50 Hz plant: 416.7 Hz and 383.3 Hz.
 
 A window is accepted only if it is consistent: current flows at the probe frequency (at least ``min_current`` of
 the probe's amplitude: the probe's own, or any other there, e.g. another controller's oscillation), a second
@@ -32,20 +38,58 @@ import math
 from pydantic import Field
 
 from gfvsi_common.config import ConfigModel
+from inverter_plant.parameters import HARMONIC_ORDERS
 
-__all__ = ["GridInductanceEstimator", "ProbeSettings", "probe_window"]
+__all__ = ["GridInductanceEstimator", "ProbeSettings", "ProbeSpec", "derived_probe_hz", "probe_window"]
+
+#: The harmonic order the derived probe sits just above: the first even one above the grid model's highest.
+PROBE_HARMONIC = max(HARMONIC_ORDERS) + 1 + (max(HARMONIC_ORDERS) + 1) % 2
 
 
-class ProbeSettings(ConfigModel):
-    """The probe and the estimator's window (SI units; YAML keys with their unit suffix)."""
+def derived_probe_hz(f0_hz: float, window_cycles: int) -> float:
+    """Return the frequency of a probe that names none: ``(PROBE_HARMONIC + 1 / window_cycles) f0_hz`` (Hz)."""
+    return (PROBE_HARMONIC * window_cycles + 1) * f0_hz / window_cycles
+
+
+class ProbeSpec(ConfigModel):
+    """The probe and the estimator's window as a file gives them (SI units; YAML keys with their unit suffix).
+
+    ``frequency_hz`` and ``f0_hz`` may be left out: :meth:`resolve` derives them from the plant.
+    """
 
     amplitude: float = Field(0.01, gt=0.0, alias="amplitude_a")
-    frequency: float = Field(500.0, gt=0.0, alias="frequency_hz")
-    f0: float = Field(60.0, gt=0.0, alias="f0_hz")
+    frequency: float | None = Field(None, gt=0.0, alias="frequency_hz")
+    f0: float | None = Field(None, gt=0.0, alias="f0_hz")
     window_cycles: int = Field(3, ge=1)
     consistency: float = Field(0.2, gt=0.0)
     min_current: float = Field(0.25, gt=0.0, le=1.0)
     evaluate_every: int = Field(20, ge=1)
+
+    def resolve(self, f0_hz: float, ts: float) -> ProbeSettings:
+        """Return the settings for a plant of nominal frequency ``f0_hz`` (Hz) and control period ``ts`` (s).
+
+        ``f0_hz`` left out is the plant's; ``frequency_hz`` left out is :func:`derived_probe_hz`.
+
+        Raises
+        ------
+        ValueError
+            The spec's ``f0_hz`` is not the plant's, or (as :func:`probe_window`) the probe does not fit the window.
+        """
+        if self.f0 is not None and not math.isclose(self.f0, f0_hz, rel_tol=1e-9):
+            raise ValueError(f"f0_hz is {self.f0:g} Hz but the plant's grid is {f0_hz:g} Hz; leave f0_hz out (it "
+                             "is the plant's) or design for this plant")
+        frequency = self.frequency if self.frequency is not None else derived_probe_hz(f0_hz, self.window_cycles)
+        settings = ProbeSettings.model_validate(
+            self.model_dump(by_alias=True) | {"f0_hz": f0_hz, "frequency_hz": frequency})
+        probe_window(ts, settings)
+        return settings
+
+
+class ProbeSettings(ProbeSpec):
+    """The probe resolved for one plant (:meth:`ProbeSpec.resolve`): ``frequency`` and ``f0`` in Hz, both given."""
+
+    frequency: float = Field(gt=0.0, alias="frequency_hz")
+    f0: float = Field(gt=0.0, alias="f0_hz")
 
 
 def _integer(value: float, what: str) -> int:
@@ -87,8 +131,8 @@ class GridInductanceEstimator:
         As :func:`probe_window`.
     """
 
-    def __init__(self, ts: float, settings: ProbeSettings | None = None) -> None:
-        s = settings or ProbeSettings()
+    def __init__(self, ts: float, settings: ProbeSettings) -> None:
+        s = settings
         n, probe_bin = probe_window(ts, s)
         self.settings = s
         self._n = n

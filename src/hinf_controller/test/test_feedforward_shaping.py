@@ -18,16 +18,17 @@ import pytest
 import scipy.signal
 import yaml
 
-from hinf_controller.design.feedforward import scheduled_design, shaped_taps, step_responses
-from hinf_controller.design.observer_design import ObserverGains, _transient, build_design, step_errors
+from hinf_controller.design.feedforward import ShapingGrid, scheduled_design, shaped_taps, shaping_grid, step_responses
+from hinf_controller.design.observer_design import ObserverGains, _transient, build_design, jump_errors, step_errors
 from hinf_controller.design.tune_cli import DEFAULT_TUNING, load_tuning
 from hinf_controller.design.tune_cli import main as tune_main
 from hinf_controller.design_file import default_design_path, load_design
-from inverter_plant import load_parameters
+from inverter_plant import load_parameters, resonance_frequency
 from inverter_plant.sampled_loop import _frequency_response, closed_loop, input_sensitivity
 
 PARAMS = load_parameters()
 SHIPPED = load_tuning().start_gains
+GRID = load_tuning().ff_shaping.grid(PARAMS, load_tuning())  # the shipped tuning's
 GAINS = replace(SHIPPED, l_ff=SHIPPED.l_ff or 2.27e-3, ff_taps=())  # a feed-forward, unshaped
 TAPS = (0.5, 0.2, -0.1, 0.4)
 
@@ -93,7 +94,7 @@ def test_transient_by_products_equals_the_modal_sum() -> None:
 
 
 def test_shaped_taps_keep_the_inductance_and_remove_the_ringing() -> None:
-    taps = shaped_taps(PARAMS, GAINS)
+    taps = shaped_taps(PARAMS, GAINS, GRID)
     assert len(taps) == 12
     assert sum(taps) == pytest.approx(1.0, abs=1e-12)
     highpass = scipy.signal.butter(4, 1000.0, "highpass", fs=1.0 / PARAMS.ts, output="sos")
@@ -108,10 +109,10 @@ def test_shaped_taps_keep_the_inductance_and_remove_the_ringing() -> None:
 
 def test_shaped_taps_refuses_what_it_cannot_shape() -> None:
     with pytest.raises(ValueError, match="l_ff"):
-        shaped_taps(PARAMS, replace(GAINS, l_ff=0.0))
+        shaped_taps(PARAMS, replace(GAINS, l_ff=0.0), GRID)
     with pytest.raises(ValueError, match="tau_ff"):
         replace(GAINS, ff_taps=TAPS, tau_ff=1e-3)
-    assert shaped_taps(PARAMS, GAINS, n_taps=1) == (1.0,)
+    assert shaped_taps(PARAMS, GAINS, GRID, n_taps=1) == (1.0,)
 
 
 def _tuning_file(path: Path, start: dict | None = None, **keys: object) -> Path:
@@ -134,11 +135,12 @@ def test_the_shipped_design_file_is_the_tuning_files_start_gains() -> None:
     """``hinf_tune --no-search`` rebuilds config/hinf_design.yaml (to 1e-12: the file holds 17 significant digits):
     the start gains, their feed-forward shaped as the file says, the single tap as the weak-grid realisation."""
     tuning = load_tuning()
-    gains = replace(SHIPPED, ff_taps=shaped_taps(PARAMS, SHIPPED, **tuning.ff_shaping.model_dump()))
-    shipped, rebuilt = load_design(default_design_path("hinf")), scheduled_design(PARAMS, gains, tuning.schedule)
+    gains = replace(SHIPPED, ff_taps=tuning.ff_shaping.taps(PARAMS, tuning, SHIPPED))
+    schedule = tuning.schedule.resolve(PARAMS.f0, PARAMS.ts)  # the probe's f0 and frequency from the plant
+    shipped, rebuilt = load_design(default_design_path("hinf")), scheduled_design(PARAMS, gains, schedule)
     for name in ("a", "b", "c", "d", "antiwindup"):
         assert np.allclose(getattr(shipped, name), getattr(rebuilt, name), rtol=1e-12, atol=1e-12), name
-    assert shipped.schedule.settings == tuning.schedule
+    assert shipped.schedule.settings == schedule
     for name in ("a", "b", "c", "d"):
         assert np.allclose(getattr(shipped.schedule, name), getattr(rebuilt.schedule, name), rtol=1e-12,
                            atol=1e-12), name
@@ -149,7 +151,12 @@ def test_hinf_tune_shapes_the_feedforward_when_the_tuning_file_asks(tmp_path: Pa
     assert tune_main(["--out", str(tmp_path / "out"), "--config", str(shaped), "--no-search"]) == 0
     design = load_design(tmp_path / "out" / "hinf_design.yaml")
     taps = tuple(design.provenance["gains"]["ff_taps"])
-    assert taps == pytest.approx(shaped_taps(PARAMS, SHIPPED, n_taps=8, weak_weight=3.0), abs=1e-15)
+    # no l_th_h, highpass_hz or schedule: the tuning box's points at its middle R_Th, ringing and weak weight from
+    # the top of the system's box (0.53 mH), the high-pass at half the LCL resonance there
+    tuning = load_tuning()
+    derived = ShapingGrid(tuple(sorted(set(tuning.l_th_box))), 0.025, 5.3e-4, 5.3e-4,
+                          0.5 * resonance_frequency(PARAMS, 5.3e-4))
+    assert taps == pytest.approx(shaped_taps(PARAMS, SHIPPED, derived, n_taps=8, weak_weight=3.0), abs=1e-15)
     assert design.order == build_design(PARAMS, SHIPPED).order + 7
     assert design.schedule is None
     # taps given by hand as well, nothing to shape, or a schedule with nothing to switch from: refused by name
@@ -159,3 +166,32 @@ def test_hinf_tune_shapes_the_feedforward_when_the_tuning_file_asks(tmp_path: Pa
     for name, (start, keys, words) in cases.items():
         with pytest.raises(ValueError, match=words):
             load_tuning(_tuning_file(tmp_path / f"{name}.yaml", start, **keys))
+
+
+def test_the_shaping_grid_follows_the_box_and_the_plant() -> None:
+    """The shipped tuning's grid weighs the same points as the values typed before it was derived (R_Th 0.025 Ohm,
+    ringing at L_Th <= 0.51 mH, weak weight from 1.9 mH); on a 5 kVA, 50 Hz plant with a 0-3 mH box the rule gives
+    its own: R_Th the box's middle, the ringing up to 3 mH, the high-pass at half the resonance there."""
+    grid = GRID
+    assert grid.l_th == (0.0, 1.25e-4, 2.65e-4, 5.0e-4, 1.0e-3, 2.0e-3, 4.6e-3) and grid.r_th == 0.025
+    assert [v <= grid.stiff_below for v in grid.l_th] == [v <= 5.1e-4 for v in grid.l_th]
+    assert [v >= grid.weak_from for v in grid.l_th] == [v >= 1.9e-3 for v in grid.l_th]
+    other = load_parameters(Path(DEFAULT_TUNING).parents[2] / "inverter_plant/config/system_5kva_230v_50hz.yaml")
+    grid = shaping_grid(other, [0.0, 1.0e-3, 3.0e-3], [0.0, 0.1])
+    assert grid.l_th == (0.0, 1.0e-3, 3.0e-3) and grid.r_th == 0.05
+    assert grid.stiff_below == grid.weak_from == 3.0e-3
+    l_t = other.l_g + 3.0e-3
+    assert grid.highpass_hz == pytest.approx(0.5 * np.sqrt((other.l_f + l_t) / (other.l_f * l_t * other.c_f))
+                                             / (2.0 * np.pi), rel=1e-12)
+
+
+def test_errors_measured_in_cycles_of_f0_are_the_shipped_figures() -> None:
+    """The step and jump errors, now windows of 5.4 cycles of f0 with a two-cycle tail, are on Table I what the
+    shipped design's provenance recorded with the 90 ms / 2/60 s typed before (to 1e-9: closed-form sums)."""
+    design, tuning = load_design(default_design_path("hinf")), load_tuning()
+    figures = design.provenance["figures"]
+    jump = jump_errors(PARAMS, design, tuning.l_th_perf[0], tuning.l_th_perf[-1])
+    assert jump == pytest.approx(tuple(figures["jump_error_pct"]), rel=1e-9)
+    for l_th in tuning.l_th_perf:
+        assert step_errors(PARAMS, design, l_th) == pytest.approx(tuple(figures["step_errors_pct"][f"{l_th:g}"]),
+                                                                  rel=1e-9)

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import control
 import numpy as np
 import pytest
@@ -108,3 +110,31 @@ def test_a_schedule_round_trips_and_a_bad_one_is_named(tmp_path):
     (tmp_path / "probe.yaml").write_text(yaml.safe_dump(shipped_document))
     with pytest.raises(DesignFileError, match=r"probe\.yaml: schedule\.probe: .*between harmonics"):
         load_design(tmp_path / "probe.yaml")
+
+
+def test_the_probe_follows_the_plant_and_one_for_another_grid_frequency_is_refused(tmp_path):
+    """A probe without f0_hz and frequency_hz is resolved from the plant (Table I: 60 Hz, 500 Hz, what the shipped
+    file writes); a stamp-less file whose probe names 60 Hz is refused on a 50 Hz plant with one line."""
+    from hinf_controller.design_file import default_design_path
+    from inverter_plant import load_parameters
+    from inverter_plant.parameters import default_parameters_path
+
+    document = yaml.safe_load(Path(default_design_path("hinf")).read_text())
+    shipped = load_design(default_design_path("hinf")).schedule.settings.probe
+    for key in ("f0_hz", "frequency_hz"):
+        del document["schedule"]["probe"][key]
+    (tmp_path / "derived.yaml").write_text(yaml.safe_dump(document))
+    for plant in (None, load_parameters()):  # from the stamp, or from the system it is loaded for
+        assert load_design(tmp_path / "derived.yaml", plant=plant).schedule.settings.probe == shipped
+    system = yaml.safe_load(Path(default_parameters_path()).read_text()) | {"f0_hz": 50.0}
+    (tmp_path / "system_50hz.yaml").write_text(yaml.safe_dump(system))
+    document = yaml.safe_load(Path(default_design_path("hinf")).read_text())
+    del document["plant"]
+    (tmp_path / "unstamped.yaml").write_text(yaml.safe_dump(document))
+    with pytest.raises(DesignFileError, match=r"unstamped\.yaml: schedule\.probe: f0_hz is 60 Hz but the plant's "
+                                              r"grid is 50 Hz"):
+        load_design(tmp_path / "unstamped.yaml", plant=load_parameters(tmp_path / "system_50hz.yaml"))
+    del document["schedule"]["probe"]["f0_hz"]
+    (tmp_path / "nothing.yaml").write_text(yaml.safe_dump(document))
+    with pytest.raises(DesignFileError, match="no f0_hz and the file records no plant"):
+        load_design(tmp_path / "nothing.yaml")

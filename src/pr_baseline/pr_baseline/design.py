@@ -13,6 +13,12 @@ Design rules (Yazdani & Iravani's current-loop design, adapted to the LCL and th
 * Capacitor-current active damping ``k_ad`` (Ohm), when allowed, is chosen from a grid to maximise the phase margin
   at the stiff grid subject to closed-loop stability and a gain margin of at least ``gm_floor_db``.
 
+What follows from the plant is derived from it (:meth:`Spec.for_plant`): the crossover, when not given, is
+``CROSSOVER_PER_F_SW`` (3/40) of the switching frequency, where the 1.5 samples of computation and PWM delay cost
+40.5 deg of phase whatever f_sw (Table I: the paper's 1.5 kHz at 20 kHz); the grid inductances checked, when not
+given, are ``CHECK_POINTS`` (5) evenly spaced over the system file's ``l_th_range_h``, ends included (Table I: 0 to
+0.53 mH; they give the shipped gains as the three points 0, 0.1, 0.53 mH did).
+
 Every candidate is judged with :func:`pr_baseline.loop.analyse` (exact ZOH plant, one-sample delay, feed-forward and
 damping paths closed, python-control margin conventions).
 """
@@ -33,6 +39,11 @@ from .loop import LoopReport, analyse
 
 Progress = Callable[[str], None]
 
+#: The crossover a spec without one asks, as a fraction of f_sw (the 1.5-sample delay's phase there: 40.5 deg).
+CROSSOVER_PER_F_SW = 3.0 / 40.0
+#: How many grid inductances a spec without them checks, evenly over the system's L_Th box.
+CHECK_POINTS = 5
+
 
 @dataclass(frozen=True)
 class Spec:
@@ -40,8 +51,8 @@ class Spec:
 
     Attributes
     ----------
-    crossover_hz : float
-        Target current-loop bandwidth (gain crossover) in Hz.
+    crossover_hz : float or None
+        Target current-loop bandwidth (gain crossover) in Hz; None: ``CROSSOVER_PER_F_SW`` of the plant's f_sw.
     pm_deg, gm_db : float
         Required phase margin (deg) and gain margin (dB) at the stiff grid.
     gm_floor_db : float
@@ -52,8 +63,9 @@ class Spec:
         Phase lag the resonators may add at the crossover, deg.
     damping_candidates : tuple[float, ...]
         Active-damping gains (Ohm) tried.
-    l_th_values : tuple[float, ...]
-        Grid inductances (H) at which every option is reported, and at which it must be stable.
+    l_th_values : tuple[float, ...] or None
+        Grid inductances (H) at which every option is reported, and at which it must be stable; None:
+        ``CHECK_POINTS`` evenly over the plant's ``l_th_range_h``.
     minimum_crossover_hz, crossover_tolerance_hz : float
         Lowest crossover tried and the resolution of the crossover search, Hz.
     resonator_sizing : {'margins', 'budget'}
@@ -64,14 +76,14 @@ class Spec:
         The regulated current and the reference's capacitor-current correction (:class:`PRGains`).
     """
 
-    crossover_hz: float = 1500.0
+    crossover_hz: float | None = None
     pm_deg: float = 45.0
     gm_db: float = 40.0
     gm_floor_db: float = 6.0
     cutoff: float = 5.0
     phase_budget_deg: float = 5.0
     damping_candidates: tuple[float, ...] = tuple(float(k) for k in np.arange(2.5, 40.01, 2.5))
-    l_th_values: tuple[float, ...] = (0.0, 1.0e-4, 5.3e-4)
+    l_th_values: tuple[float, ...] | None = None
     minimum_crossover_hz: float = 10.0
     crossover_tolerance_hz: float = 10.0
     resonator_sizing: str = "margins"
@@ -84,6 +96,27 @@ class Spec:
         """Refuse a sizing rule other than ``margins`` or ``budget``."""
         if self.resonator_sizing not in ("margins", "budget"):
             raise ValueError(f"resonator_sizing must be 'margins' or 'budget', got {self.resonator_sizing!r}")
+
+    def for_plant(self, params: SystemParameters) -> ResolvedSpec:
+        """Return this spec with the crossover and the grid inductances the plant ``params`` gives when not set."""
+        lo, hi = params.l_th_range
+        return ResolvedSpec(**{**self.__dict__,
+                               "crossover_hz": (CROSSOVER_PER_F_SW * params.f_sw if self.crossover_hz is None
+                                                else self.crossover_hz),
+                               "l_th_values": (tuple(float(v) for v in np.linspace(lo, hi, CHECK_POINTS))
+                                               if self.l_th_values is None else self.l_th_values)})
+
+
+@dataclass(frozen=True, kw_only=True)
+class ResolvedSpec(Spec):
+    """A :class:`Spec` for one plant: ``crossover_hz`` and ``l_th_values`` given."""
+
+    crossover_hz: float
+    l_th_values: tuple[float, ...]
+
+    def for_plant(self, params: SystemParameters) -> ResolvedSpec:
+        """Return itself: resolved already."""
+        return self
 
 
 @dataclass(frozen=True)
@@ -101,18 +134,30 @@ class Option:
         """The loop report at the stiff grid (``L_Th = 0``)."""
         return self.reports[0]
 
+    @property
+    def stable(self) -> bool:
+        """True if the loop is stable at every grid inductance reported."""
+        return all(report.stable for report in self.reports)
+
     def meets(self, spec: Spec) -> bool:
-        """Return True if stable with PM >= spec and GM >= the floor at the stiff grid (the GM: see :func:`design`)."""
-        return _acceptable(self.stiff, spec)
+        """Return True if PM >= spec and GM >= the floor at the stiff grid and stable at every L_Th reported.
+
+        The GM: see :func:`design`.
+        """
+        return _acceptable(self.stiff, spec) and self.stable
 
 
 @dataclass(frozen=True)
 class DesignResult:
-    """Everything the helper found; ``recommended`` is the option to ship, ``notes`` explain the choice."""
+    """Everything the helper found.
 
-    spec: Spec
+    ``recommended`` is the option to ship (None: none is stable), ``notes`` explain the choice; ``spec`` is resolved
+    for the plant.
+    """
+
+    spec: ResolvedSpec
     options: tuple[Option, ...]
-    recommended: Option
+    recommended: Option | None
     notes: tuple[str, ...] = field(default_factory=tuple)
 
 
@@ -153,6 +198,7 @@ def highest_crossover(
 
     All at the stiff grid; ``None`` if not even ``spec.minimum_crossover_hz`` is.
     """
+    resolved = spec.for_plant(params)
 
     def candidate(f_x: float) -> PRGains | None:
         if damped:
@@ -166,10 +212,10 @@ def highest_crossover(
             progress(f"  {'damped' if damped else 'plain '} f_x = {f_x:7.1f} Hz: {'meets' if ok else 'fails'}")
         return gains if ok else None
 
-    top = candidate(spec.crossover_hz)
+    top = candidate(resolved.crossover_hz)
     if top is not None:
         return top
-    low, high = spec.minimum_crossover_hz, spec.crossover_hz
+    low, high = spec.minimum_crossover_hz, resolved.crossover_hz
     best = candidate(low)
     if best is None:
         return None
@@ -187,7 +233,7 @@ def meets_everywhere(params: SystemParameters, gains: PRGains, spec: Spec) -> bo
     """Return True if the loop meets the spec at the stiff grid and is stable at every ``spec.l_th_values``."""
     if not _acceptable(analyse(params, gains, 0.0), spec):
         return False
-    return all(analyse(params, gains, l_th).stable for l_th in spec.l_th_values if l_th != 0.0)
+    return all(analyse(params, gains, l_th).stable for l_th in spec.for_plant(params).l_th_values if l_th != 0.0)
 
 
 def scaled_resonators(gains: PRGains, factor: float) -> PRGains:
@@ -234,7 +280,7 @@ def report_option(params: SystemParameters, name: str, gains: PRGains, f_x: floa
     factor = 1.0
     if spec.resonator_sizing == "margins":
         gains, factor = size_resonators(params, gains, spec, progress)
-    values = (0.0, *[value for value in spec.l_th_values if value != 0.0])
+    values = (0.0, *[value for value in spec.for_plant(params).l_th_values if value != 0.0])
     return Option(name, gains, f_x, tuple(analyse(params, gains, l_th) for l_th in values), factor)
 
 
@@ -246,8 +292,9 @@ def design(params: SystemParameters, spec: Spec | None = None, progress: Progres
     DesignResult
         Options in this order: plain PR at the spec's crossover, damped PR at the spec's crossover (best damping),
         then, if the spec is not met, the highest-crossover plain PR and damped PR that meet the PM at the stiff grid.
+        ``recommended`` is an option stable at every checked grid inductance, or None when there is none.
     """
-    spec = spec or Spec()
+    spec = (spec or Spec()).for_plant(params)
     say = progress or (lambda _message: None)
     notes: list[str] = []
     say(f"plain PR at f_x = {spec.crossover_hz:.0f} Hz")
@@ -257,6 +304,7 @@ def design(params: SystemParameters, spec: Spec | None = None, progress: Progres
     found = best_damping(params, spec.crossover_hz, spec)
     if found:
         options.append(report_option(params, "damped PR at spec", found[0], spec.crossover_hz, spec, progress))
+    recommended: Option | None
     if options[0].meets(spec):
         recommended = options[0]
         notes.append("plain PR meets the phase-margin spec at the stiff grid")
@@ -282,16 +330,19 @@ def design(params: SystemParameters, spec: Spec | None = None, progress: Progres
             f_x = damped.kp / (2.0 * math.pi * (params.l_f + params.l_g))
             options.append(report_option(params, "highest damped PR", damped, f_x, spec, progress))
         meeting = [o for o in options if o.meets(spec)]
-        stable = [o for o in options if o.stiff.stable]
+        # short of the spec, only a loop stable everywhere with positive margins: a negative one is a rounding from
+        # unstable (on a 5 kVA, 10 kHz plant the damped PR at 750 Hz was stable with PM -0.9 deg, GM -0.3 dB)
+        stable = [o for o in options if o.stable and o.stiff.margins.pm_deg > 0.0 and o.stiff.margins.gm_db > 0.0]
         if meeting:
             recommended = max(meeting, key=lambda o: o.crossover_target_hz)
         elif stable:
             recommended = max(stable, key=lambda o: o.stiff.margins.pm_deg)
+            notes.append(f"{recommended.name} misses the spec but is the stable option with the most phase margin")
         else:
-            recommended = options[0]
-            notes.append("no option is stable at the stiff grid")
-    gm = recommended.stiff.margins.gm_db
-    if gm < spec.gm_db:
+            recommended = None
+            notes.append("no option is stable at every grid inductance checked with positive margins at the stiff "
+                         "grid: nothing to recommend")
+    if recommended is not None and (gm := recommended.stiff.margins.gm_db) < spec.gm_db:
         notes.append(
             f"GM reached: {gm:.1f} dB (spec {spec.gm_db:.0f} dB) at {recommended.stiff.margins.f_gm:.0f} Hz: the phase "
             "crosses -180 deg at the LCL resonance just above the crossover, where |L| is within a few dB of 1; "

@@ -6,6 +6,7 @@ import argparse
 import sys
 from collections.abc import Sequence
 from pathlib import Path
+from typing import TextIO
 
 import yaml
 
@@ -31,44 +32,54 @@ def _parser() -> argparse.ArgumentParser:
     parser.add_argument("--system", "--params", dest="system", metavar="FILE",
                         help="system file of the inverter (default: inverter_plant's shipped config/system.yaml); "
                              "the gains written are stamped with it")
-    parser.add_argument("--crossover", type=float, default=1500.0, help="target bandwidth (crossover) in Hz [1500]")
+    parser.add_argument("--crossover", type=float, default=None,
+                        help="target bandwidth (crossover) in Hz [3/40 of the system's f_sw: 1500 on Table I]")
     parser.add_argument("--pm", type=float, default=45.0, help="required phase margin in deg [45]")
     parser.add_argument("--gm", type=float, default=40.0, help="requested gain margin in dB [40]")
-    parser.add_argument("--l-th", type=float, nargs="+", default=[0.0, 0.1, 0.53], metavar="MH",
-                        help="grid inductances to report, in mH [0 0.1 0.53]")
+    parser.add_argument("--l-th", type=float, nargs="+", default=None, metavar="MH",
+                        help="grid inductances to report and to be stable at, in mH [5 evenly over the system's "
+                             "l_th_range_h]")
     parser.add_argument("--resonators", choices=("margins", "budget"), default="margins",
                         help="resonator sizing: 'margins' scales the phase-budget rule's gains by the largest factor "
                              "that still meets the PM and GM floor at the stiff grid and stability at every --l-th; "
                              "'budget' keeps the rule's gains (5 deg at the crossover) [margins]")
     parser.add_argument("--check", metavar="GAINS_YAML", nargs="?", const="", default=None,
                         help="analyse this PR gains file (the shipped config/pr.yaml if no path is given)")
-    parser.add_argument("--yaml", action="store_true", help="print the recommended gains as YAML (after the report)")
+    parser.add_argument("--yaml", action="store_true",
+                        help="print the recommended gains as YAML on stdout (the report then goes to stderr)")
     parser.add_argument("--out", type=Path, metavar="GAINS_YAML",
                         help="write the recommended gains to this file (a gains file for the PR node's gains_file, "
                              "stamped with the system); refused, and nothing written, if they are unstable")
     return parser
 
 
-def _print_option(option: Option) -> None:
+def _print_option(option: Option, out: TextIO) -> None:
     g = option.gains
     print(f"{option.name}: f_x = {option.crossover_target_hz:.1f} Hz, kp = {g.kp:.4g} Ohm, "
           f"k_r = {[round(g.resonant_gains[h], 4) for h in sorted(g.resonant_gains)]} Ohm, "
-          f"k_ad = {g.active_damping:g} Ohm, resonators x {option.resonator_scale:.4g} the phase-budget rule")
+          f"k_ad = {g.active_damping:g} Ohm, resonators x {option.resonator_scale:.4g} the phase-budget rule", file=out)
     for report in option.reports:
-        print("    " + report.summary())
+        print("    " + report.summary(), file=out)
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """Run ``pr_design`` (design, or check a gains file); return 0, 1 if unstable at the stiff grid, 2 bad input."""
+    """Run ``pr_design`` (design, or check a gains file); return 0, 1 if none is stable, 2 for bad input.
+
+    1 also when the checked file is unstable at the stiff grid.
+    """
     args = _parser().parse_args(argv)
-    if args.crossover <= 0 or args.pm <= 0 or any(value < 0 for value in args.l_th):
+    if (args.crossover is not None and args.crossover <= 0) or args.pm <= 0 or any(
+            value < 0 for value in args.l_th or ()):
         _parser().error("--crossover and --pm must be > 0 and --l-th values >= 0")
     try:
         params = load_parameters(args.system)
     except ParameterError as error:
         print(f"pr_design: {error}", file=sys.stderr)
         return 2
-    l_th = tuple(value * 1e-3 for value in args.l_th)
+    spec = Spec(crossover_hz=args.crossover, pm_deg=args.pm, gm_db=args.gm,
+                l_th_values=None if args.l_th is None else tuple(value * 1e-3 for value in args.l_th),
+                resonator_sizing=args.resonators).for_plant(params)
+    l_th = spec.l_th_values
     if args.check is not None:
         try:
             gains = load_gains(args.check or None, plant=params)
@@ -79,30 +90,31 @@ def main(argv: Sequence[str] | None = None) -> int:
         for report in reports:
             print(report.summary())
         return 0 if reports[0].stable else 1
-    spec = Spec(crossover_hz=args.crossover, pm_deg=args.pm, gm_db=args.gm, l_th_values=l_th,
-                resonator_sizing=args.resonators)
+    log = sys.stderr if args.yaml else sys.stdout  # --yaml: stdout is the YAML alone
     result = design(params, spec, progress=lambda message: print(message, file=sys.stderr, flush=True))
     for option in result.options:
-        _print_option(option)
-    print(f"recommended: {result.recommended.name}")
+        _print_option(option, log)
+    recommended = result.recommended
+    print(f"recommended: {'none' if recommended is None else recommended.name}", file=log)
     for note in result.notes:
-        print(f"note: {note}")
-    stable = result.recommended.stiff.stable
+        print(f"note: {note}", file=log)
+    if recommended is None:
+        print("pr_design: no option is stable at every grid inductance checked with positive margins; nothing "
+              "recommended"
+              + ("" if args.out is None else f", {args.out} not written") + " (change --crossover or --pm)",
+              file=sys.stderr)
+        return 1
     # R_Th is analysed at 0 only, the least damped end: resistance in series with L_Th only adds damping.
-    box = DesignBox(l_th=(0.0, max((0.0, *l_th))), r_th=params.r_th_range)
-    text = yaml.safe_dump(result.recommended.gains.with_changes(design_box=box, plant=plant_stamp(params)).as_dict(),
+    box = DesignBox(l_th=(0.0, max((0.0, *l_th))), r_th=params.r_th_range)  # the stiff grid is always analysed
+    text = yaml.safe_dump(recommended.gains.with_changes(design_box=box, plant=plant_stamp(params)).as_dict(),
                           sort_keys=False)
     if args.yaml:
         print(text, end="")
-    if args.out is not None and not stable:
-        print(f"pr_design: {result.recommended.name} is unstable at the stiff grid; {args.out} not written (change "
-              "--crossover or --pm)", file=sys.stderr)
-    elif args.out is not None:
+    if args.out is not None:
         args.out.parent.mkdir(parents=True, exist_ok=True)
-        args.out.write_text(f"# PR gains by pr_design ({result.recommended.name}); check: pr_design --check FILE\n"
-                            + text)
-        print(f"wrote {args.out}")
-    return 0 if stable else 1
+        args.out.write_text(f"# PR gains by pr_design ({recommended.name}); check: pr_design --check FILE\n" + text)
+        print(f"wrote {args.out}", file=log)
+    return 0
 
 
 if __name__ == "__main__":

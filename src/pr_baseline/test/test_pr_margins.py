@@ -65,7 +65,8 @@ def test_shipped_gains_meet_the_phase_margin_at_the_stiff_grid_and_stay_stable_i
 
 
 def test_plain_pr_at_1500_hz_is_unstable_and_active_damping_fixes_it():
-    spec = Spec()
+    spec = Spec().for_plant(PARAMS)
+    assert spec.crossover_hz == 1500.0  # 3/40 of Table I's 20 kHz: the paper's bandwidth
     plain = gains_for(PARAMS, spec.crossover_hz, 0.0, spec)
     damped = gains_for(PARAMS, spec.crossover_hz, 30.0, spec)
     for l_th in L_TH_BOX:

@@ -13,6 +13,12 @@ the tracking error everywhere on an L_Th grid plus the grid current's content ab
 is stiff. The loop's response is linear in the taps and a tap ``m`` is tap 0 delayed by ``m`` samples, so one
 design with the single tap and one without the feed-forward give every column.
 
+Where it is weighed follows from the tuning's grid box and the plant (:func:`shaping_grid`): the L_Th points are
+the tuning box's (or the tuning file's own list), R_Th the middle of its R_Th range, the ringing counts on the
+plant's own grid box (the system file's ``l_th_range_h``: the stiff grids, where the loop damps the resonance least),
+the weak-grid weight from the schedule's ``weak_from_h`` (without a schedule: beyond the plant's box), and the
+high-pass sits at half the LCL resonance at the stiff limit, the lowest the ringing term watches.
+
 On a weak grid the shaped feed-forward tracks a set-point step more slowly (case4's 150 % step: 3.1 % against
 2.7 % with the single tap, the bridge near its limit), so :func:`scheduled_design` keeps the single tap as the
 design's weak-grid realisation, which :mod:`hinf_controller.runtime` runs while the online L_Th estimate reads a
@@ -23,19 +29,52 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from dataclasses import replace
+from dataclasses import dataclass, replace
 from typing import Any
 
 import numpy as np
 import scipy.signal
 
-from inverter_plant import SystemParameters
+from inverter_plant import SystemParameters, resonance_frequency
 from inverter_plant.sampled_loop import LOOP_INPUTS, LOOP_OUTPUTS, closed_loop
 
 from ..design_file import Design, Schedule, ScheduleSettings
 from .observer_design import ObserverGains, build_design
 
-__all__ = ["scheduled_design", "shaped_taps", "step_responses"]
+__all__ = ["ShapingGrid", "scheduled_design", "shaped_taps", "shaping_grid", "step_responses"]
+
+
+@dataclass(frozen=True)
+class ShapingGrid:
+    """Where :func:`shaped_taps` weighs the taps.
+
+    ``l_th`` (H) points at ``r_th`` (Ohm); the ringing term up to ``stiff_below`` (H) above ``highpass_hz`` (Hz), the
+    error weighed ``weak_weight`` times from ``weak_from`` (H).
+    """
+
+    l_th: tuple[float, ...]
+    r_th: float
+    stiff_below: float
+    weak_from: float
+    highpass_hz: float
+
+
+def shaping_grid(params: SystemParameters, l_th_box: Sequence[float], r_th_box: Sequence[float], *,
+                 weak_from: float | None = None, l_th: Sequence[float] | None = None,
+                 highpass_hz: float | None = None) -> ShapingGrid:
+    """Return the :class:`ShapingGrid` of a tuning box (H, Ohm) on the plant ``params`` (the module docstring's rule).
+
+    ``weak_from`` (H) is the schedule's threshold, None without one (then the top of the plant's grid box);
+    ``l_th`` (H) and ``highpass_hz`` (Hz) replace the derived points and corner when given.
+    """
+    stiff_below = float(params.l_th_range[1])
+    return ShapingGrid(
+        l_th=tuple(float(v) for v in (l_th if l_th is not None else sorted(set(l_th_box)))),
+        r_th=0.5 * (min(r_th_box) + max(r_th_box)),
+        stiff_below=stiff_below,
+        weak_from=stiff_below if weak_from is None else weak_from,
+        highpass_hz=(highpass_hz if highpass_hz is not None
+                     else 0.5 * resonance_frequency(params, stiff_below)))
 
 
 def step_responses(params: SystemParameters, design: Design, l_th: float, r_th: float, horizon_s: float,
@@ -58,18 +97,17 @@ def step_responses(params: SystemParameters, design: Design, l_th: float, r_th: 
     return out[0], out[1]
 
 
-def shaped_taps(params: SystemParameters, gains: ObserverGains, *, n_taps: int = 12, ring_weight: float = 2.0,
-                weak_weight: float = 2.0, ridge: float = 10.0,
-                l_th: Sequence[float] = (0.0, 1.25e-4, 2.65e-4, 5.0e-4, 1.0e-3, 2.0e-3, 4.6e-3),
-                r_th: float = 0.025, stiff_below_h: float = 5.1e-4, weak_from_h: float = 1.9e-3,
-                horizon_s: float = 0.03, highpass_hz: float = 1000.0, phases: int = 8) -> tuple[float, ...]:
+def shaped_taps(params: SystemParameters, gains: ObserverGains, grid: ShapingGrid, *, n_taps: int = 12,
+                ring_weight: float = 2.0, weak_weight: float = 2.0, ridge: float = 10.0, horizon_cycles: float = 1.8,
+                phases: int = 8) -> tuple[float, ...]:
     """Taps of the reference feed-forward of ``gains`` (its feedback and ``l_ff``) that minimise ringing and error.
 
-    Minimises, over the reference steps of :func:`step_responses` at every ``l_th`` (H; ``r_th`` Ohm),
-    ``sum |w_e e|^2 + sum |ring_weight HP(i_inv)|^2 + ridge^2 |w|^2`` subject to ``sum w = 1``: ``w_e`` is
-    ``weak_weight`` from ``weak_from_h`` on, else 1; the ringing term (``HP``: 4th-order Butterworth high-pass at
-    ``highpass_hz``) counts only below ``stiff_below_h``, where the loop leaves the LCL resonance lightly damped;
-    the ridge keeps the taps small, so that a large step does not ask the bridge for more than it has.
+    Minimises, over the reference steps of :func:`step_responses` (``horizon_cycles`` cycles of f0 long) at every
+    ``grid.l_th`` (H; ``grid.r_th`` Ohm), ``sum |w_e e|^2 + sum |ring_weight HP(i_inv)|^2 + ridge^2 |w|^2`` subject
+    to ``sum w = 1``: ``w_e`` is ``weak_weight`` from ``grid.weak_from`` on, else 1; the ringing term (``HP``:
+    4th-order Butterworth high-pass at ``grid.highpass_hz``) counts only up to ``grid.stiff_below``, where the loop
+    leaves the LCL resonance lightly damped; the ridge keeps the taps small, so that a large step does not ask the
+    bridge for more than it has.
 
     Returns
     -------
@@ -87,14 +125,16 @@ def shaped_taps(params: SystemParameters, gains: ObserverGains, *, n_taps: int =
         raise ValueError(f"n_taps must be at least 1, not {n_taps}")
     if n_taps == 1:
         return (1.0,)
-    highpass = scipy.signal.butter(4, highpass_hz, "highpass", fs=1.0 / params.ts, output="sos")
+    highpass = scipy.signal.butter(4, grid.highpass_hz, "highpass", fs=1.0 / params.ts, output="sos")
+    horizon_s = horizon_cycles / params.f0
     base_rows, tap_rows = [], []
     # without the feed-forward, and with its single tap: every column follows from these two (built once)
     designs = [build_design(params, replace(gains, l_ff=0.0, ff_taps=())),
                build_design(params, replace(gains, ff_taps=()))]
-    for l_value in l_th:
-        weights = (weak_weight if l_value >= weak_from_h else 1.0, ring_weight if l_value <= stiff_below_h else 0.0)
-        without, single = (step_responses(params, d, l_value, r_th, horizon_s, phases) for d in designs)
+    for l_value in grid.l_th:
+        weights = (weak_weight if l_value >= grid.weak_from else 1.0,
+                   ring_weight if l_value <= grid.stiff_below else 0.0)
+        without, single = (step_responses(params, d, l_value, grid.r_th, horizon_s, phases) for d in designs)
         for weight, signal0, signal1, filtered in ((weights[0], without[0], single[0], False),
                                                     (weights[1], without[1], single[1], True)):
             if weight == 0.0:

@@ -348,18 +348,24 @@ def _transient(a: np.ndarray, x0: np.ndarray, out: np.ndarray, n_steps: int, *,
     return modal
 
 
+#: How long the step and jump errors are measured, in cycles of f0: 5.4 cycles (90 ms at 60 Hz), the window the
+#: analysis gives a set-point or grid event in the shipped scenarios; the jump's tail is its last two cycles.
+ERROR_CYCLES, TAIL_CYCLES = 5.4, 2.0
+
+
 def step_errors(params: SystemParameters, design: Design, l_th: float, r_th: float = 0.0,
-                duration_s: float = 0.09, ref_step_pu: float = 0.5, sag_pu: float = 0.2) -> tuple[float, float]:
+                duration_cycles: float = ERROR_CYCLES, ref_step_pu: float = 0.5,
+                sag_pu: float = 0.2) -> tuple[float, float]:
     """RMS tracking error (% of rated RMS) of the linear loop after a reference and a grid-voltage step.
 
     From steady state: ``i_ref`` gains ``ref_step_pu`` of the rated peak (a sinusoid at w0), or the grid emf loses
-    ``sag_pu`` of its nominal peak; the error over ``duration_s``. Computed in closed form: the steady-state
-    sinusoid plus the transient ``A_cl^k (x_0 - x_ss)`` (:func:`_transient`).
+    ``sag_pu`` of its nominal peak; the error over ``duration_cycles`` cycles of f0. Computed in closed form: the
+    steady-state sinusoid plus the transient ``A_cl^k (x_0 - x_ss)`` (:func:`_transient`).
     """
     loop = closed_loop(params, design.to_statespace(), l_th, r_th)
     a_cl, error_row = np.asarray(loop.A), LOOP_OUTPUTS.index("e")
     out = loop.C[error_row]
-    n_steps = round(duration_s / params.ts)
+    n_steps = round(duration_cycles / (params.f0 * params.ts))
     k = np.arange(n_steps)
     z = np.exp(1j * params.omega0 * params.ts)
     steps = (("i_ref", ref_step_pu * params.i_rated_peak), ("v_th", -sag_pu * params.v_rms * math.sqrt(2.0)))
@@ -372,8 +378,8 @@ def step_errors(params: SystemParameters, design: Design, l_th: float, r_th: flo
     return float(reference), float(sag)
 
 
-def jump_errors(params: SystemParameters, design: Design, l_th_from: float = 1.0e-4, l_th_to: float = 4.6e-3,
-                duration_s: float = 0.09, tail_s: float = 2.0 / 60.0,
+def jump_errors(params: SystemParameters, design: Design, l_th_from: float, l_th_to: float,
+                duration_cycles: float = ERROR_CYCLES, tail_cycles: float = TAIL_CYCLES,
                 phases: Sequence[float] = (0.0, math.pi / 2.0)) -> tuple[float, float]:
     """RMS tracking error and tail (% of rated RMS) of the linear loop after the grid inductance jumps.
 
@@ -381,15 +387,17 @@ def jump_errors(params: SystemParameters, design: Design, l_th_from: float = 1.0
     at a phase ``phi`` of the emf (rad, each of ``phases``) the grid becomes ``l_th_to``: the plant's states (the
     currents and the capacitor voltage) carry over, the loop answers with its matrices on the new grid. The
     reference and the emf stay sinusoids (no PLL), as in :func:`step_errors`. Returns the largest error over
-    ``duration_s`` and the largest over its last ``tail_s``, each over the phases (possibly from different ones):
-    how fast and how completely the feedback absorbs case4's L_Th jump.
+    ``duration_cycles`` cycles of f0 and the largest over its last ``tail_cycles``, each over the phases (possibly
+    from different ones): how fast and how completely the feedback absorbs case4's L_Th jump (the tuning jumps
+    between the ends of its ``l_th_perf_h``).
     """
     controller = design.to_statespace()
     loops = [closed_loop(params, controller, l_value) for l_value in (l_th_from, l_th_to)]
     a_to = np.asarray(loops[1].A)
     out = loops[1].C[LOOP_OUTPUTS.index("e")]
     d_e = loops[1].D[LOOP_OUTPUTS.index("e"), :2]
-    n_steps, n_tail = round(duration_s / params.ts), round(tail_s / params.ts)
+    cycle = 1.0 / (params.f0 * params.ts)  # samples per cycle of f0
+    n_steps, n_tail = round(duration_cycles * cycle), round(tail_cycles * cycle)
     z = np.exp(1j * params.omega0 * params.ts)
     k = np.arange(n_steps)
     lag = math.acos(params.pf)

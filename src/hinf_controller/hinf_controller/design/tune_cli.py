@@ -17,12 +17,12 @@ from pydantic import Field, create_model, model_validator
 from gfvsi_common.config import ConfigModel, load_model, shipped_config
 from gfvsi_common.design_box import DesignBox
 from gfvsi_common.outdir import OutputDirError, claim_output_dir
-from inverter_plant import load_parameters
+from inverter_plant import SystemParameters, load_parameters
 from inverter_plant.identity import plant_stamp
 
-from ..design_file import ScheduleSettings, save_design
+from ..design_file import ScheduleSettings, ScheduleSpec, save_design
 from .config import DesignConfigError
-from .feedforward import scheduled_design, shaped_taps
+from .feedforward import ShapingGrid, scheduled_design, shaped_taps, shaping_grid
 from .observer_design import ObserverGains, build_design, design_figures, tune
 
 DEFAULT_TUNING = shipped_config("hinf_controller", "hinf_tuning.yaml")
@@ -41,12 +41,28 @@ else:
 
 
 class FeedforwardShaping(ConfigModel):
-    """``ff_shaping``: the arguments of :func:`.feedforward.shaped_taps` (see ``config/hinf_tuning.yaml``)."""
+    """``ff_shaping``: the arguments of :func:`.feedforward.shaped_taps` (see ``config/hinf_tuning.yaml``).
+
+    ``l_th_h`` and ``highpass_hz`` left out are derived (:func:`.feedforward.shaping_grid`).
+    """
 
     n_taps: int = Field(12, ge=1)
     weak_weight: float = Field(2.0, gt=0.0)
     ring_weight: float = Field(2.0, ge=0.0)
     ridge: float = Field(10.0, ge=0.0)
+    l_th: Points | None = Field(None, alias="l_th_h")
+    highpass_hz: float | None = Field(None, gt=0.0)
+
+    def grid(self, params: SystemParameters, tuning: Tuning) -> ShapingGrid:
+        """Return the shaping grid of this tuning on ``params`` (its box, its schedule's weak threshold)."""
+        return shaping_grid(params, tuning.l_th_box, tuning.r_th_box,
+                            weak_from=None if tuning.schedule is None else tuning.schedule.weak_from,
+                            l_th=self.l_th, highpass_hz=self.highpass_hz)
+
+    def taps(self, params: SystemParameters, tuning: Tuning, gains: ObserverGains) -> tuple[float, ...]:
+        """:func:`.feedforward.shaped_taps` of ``gains`` as this shaping asks."""
+        return shaped_taps(params, gains, self.grid(params, tuning), n_taps=self.n_taps,
+                           weak_weight=self.weak_weight, ring_weight=self.ring_weight, ridge=self.ridge)
 
 
 class Tuning(ConfigModel):
@@ -67,7 +83,7 @@ class Tuning(ConfigModel):
     jump_weight: float = Field(0.0, ge=0.0)
     jump_tail_weight: float = Field(0.0, ge=0.0)
     ff_shaping: FeedforwardShaping | None = None
-    schedule: ScheduleSettings | None = None
+    schedule: ScheduleSpec | None = None
     start: StartGains
 
     @model_validator(mode="after")
@@ -151,16 +167,21 @@ def main(argv: Sequence[str] | None = None) -> int:
     except ValueError as error:
         print(f"hinf_tune: {error}", file=sys.stderr)
         return 2
+    try:  # the probe follows from the plant: refused now, not after the search, if it cannot run on it
+        schedule = None if config.schedule is None else config.schedule.resolve(params.f0, params.ts)
+    except ValueError as error:
+        print(f"hinf_tune: {args.config or DEFAULT_TUNING}: schedule.probe: {error}", file=sys.stderr)
+        return 2
     try:  # claimed before the search, so a folder in use or with files is refused at once
         claim = claim_output_dir(args.out, "hinf_tune", force=args.force)
     except OutputDirError as error:
         print(f"hinf_tune: {error}", file=sys.stderr)
         return 2
     with claim:
-        return _tune(args, config, params, claim.path)
+        return _tune(args, config, params, schedule, claim.path)
 
 
-def _tune(args: argparse.Namespace, config: Any, params: Any, out: Path) -> int:
+def _tune(args: argparse.Namespace, config: Any, params: Any, schedule: ScheduleSettings | None, out: Path) -> int:
     started = time.perf_counter()
     figures: dict[str, Any] | None = None
     if args.no_search:
@@ -173,7 +194,7 @@ def _tune(args: argparse.Namespace, config: Any, params: Any, out: Path) -> int:
                               si_weight=config.si_weight, jump_weight=config.jump_weight,
                               jump_tail_weight=config.jump_tail_weight)
     if config.ff_shaping is not None:  # after the search, for the feedback it ended with
-        gains = dataclasses.replace(gains, ff_taps=shaped_taps(params, gains, **config.ff_shaping.model_dump()))
+        gains = dataclasses.replace(gains, ff_taps=config.ff_shaping.taps(params, config, gains))
         figures = None  # the search's are of the single tap
     if figures is None:
         figures = design_figures(params, build_design(params, gains), config.l_th_box, config.r_th_box,
@@ -181,8 +202,8 @@ def _tune(args: argparse.Namespace, config: Any, params: Any, out: Path) -> int:
     source = args.config if args.config is not None else DEFAULT_TUNING
     provenance = {"tuning_file": _repo_relative(str(source)), "figures": figures,
                   "tuning_s": round(time.perf_counter() - started, 1)}
-    design = (build_design(params, gains, provenance) if config.schedule is None
-              else scheduled_design(params, gains, config.schedule, provenance))
+    design = (build_design(params, gains, provenance) if schedule is None
+              else scheduled_design(params, gains, schedule, provenance))
     design = dataclasses.replace(design, design_box=config.design_box, plant=plant_stamp(params))
     save_design(out / "hinf_design.yaml", design, header=_HEADER)
     (out / "report.json").write_text(json.dumps({"figures": figures, "order": design.order}, indent=2))
