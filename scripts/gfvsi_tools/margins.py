@@ -1,10 +1,10 @@
 """``loop_margins``: what every controller preset's loop margins do as the grid weakens.
 
 For each preset (:mod:`gfvsi_tools.presets`), :func:`inverter_plant.margin_sweep.margin_sweep` over L_Th from 0 to
-10 mH (log-spaced) at R_Th = 0 and 0.05 Ohm: sampled-data stability of the discrete controller with the one-sample
-delay and the ZOH, peak input sensitivity |S_i| (1 / modulus margin), gain and phase margin, the damping of the
-slowest loop mode, and the L_Th where |S_i| first exceeds 2 and where stability is lost. Writes ``margins.json`` and
-``margins.png`` (margins against SCR, every preset on one plot).
+10 mH (log-spaced) at both ends of the system file's R_Th range: sampled-data stability of the discrete controller
+with the one-sample delay and the ZOH, peak input sensitivity |S_i| (1 / modulus margin), gain and phase margin, the
+damping of the slowest loop mode, and the L_Th where |S_i| first exceeds 2 and where stability is lost. Writes
+``margins.json`` and ``margins.png`` (margins against SCR, every preset on one plot).
 """
 
 from __future__ import annotations
@@ -19,6 +19,7 @@ from typing import Any
 
 import numpy as np
 
+from gfvsi_common.config import ParameterError
 from gfvsi_common.outdir import OutputDirError, claim_output_dir
 from inverter_plant import SystemParameters, load_parameters
 from inverter_plant.margin_sweep import SI_LIMIT, l_th_axis, margin_sweep, scr
@@ -49,7 +50,7 @@ def _figure(params: SystemParameters, results: dict[str, Any], path: Path) -> No
               ("gm_db", "gain margin (dB)"), ("slowest_damping", "slowest loop-mode damping"))
     for (key, label), axis in zip(panels, axes.flat, strict=True):
         for name, data in results.items():
-            points = [p for p in data["points"] if p["r_th"] == 0.0 and p["l_th"] > 0.0]
+            points = [p for p in data["points"] if p["r_th"] == params.r_th_range[0] and p["l_th"] > 0.0]
             x = [p["scr"] for p in points]
             y = [p[key] if p["stable"] and math.isfinite(p[key]) else np.nan for p in points]
             axis.semilogx(x, y, label=name)
@@ -60,7 +61,7 @@ def _figure(params: SystemParameters, results: dict[str, Any], path: Path) -> No
         axis.grid(True, which="both", alpha=0.3)
     axes[0, 0].invert_xaxis()  # shared: once for all panels
     for axis in axes[1]:
-        axis.set_xlabel("short-circuit ratio SCR (weaker grid to the right), R_Th = 0")
+        axis.set_xlabel(f"short-circuit ratio SCR (weaker grid to the right), R_Th = {params.r_th_range[0]:g} Ohm")
     axes[0, 1].legend(loc="center left", bbox_to_anchor=(1.02, 0.5), title="preset (gaps: unstable)")
     fig.suptitle("Sampled-data loop margins against grid strength "
                  f"(L_Th 10 uH .. 10 mH, {params.s_rated / 1e3:g} kVA)")
@@ -74,13 +75,16 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser = argparse.ArgumentParser(
         prog="loop_margins",
         description="Stability, peak input sensitivity |S_i|, gain/phase margins and slowest loop-mode damping of "
-                    "every controller preset over L_Th from 0 to 10 mH (log-spaced, with the SCR) at R_Th = 0 and "
-                    "0.05 Ohm; the L_Th where |S_i| first exceeds 2 and where stability is lost. Writes "
-                    "margins.json and margins.png to --out.")
+                    "every controller preset over L_Th from 0 to 10 mH (log-spaced, with the SCR) at both ends of "
+                    "the system file's R_Th range; the L_Th where |S_i| first exceeds 2 and where stability is "
+                    "lost. Writes margins.json and margins.png to --out.")
     parser.add_argument("--out", required=True, help="output directory (new or empty; created if missing)")
     parser.add_argument("--force", action="store_true", help="write into --out although it holds files")
     parser.add_argument("--presets", nargs="+", choices=PRESETS, default=list(PRESETS),
                         help="presets to analyse (default: all)")
+    parser.add_argument("--system", type=Path, default=None, metavar="FILE",
+                        help="the inverter's system file (default: the shipped Table I); each preset's file must be "
+                             "made for it")
     parser.add_argument("--points", type=int, default=41, help=f"L_Th grid points, 3 to {MAX_POINTS} (default 41)")
     args = parser.parse_args(argv)
     if not 3 <= args.points <= MAX_POINTS:
@@ -95,12 +99,17 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 
 def _sweep(args: argparse.Namespace, out: Path) -> int:
-    params = load_parameters()
+    params = load_parameters(args.system)
     l_th = l_th_axis(points=args.points)
     results = {}
     for name in args.presets:
         print(f"loop_margins: {name} ...", flush=True)
-        results[name] = margin_sweep(params, controller_system(name, params), l_th)
+        try:
+            controller = controller_system(name, params)
+        except ParameterError as error:  # a preset's file made for another inverter
+            print(f"loop_margins: {error}", file=sys.stderr)
+            return 2
+        results[name] = margin_sweep(params, controller, l_th)
         for r_th, figures in results[name]["boundaries"].items():
             lost, fragile = figures["l_th_unstable_h"], figures["l_th_si_above_2_h"]
             print(f"  R_Th = {r_th} Ohm: unstable {_where(params, lost)}; "

@@ -10,6 +10,7 @@ from pathlib import Path
 import control
 import numpy as np
 import pytest
+import yaml
 
 from gfvsi_tools import margins
 from gfvsi_tools.presets import PRESETS, build_controller, controller_system
@@ -17,6 +18,7 @@ from hinf_controller.design_file import PRESETS as HINF_PRESETS
 from hinf_controller.design_file import default_design_path, load_design
 from inverter_plant import load_parameters
 from inverter_plant.margin_sweep import l_th_axis, margin_sweep
+from inverter_plant.parameters import default_parameters_path
 from inverter_plant.simulator import Measurement
 
 PARAMS = load_parameters()
@@ -70,3 +72,24 @@ def test_loop_margins_cli_writes_json_and_figure(tmp_path: Path) -> None:
     assert (tmp_path / "margins.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     stiff = next(p for p in data["hinf"]["points"] if p["l_th"] == 0.0 and p["r_th"] == 0.0)
     assert stiff["stable"] and math.isinf(stiff["scr"])
+
+
+def test_the_margins_are_taken_at_the_ends_of_the_systems_r_th_range(tmp_path: Path) -> None:
+    """R_Th is not typed: Table I's box gives 0 and 0.05 Ohm; a system whose range is 0.02-0.1 Ohm (the same
+    inverter: its stamp still fits) is swept at those ends, and more resistance only damps the PR loop."""
+    assert list(margin_sweep(PARAMS, controller_system("pr", PARAMS), l_th_axis(points=3))["boundaries"]) == ["0",
+                                                                                                          "0.05"]
+    document = yaml.safe_load(Path(default_parameters_path()).read_text()) | {"r_th_range_ohm": [0.02, 0.1]}
+    (tmp_path / "system.yaml").write_text(yaml.safe_dump(document))
+    params = load_parameters(tmp_path / "system.yaml")
+    sweep = margin_sweep(params, controller_system("pr", params), l_th_axis(points=31))
+    assert list(sweep["boundaries"]) == ["0.02", "0.1"]
+    lost = [sweep["boundaries"][key]["l_th_unstable_h"] for key in ("0.02", "0.1")]
+    assert 2.4e-3 < lost[0] < lost[1]
+
+
+def test_loop_margins_refuses_a_preset_made_for_another_inverter(tmp_path: Path,
+                                                                capsys: pytest.CaptureFixture[str]) -> None:
+    other = Path(default_parameters_path()).with_name("system_5kva_230v_50hz.yaml")
+    assert margins.main(["--out", str(tmp_path), "--presets", "pr", "--system", str(other), "--points", "3"]) == 2
+    assert "was made for another inverter" in capsys.readouterr().err

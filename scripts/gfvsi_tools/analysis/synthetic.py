@@ -16,6 +16,7 @@ from rosbags.rosbag2 import StoragePlugin, Writer
 from rosbags.typesys import Stores, get_typestore
 
 from gfvsi_interfaces.schema import sim_time_ns
+from inverter_plant import SystemParameters, load_parameters
 
 from .bag_reader import COMMAND, KNOWN_FIELDS, MEASUREMENT, REFERENCE
 from .mcap_bulk import ARRAY_TYPE
@@ -27,7 +28,7 @@ def write_topics(
     path: str | Path,
     topics: dict[str, tuple[str, np.ndarray]],
     *,
-    ts: float = 50e-6,
+    ts: float | None = None,
     storage: str = "mcap",
     clock: bool = True,
     stamp_offset_steps: dict[str, int] | None = None,
@@ -41,8 +42,9 @@ def write_topics(
     topics : dict of str to (str, ndarray)
         Topic -> (comma-separated labels, values of shape (n_messages, n_values)); labels are written as given, so
         malformed bags can be made too. A topic with zero rows gets a connection but no messages.
-    ts : float
-        Control period, s; a message whose ``step`` (first value) is k is stamped k * ts.
+    ts : float, optional
+        Control period, s; a message whose ``step`` (first value) is k is stamped k * ts. Default: the shipped
+        system file's.
     storage : str
         ``mcap`` or ``sqlite3``.
     clock : bool
@@ -62,6 +64,7 @@ def write_topics(
     clock_type = typestore.types["rosgraph_msgs/msg/Clock"]
     time_type = typestore.types["builtin_interfaces/msg/Time"]
     offsets = stamp_offset_steps or {}
+    ts = load_parameters().ts if ts is None else ts
     path = Path(path)
     with Writer(path, version=9, storage_plugin=_STORAGE[storage]) as writer:
         clock_con = writer.add_connection("/clock", clock_type.__msgtype__, typestore=typestore) if clock else None
@@ -94,13 +97,18 @@ def write_run_bag(
     tripped: np.ndarray | None = None,
     v_inv: np.ndarray | None = None,
     controller: int = 0,
-    ts: float = 50e-6,
+    ts: float | None = None,
     storage: str = "mcap",
+    system: SystemParameters | None = None,
 ) -> Path:
     """Write a well-formed gfvsi bag from per-step signals (all of shape (n,), step k sampled at t = k * ts).
 
-    Fields the caller does not give are written as zeros (``i_l`` = ``i_inv``, ``v_c`` = ``v_th`` = ``v_pcc``).
+    Fields the caller does not give are written as zeros (``i_l`` = ``i_inv``, ``v_c`` = ``v_th`` = ``v_pcc``); the
+    reference's phase, RMS voltage and frequency are the nominal ones of ``system`` (default: the shipped system
+    file), ``ts`` its period unless given.
     """
+    params = system if system is not None else load_parameters()
+    ts = params.ts if ts is None else ts
     n = len(i_inv)
     step = np.arange(n, dtype=np.float64)
     t = step * ts
@@ -109,8 +117,8 @@ def write_run_bag(
         "step": step, "t": t, "i_inv": i_inv, "v_pcc": v_pcc, "i_l": i_inv, "v_c": v_pcc, "v_th": v_pcc,
         "l_th": zeros, "r_th": zeros, "tripped": zeros if tripped is None else np.asarray(tripped, dtype=float),
     }
-    ref_cols = {"step": step, "t": t, "i_ref": i_ref, "theta": (2 * np.pi * 60.0 * t) % (2 * np.pi),
-                "v_rms": zeros + 240.0, "freq": zeros + 60.0}
+    ref_cols = {"step": step, "t": t, "i_ref": i_ref, "theta": (params.omega0 * t) % (2 * np.pi),
+                "v_rms": zeros + params.v_rms, "freq": zeros + params.f0}
     cmd_cols = {"step": step, "t": t, "v_inv": v_pcc if v_inv is None else v_inv, "controller": zeros + controller}
     topics = {
         topic: (",".join(KNOWN_FIELDS[topic]), np.column_stack([cols[f] for f in KNOWN_FIELDS[topic]]))

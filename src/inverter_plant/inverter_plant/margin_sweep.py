@@ -1,7 +1,8 @@
 """Loop margins along the grid-strength axis: where a controller's sampled-data loop loses robustness and stability.
 
 For a discrete controller (any python-control system whose inputs :mod:`inverter_plant.sampled_loop` knows) and each
-grid impedance on a log-spaced L_Th axis at given R_Th values: :func:`inverter_plant.sampled_loop.analyse_loop`
+grid impedance on a log-spaced L_Th axis at given R_Th values (by default both ends of the system file's
+``r_th_range_ohm``): :func:`inverter_plant.sampled_loop.analyse_loop`
 (stability with the one-sample delay and the ZOH, peak |S_i|, gain and phase margins, slowest loop-mode damping).
 Per R_Th, the L_Th where |S_i| first exceeds :data:`SI_LIMIT` and where stability is lost, each refined by bisection
 between grid points.
@@ -20,10 +21,9 @@ import numpy as np
 from .parameters import SystemParameters
 from .sampled_loop import LoopPoint, analyse_loop
 
-__all__ = ["R_TH_VALUES", "SI_LIMIT", "boundary", "l_th_axis", "margin_sweep", "scr"]
+__all__ = ["SI_LIMIT", "boundary", "l_th_axis", "margin_sweep", "scr"]
 
 SI_LIMIT = 2.0  # |S_i| above this: modulus margin below 0.5, the usual robustness floor
-R_TH_VALUES = (0.0, 0.05)  # Ohm: both ends of the design box
 _BISECTIONS = 30  # halvings of the bracketing interval: about 1e-9 of its width, far below any L_Th that matters
 
 
@@ -52,8 +52,10 @@ def boundary(condition: Callable[[float], bool], l_th: np.ndarray, holds: Sequen
 
 
 def margin_sweep(params: SystemParameters, controller: control.StateSpace, l_th: np.ndarray,
-                   r_th_values: Sequence[float] = R_TH_VALUES) -> dict[str, Any]:
+                   r_th_values: Sequence[float] | None = None) -> dict[str, Any]:
     """Grid results and boundaries of one controller (see the module docstring).
+
+    ``r_th_values`` (Ohm): None for both ends of ``params.r_th_range`` (resistance only damps: the ends bound it).
 
     Returns
     -------
@@ -63,7 +65,7 @@ def margin_sweep(params: SystemParameters, controller: control.StateSpace, l_th:
         not on the axis; 0: already at its start) and ``si_peak_max``.
     """
     result: dict[str, Any] = {"points": [], "boundaries": {}}
-    for r_th in r_th_values:
+    for r_th in (tuple(dict.fromkeys(params.r_th_range)) if r_th_values is None else r_th_values):
         points: list[LoopPoint] = [analyse_loop(params, controller, float(value), r_th) for value in l_th]
         result["points"] += [asdict(p) | {"scr": scr(params, p.l_th)} for p in points]
 

@@ -89,7 +89,7 @@ class SogiPll:
     * The phase-detector output ``v_q`` is divided by the SOGI amplitude ``sqrt(v_alpha^2 + v_beta^2)`` (floored at
       ``v_floor``) so that the loop dynamics do not depend on the grid voltage (sags, start-up).
 
-    Discretisation (Ts = 50 us)
+    Discretisation
     ---------------------------
     * SOGI: trapezoidal (Tustin) rule on its state equations, with the centre frequency pre-warped,
       ``w_c = (2/Ts) tan(w Ts / 2)``, so that the discrete SOGI has unit gain and exactly 90 deg between
@@ -104,7 +104,8 @@ class SogiPll:
     Parameters
     ----------
     ts : float
-        Sample period in s.  The keyword defaults below are those of :class:`PllSettings` (= ``config/pll.yaml``).
+        Sample period in s (the plant's Ts; ``ts``, ``f_nominal`` and ``v_nominal`` come from the system file, so
+        they have no defaults).  The keyword defaults below are those of :class:`PllSettings` (= ``config/pll.yaml``).
     f_nominal : float
         Nominal grid frequency in Hz (initial frequency estimate).
     v_nominal : float
@@ -129,9 +130,9 @@ class SogiPll:
 
     def __init__(
         self,
-        ts: float = 5e-5,
-        f_nominal: float = 60.0,
-        v_nominal: float = 240.0,
+        ts: float,
+        f_nominal: float,
+        v_nominal: float,
         *,
         k: float = _DEFAULT.k,
         settling_time: float = _DEFAULT.settling_time,

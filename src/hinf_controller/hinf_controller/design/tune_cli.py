@@ -124,10 +124,10 @@ def load_tuning(path: str | Path | None = None) -> Tuning:
 
 _HEADER = """\
 Default current controller (preset hinf): the robust observer-based design of
-hinf_controller.design.observer_design, tuned for the grid box of config/hinf_tuning.yaml; discrete, Ts = 50 us;
-inputs i_ref, i_inv (A) and v_pcc (V); a schedule runs its single-tap weak-grid realisation while the online L_Th
-estimate reads a weak grid. Written by `hinf_tune --out DIR` and copied here from DIR/hinf_design.yaml;
-`provenance` holds the gains and the figures the tuning weighs.
+hinf_controller.design.observer_design, tuned for the grid box of config/hinf_tuning.yaml;
+discrete, Ts = {ts_us:g} us; inputs i_ref, i_inv (A) and v_pcc (V); a schedule runs its single-tap weak-grid
+realisation while the online L_Th estimate reads a weak grid. Written by `hinf_tune --out DIR` and copied here
+from DIR/hinf_design.yaml; `provenance` holds the gains and the figures the tuning weighs.
 Rebuild exactly:  hinf_tune --out /tmp/tune --no-search && cp /tmp/tune/hinf_design.yaml config/hinf_design.yaml
 (test_default_design_robustness.py verifies the file over the box, test_feedforward_shaping.py that it is rebuilt.)"""
 
@@ -205,7 +205,7 @@ def _tune(args: argparse.Namespace, config: Any, params: Any, schedule: Schedule
     design = (build_design(params, gains, provenance) if schedule is None
               else scheduled_design(params, gains, schedule, provenance))
     design = dataclasses.replace(design, design_box=config.design_box, plant=plant_stamp(params))
-    save_design(out / "hinf_design.yaml", design, header=_HEADER)
+    save_design(out / "hinf_design.yaml", design, header=_HEADER.format(ts_us=params.ts * 1e6))
     (out / "report.json").write_text(json.dumps({"figures": figures, "order": design.order}, indent=2))
     print(f"hinf_tune: order {design.order}, figures {json.dumps(figures)} -> {out / 'hinf_design.yaml'}")
     return 0
