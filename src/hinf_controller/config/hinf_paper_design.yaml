@@ -175,7 +175,7 @@ plant:
   r_g_ohm: 0.05
 provenance:
   weights_yaml: src/hinf_controller/config/hinf_weights.yaml
-  weights_yaml_sha256: d03e3dc3c178bc8f6a1dadf2255faf76912a6807ed37aaf6182b30f875914c7b
+  weights_yaml_sha256: a197be943c5a37e0696a844a026dd0a617e3639b5775301884246c37a96b1bb8
   gamma: 0.9706459494113725
   gamma_unscaled: 1.741839500267349
   order: 11

@@ -21,7 +21,8 @@ w_cs:                       # W_CS = k_CS (s + k1 w0) / (s + k2 w0), high-pass o
   gain: 0.2                 # k_CS: caps |K S| near 5 V/A at high frequency; 0.01 left a 5 kHz controller mode that
                             # Tustin at 20 kHz cannot represent (sampled loop unstable, radius 1.08), 1.0 costs gamma
   k1: 1.0                   # zero at w0: control effort at the fundamental is free (k1 << k2)
-  k2: 333.3333333           # pole at k2*w0 = 2 pi 20 kHz, the switching frequency (paper)
+                            # k2 left out: f_sw / f0 of the plant (333.33 on Table I), the pole k2*w0 at the
+                            # switching frequency (paper); a number here replaces it
 
 w_d:                        # W_d = k_d(s) prod_h peak(h w0), shapes the grid-voltage disturbance v_th
   gain: 1.0                 # k_d dc gain: the disturbance is normalised to the loop's 1 V <-> 1 A scale
@@ -44,6 +45,9 @@ synthesis:
   time_limit_s: 30.0        # wall-clock limit per synthesis; a hang becomes an error
   d_scales: [0.45, 0.04]    # start of the D-scale search (d_L, d_R); the search result replaces it
   d_scale_iterations: 30    # Nelder-Mead iterations on log(d); converges in ~20 here
+  w_cs_backoff: null        # a factor in (0, 1): while the D-scaled gamma is >= 1, multiply w_cs.gain by it and
+  w_cs_backoff_steps: 6     # synthesise again, at most this many times (the report says which gain it took).
+                            # Table I needs none; the 5 kVA, 10 kHz unit of issue #25 needed the gain cut ~10x
 
 reduction:
   order: null               # null = smallest order with gamma < 1 and a robustly stable sampled loop
@@ -51,7 +55,8 @@ reduction:
   marginal_rad_s: 1.0       # modes slower than this (rad/s) are split off and kept unreduced
 
 discretisation:
-  prewarp_hz: 60.0          # Tustin prewarped at f0: exact controller response at the fundamental
+  prewarp_hz: f0            # Tustin prewarped at the plant's f0: exact controller response at the fundamental
+                            # (a number in Hz, or null for none)
 
 verification:
   grid_points: 41           # d_L x d_R grid of the box (>= 41)
@@ -60,3 +65,7 @@ verification:
   y_max: 0.2                # |Y(j h w0)| for h = 1, 3, 5, 7 below this ("well below 1")
   edge_pade_order: 6        # delay model of the edge-theorem check (accurate to Nyquist)
   l_th_limit_h: 0.1         # search the stability limit in l_th up to 100 mH (SCR ~ 0.05, far past weak)
+  si_max: 3.0               # peak input sensitivity |S_i| (1 / modulus margin) on the box must not exceed this:
+  si_points: 11             # L_Th points (evenly, both R_Th ends) where it is computed. The paper's design reaches
+                            # 2.65 at L_Th = 0 (modulus margin 0.38), short of the usual 2 that hinf_tune's default
+                            # keeps (1.95); a design at 8 (as a first try on the 5 kVA unit did) fails here

@@ -77,3 +77,43 @@ def test_config_errors_name_the_key(tmp_path: Path) -> None:
     bad.write_text(yaml.safe_dump(data))
     with pytest.raises(DesignConfigError, match="grid_points"):
         load_design_config(bad)
+
+
+def test_the_weights_take_the_switching_pole_and_the_prewarp_from_the_plant(tmp_path: Path) -> None:
+    """W_CS's pole k2 w0 is the switching frequency and the Tustin prewarp the fundamental of whichever plant the
+    weights are loaded for: on Table I the 333.3333333 and 60 Hz the file typed (k2 to the 1e-9 those 10 digits
+    carry), on the 5 kVA, 50 Hz, 10 kHz unit 200 and 50 Hz; a k2 in the file still replaces the rule."""
+    table_i = load_design_config()
+    assert table_i.w_cs.k2 == pytest.approx(333.3333333, rel=1e-9) and table_i.prewarp_hz == 60.0
+    other_file = DEFAULT_CONFIG.parents[2] / "inverter_plant/config/system_5kva_230v_50hz.yaml"
+    other = load_design_config(system=other_file)
+    assert other.w_cs.k2 == pytest.approx(200.0, rel=1e-15) and other.prewarp_hz == 50.0
+    assert other.plant == str(other_file)
+    data = yaml.safe_load(DEFAULT_CONFIG.read_text())
+    data["w_cs"]["k2"], data["discretisation"]["prewarp_hz"] = 150.0, None
+    given = tmp_path / "given.yaml"
+    given.write_text(yaml.safe_dump(data))
+    config = load_design_config(given, system=other_file)
+    assert config.w_cs.k2 == 150.0 and config.prewarp_hz is None
+    data["w_cs"]["k2"] = 0.5  # below k1 = 1: a low-pass, refused by name
+    given.write_text(yaml.safe_dump(data))
+    with pytest.raises(DesignConfigError, match="k1 < k2"):
+        load_design_config(given)
+
+
+def test_the_peak_input_sensitivity_check_flags_a_fragile_design() -> None:
+    """hinf_design's |S_i| check on the box: the shipped paper design peaks at 2.65 (measured; within the weights
+    file's si_max of 3), half its gain at 1.60; with 1.5 times its gain the loop is still stable on the box but peaks
+    at 14.5, far past si_max (a design the verification must fail); twice the gain is unstable (inf)."""
+    from hinf_controller.design.pipeline import box_si
+    from hinf_controller.design.uncertainty import GridBox
+    from hinf_controller.design_file import default_design_path, load_design
+    from inverter_plant import load_parameters
+
+    params = load_parameters()
+    box = GridBox.from_parameters(params)
+    shipped = load_design(default_design_path("hinf_paper")).to_statespace()
+    si_max = load_design_config().si_max
+    peaks = [box_si(params, shipped * gain, box, 11) for gain in (0.5, 1.0, 1.5, 2.0)]
+    assert peaks[0] < peaks[1] <= si_max < peaks[2] < np.inf == peaks[3]
+    assert peaks[1] == pytest.approx(2.6487, abs=1e-3)

@@ -1,7 +1,9 @@
 """The weights file (``config/hinf_weights.yaml``, input of ``hinf_design``): validated, then the run's constants.
 
 The schema below is the file's; :class:`DesignConfig` is what the pipeline uses (weights built, frequencies in
-rad/s where the weight classes want them).
+rad/s where the weight classes want them). What follows from the plant is computed here from its system file: the
+pole of W_CS at the switching frequency (``k2`` left out: ``f_sw / f0``) and the Tustin prewarp at the fundamental
+(``prewarp_hz: f0``); on Table I they are the 333.33 and 60 Hz the file used to type.
 """
 
 from __future__ import annotations
@@ -9,11 +11,12 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Annotated
+from typing import Annotated, Literal
 
 from pydantic import Field, model_validator
 
 from gfvsi_common.config import ConfigModel, FromList, ParameterError, read_document, shipped_config, validate
+from inverter_plant import SystemParameters, load_parameters
 
 from .weights import ControlWeight, DisturbanceWeight, SensitivityWeight
 
@@ -40,15 +43,15 @@ class _Sensitivity(ConfigModel):
 
 
 class _Control(ConfigModel):
-    """``w_cs``: W_CS = k_CS (s + k1 w0) / (s + k2 w0), a high-pass on the control effort."""
+    """``w_cs``: W_CS = k_CS (s + k1 w0) / (s + k2 w0), a high-pass on the control effort (k2 None: f_sw / f0)."""
 
     gain: Positive
     k1: Positive
-    k2: Positive
+    k2: Positive | None = None
 
     @model_validator(mode="after")
     def _high_pass(self) -> _Control:
-        if not self.k1 < self.k2:
+        if self.k2 is not None and not self.k1 < self.k2:
             raise ValueError(f"need k1 < k2 (a high-pass), got k1 = {self.k1} and k2 = {self.k2}")
         return self
 
@@ -78,6 +81,8 @@ class _Synthesis(ConfigModel):
     time_limit_s: Positive
     d_scales: Annotated[tuple[Positive, Positive], FromList]
     d_scale_iterations: int = Field(ge=0)
+    w_cs_backoff: float | None = Field(None, gt=0.0, lt=1.0)
+    w_cs_backoff_steps: int = Field(6, ge=1)
 
 
 class _Reduction(ConfigModel):
@@ -89,9 +94,9 @@ class _Reduction(ConfigModel):
 
 
 class _Discretisation(ConfigModel):
-    """``discretisation``: the Tustin prewarp frequency (null: none)."""
+    """``discretisation``: the Tustin prewarp frequency (``f0``: the plant's fundamental; null: none)."""
 
-    prewarp_hz: Positive | None
+    prewarp_hz: Positive | Literal["f0"] | None
 
 
 class _Verification(ConfigModel):
@@ -103,6 +108,8 @@ class _Verification(ConfigModel):
     y_max: Positive
     edge_pade_order: int = Field(ge=1)
     l_th_limit_h: Positive
+    si_max: float = Field(gt=1.0)
+    si_points: int = Field(11, ge=2)
 
 
 class WeightsFile(ConfigModel):
@@ -119,9 +126,17 @@ class WeightsFile(ConfigModel):
     verification: _Verification
 
 
+def switching_over_fundamental(params: SystemParameters) -> float:
+    """Return ``f_sw / f0``: W_CS's ``k2``, whose pole ``k2 w0`` is then the switching frequency (the paper's)."""
+    return params.f_sw / params.f0
+
+
 @dataclass(frozen=True)
 class DesignConfig:
-    """All constants of one design run (see ``config/hinf_weights.yaml`` for each meaning; SI units, Hz)."""
+    """All constants of one design run (see ``config/hinf_weights.yaml`` for each meaning; SI units, Hz).
+
+    ``plant`` is the system file it was loaded for (None: the shipped one); ``k2`` and ``prewarp_hz`` are its.
+    """
 
     plant: str | None
     w_s: SensitivityWeight
@@ -136,6 +151,8 @@ class DesignConfig:
     time_limit_s: float
     d_scales: tuple[float, float]
     d_scale_iterations: int
+    w_cs_backoff: float | None
+    w_cs_backoff_steps: int
     order: int | None
     min_order: int
     marginal_rad_s: float
@@ -146,28 +163,41 @@ class DesignConfig:
     y_max: float
     edge_pade_order: int
     l_th_limit_h: float
+    si_max: float
+    si_points: int
     source: str = ""
     text: str = ""
 
 
-def load_design_config(path: str | Path | None = None) -> DesignConfig:
-    """Read and validate a weights file (default: the shipped ``config/hinf_weights.yaml``).
+def load_design_config(path: str | Path | None = None, system: str | Path | None = None) -> DesignConfig:
+    """Read and validate a weights file (default: the shipped ``config/hinf_weights.yaml``) for its plant.
+
+    The plant is ``system`` if given, else the file's ``plant`` (else the shipped system file); what the weights
+    take from it (``k2``, the prewarp) is computed from it.
 
     Raises
     ------
     DesignConfigError
         Naming the file, and the line and key of every problem.
+    ParameterError
+        If the plant's system file is invalid.
     """
     file = Path(path) if path is not None else DEFAULT_CONFIG
     data, marks, text = read_document(file, "weights file", DesignConfigError)
     f = validate(data, WeightsFile, str(file), marks=marks, error=DesignConfigError)
+    plant = str(system) if system is not None else f.plant
+    params = load_parameters(plant)
+    k2 = f.w_cs.k2 if f.w_cs.k2 is not None else switching_over_fundamental(params)
+    if not f.w_cs.k1 < k2:
+        raise DesignConfigError(f"{file}: w_cs: need k1 < k2 (a high-pass), got k1 = {f.w_cs.k1} and k2 = {k2:g}")
+    prewarp = f.discretisation.prewarp_hz
     ws, syn, ver = f.w_s, f.synthesis, f.verification
     return DesignConfig(
-        plant=f.plant,
+        plant=plant,
         w_s=SensitivityWeight(ws.gain, 2.0 * math.pi * ws.rolloff_hz, ws.rolloff_zeta, ws.peak_w0, ws.zeta_w0,
                               ws.peak_wr, ws.zeta_wr),
         f_r_hz=ws.f_r_hz,
-        w_cs=ControlWeight(f.w_cs.gain, f.w_cs.k1, f.w_cs.k2),
+        w_cs=ControlWeight(f.w_cs.gain, f.w_cs.k1, k2),
         w_d=DisturbanceWeight(f.w_d.gain, 2.0 * math.pi * f.w_d.lowpass_hz, f.w_d.zeta, dict(f.w_d.peaks)),
         delay_samples=f.delay.samples,
         pade_order=f.delay.pade_order,
@@ -177,16 +207,20 @@ def load_design_config(path: str | Path | None = None) -> DesignConfig:
         time_limit_s=syn.time_limit_s,
         d_scales=syn.d_scales,
         d_scale_iterations=syn.d_scale_iterations,
+        w_cs_backoff=syn.w_cs_backoff,
+        w_cs_backoff_steps=syn.w_cs_backoff_steps,
         order=f.reduction.order,
         min_order=f.reduction.min_order,
         marginal_rad_s=f.reduction.marginal_rad_s,
-        prewarp_hz=f.discretisation.prewarp_hz,
+        prewarp_hz=params.f0 if prewarp == "f0" else prewarp,
         grid_points=ver.grid_points,
         g_mag_tol=ver.g_mag_tol,
         g_deg_tol=ver.g_deg_tol,
         y_max=ver.y_max,
         edge_pade_order=ver.edge_pade_order,
         l_th_limit_h=ver.l_th_limit_h,
+        si_max=ver.si_max,
+        si_points=ver.si_points,
         source=str(file),
         text=text,
     )

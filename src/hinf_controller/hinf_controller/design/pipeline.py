@@ -28,6 +28,7 @@ from .config import DesignConfig
 from .discretize import discretize
 from .export_c import footprint, write_c
 from .generalized_plant import generalized_plant, pade_delay
+from .observer_design import box_si_peak
 from .reduction import Reduction, hankel_values, reduce_controller
 from .synthesis import SynthesisResult, closed_loop_norm, optimize_d_scales, synthesize
 from .uncertainty import GridBox
@@ -70,13 +71,24 @@ class _Stages:
             self._name = ""
 
 
-def _weights(config: DesignConfig, params: SystemParameters, box: GridBox) -> dict[str, control.StateSpace]:
+def _weights(config: DesignConfig, params: SystemParameters, box: GridBox,
+             w_cs_scale: float = 1.0) -> dict[str, control.StateSpace]:
     omega_r = 2.0 * math.pi * (config.f_r_hz or resonance_frequency(params, box.l_th(0.0)))
     return {
         "w_s": config.w_s.system(params.omega0, omega_r),
-        "w_cs": config.w_cs.system(params.omega0),
+        "w_cs": replace(config.w_cs, gain=config.w_cs.gain * w_cs_scale).system(params.omega0),
         "w_d": config.w_d.system(params.omega0),
     }
+
+
+def box_si(params: SystemParameters, controller: control.StateSpace, box: GridBox, points: int) -> float:
+    """Return the peak input sensitivity |S_i| of the sampled loop over ``points`` L_Th x both R_Th ends of ``box``.
+
+    inf if the loop is unstable anywhere there (as :func:`.observer_design.box_si_peak`, which ``hinf_tune`` bounds).
+    """
+    design = Design.from_statespace(controller)  # the 1-DOF design: input e
+    l_th = np.linspace(box.l_th(-1.0), box.l_th(1.0), points)
+    return box_si_peak(params, design, list(l_th), [box.r_th(-1.0), box.r_th(1.0)])[0]
 
 
 def _robust_ok(params: SystemParameters, controller: control.StateSpace, box: GridBox, points: int) -> bool:
@@ -125,23 +137,31 @@ def run_design(config: DesignConfig, out: str | Path | None = None,
     stages.start("plant and weights")
     params = load_parameters(config.plant) if config.plant else load_parameters()
     box = GridBox.from_parameters(params)
-    weights = _weights(config, params, box)
     delay_s = config.delay_samples * params.ts
     delay = pade_delay(delay_s, config.pade_order)
+    w_cs_scale, attempts = 1.0, 1 + (config.w_cs_backoff_steps if config.w_cs_backoff is not None else 0)
+    for attempt in range(attempts):  # with w_cs_backoff: a cheaper control effort until gamma < 1
+        weights = _weights(config, params, box, w_cs_scale)
 
-    def build(d_scales: tuple[float, float]) -> control.StateSpace:
-        return generalized_plant(params, weights["w_s"], weights["w_cs"], weights["w_d"], delay, d_scales)
+        def build(d_scales: tuple[float, float], weights: dict[str, control.StateSpace] = weights
+                  ) -> control.StateSpace:
+            return generalized_plant(params, weights["w_s"], weights["w_cs"], weights["w_d"], delay, d_scales)
 
-    stages.start("synthesis (unscaled)")
-    unscaled = synthesize(build((1.0, 1.0)), config.gamma_start, config.gamma_rel_tol, config.back_off,
-                          config.time_limit_s)
-    stages.start("D-scale search")
-    d_scales = config.d_scales
-    if config.d_scale_iterations:
-        d_scales, _ = optimize_d_scales(build, config.d_scales, config.d_scale_iterations,
-                                        config.time_limit_s)
-    plant = build(d_scales)
-    full = synthesize(plant, config.gamma_start, config.gamma_rel_tol, config.back_off, config.time_limit_s)
+        stages.start("synthesis (unscaled)")
+        unscaled = synthesize(build((1.0, 1.0)), config.gamma_start, config.gamma_rel_tol, config.back_off,
+                              config.time_limit_s)
+        stages.start("D-scale search")
+        d_scales = config.d_scales
+        if config.d_scale_iterations:
+            d_scales, _ = optimize_d_scales(build, config.d_scales, config.d_scale_iterations,
+                                            config.time_limit_s)
+        plant = build(d_scales)
+        full = synthesize(plant, config.gamma_start, config.gamma_rel_tol, config.back_off, config.time_limit_s)
+        if full.gamma < 1.0 or config.w_cs_backoff is None or attempt == attempts - 1:
+            break
+        progress(f"gamma {full.gamma:.4f} with w_cs.gain {config.w_cs.gain * w_cs_scale:.4g}: backing off by "
+                 f"{config.w_cs_backoff:g}")
+        w_cs_scale *= config.w_cs_backoff
 
     stages.start("reduction")
     reduction, gamma_reduced = _choose_order(config, params, box, plant, full)
@@ -159,12 +179,16 @@ def run_design(config: DesignConfig, out: str | Path | None = None,
     sweep = margin_sweep(params, discrete, l_th_axis(config.l_th_limit_h), params.r_th_range)["boundaries"]
     max_radius = float(np.max(radius[2]))
     robust = bool(max_radius < 1.0 and all(edge.stable for edge in edges))
+    si_peak = box_si(params, discrete, box, config.si_points)
 
     failures = []
     if not gamma_reduced < 1.0:
         failures.append(f"gamma of the reduced controller is {gamma_reduced:.3f}, not < 1")
     if max_radius >= 1.0:
         failures.append(f"sampled loop unstable on the box grid: max pole radius {max_radius:.6f}")
+    if not si_peak <= config.si_max:
+        failures.append(f"peak |S_i| on the box is {si_peak:.3f}, above si_max {config.si_max:g} (modulus margin "
+                        f"{1.0 / si_peak:.3f})")
     failures += [f"edge test failed on edge '{edge.name}' (crossing at {edge.crossings})" for edge in edges
                  if not edge.stable]
     for t in tracks:
@@ -191,6 +215,8 @@ def run_design(config: DesignConfig, out: str | Path | None = None,
         "reduction_error_bound": reduction.error_bound,
         "robust_stable": robust,
         "max_pole_radius": max_radius,
+        "si_peak": si_peak,
+        "w_cs_gain": config.w_cs.gain * w_cs_scale,
         "edge_test": {edge.name: edge.stable for edge in edges},
         "mu_upper_bound": mu,
         "g_w0_mag": nominal.g_mag,
@@ -204,7 +230,7 @@ def run_design(config: DesignConfig, out: str | Path | None = None,
         "margins": sweep,
         "macs_per_sample": cost.macs_per_sample,
         "memory_bytes": cost.memory_bytes,
-        "cpu_share_50us_200MHz": cost.cpu_share,
+        "cpu_share_ts_200MHz": cost.cpu_share,
         "failures": failures,
     }
     if out is not None:
