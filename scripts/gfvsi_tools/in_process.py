@@ -21,7 +21,7 @@ from typing import Any
 import numpy as np
 
 from gfvsi_bringup.scenario import Scenario
-from gfvsi_bringup.scenario_file import event_step, total_steps
+from gfvsi_bringup.scenario_file import event_step, in_si, total_steps
 from gfvsi_interfaces.schema import PLANT_NODE as PLANT
 from gfvsi_interfaces.schema import REFGEN_NODE as REFGEN
 from inverter_plant import SystemParameters, load_parameters
@@ -69,7 +69,8 @@ def simulate_scenario(
     Parameters
     ----------
     scenario : Scenario
-        A validated scenario (:func:`gfvsi_bringup.scenario_file.load_scenario_file`).
+        A validated scenario (:func:`gfvsi_bringup.scenario_file.load_scenario_file`, which converts per-unit
+        set-points with the system it is loaded for; any left per unit are taken of the controllers' system).
     controllers : list of str, optional
         Presets to run, the first active (default: the scenario's ``controllers``).
     params : SystemParameters, optional
@@ -101,6 +102,8 @@ def simulate_scenario(
     node_of = {CONTROLLER_NODES[name]: name for name in names}
 
     def apply(node: str, parameter: str, value: Any) -> None:
+        # p_ref_pu / q_ref_pu of a scenario not loaded for this system: of the control board's rating
+        parameter, value = in_si(node, parameter, value, board)
         if node == PLANT:
             apply_plant_parameter(plant, parameter, value)
         elif node == REFGEN:

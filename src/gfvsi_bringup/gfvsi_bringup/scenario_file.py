@@ -10,6 +10,11 @@ problem is reported at once, naming the file, the line and the key. Values are c
 use (the plant model's setters, the reference generator's limit), so a file that validates here is not rejected by a
 node later.
 
+pll_refgen's set-points may be given per unit of the run's system, ``p_ref_pu`` / ``q_ref_pu`` (fractions of its
+rating ``s_rated``, in ``initial`` and in events), so one scenario runs the same case on any inverter: the loaded
+scenario holds them converted to ``p_ref`` (W) / ``q_ref`` (var) with the system the run uses (the scenario's
+``system``, or the runner's ``--system``), and that is what the runner sets and writes beside the bag.
+
 When an event at time t lands (step ``k = (t + warmup) / ts``): the plant's parameters are in force from sample k (its
 measurement k shows them), a controller's from its command of step k, and pll_refgen's from the reference of step
 k + 1 (the reference of step k was made from the samples of step k - 1, before the event).
@@ -38,6 +43,18 @@ from .scenario import Scenario, ScenarioError, ScenarioSpec, scenario_from, scen
 
 # Parameters the runner owns (the gate) or that only make sense at start-up.
 _RESERVED = {"run_until_step", "system_file", "watchdog_timeout", "startup_timeout", "clock_period_steps"}
+#: pll_refgen's set-points per unit of the system's rating s_rated -> the parameter (W, var) they are converted to
+PER_UNIT = {"p_ref_pu": "p_ref", "q_ref_pu": "q_ref"}
+
+
+def in_si(node: str, parameter: str, value: Any, params: SystemParameters) -> tuple[str, Any]:
+    """Return ``(parameter, value)`` with a per-unit set-point (:data:`PER_UNIT`) as its SI parameter on ``params``.
+
+    Anything else is returned as given (a value that is not a number too: the check reports it).
+    """
+    if node == REFGEN and parameter in PER_UNIT and isinstance(value, int | float) and not isinstance(value, bool):
+        return PER_UNIT[parameter], float(value) * params.s_rated
+    return parameter, value
 
 
 class ScenarioFile(ScenarioSpec):
@@ -63,7 +80,7 @@ class _Checker:
     """
 
     def __init__(self, problems: Problems, params: SystemParameters, controller_nodes: list[str]) -> None:
-        self.problems, self.controller_nodes = problems, controller_nodes
+        self.problems, self.controller_nodes, self.params = problems, controller_nodes, params
         self.plant = InverterPlant(params)
         self.reference = ReferenceGenerator(params)
         self.p_ref, self.q_ref = 0.0, 0.0
@@ -109,11 +126,13 @@ class _Checker:
                 return
             self.plant = trial
         elif node == REFGEN:
-            if parameter not in ("p_ref", "q_ref"):
-                self.problems.add(f"unknown parameter '{key}' (pll_refgen takes p_ref, q_ref)", *path)
+            if parameter not in ("p_ref", "q_ref", *PER_UNIT):
+                self.problems.add(f"unknown parameter '{key}' (pll_refgen takes p_ref, q_ref, p_ref_pu, q_ref_pu)",
+                                  *path)
                 return
             try:
-                setattr(self, parameter, number(value, f"'{key}'", ScenarioError))
+                parameter, value = in_si(node, parameter, number(value, f"'{key}'", ScenarioError), self.params)
+                setattr(self, parameter, value)
             except ScenarioError as error:
                 self.problems.add(str(error), *path)
                 return
@@ -185,6 +204,8 @@ def load_scenario_file(
     check = _Checker(problems, params, controller_nodes)
     for node, values in spec.initial.items():
         for parameter, value in values.items():
+            if parameter in PER_UNIT and PER_UNIT[parameter] in values:
+                problems.add(f"give '{parameter}' or '{PER_UNIT[parameter]}', not both", "initial", node, parameter)
             check.apply(node, parameter, value, "initial", node, parameter)
     check.check_setpoint()
     check.check_active("initial")
@@ -216,7 +237,11 @@ def load_scenario_file(
             check.check_setpoint()
             check.check_active("events", i)
     problems.check(ScenarioError)
-    return dataclasses.replace(scenario, initial=initial)
+    initial = {node: dict(in_si(node, parameter, value, params) for parameter, value in values.items())
+               for node, values in initial.items()}
+    events = tuple(event.model_copy(update=dict(zip(("parameter", "value"), in_si(
+        event.node, event.parameter, event.value, params), strict=True))) for event in scenario.events)
+    return dataclasses.replace(scenario, initial=initial, events=events)
 
 
 def _check_controller_file(problems: Problems, preset: str, file: Path, params: SystemParameters,
