@@ -42,6 +42,8 @@ IDLE_S = 0.01
 #: A stock spin_once costs ~0.5 ms with a graph's services and timers: every 100 messages, as before, cost a third
 #: of a composed run.
 SERVE_PERIOD_S = 0.02
+#: After a node of a composed process raised, the others take what was delivered to them for this long (s).
+DRAIN_S = 0.3
 _FAST = "_gfvsi_fast_subscriptions"
 
 
@@ -242,9 +244,11 @@ def run_nodes(makers: Sequence[Callable[[], Node]], name: str, args: list[str] |
         # Several nodes may share the process: name the one whose callback raised, after the traceback.
         traceback.print_exc()
         culprit = _raising_node(error, nodes)
-        print(f"{name}: node '{culprit}' raised {type(error).__name__}: {error}" if culprit else
+        print(f"{name}: node '{culprit.get_name()}' raised {type(error).__name__}: {error}" if culprit else
               f"{name}: {type(error).__name__}: {error}", file=sys.stderr, flush=True)
         code = 1
+        if culprit is not None:
+            _drain(executor, culprit)
     finally:
         executor.shutdown()
         for node in reversed(nodes):
@@ -273,13 +277,26 @@ def _rcl_reason(error: BaseException) -> str:
     return text.removeprefix("failed to initialize rcl: ")
 
 
-def _raising_node(error: BaseException, nodes: Sequence[Node]) -> str | None:
-    """Return the name of the innermost of ``nodes`` whose method is on ``error``'s traceback, if any."""
+def _raising_node(error: BaseException, nodes: Sequence[Node]) -> Node | None:
+    """Return the innermost of ``nodes`` whose method is on ``error``'s traceback, if any."""
     found = None
     tb = error.__traceback__
     while tb is not None:
         owner: Any = tb.tb_frame.f_locals.get("self")
         if any(owner is node for node in nodes):
-            found = owner.get_name()
+            found = owner
         tb = tb.tb_next
     return found
+
+
+def _drain(executor: LockstepExecutor, culprit: Node) -> None:
+    """Let the other nodes take what has been delivered to them already, for :data:`DRAIN_S`, before the end.
+
+    A node of a composed process raising took a message its neighbours had not taken yet (the recorder lost the step
+    before a controller's fault under load); the raising node is removed first, so it cannot raise again.
+    """
+    executor.remove_node(culprit)
+    deadline = time.monotonic() + DRAIN_S
+    with contextlib.suppress(Exception):  # the end goes on whatever a neighbour does now
+        while time.monotonic() < deadline and rclpy.ok():
+            executor.spin_once(timeout_sec=IDLE_S)
