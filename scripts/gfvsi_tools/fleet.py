@@ -22,9 +22,6 @@ from gfvsi_interfaces.schema import PLANT_NODE as PLANT
 from gfvsi_interfaces.schema import REFGEN_NODE as REFGEN
 from inverter_plant import SystemParameters, load_parameters
 from inverter_plant.network import FeederLine, NetworkPlant, Unit
-
-if TYPE_CHECKING:
-    from gfvsi_bringup.feeder import Feeder
 from pll_refgen.config import RefgenConfig, load_config
 from pll_refgen.reference import ReferenceGenerator
 from pll_refgen.sogi_pll import SogiPll
@@ -32,6 +29,9 @@ from pll_refgen.sogi_pll import SogiPll
 from .analysis.bag_reader import RunData
 from .in_process import InProcessRun
 from .presets import build_controller
+
+if TYPE_CHECKING:
+    from gfvsi_bringup.feeder import Feeder
 
 __all__ = ["connection_stages", "main", "simulate_fleet"]
 
