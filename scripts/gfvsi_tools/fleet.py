@@ -3,8 +3,9 @@
 Each unit runs the nodes' own algorithms exactly as :func:`gfvsi_tools.in_process.simulate_scenario` runs one (the
 same step order, the one-sample computation delay), on :class:`inverter_plant.network.NetworkPlant`. Every unit
 takes the scenario's set-points and events of ``pll_refgen``; the plant's grid events (``l_th``, ``r_th``,
-``grid_voltage_scale``, ``grid_frequency``) act on the feeder's head. N identical units behind one impedance Z, driven
-alike, therefore each run as one unit on N Z (the fleet's common mode), which ``test_fleet`` checks to 1e-9 A.
+``grid_*``, ``harmonic_*``: :func:`inverter_plant.plant_node.apply_grid_parameter`) act on the feeder's head.
+N identical units behind one impedance Z, driven alike, therefore each run as one unit on N Z (the fleet's common
+mode), which ``test_fleet`` checks to 1e-9 A.
 """
 
 from __future__ import annotations
@@ -22,21 +23,19 @@ from gfvsi_interfaces.schema import PLANT_NODE as PLANT
 from gfvsi_interfaces.schema import REFGEN_NODE as REFGEN
 from inverter_plant import SystemParameters, load_parameters
 from inverter_plant.network import FeederLine, NetworkPlant, Unit
+from inverter_plant.plant_node import apply_grid_parameter
 from pll_refgen.config import RefgenConfig, load_config
 from pll_refgen.reference import ReferenceGenerator
 from pll_refgen.sogi_pll import SogiPll
 
 from .analysis.bag_reader import RunData
-from .in_process import InProcessRun
+from .in_process import InProcessRun, event_plan
 from .presets import build_controller
 
 if TYPE_CHECKING:
     from gfvsi_bringup.feeder import Feeder
 
 __all__ = ["connection_stages", "main", "simulate_fleet"]
-
-_HEAD = ("l_th", "r_th", "grid_voltage_scale", "grid_frequency")  # the plant events the feeder's head takes
-
 
 def simulate_fleet(
     scenario: Scenario,
@@ -106,14 +105,9 @@ def simulate_fleet(
     backends = [build_controller(preset, u.params) for preset, u in zip(presets, units, strict=True)]
 
     def apply(node: str, parameter: str, value: Any) -> None:
-        if node == PLANT and parameter in ("l_th", "r_th"):
-            l_th, r_th = (float(value), network.r_th) if parameter == "l_th" else (network.l_th, float(value))
-            network.set_grid_impedance(l_th, r_th)
-        elif node == PLANT and parameter == "grid_voltage_scale":
-            network.grid.set_scale(float(value))
-        elif node == PLANT and parameter == "grid_frequency":
-            network.grid.set_frequency(float(value))
-        elif node == REFGEN and parameter in ("p_ref", "q_ref"):
+        if node == PLANT and apply_grid_parameter(network, parameter, value):
+            return
+        if node == REFGEN and parameter in ("p_ref", "q_ref"):
             for reference in references:
                 p, q = reference.p_ref, reference.q_ref
                 reference.set_power(float(value) if parameter == "p_ref" else p,
@@ -121,16 +115,14 @@ def simulate_fleet(
         elif node != PLANT and parameter == "active":
             pass  # the one controller of each unit is active
         else:
-            raise ValueError(f"the fleet loop cannot apply {node}.{parameter} (the head takes {', '.join(_HEAD)})")
+            raise ValueError(f"the fleet loop cannot apply {node}.{parameter} (the head takes the grid's "
+                             "parameters: l_th, r_th, grid_*, harmonic_*)")
 
     for node, values in scenario.initial.items():
         for parameter, value in values.items():
             if node in (PLANT, REFGEN):
                 apply(node, parameter, value)
-    events: dict[int, list[tuple[str, str, Any]]] = {}
-    for event in scenario.events:
-        events.setdefault(event_step(event.t + scenario.warmup, params.ts), []).append(
-            (event.node, event.parameter, event.value))
+    events = event_plan(scenario, params.ts)
     n_steps = total_steps(scenario, params.ts, duration)
     signals: list[dict[str, list[float]]] = [{key: [] for key in ("t", "i_inv", "v_pcc", "i_l", "i_ref", "v_inv")}
                                              for _ in range(n)]

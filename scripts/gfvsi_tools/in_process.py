@@ -34,7 +34,7 @@ from pll_refgen.sogi_pll import SogiPll
 from .analysis.bag_reader import RunData
 from .presets import ACTIVE_PARAMETER, CONTROLLER_NODES, build_controller
 
-__all__ = ["InProcessRun", "simulate_scenario"]
+__all__ = ["InProcessRun", "event_plan", "simulate_scenario"]
 
 
 @dataclass
@@ -51,7 +51,8 @@ class InProcessRun:
     true_i_inv: np.ndarray
 
 
-def _plan(scenario: Scenario, ts: float) -> dict[int, list[tuple[str, str, object]]]:
+def event_plan(scenario: Scenario, ts: float) -> dict[int, list[tuple[str, str, object]]]:
+    """Return the scenario's events by the step they land on: ``{step: [(node, parameter, value), ...]}``."""
     plan: dict[int, list[tuple[str, str, object]]] = {}
     for event in scenario.events:
         plan.setdefault(event_step(event.t + scenario.warmup, ts), []).append(
@@ -124,7 +125,7 @@ def simulate_scenario(
         for parameter, value in values.items():
             if node in (PLANT, REFGEN) or parameter == ACTIVE_PARAMETER:
                 apply(node, parameter, value)
-    events = _plan(scenario, ts)
+    events = event_plan(scenario, ts)
     n_steps = total_steps(scenario, ts, duration)
     # Python lists per signal, made arrays once at the end: a numpy element write per signal and step would cost
     # more than the controller step itself.

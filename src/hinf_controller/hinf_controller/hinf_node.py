@@ -21,7 +21,7 @@ from gfvsi_common.controller_node import ControllerNode
 from gfvsi_common.lockstep import run_nodes
 from gfvsi_interfaces import schema as io
 from inverter_plant import load_parameters
-from inverter_plant.identity import check_made_for
+from inverter_plant.identity import unstamped
 
 from .c_backend import BACKENDS, REALS, make_controller
 from .design_file import PRESETS, default_design_path, load_design
@@ -59,8 +59,8 @@ class HinfNode(ControllerNode):
         params = load_parameters(system_file or None)
         design_file = design_file or default_design_path(preset)
         design = load_design(design_file, plant=params)  # refused if made for another inverter
-        if unchecked := check_made_for(design.plant, params, design_file):
-            self.get_logger().warning(unchecked)
+        if design.plant is None:  # the loader refused a stamp of another inverter; none cannot be checked
+            self.get_logger().warning(unstamped(design_file))
         self.controller = make_controller(design, design_file, params.v_dc, backend, c_real)
         self._weak_variant = False
         self.get_logger().info(

@@ -20,7 +20,7 @@ from gfvsi_common.config import ParameterError
 
 from .parameters import SystemParameters
 
-__all__ = ["IDENTITY_KEYS", "PlantMismatch", "check_made_for", "plant_digest", "plant_stamp"]
+__all__ = ["IDENTITY_KEYS", "PlantMismatch", "check_made_for", "plant_digest", "plant_stamp", "unstamped"]
 
 #: The system file's keys that make an inverter what a controller is designed for (units in the key names; v_rms V,
 #: s_rated VA, v_dc V). A stamp writes these in clear besides the digest of them all.
@@ -51,6 +51,12 @@ def plant_stamp(params: SystemParameters) -> dict[str, Any]:
     return {"digest": plant_digest(params), **_values(params)}
 
 
+def unstamped(where: str) -> str:
+    """Return the warning for a file that records no plant: it cannot be checked."""
+    return (f"{where} records no plant ('plant' key), so it cannot be checked to be made for this inverter; its "
+            "design tool writes one")
+
+
 def check_made_for(stamp: Mapping[str, Any] | None, params: SystemParameters, where: str) -> str | None:
     """Check that a file's ``plant`` stamp is that of ``params``; return a warning if the file has none.
 
@@ -75,8 +81,7 @@ def check_made_for(stamp: Mapping[str, Any] | None, params: SystemParameters, wh
         If the stamp is another inverter's: one line naming the values that differ.
     """
     if stamp is None:
-        return (f"{where} records no plant ('plant' key), so it cannot be checked to be made for this inverter; "
-                "its design tool writes one")
+        return unstamped(where)
     if str(stamp.get("digest")) == plant_digest(params):
         return None
     ours = _values(params)

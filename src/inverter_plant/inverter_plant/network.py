@@ -46,7 +46,7 @@ from .parameters import ParameterError, SystemParameters
 from .sensors import SensorChain
 from .simulator import van_loan
 
-__all__ = ["FeederLine", "NetworkPlant", "NetworkTripped", "Unit", "bus_voltage", "network_matrices",
+__all__ = ["FeederLine", "NetworkModel", "NetworkPlant", "NetworkTripped", "Unit", "network_matrices", "network_model",
            "path_matrix"]
 
 #: Outputs of each unit, in this order: grid current (A), its bus voltage (V), inverter-side current (A), v_c (V).
@@ -95,31 +95,52 @@ def _check_feeder(units: Sequence[Unit], lines: Sequence[FeederLine]) -> None:
                                  "the network runs one control period")
 
 
+def _bus_paths(lines: Sequence[FeederLine]) -> np.ndarray:
+    """Return (1 + lines, 1 + lines): row 1 + b marks the impedances on bus b's path to the emf (row 0: bus -1).
+
+    Column 0 is the Thevenin impedance (on every path), column 1 + j line j.
+    """
+    paths = np.zeros((1 + len(lines), 1 + len(lines)))
+    paths[:, 0] = 1.0
+    for bus in range(len(lines)):
+        walk = bus
+        while walk >= 0:
+            paths[1 + bus, 1 + walk] = 1.0
+            walk = lines[walk].parent
+    return paths
+
+
 def path_matrix(units: Sequence[Unit], lines: Sequence[FeederLine]) -> np.ndarray:
     """Return the path matrix ``P``, shape (1 + lines, units): which impedances each unit's current flows through.
 
     Row 0 is the Thevenin impedance (every unit), row 1 + b line b (the units at bus b and downstream of it).
     """
     _check_feeder(units, lines)
-    p = np.zeros((1 + len(lines), len(units)))
-    for k, unit in enumerate(units):
-        p[0, k] = 1.0
-        bus = unit.bus
-        while bus >= 0:
-            p[1 + bus, k] = 1.0
-            bus = lines[bus].parent
-    return p
+    return _bus_paths(lines)[[unit.bus + 1 for unit in units]].T
 
 
-def network_matrices(units: Sequence[Unit], lines: Sequence[FeederLine] = (), l_th: float = 0.0,
-                     r_th: float = 0.0) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """Return ``(A, B, C, D)`` of the network, SI units.
+@dataclass(frozen=True)
+class NetworkModel:
+    """The network's matrices (:func:`network_matrices`) and every bus voltage, ``v_bus = bus_c x + bus_d v_th``.
 
-    States ``[i_l, v_c, i_inv]`` of unit 0, then of unit 1, ... (3N); inputs ``[v_inv of each unit, v_th]`` (N + 1);
-    outputs :data:`UNIT_OUTPUTS` of unit 0, then of unit 1, ... (4N). Shapes (3N, 3N), (3N, N+1), (4N, 3N), (4N, N+1).
+    ``bus_c`` (1 + lines, 3N) and ``bus_d`` (1 + lines,): row 0 the source's terminals (bus -1), row 1 + b bus b.
     """
+
+    a: np.ndarray
+    b: np.ndarray
+    c: np.ndarray
+    d: np.ndarray
+    bus_c: np.ndarray
+    bus_d: np.ndarray
+
+
+def network_model(units: Sequence[Unit], lines: Sequence[FeederLine] = (), l_th: float = 0.0,
+                  r_th: float = 0.0) -> NetworkModel:
+    """Return the network's state-space model and its bus voltages (see :func:`network_matrices`)."""
     check_grid_impedance(l_th, r_th)
-    p = path_matrix(units, lines)
+    _check_feeder(units, lines)
+    paths = _bus_paths(lines)
+    p = paths[[unit.bus + 1 for unit in units]].T
     n = len(units)
     l_line = np.array([l_th, *(line.l_h for line in lines)])
     r_line = np.array([r_th, *(line.r_ohm for line in lines)])
@@ -136,43 +157,32 @@ def network_matrices(units: Sequence[Unit], lines: Sequence[FeederLine] = (), l_
     a[np.ix_(i_g, v_c)] = m_inv
     a[np.ix_(i_g, i_g)] = -m_inv @ r
     b[i_g, n] = -m_inv @ np.ones(n)
-    # The bus voltages: v_bus = 1 v_th + P' (L_line P di/dt + R_line P i), the drops along each unit's path.
-    drop_l, drop_r = p.T @ np.diag(l_line) @ p, p.T @ np.diag(r_line) @ p
+    # Each bus's voltage: the emf plus the drops along its path, L_j d(P_j i)/dt + R_j P_j i for the lines j on it.
+    drop_l, drop_r = (paths * l_line) @ p, (paths * r_line) @ p
+    bus_c = drop_l @ a[i_g, :]
+    bus_c[:, i_g] += drop_r
+    bus_d = 1.0 + drop_l @ b[i_g, n]
+    # A unit's v_pcc is its bus's voltage; no bridge feeds through to it (the bridges drive the i_l rows only).
     c, d = np.zeros((4 * n, 3 * n)), np.zeros((4 * n, n + 1))
     rows = {name: np.arange(n) * 4 + j for j, name in enumerate(UNIT_OUTPUTS)}
     c[rows["i_inv"], i_g] = 1.0
     c[rows["i_l"], i_l] = 1.0
     c[rows["v_c"], v_c] = 1.0
-    c[np.ix_(rows["v_pcc"], np.arange(3 * n))] = drop_l @ a[i_g, :]
-    c[np.ix_(rows["v_pcc"], i_g)] += drop_r
-    d[rows["v_pcc"], :] = drop_l @ b[i_g, :]
-    d[rows["v_pcc"], n] += 1.0
-    return a, b, c, d
+    own_bus = [unit.bus + 1 for unit in units]
+    c[rows["v_pcc"], :] = bus_c[own_bus]
+    d[rows["v_pcc"], n] = bus_d[own_bus]
+    return NetworkModel(a, b, c, d, bus_c, bus_d)
 
 
-def bus_voltage(units: Sequence[Unit], lines: Sequence[FeederLine], l_th: float, r_th: float,
-                bus: int) -> tuple[np.ndarray, float]:
-    """Return ``(c, d)`` with ``v_bus = c . x + d v_th`` (V) at ``bus`` (-1: the source's terminals).
+def network_matrices(units: Sequence[Unit], lines: Sequence[FeederLine] = (), l_th: float = 0.0,
+                     r_th: float = 0.0) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Return ``(A, B, C, D)`` of the network, SI units.
 
-    ``x`` is the state of :func:`network_matrices` for ``units`` (3N; none: ``v_bus = v_th``). The bus voltage is the
-    emf plus the drops along the bus's path of the currents the lines carry.
+    States ``[i_l, v_c, i_inv]`` of unit 0, then of unit 1, ... (3N); inputs ``[v_inv of each unit, v_th]`` (N + 1);
+    outputs :data:`UNIT_OUTPUTS` of unit 0, then of unit 1, ... (4N). Shapes (3N, 3N), (3N, N+1), (4N, 3N), (4N, N+1).
     """
-    n = len(units)
-    if n == 0:
-        return np.zeros(0), 1.0
-    a, b, _, _ = network_matrices(units, lines, l_th, r_th)
-    p = path_matrix(units, lines)
-    on_path = np.zeros(1 + len(lines))
-    on_path[0] = 1.0
-    while bus >= 0:
-        on_path[1 + bus] = 1.0
-        bus = lines[bus].parent
-    l_line = np.array([l_th, *(line.l_h for line in lines)]) * on_path
-    r_line = np.array([r_th, *(line.r_ohm for line in lines)]) * on_path
-    i_g = np.arange(n) * 3 + 2
-    c = (l_line @ p) @ a[i_g, :]
-    c[i_g] += r_line @ p
-    return c, 1.0 + float((l_line @ p) @ b[i_g, n])
+    model = network_model(units, lines, l_th, r_th)
+    return model.a, model.b, model.c, model.d
 
 
 class NetworkPlant:
@@ -224,8 +234,7 @@ class NetworkPlant:
         """Close unit ``k``'s breaker now: it joins with no current and ``v_c`` at its bus voltage (pre-charged)."""
         if self.connected[k]:
             raise ParameterError(f"unit {k} is connected already")
-        v_bus = self._bus_voltages()[k]
-        self._x[3 * k:3 * k + 3] = (0.0, v_bus, 0.0)
+        self._x[3 * k:3 * k + 3] = (0.0, self._bus_voltage(self.units[k].bus), 0.0)
         self.connected[k] = True
         self._rebuild()
 
@@ -235,10 +244,11 @@ class NetworkPlant:
         self._rows = np.concatenate([np.arange(3 * k, 3 * k + 3) for k in self._on]) if self._on.size else \
             np.zeros(0, dtype=int)
         on_units = [self.units[k] for k in self._on]
-        self._bus_rows = [bus_voltage(on_units, self.lines, self.l_th, self.r_th, unit.bus) for unit in self.units]
-        if not on_units:
+        if not on_units:  # every bus at the emf
+            self._bus_c, self._bus_d = np.zeros((1 + len(self.lines), 0)), np.ones(1 + len(self.lines))
             return
-        a, b, self._c, self._d = network_matrices(on_units, self.lines, self.l_th, self.r_th)
+        model = network_model(on_units, self.lines, self.l_th, self.r_th)
+        a, b, self._c, self._d, self._bus_c, self._bus_d = model.a, model.b, model.c, model.d, model.bus_c, model.bus_d
         n, ts = len(on_units), self._ts
         self._phi, gamma0, gamma1 = van_loan(a, b, ts)
         self._gamma_bridges, self._gamma_th0, self._gamma_th1 = gamma0[:, :n], gamma0[:, n], gamma1[:, n]
@@ -263,9 +273,9 @@ class NetworkPlant:
         """Simulation time of the current sample, s: ``step_index ts - time_origin``."""
         return self.step_index * self._ts - self.time_origin
 
-    def _bus_voltages(self) -> list[float]:
-        v_th, x = self.grid.value(), self._x[self._rows]
-        return [float(c @ x + d * v_th) for c, d in self._bus_rows]
+    def _bus_voltage(self, bus: int) -> float:
+        """Return the voltage of ``bus`` now (V; -1: the source's terminals)."""
+        return float(self._bus_c[bus + 1] @ self._x[self._rows] + self._bus_d[bus + 1] * self.grid.value())
 
     def measure(self) -> list[Measurement]:
         """Return each unit's samples at the current time (its ``v_pcc`` is its bus voltage), once per step.
@@ -275,7 +285,10 @@ class NetworkPlant:
         """
         v_th = self.grid.value()
         tripped = bool(self.trip_reason)
-        true = [(0.0, v, 0.0, v) for v in self._bus_voltages()]
+        true: list[tuple[float, float, float, float]] = []
+        for on, unit in zip(self.connected, self.units, strict=True):
+            v_bus = 0.0 if on else self._bus_voltage(unit.bus)  # a connected unit's values come from the model below
+            true.append((0.0, v_bus, 0.0, v_bus))
         if self._on.size:
             y = self._c @ self._x[self._rows] + self._d[:, -1] * v_th
             for j, k in enumerate(self._on):

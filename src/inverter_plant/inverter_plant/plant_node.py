@@ -37,7 +37,7 @@ import copy
 import math
 import sys
 import time
-from typing import Any
+from typing import Any, Protocol
 
 from rcl_interfaces.msg import ParameterType, SetParametersResult
 from rclpy.node import Node
@@ -51,7 +51,7 @@ from gfvsi_common.lockstep import IDLE_S, fast_subscriptions, raw_publish, reade
 from gfvsi_interfaces import schema as io
 from gfvsi_interfaces import wire
 
-from .grid import FREQUENCY_RANGE_HZ, HARMONIC_AMPLITUDE_RANGE, SCALE_RANGE
+from .grid import FREQUENCY_RANGE_HZ, HARMONIC_AMPLITUDE_RANGE, SCALE_RANGE, GridSource
 from .parameters import HARMONIC_ORDERS, ParameterError, load_parameters
 from .simulator import InverterPlant
 
@@ -65,8 +65,19 @@ _HARMONIC_PARAMETERS = {f"harmonic_{order}_{part}": (order, part) for order in H
                         for part in ("amplitude", "phase")}
 
 
-def apply_plant_parameter(plant: InverterPlant, name: str, value: Any) -> bool:
-    """Apply one plant parameter; returns False if ``name`` is not a plant parameter.
+class GridOwner(Protocol):
+    """What holds a Thevenin grid: :class:`InverterPlant`, or a feeder's network (:mod:`.network`) at its head."""
+
+    l_th: float
+    r_th: float
+    grid: GridSource
+
+    def set_grid_impedance(self, l_th: float, r_th: float) -> None:
+        """Change L_Th (H) and R_Th (Ohm)."""
+
+
+def apply_grid_parameter(plant: GridOwner, name: str, value: Any) -> bool:
+    """Apply one grid parameter (``l_th``, ``r_th``, ``grid_*``, ``harmonic_*``); False if ``name`` is not one.
 
     Raises
     ------
@@ -89,7 +100,22 @@ def apply_plant_parameter(plant: InverterPlant, name: str, value: Any) -> bool:
         amplitude = value if part == "amplitude" else harmonic.amplitude
         phase = value if part == "phase" else harmonic.phase
         plant.grid.set_harmonic(order, amplitude, phase)
-    elif name == "bridge_model":
+    else:
+        return False
+    return True
+
+
+def apply_plant_parameter(plant: InverterPlant, name: str, value: Any) -> bool:
+    """Apply one plant parameter; returns False if ``name`` is not a plant parameter.
+
+    Raises
+    ------
+    ParameterError
+        If the value is invalid (the message names the parameter).
+    """
+    if apply_grid_parameter(plant, name, value):
+        return True
+    if name == "bridge_model":
         plant.set_bridge_model(value)
     elif name == "trip_current":
         plant.set_trip_current(value)

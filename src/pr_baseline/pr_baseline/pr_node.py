@@ -19,7 +19,7 @@ from gfvsi_common.controller_node import ControllerNode
 from gfvsi_common.lockstep import run_nodes
 from gfvsi_interfaces import schema as io
 from inverter_plant import load_parameters
-from inverter_plant.identity import check_made_for
+from inverter_plant.identity import unstamped
 
 from .controller import PRController
 from .gains import PRESETS, default_gains_path, load_gains
@@ -47,8 +47,8 @@ class PrNode(ControllerNode):
         params = load_parameters(system_file or None)
         gains_file = gains_file or str(default_gains_path(preset))
         gains = load_gains(gains_file, plant=params)  # refused if made for another inverter
-        if unchecked := check_made_for(gains.plant, params, gains_file):
-            self.get_logger().warning(unchecked)
+        if gains.plant is None:  # the loader refused a stamp of another inverter; none cannot be checked
+            self.get_logger().warning(unstamped(gains_file))
         self.controller = PRController(gains, params.omega0, params.ts, params.v_dc, c_f=params.c_f)
         self.get_logger().info(
             f"{preset}: gains {gains_file}: kp {self.controller.gains.kp:g} Ohm, active damping "
