@@ -6,7 +6,7 @@ PYTHON ?= python3.11
 VENV := .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.gfvsi-installed
-PACKAGES := src/gfvsi_interfaces src/gfvsi_common src/inverter_plant src/pll_refgen src/hinf_controller src/pr_baseline src/gfvsi_bringup src/gfvsi_testing
+PACKAGES := src/gfvsi_interfaces src/gfvsi_common src/inverter_plant src/pll_refgen src/hinf_controller src/pr_baseline src/predictive_control src/gfvsi_bringup src/gfvsi_testing
 # ament_index look-ups (the RMW implementation, message type support) search AMENT_PREFIX_PATH.
 export AMENT_PREFIX_PATH := $(abspath $(VENV))
 export ROS_AUTOMATIC_DISCOVERY_RANGE := LOCALHOST
