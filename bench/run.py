@@ -26,6 +26,7 @@ from bench_hinf_runtime import bench_runtime
 from bench_make_run import bench_make_run
 from bench_pll import bench_pll
 from bench_pr import bench_controller
+from bench_predictive import bench_controllers as bench_predictive
 from bench_recorder import bench_recorder
 from bench_sweep import bench_loop_figures, bench_loop_throughput, bench_scr_boundary
 
@@ -159,6 +160,8 @@ def main(argv: list[str] | None = None) -> int:
         ("PLL + reference in process", bench_pll),
         ("H-infinity runtime controller", bench_runtime),
         ("PR controller", bench_controller),
+        ("deadbeat and MPC controllers, us per step in closed loop, PR as yardstick (MPC budget 200)",
+         bench_predictive),
         ("H-infinity design pipeline, s per stage", bench_pipeline),
         ("bag recorder", bench_recorder),
         ("bag analysis of a 1 s bag", bench_analysis),
