@@ -3,7 +3,7 @@
 <package format="3">
   <name>gfvsi_common</name>
   <version>0.1.0</version>
-  <description>Shared node infrastructure of the gfvsi graph: the lean lockstep loop, the controller-node base, config helpers and errors.</description>
+  <description>Shared node infrastructure of the gfvsi graph: the lean lockstep loop, the controller protocol, registry and node base, config helpers and errors.</description>
   <maintainer email="maintainers@gfvsi.dev">gfvsi maintainers</maintainer>
   <license>Apache-2.0</license>
 

@@ -16,6 +16,7 @@ setup(
     zip_safe=True,
     maintainer='gfvsi maintainers',
     maintainer_email='maintainers@gfvsi.dev',
-    description='Shared node infrastructure of gfvsi: lockstep loop, controller-node base, config helpers, errors.',
+    description=('Shared node infrastructure of gfvsi: lockstep loop, controller protocol, registry and node base, '
+                 'config helpers, errors.'),
     license='Apache-2.0',
 )
