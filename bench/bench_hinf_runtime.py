@@ -6,6 +6,7 @@ import time
 
 import numpy as np
 
+from gfvsi_common.controller import Sensed, apply_step
 from hinf_controller.design_file import PRESETS, Design, default_design_path, load_design
 from hinf_controller.runtime import StateSpaceController
 
@@ -19,15 +20,16 @@ def _design(order: int, ts: float = 5e-5) -> Design:
 
 
 def _time_steps(controller: StateSpaceController, steps: int) -> float:
-    step = controller.step
+    """Microseconds per step as the node runs it: the step's samples, compute, the clip, update."""
     start = time.perf_counter()
     for k in range(steps):
-        step(0.001 * (k % 7), 0.0)
+        apply_step(controller, Sensed(k, k * 5e-5, 0.0, 0.0, 0.0, 0.0, 0.001 * (k % 7)), 500.0)
     return (time.perf_counter() - start) / steps * 1e6
 
 
 def bench_runtime(orders: tuple[int, ...] = (2, 4, 6, 8, 11, 16), steps: int = 20000, repeats: int = 3) -> dict:
-    """Microseconds per :meth:`StateSpaceController.step` for each back-end and controller order (best of repeats).
+    """Microseconds per step (:func:`gfvsi_common.controller.apply_step`) for each back-end and controller order
+    (best of repeats).
 
     Returns
     -------
@@ -40,13 +42,13 @@ def bench_runtime(orders: tuple[int, ...] = (2, 4, 6, 8, 11, 16), steps: int = 2
     for order in orders:
         design = _design(order)
         for backend in ("python", "numpy"):
-            controller = StateSpaceController(design, v_limit=500.0, backend=backend)
+            controller = StateSpaceController(design, backend=backend)
             result[backend][order] = min(_time_steps(controller, steps) for _ in range(repeats))
-        result["auto_backend"][order] = StateSpaceController(design, v_limit=500.0).backend
-    auto = StateSpaceController(_design(11), v_limit=500.0)
+        result["auto_backend"][order] = StateSpaceController(design).backend
+    auto = StateSpaceController(_design(11))
     result["us_per_step_order_11"] = min(_time_steps(auto, steps) for _ in range(repeats))
     for preset in PRESETS:
-        shipped = StateSpaceController(load_design(default_design_path(preset)), v_limit=500.0)
+        shipped = StateSpaceController(load_design(default_design_path(preset)))
         result[f"us_per_step_{preset}"] = min(_time_steps(shipped, steps) for _ in range(repeats))
     return result
 

@@ -15,15 +15,16 @@ import tempfile
 import time
 from pathlib import Path
 
+from gfvsi_bringup.nodes import PRESETS
 from gfvsi_bringup.scenario import shipped_scenario
 from gfvsi_bringup.scenario_file import load_scenario_file
 from gfvsi_tools.in_process import simulate_scenario
+from gfvsi_tools.presets import has_lti
 from gfvsi_tools.sweep import load_sweep, run_sweep
 from gfvsi_tools.sweep.cli import write_results
 from gfvsi_tools.sweep.evaluate import loop_figures
 
 SPEC = Path(__file__).resolve().parents[1] / "scripts" / "sweeps" / "scr_boundary.yaml"
-PRESETS = ("hinf", "hinf_paper", "pr", "pr_paper", "pr_paper_il")
 
 
 def bench_loop_throughput() -> dict[str, float]:
@@ -42,7 +43,7 @@ def bench_loop_figures(cases: int = 20) -> dict[str, float]:
     """Milliseconds per case of the loop figures (stability, |S_i| peak, margins, damping), median and worst."""
     sweep = load_sweep(SPEC)
     out: dict[str, float] = {}
-    for preset in PRESETS:
+    for preset in (preset for preset in PRESETS if has_lti(preset)):
         loop_figures(sweep, preset, sweep.cases[0].values)  # the controller's LTI form is loaded once per process
         times = []
         for case in sweep.cases[:: max(1, len(sweep.cases) // cases)]:

@@ -58,23 +58,10 @@ BOX_R_TH = (0.0, 0.025, 0.05)
 TAIL_S = 2.0 / 60.0
 
 
-class _Candidate:
-    """A ``build_controller`` back-end for a design that is not shipped (the same adapter as preset ``hinf``)."""
-
-    def __init__(self, design: Design, params: SystemParameters) -> None:
-        self.controller = StateSpaceController(design, v_limit=params.v_dc)
-
-    def step(self, i_ref: float, sample) -> float:
-        return self.controller.step(i_ref, sample.i_inv, sample.v_pcc)
-
-    def track(self, v_applied: float, i_ref: float, sample) -> None:
-        self.controller.track(v_applied, i_ref, sample.i_inv, sample.v_pcc)
-
-
 def segments(params: SystemParameters, case: str, preset: str, design: Design | None = None) -> list[dict]:
     """Per segment after the warm-up: RMS error %, tail %, TDD %, saturation %, tripped (``design`` replaces hinf)."""
     def chosen(name: str, p: SystemParameters) -> object:
-        return _Candidate(design, p) if design is not None and name == "hinf" else build_controller(name, p)
+        return StateSpaceController(design) if design is not None and name == "hinf" else build_controller(name, p)
 
     saved = in_process.build_controller
     in_process.build_controller = chosen

@@ -18,12 +18,12 @@ from tempfile import TemporaryDirectory
 import numpy as np
 import yaml
 
-import gfvsi_tools.presets as presets
+import gfvsi_tools.in_process as in_process
 from gfvsi_bringup.scenario import shipped_scenario
 from gfvsi_bringup.scenario_file import load_scenario_file
 from gfvsi_common.config import shipped_config
+from gfvsi_common.controller import Sensed, apply_step
 from gfvsi_tools.analysis.pipeline import analyse_run
-from gfvsi_tools.in_process import simulate_scenario
 from hinf_controller.design_file import default_design_path, load_design
 from hinf_controller.runtime import StateSpaceController
 from inverter_plant import load_parameters
@@ -31,18 +31,21 @@ from inverter_plant import load_parameters
 
 def measure(system: Path, design_file: Path, jump_t_s: float = 0.10, tail_cycles: float = 2.0) -> str:
     params = load_parameters(system)
-    shipped = presets.default_design_path
-    presets.default_design_path = lambda preset: str(design_file) if preset == "hinf" else shipped(preset)
+    shipped = in_process.build_controller
+    in_process.build_controller = lambda preset, p: (StateSpaceController(load_design(design_file, plant=p))
+                                                  if preset == "hinf" else shipped(preset, p))
     try:
         parts = []
         for case in ("case3", "case4_weak_grid"):
             scenario = dataclasses.replace(load_scenario_file(shipped_scenario(f"{case}.yaml"), "hinf"), system=system)
-            run = simulate_scenario(scenario, params=params)
+            run = in_process.simulate_scenario(scenario, params=params)
             data = run.data
-            controller = StateSpaceController(load_design(design_file, plant=params), v_limit=params.v_dc)
+            controller = StateSpaceController(load_design(design_file, plant=params))
             estimate, weak = [], []
-            for i_ref, i_inv, v_pcc in zip(data.i_ref.tolist(), data.i_inv.tolist(), data.v_pcc.tolist(), strict=True):
-                controller.step(i_ref, i_inv, v_pcc)  # the loop's own controller, replayed on its inputs
+            for k, (i_ref, i_inv, v_pcc) in enumerate(zip(data.i_ref.tolist(), data.i_inv.tolist(),
+                                                          data.v_pcc.tolist(), strict=True)):
+                # the loop's own controller, replayed on its inputs
+                apply_step(controller, Sensed(k, data.t[k], i_inv, v_pcc, 0.0, 0.0, i_ref), params.v_dc)
                 estimate.append(controller.estimator.l_th_h or np.nan)
                 weak.append(controller.weak_grid)
             tails, ends = [], []
@@ -63,7 +66,7 @@ def measure(system: Path, design_file: Path, jump_t_s: float = 0.10, tail_cycles
             parts.append(text)
         return "; ".join(parts)
     finally:
-        presets.default_design_path = shipped
+        in_process.build_controller = shipped
 
 
 def main(argv: list[str]) -> None:

@@ -41,7 +41,8 @@ def test_the_c_backend_runs_the_scenario_as_the_python_runtime(tmp_path: Path,
         result = run_scenario(scenario, tmp_path / backend, show=lambda _line: None, udp_only=True, backend=backend)
         runs[backend] = read_run(result.bag)
         log = (result.out / "logs" / "hinf_controller.log").read_text()
-        assert f"backend {'c float32' if backend == 'c' else 'numpy'}" in log
+        built = "CStateSpaceController" if backend == "c" else "StateSpaceController"
+        assert f", {built} reading " in log and f"backend {backend}, c_real float32;" in log
         switches[backend] = [int(step) for step in SWITCH.findall(log)]
     assert list((tmp_path / "cache" / "c_backend").glob("*/libhinf_controller_float32_*.so")), "built in the cache"
     python, c = runs["python"], runs["c"]

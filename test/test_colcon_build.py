@@ -51,7 +51,8 @@ def test_colcon_build_installs_the_executables_and_one_runs(tmp_path: Path) -> N
             assert path.is_file() and os.access(path, os.X_OK), f"{path} missing or not executable"
     assert "plant_node" in console_scripts("inverter_plant")
     for spec in NODES.values():  # each node's params file, where ros2 launch finds it
-        assert (install / spec.package / "share" / spec.package / "config" / spec.params_file.name).is_file()
+        package = spec.config_package or spec.package
+        assert (install / package / "share" / package / "config" / spec.params_file.name).is_file()
 
     # What `source install/setup.bash` provides: the installed packages first on the path and in the index.
     site = [str(p) for p in sorted(install.glob("*/lib/python3.11/site-packages"))]

@@ -11,12 +11,13 @@ import numpy as np
 import pytest
 
 from gfvsi_bringup.graph_client import GraphClient
+from gfvsi_bringup.nodes import NODES
 from gfvsi_bringup.processes import Graph
+from gfvsi_common import registry
+from gfvsi_common.controller import Controller, Sensed, apply_step
 from gfvsi_interfaces import schema as io
-from gfvsi_interfaces.schema import Measurement
 from gfvsi_testing.waits import spin_until_collected
-from hinf_controller.design_file import load_design
-from hinf_controller.hinf_node import default_design_path
+from hinf_controller.design_file import default_design_path, load_design
 from hinf_controller.runtime import StateSpaceController
 from inverter_plant import load_parameters
 from inverter_plant.simulator import InverterPlant
@@ -31,27 +32,24 @@ N_STEPS = 2000  # 0.1 s
 P_REF, Q_REF = 10450.0, 3430.0  # 11 kVA at pf 0.95
 
 
-def hinf_law() -> Callable[[float, Measurement], float]:
-    controller = StateSpaceController(load_design(default_design_path(), PARAMS.ts), v_limit=PARAMS.v_dc)
-    return lambda i_ref, sample: controller.step(i_ref, sample.i_inv, sample.v_pcc)
+def hinf_law() -> Controller:
+    return StateSpaceController(load_design(default_design_path(), PARAMS.ts))
 
 
-def pr_law(preset: str = "pr") -> Callable[[float, Measurement], float]:
-    controller = PRController(load_gains(default_gains_path(preset)), PARAMS.omega0, PARAMS.ts, PARAMS.v_dc,
-                              c_f=PARAMS.c_f)
-    return lambda i_ref, sample: controller.step(i_ref, sample.i_inv, sample.v_pcc, sample.i_l)
+def pr_law(preset: str = "pr") -> Controller:
+    return PRController(load_gains(default_gains_path(preset)), PARAMS.omega0, PARAMS.ts, c_f=PARAMS.c_f)
 
 
-# name -> (module, law, the node's preset, the tracking bound in % of rated RMS below); pr_paper_il: the node hands
+# preset -> (its controller built by hand, the tracking bound in % of rated RMS below); pr_paper_il: the node hands
 # the system's C_f to the correction, and the paper's recipe leaves 1.8 % in steady state (v_c is not v_pcc)
-CONTROLLERS = {
-    "hinf": ("hinf_controller.hinf_node", hinf_law, "hinf", 1.0),
-    "pr": ("pr_baseline.pr_node", pr_law, "pr", 1.0),
-    "pr_paper_il": ("pr_baseline.pr_node", lambda: pr_law("pr_paper_il"), "pr_paper_il", 3.0),
+CONTROLLERS: dict[str, tuple[Callable[[], Controller], float]] = {
+    "hinf": (hinf_law, 1.0),
+    "pr": (pr_law, 1.0),
+    "pr_paper_il": (lambda: pr_law("pr_paper_il"), 3.0),
 }
 
 
-def in_process(law: Callable[[float, Measurement], float], steps: int) -> tuple[np.ndarray, ...]:
+def in_process(controller: Controller, steps: int) -> tuple[np.ndarray, ...]:
     """The same loop without ROS: plant, PLL + reference generator one step ahead, the controller.
 
     Returns i_inv, i_ref (0 at step 0) and v_inv per step.
@@ -66,7 +64,7 @@ def in_process(law: Callable[[float, Measurement], float], steps: int) -> tuple[
     for k in range(steps):
         sample = plant.measure()
         i_inv[k], i_ref[k] = sample.i_inv, reference_next
-        v_inv[k] = law(i_ref[k], sample)
+        v_inv[k] = apply_step(controller, Sensed.of(sample, i_ref[k]), PARAMS.v_dc)
         theta, v_rms, freq = pll.step(sample.v_pcc)
         reference_next = generator.i_ref_next(theta, v_rms, freq)
         plant.advance(held)
@@ -76,13 +74,15 @@ def in_process(law: Callable[[float, Measurement], float], steps: int) -> tuple[
 
 @pytest.mark.parametrize("name", sorted(CONTROLLERS))
 def test_controller_node_closes_the_loop_over_dds(tmp_path: Path, name: str) -> None:
-    module, law, preset, bound_pct = CONTROLLERS[name]
+    law, bound_pct = CONTROLLERS[name]
+    row = registry.preset(name)
+    spec = NODES[row.node]  # the one controller node, under the preset's node name
     with Graph(tmp_path, udp_only=True) as graph:
         # Every writer waits for its readers (volatile QoS): measurement -> refgen, controller, this client;
         # reference -> controller, client; command -> plant, the controller itself, client.
         graph.start("plant", "inverter_plant.plant_node", {"run_until_step": 0, "min_readers": 3})
         graph.start("refgen", "pll_refgen.refgen_node", {"p_ref": P_REF, "q_ref": Q_REF, "min_readers": 2})
-        graph.start(name, module, {"min_readers": 3, "preset": preset})
+        graph.start(name, spec.module, {"min_readers": 3, "preset": name}, arguments=spec.arguments)
         with GraphClient(graph.domain_id, collect=True) as client:
             client.spin_until(lambda: client.held_at(0), 30.0, "the plant to hold at step 0", graph.first_death)
             # Release the plant only once every endpoint is discovered: the controller publishes its first command
@@ -101,7 +101,7 @@ def test_controller_node_closes_the_loop_over_dds(tmp_path: Path, name: str) -> 
             measurements, references, commands = client.measurements, client.references, client.commands
 
     assert [c.step for c in commands] == list(range(N_STEPS))  # one per measurement, in order
-    assert all(c.t == pytest.approx(c.step * PARAMS.ts, rel=1e-12) and c.controller == io.CONTROLLER_IDS[name]
+    assert all(c.t == pytest.approx(c.step * PARAMS.ts, rel=1e-12) and c.controller == row.command_id
                for c in commands)
     assert [m.step for m in measurements] == list(range(N_STEPS))
 

@@ -9,11 +9,13 @@ import numpy as np
 import pytest
 
 from gfvsi_bringup.graph_client import GraphClient
+from gfvsi_bringup.nodes import NODES
 from gfvsi_bringup.processes import Graph
+from gfvsi_common import registry
+from gfvsi_common.controller import Sensed, apply_step
 from gfvsi_interfaces import schema as io
 from gfvsi_testing.waits import spin_until_collected
-from hinf_controller.design_file import load_design
-from hinf_controller.hinf_node import default_design_path
+from hinf_controller.design_file import default_design_path, load_design
 from hinf_controller.runtime import StateSpaceController
 from inverter_plant import load_parameters
 from inverter_plant.simulator import InverterPlant
@@ -27,7 +29,8 @@ SWAP_STEP = 2000  # 0.1 s of H-infinity
 END_STEP = 3000  # then 0.05 s of PR
 TWO_CYCLES = 667  # steps in 2 cycles of 60 Hz (666.7)
 P_REF, Q_REF = 10450.0, 3430.0  # 11 kVA at pf 0.95
-HINF_ID, PR_ID = io.CONTROLLER_IDS["hinf"], io.CONTROLLER_IDS["pr"]
+HINF, PR = registry.preset("hinf"), registry.preset("pr")
+HINF_ID, PR_ID = HINF.command_id, PR.command_id
 
 
 def in_process(steps: int, swap_step: int | None) -> tuple[np.ndarray, np.ndarray]:
@@ -40,19 +43,17 @@ def in_process(steps: int, swap_step: int | None) -> tuple[np.ndarray, np.ndarra
     pll = SogiPll.from_settings(config.pll, PARAMS.ts, PARAMS.f0, PARAMS.v_rms)
     generator = ReferenceGenerator(PARAMS, config.reference)
     generator.set_power(P_REF, Q_REF)
-    hinf = StateSpaceController(load_design(default_design_path(), PARAMS.ts), v_limit=PARAMS.v_dc)
-    pr = PRController(load_gains(), PARAMS.omega0, PARAMS.ts, PARAMS.v_dc)
+    hinf = StateSpaceController(load_design(default_design_path(), PARAMS.ts))
+    pr = PRController(load_gains(), PARAMS.omega0, PARAMS.ts)
     i_inv, v_inv = np.zeros(steps), np.zeros(steps)
     i_ref, held = 0.0, 0.0
     for k in range(steps):
         m = plant.measure()
         i_inv[k] = m.i_inv
-        if swap_step is None or k < swap_step:
-            v_inv[k] = hinf.step(i_ref, m.i_inv, m.v_pcc)
-            pr.track(v_inv[k], i_ref, m.i_inv, m.v_pcc, m.i_l)
-        else:
-            v_inv[k] = pr.step(i_ref, m.i_inv, m.v_pcc, m.i_l)
-            hinf.track(v_inv[k], i_ref, m.i_inv, m.v_pcc)
+        sensed = Sensed.of(m, i_ref)
+        active, tracking = (hinf, pr) if swap_step is None or k < swap_step else (pr, hinf)
+        v_inv[k] = apply_step(active, sensed, PARAMS.v_dc)
+        apply_step(tracking, sensed, PARAMS.v_dc, v_inv[k])
         theta, v_rms, freq = pll.step(m.v_pcc)
         i_ref = generator.i_ref_next(theta, v_rms, freq)
         plant.advance(held)
@@ -70,8 +71,9 @@ def test_swap_from_hinf_to_pr_at_rated_power_is_bumpless(tmp_path: Path, ahead: 
         # reference -> both controllers, client; command -> plant, both controllers, client.
         graph.start("plant", "inverter_plant.plant_node", {"run_until_step": 0, "min_readers": 4})
         graph.start("refgen", "pll_refgen.refgen_node", {"p_ref": P_REF, "q_ref": Q_REF, "min_readers": 3})
-        graph.start("hinf", "hinf_controller.hinf_node", {"active": True, "min_readers": 4})
-        graph.start("pr", "pr_baseline.pr_node", {"active": False, "min_readers": 4})
+        for name, row, active in (("hinf", HINF, True), ("pr", PR, False)):
+            spec = NODES[row.node]
+            graph.start(name, spec.module, {"active": active, "min_readers": 4}, arguments=spec.arguments)
 
         with GraphClient(graph.domain_id, collect=True) as client:
             references, commands = client.references, client.commands
@@ -88,8 +90,8 @@ def test_swap_from_hinf_to_pr_at_rated_power_is_bumpless(tmp_path: Path, ahead: 
             # so that nothing DDS still delivers of the steps before moves the swap); at the gate by hand, once
             # each has handled every measurement, whichever node is behind.
             at = {"active_from_step": SWAP_STEP} if ahead else {}
-            client.set_parameters("hinf_controller", {"active": False, **at})
-            client.set_parameters("pr_baseline", {"active": True, **at})
+            client.set_parameters(HINF.node, {"active": False, **at})
+            client.set_parameters(PR.node, {"active": True, **at})
             client.run_to(END_STEP, 60.0, graph.first_death)
             spin_until_collected(client, lambda: len(commands) >= END_STEP and len(client.measurements) >= END_STEP,
                                  "a command per measurement", graph.first_death)

@@ -1,5 +1,6 @@
 """Each package's package.xml declares exactly what its Python code imports, as rosdep keys, so rosdep installs and
-colcon orders what a package needs, and nothing it does not."""
+colcon orders what a package needs, and nothing it does not; gfvsi_bringup also the packages of the controller
+presets its shipped scenarios and feeders run (found through the registry, not imported)."""
 
 from __future__ import annotations
 
@@ -9,6 +10,9 @@ import xml.etree.ElementTree as ET
 from pathlib import Path
 
 import pytest
+import yaml
+
+from gfvsi_common import registry
 
 SRC = Path(__file__).resolve().parents[1] / "src"
 PACKAGES = sorted(path.parent.name for path in SRC.glob("*/package.xml"))
@@ -39,6 +43,17 @@ def imported(package: str) -> set[str]:
     return {name for name in names if name not in sys.stdlib_module_names} - {package}
 
 
+def scenario_packages() -> set[str]:
+    """The packages of the presets gfvsi_bringup's shipped scenarios and feeders name (their rows' factories')."""
+    named: set[str] = set()
+    for file in (SRC / "gfvsi_bringup" / "scenarios").glob("*.yaml"):
+        data = yaml.safe_load(file.read_text())
+        named.update(data.get("controllers") or [data["controller"]])
+    for file in (SRC / "gfvsi_bringup" / "feeders").glob("*.yaml"):
+        named.update(unit["preset"] for unit in yaml.safe_load(file.read_text())["units"])
+    return {registry.preset(name).factory.__module__.split(".")[0] for name in named}
+
+
 def key(name: str) -> str:
     if name in PACKAGES or name in ROS_PACKAGES:
         return name
@@ -51,7 +66,8 @@ def test_package_xml_declares_exactly_what_the_package_imports(package: str) -> 
     manifest = ET.parse(SRC / package / "package.xml").getroot()
     assert manifest.get("format") == "3" and manifest.findtext("name") == package
     run = {element.text for tag in ("depend", "exec_depend") for element in manifest.iter(tag)}
-    assert run == {key(name) for name in imported(package)}
+    data = scenario_packages() if package == "gfvsi_bringup" else set()
+    assert run == {key(name) for name in imported(package)} | data
     assert "python3-pytest" in {element.text for element in manifest.iter("test_depend")}
 
 

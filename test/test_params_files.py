@@ -23,17 +23,11 @@ from std_srvs.srv import Trigger
 from gfvsi_bringup.graph_client import GraphClient
 from gfvsi_bringup.nodes import NODES, NodeSpec
 from gfvsi_bringup.processes import Graph, claim_domain_id
-from gfvsi_bringup.recorder import BagRecorder
 from gfvsi_interfaces import schema as io
-from hinf_controller.hinf_node import HinfNode
-from inverter_plant.plant_node import PlantNode
-from pll_refgen.refgen_node import RefgenNode
-from pr_baseline.pr_node import PrNode
+from hinf_controller.preset import NODE as HINF_NODE
+from pr_baseline.preset import NODE as PR_NODE
 
-NODE_CLASSES: dict[str, Callable[..., Node]] = {
-    io.PLANT_NODE: PlantNode, io.REFGEN_NODE: RefgenNode, io.HINF_NODE: HinfNode, io.PR_NODE: PrNode,
-    io.RECORDER_NODE: BagRecorder,
-}
+NODE_CLASSES: dict[str, Callable[..., Node]] = {name: spec.load() for name, spec in NODES.items()}
 ROS_OWN = {"use_sim_time", "start_type_description_service"}  # what rclpy declares on every node
 # A commented-out entry: the parameter takes its default from a file the node reads (or only reports a value).
 COMMENTED = re.compile(r" {4}# ([a-z0-9_]+): (.+)")
@@ -41,8 +35,8 @@ COMMENTED = re.compile(r" {4}# ([a-z0-9_]+): (.+)")
 CHANGES: dict[str, dict[str, Any]] = {
     io.PLANT_NODE: {"l_th": 1.0e-4, "run_until_step": 0, "time_origin": 0.01, "trip_current": 100.0},
     io.REFGEN_NODE: {"p_ref": 5000.0, "q_ref": -1000.0, "damping": 0.8},
-    io.HINF_NODE: {"preset": "hinf_paper", "active": False},
-    io.PR_NODE: {"preset": "pr_paper", "min_readers": 2},
+    HINF_NODE: {"preset": "hinf_paper", "active": False},
+    PR_NODE: {"preset": "pr_paper", "min_readers": 2},
     io.RECORDER_NODE: {},
 }
 
@@ -68,7 +62,8 @@ def write_params(path: Path, values: dict[str, Any]) -> Path:
 def test_rclpy_reads_the_shipped_file(name: str) -> None:
     spec = NODES[name]
     values, commented = entries(spec)
-    assert spec.params_file.parent.name == "config" and spec.params_file.parent.parent.name == spec.package
+    package = spec.config_package or spec.package
+    assert spec.params_file.parent.name == "config" and spec.params_file.parent.parent.name == package
     # The /** key is rclpy's wildcard: parameter_dict_from_yaml_file takes it when asked to.
     read = parameter_dict_from_yaml_file(str(spec.params_file), use_wildcard=True)
     assert {key: Parameter.from_parameter_msg(message).value for key, message in read.items()} == values
@@ -107,7 +102,7 @@ def test_each_node_takes_its_params_file_and_a_changed_copy(tmp_path: Path) -> N
             # A namespace per node: none finds the readers it waits for, so each holds, serving its parameters.
             graph = stack.enter_context(Graph(tmp_path / namespace.strip("/"), udp_only=True, namespace=namespace,
                                               domain=lease))
-            graph.start(spec.name, spec.module, parameters, params_file=params_file)
+            graph.start(spec.name, spec.module, parameters, params_file=params_file, arguments=spec.arguments)
             graphs.append(graph)
             return graph
 
@@ -156,7 +151,8 @@ def test_a_params_file_rcl_cannot_read_stops_the_node_in_one_line(tmp_path: Path
     file = tmp_path / "params.yaml"
     if bad == "invalid":
         file.write_text("a: [\n")
-    module = ["gfvsi_bringup.composed", "--nodes", "pll_refgen"] if name == "composed" else [NODES[name].module]
+    module = (["gfvsi_bringup.composed", "--nodes", "pll_refgen"] if name == "composed" else
+              [NODES[name].module, *NODES[name].arguments])
     done = subprocess.run([sys.executable, "-m", *module, "--ros-args", "--params-file", str(file)],
                           capture_output=True, text=True, timeout=60, check=False)
     mine = [line for line in done.stderr.splitlines() if not line.startswith("[ERROR] [")]  # rcl's own log line

@@ -19,16 +19,25 @@ from rosbags.highlevel import AnyReader
 from rosbags.typesys import Stores, get_typestore
 
 from gfvsi_bringup.graph_client import NOTICE_AFTER_S
-from gfvsi_bringup.nodes import NODES
+from gfvsi_bringup.nodes import NODES, NodeSpec
 from gfvsi_bringup.processes import Graph, shm_files_in_use, shm_owned_by, shm_stem
 from gfvsi_bringup.runner import run_scenario
 from gfvsi_interfaces import schema as io
 from gfvsi_tools.analysis.pipeline import analyse_bag
 from gfvsi_tools.analysis.report import build_report
+from hinf_controller.preset import NODE as HINF_NODE
 from inverter_plant import load_parameters
 
 pytestmark = pytest.mark.graph
 TS = load_parameters().ts
+
+
+def _command(spec: NodeSpec) -> str:
+    """How the node's process shows in /proc/<pid>/cmdline (NUL-separated): its module and own arguments."""
+    return "\0".join((spec.module, *spec.arguments))
+
+
+HINF_COMMAND = _command(NODES[HINF_NODE])
 SHORT = """duration_s: 0.05
 controller: hinf
 warmup_s: 0.01
@@ -181,7 +190,7 @@ def test_a_killed_controller_stops_the_run_names_the_node_and_leaves_a_readable_
     runner, out = _start_long_run(tmp_path)
     try:
         controller = next(
-            pid for pid in _children(runner.pid) if "hinf_node" in Path(f"/proc/{pid}/cmdline").read_text()
+            pid for pid in _children(runner.pid) if HINF_COMMAND in Path(f"/proc/{pid}/cmdline").read_text()
         )
         killed_at = time.monotonic()
         os.kill(controller, signal.SIGKILL)
@@ -207,7 +216,7 @@ def test_a_run_on_shared_memory_leaves_dev_shm_as_it_found_it_even_when_a_node_i
         try:
             ours = shm_owned_by([runner.pid, *_children(runner.pid)])  # the runner's client and its nodes
             controller = next(
-                pid for pid in _children(runner.pid) if "hinf_node" in Path(f"/proc/{pid}/cmdline").read_text()
+                pid for pid in _children(runner.pid) if HINF_COMMAND in Path(f"/proc/{pid}/cmdline").read_text()
             )
             killed = shm_owned_by([controller])
             os.kill(controller, signal.SIGKILL)  # its segments stay: nobody is left to remove them
@@ -328,15 +337,15 @@ def test_a_node_stopped_for_8_s_makes_the_run_slower_and_changes_nothing(tmp_pat
     scenario = tmp_path / "stalled.yaml"
     scenario.write_text(STALLED)
     undisturbed = run_scenario(scenario, tmp_path / "undisturbed", show=lambda _line: None)
-    stopped = [io.PLANT_NODE, io.REFGEN_NODE, io.HINF_NODE, io.RECORDER_NODE]  # one per event gate, in order
+    stopped = [io.PLANT_NODE, io.REFGEN_NODE, HINF_NODE, io.RECORDER_NODE]  # one per event gate, in order
     continued: list[threading.Timer] = []
     lines: list[str] = []
 
     def stop_one(_step: int) -> None:
         # At a gate, just before the release: the plant then waits on the stopped node (or, the plant stopped,
         # the runner's release waits on it).
-        module = NODES[stopped[len(continued)]].module
-        pid = next(pid for pid in _children(os.getpid()) if module in Path(f"/proc/{pid}/cmdline").read_text())
+        command = _command(NODES[stopped[len(continued)]])
+        pid = next(pid for pid in _children(os.getpid()) if command in Path(f"/proc/{pid}/cmdline").read_text())
         os.kill(pid, signal.SIGSTOP)
         timer = threading.Timer(STALL_S, os.kill, (pid, signal.SIGCONT))
         continued.append(timer)

@@ -19,6 +19,7 @@ import numpy as np
 
 from gfvsi_bringup.scenario import Scenario
 from gfvsi_bringup.scenario_file import event_step, total_steps
+from gfvsi_common.controller import Sensed, apply_step
 from gfvsi_interfaces.schema import PLANT_NODE as PLANT
 from gfvsi_interfaces.schema import REFGEN_NODE as REFGEN
 from inverter_plant import SystemParameters, load_parameters
@@ -141,7 +142,7 @@ def simulate_fleet(
         commands = []
         for j, (sample, backend, record) in enumerate(zip(samples, backends, signals, strict=True)):
             on = network.connected[j]
-            v = backend.step(i_ref[j], sample) if on else 0.0
+            v = apply_step(backend, Sensed.of(sample, i_ref[j]), units[j].params.v_dc) if on else 0.0
             commands.append(v)
             for key, value in (("t", sample.t), ("i_inv", sample.i_inv), ("v_pcc", sample.v_pcc),
                                ("i_l", sample.i_l), ("i_ref", i_ref[j] if on else 0.0), ("v_inv", v)):
@@ -204,7 +205,7 @@ def main(argv: Sequence[str] | None = None) -> int:
 
     from .analysis.pipeline import analyse_run
     from .analysis.report import build_report
-    from .presets import controller_system
+    from .presets import controller_system, has_lti
 
     feeder_path = Path(args.feeder)
     if not feeder_path.exists() and len(feeder_path.parts) == 1:
@@ -232,10 +233,13 @@ def main(argv: Sequence[str] | None = None) -> int:
                                                                         key=lambda e: e.t)))
             analyses.append(analyse_run(run.data, own, params=unit.params, label=f"unit{k}-{feeder.presets[k]}"))
         files = build_report(analyses, claim.path, jobs=1)
-        laws = [controller_system(preset, unit.params) for preset, unit in zip(feeder.presets, feeder.units,
-                                                                                 strict=True)]
+        without = sorted({preset for preset in feeder.presets if not has_lti(preset)})
+        laws = [] if without else [controller_system(preset, unit.params)
+                                   for preset, unit in zip(feeder.presets, feeder.units, strict=True)]
+        if without:
+            print(f"fleet: the network loop's modes are skipped: {', '.join(without)} have no LTI form")
         stages = []
-        for t, on in connection_stages(feeder):
+        for t, on in ([] if without else connection_stages(feeder)):
             args_on = ([feeder.units[k] for k in on], [laws[k] for k in on], feeder.lines, feeder.l_th, feeder.r_th)
             radius = float(np.max(np.abs(np.linalg.eigvals(fleet_closed_loop(*args_on)[0]))))
             [worst] = fleet_modes(*args_on, count=1)

@@ -4,12 +4,14 @@ Per step k, exactly as over DDS (see :mod:`gfvsi_bringup.scenario_file` for when
 
     events of step k applied (plant, reference set-point, controller swap)
     sample_k = plant.measure()
-    v_k      = controller(i_ref_k, sample_k)          # i_ref_0 = 0: step 0 has no reference
+    v_k      = apply_step(controller, sensed_k)       # sensed_k: sample_k's sensed part, i_ref_k (0 at step 0)
     i_ref_k+1 from the PLL stepped on sample_k.v_pcc
     plant.advance(v_k-1)                              # one-sample computation delay
 
-so a run here equals the graph's bag step for step. Controllers are the back-ends of
-:func:`gfvsi_tools.presets.build_controller`: ``step(i_ref, sample) -> v_inv`` and ``track(v_applied, i_ref, sample)``.
+so a run here equals the graph's bag step for step. Controllers are those of
+:func:`gfvsi_tools.presets.build_controller` (:mod:`gfvsi_common.controller`'s protocol), stepped by
+:func:`gfvsi_common.controller.apply_step` as the node steps them: the active one clipped to +-V_dc, the others
+tracking its command.
 """
 
 from __future__ import annotations
@@ -22,6 +24,7 @@ import numpy as np
 
 from gfvsi_bringup.scenario import Scenario
 from gfvsi_bringup.scenario_file import event_step, in_si, total_steps
+from gfvsi_common.controller import Sensed, apply_step
 from gfvsi_interfaces.schema import PLANT_NODE as PLANT
 from gfvsi_interfaces.schema import REFGEN_NODE as REFGEN
 from inverter_plant import SystemParameters, load_parameters
@@ -104,6 +107,7 @@ def simulate_scenario(
     pll = SogiPll.from_settings(pll_settings.pll, ts, board.f0, board.v_rms)
     reference = ReferenceGenerator(board, pll_settings.reference)
     backends = {name: build_controller(name, board) for name in names}
+    v_limit = board.v_dc
     active = {name: i == 0 for i, name in enumerate(names)}
     node_of = {CONTROLLER_NODES[name]: name for name in names}
 
@@ -145,9 +149,10 @@ def simulate_scenario(
             backend = backends[current]
             others = [backends[name] for name in names if name != current]
         sample = plant.measure()
-        v = backend.step(i_ref, sample)
+        sensed = Sensed.of(sample, i_ref)
+        v = apply_step(backend, sensed, v_limit)
         for other in others:
-            other.track(v, i_ref, sample)
+            apply_step(other, sensed, v_limit, v)
         running.append(current)
         t.append(sample.t)
         i_inv.append(sample.i_inv)

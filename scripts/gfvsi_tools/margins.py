@@ -1,6 +1,7 @@
 """``loop_margins``: what every controller preset's loop margins do as the grid weakens.
 
-For each preset (:mod:`gfvsi_tools.presets`), :func:`inverter_plant.margin_sweep.margin_sweep` over L_Th from 0 to
+For each preset with an LTI form (:mod:`gfvsi_tools.presets`; one without, e.g. an MPC, is named as skipped),
+:func:`inverter_plant.margin_sweep.margin_sweep` over L_Th from 0 to
 10 mH (log-spaced) at both ends of the system file's R_Th range: sampled-data stability of the discrete controller
 with the one-sample delay and the ZOH, peak input sensitivity |S_i| (1 / modulus margin), gain and phase margin, the
 damping of the slowest loop mode, and the L_Th where |S_i| first exceeds 2 and where stability is lost. Writes
@@ -24,7 +25,7 @@ from gfvsi_common.outdir import OutputDirError, claim_output_dir
 from inverter_plant import SystemParameters, load_parameters
 from inverter_plant.margin_sweep import SI_LIMIT, l_th_axis, margin_sweep, scr
 
-from .presets import PRESETS, controller_system
+from .presets import PRESETS, controller_system, has_lti
 
 __all__ = ["MAX_POINTS", "main"]
 
@@ -102,7 +103,10 @@ def _sweep(args: argparse.Namespace, out: Path) -> int:
     params = load_parameters(args.system)
     l_th = l_th_axis(points=args.points)
     results = {}
-    for name in args.presets:
+    skipped = [name for name in args.presets if not has_lti(name)]
+    if skipped:
+        print(f"loop_margins: skipped (no LTI form): {', '.join(skipped)}")
+    for name in (name for name in args.presets if name not in skipped):
         print(f"loop_margins: {name} ...", flush=True)
         try:
             controller = controller_system(name, params)

@@ -1,7 +1,8 @@
-"""Controller presets: the names a scenario or ``--controller`` uses and the node that runs each.
+"""Controller presets for the tools: the registry's rows (:mod:`gfvsi_common.registry`), built ROS-free.
 
-Each preset is also available as a ROS-free back-end (for the in-process loop) and as an LTI system (for loop
-analysis).
+Each preset builds its runtime controller exactly as its node does (for the in-process loop, the fleet, the sweep),
+and one with an LTI form gives it for the loop analysis (``loop_margins``, the sweep's loop columns, the fleet's
+network loop); one without (e.g. an MPC) is named as skipped there. The shipped presets:
 
 | preset       | node              | what                                                                       |
 | ------------ | ----------------- | -------------------------------------------------------------------------- |
@@ -14,59 +15,29 @@ analysis).
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
-import control
+from typing import TYPE_CHECKING
 
 from gfvsi_bringup.nodes import CONTROLLER_NODES, PRESETS
-from gfvsi_interfaces.schema import Measurement
-from hinf_controller.design_file import PRESETS as HINF_PRESETS
-from hinf_controller.design_file import default_design_path, load_design
-from hinf_controller.runtime import StateSpaceController
+from gfvsi_common import registry
+from gfvsi_common.controller import Controller
 from inverter_plant import SystemParameters
-from pr_baseline.controller import PRController, linear_law
-from pr_baseline.gains import default_gains_path, load_gains
 
-__all__ = ["ACTIVE_PARAMETER", "CONTROLLER_NODES", "PRESETS", "build_controller", "controller_system"]
+if TYPE_CHECKING:
+    import control
+
+__all__ = ["ACTIVE_PARAMETER", "CONTROLLER_NODES", "PRESETS", "build_controller", "controller_system", "has_lti"]
 
 ACTIVE_PARAMETER = "active"
 
 
-def _check(preset: str) -> None:
-    if preset not in CONTROLLER_NODES:
-        raise ValueError(f"unknown controller preset {preset!r}; presets are {list(PRESETS)}")
+def build_controller(preset: str, params: SystemParameters) -> Controller:
+    """Build the preset's runtime controller exactly as its node does (its shipped file, the node's defaults)."""
+    return registry.preset(preset).build(params)
 
 
-@dataclass
-class _Hinf:
-    controller: StateSpaceController
-
-    def step(self, i_ref: float, sample: Measurement) -> float:
-        return self.controller.step(i_ref, sample.i_inv, sample.v_pcc)
-
-    def track(self, v_applied: float, i_ref: float, sample: Measurement) -> None:
-        self.controller.track(v_applied, i_ref, sample.i_inv, sample.v_pcc)
-
-
-@dataclass
-class _Pr:
-    controller: PRController
-
-    def step(self, i_ref: float, sample: Measurement) -> float:
-        return self.controller.step(i_ref, sample.i_inv, sample.v_pcc, sample.i_l)
-
-    def track(self, v_applied: float, i_ref: float, sample: Measurement) -> None:
-        self.controller.track(v_applied, i_ref, sample.i_inv, sample.v_pcc, sample.i_l)
-
-
-def build_controller(preset: str, params: SystemParameters) -> _Hinf | _Pr:
-    """Build the preset's runtime controller exactly as its node does (shipped files, saturation at V_dc)."""
-    _check(preset)
-    if preset in HINF_PRESETS:
-        design = load_design(default_design_path(preset), plant=params)
-        return _Hinf(StateSpaceController(design, v_limit=params.v_dc))
-    return _Pr(PRController(load_gains(default_gains_path(preset), plant=params), params.omega0, params.ts, params.v_dc,
-                            c_f=params.c_f))
+def has_lti(preset: str) -> bool:
+    """Whether ``preset`` has an LTI form (:func:`controller_system`)."""
+    return registry.preset(preset).lti is not None
 
 
 def controller_system(preset: str, params: SystemParameters) -> control.StateSpace:
@@ -74,8 +45,13 @@ def controller_system(preset: str, params: SystemParameters) -> control.StateSpa
 
     Its inputs are named for :func:`inverter_plant.sampled_loop.closed_loop` (``e``, ``i_ref``, ``i_inv``,
     ``v_pcc``, ``i_l``).
+
+    Raises
+    ------
+    RegistryError
+        An unknown preset, or one without an LTI form (:func:`has_lti`).
     """
-    _check(preset)
-    if preset in HINF_PRESETS:
-        return load_design(default_design_path(preset), plant=params).to_statespace()
-    return linear_law(load_gains(default_gains_path(preset), plant=params), params.omega0, params.ts, params.c_f)
+    row = registry.preset(preset)
+    if row.lti is None:
+        raise registry.RegistryError(f"preset {preset!r} has no LTI form; the loop analysis cannot take it")
+    return row.lti(params, row.shipped_file(params))

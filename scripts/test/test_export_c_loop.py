@@ -21,6 +21,7 @@ import pytest
 import gfvsi_tools.in_process as in_process
 from gfvsi_bringup.scenario import shipped_scenario
 from gfvsi_bringup.scenario_file import load_scenario_file
+from gfvsi_common.controller import Sensed, apply_step
 from gfvsi_tools.analysis.bag_reader import RunData
 from hinf_controller.design.export_c import write_c
 from hinf_controller.design_file import Design, default_design_path, load_design
@@ -87,9 +88,16 @@ def _drive(controller: StateSpaceController | CController, run: RunData, schedul
            ) -> dict[str, np.ndarray]:
     """Step ``controller`` on the run's inputs; per step: v (V), saturated, and if ``scheduled`` variant, L_Th (H)."""
     v, saturated, weak, l_th = [], [], [], []
-    for i_ref, i_inv, v_pcc in zip(run.i_ref.tolist(), run.i_inv.tolist(), run.v_pcc.tolist(), strict=True):
-        v.append(controller.step(i_ref, i_inv, v_pcc))
-        saturated.append(controller.saturated)
+    for k, (i_ref, i_inv, v_pcc) in enumerate(zip(run.i_ref.tolist(), run.i_inv.tolist(), run.v_pcc.tolist(),
+                                                  strict=True)):
+        if isinstance(controller, CController):  # the export's own step: its clamp, as on the DSP
+            v.append(controller.step(i_ref, i_inv, v_pcc))
+            saturated.append(controller.saturated)
+        else:  # as the node steps the runtime
+            now = Sensed(k, k * PARAMS.ts, i_inv, v_pcc, 0.0, 0.0, i_ref)
+            own = controller.compute(now)
+            v.append(apply_step(controller, now, PARAMS.v_dc))
+            saturated.append(v[-1] != own)
         if scheduled:
             weak.append(controller.weak_variant)
             if isinstance(controller, CController):
@@ -123,7 +131,7 @@ def _fresh(controller: CController) -> CController:
 def test_default_export_equals_the_runtime(exported: dict[tuple[str, bool], CController], case: str) -> None:
     run = _loop("hinf", case)
     design = load_design(default_design_path("hinf"), expected_ts=PARAMS.ts)
-    python = _drive(StateSpaceController(design, v_limit=PARAMS.v_dc), run)
+    python = _drive(StateSpaceController(design), run)
     np.testing.assert_array_equal(python["v"], run.v_inv)  # the replay is the loop's own controller
     for double, volts in ((True, 1e-9), (False, 0.05)):
         c = _drive(_fresh(exported["hinf", double]), run)
@@ -143,11 +151,12 @@ def test_default_export_tracks_like_the_runtime(exported: dict[tuple[str, bool],
     # term carries the difference every step
     run = _loop("hinf", "case1")
     design = load_design(default_design_path("hinf"), expected_ts=PARAMS.ts)
-    python, c = StateSpaceController(design, v_limit=PARAMS.v_dc), _fresh(exported["hinf", True])
+    python, c = StateSpaceController(design), _fresh(exported["hinf", True])
     own_python, own_c = [], []
-    for v, i_ref, i_inv, v_pcc in zip(run.v_inv.tolist(), run.i_ref.tolist(), run.i_inv.tolist(),
-                                      run.v_pcc.tolist(), strict=True):
-        own_python.append(python.track(0.5 * v, i_ref, i_inv, v_pcc))
+    for k, (v, i_ref, i_inv, v_pcc) in enumerate(zip(run.v_inv.tolist(), run.i_ref.tolist(), run.i_inv.tolist(),
+                                                     run.v_pcc.tolist(), strict=True)):
+        own_python.append(python.compute(Sensed(k, k * PARAMS.ts, i_inv, v_pcc, 0.0, 0.0, i_ref)))
+        python.update(0.5 * v)
         own_c.append(c.track(0.5 * v, i_ref, i_inv, v_pcc))
     assert np.max(np.abs(np.array(own_c) - np.array(own_python))) <= 1e-9
 
@@ -164,7 +173,7 @@ def _float32_coefficients(design: Design) -> Design:
 def test_paper_export_equals_the_runtime_with_its_clamp(exported: dict[tuple[str, bool], CController]) -> None:
     run = _loop("hinf_paper", "case1")  # saturates at the 150 % step: the clamp and the anti-windup are exercised
     design = load_design(default_design_path("hinf_paper"), expected_ts=PARAMS.ts)
-    python = _drive(StateSpaceController(design, v_limit=PARAMS.v_dc), run, scheduled=False)
+    python = _drive(StateSpaceController(design), run, scheduled=False)
     assert python["saturated"].sum() >= 5
     c64 = _drive(_fresh(exported["hinf_paper", True]), run, scheduled=False)
     assert np.max(np.abs(c64["v"] - python["v"])) <= 1e-9
@@ -173,6 +182,6 @@ def test_paper_export_equals_the_runtime_with_its_clamp(exported: dict[tuple[str
     # measured), so the arithmetic is compared with the runtime on those rounded coefficients (measured 0.004 V),
     # and the whole difference against the coefficients' own effect
     c32 = _drive(_fresh(exported["hinf_paper", False]), run, scheduled=False)
-    rounded = _drive(StateSpaceController(_float32_coefficients(design), v_limit=PARAMS.v_dc), run, scheduled=False)
+    rounded = _drive(StateSpaceController(_float32_coefficients(design)), run, scheduled=False)
     assert np.max(np.abs(c32["v"] - rounded["v"])) <= 0.01
     assert np.max(np.abs(c32["v"] - python["v"])) <= 0.01 + np.max(np.abs(rounded["v"] - python["v"]))

@@ -16,6 +16,8 @@ import pytest
 import gfvsi_tools.in_process as in_process
 from gfvsi_bringup.scenario import shipped_scenario
 from gfvsi_bringup.scenario_file import load_scenario_file
+from gfvsi_common.controller import Sensed
+from hinf_controller.runtime import StateSpaceController
 from inverter_plant import load_parameters
 
 pytestmark = pytest.mark.slow
@@ -23,24 +25,23 @@ PARAMS = load_parameters()
 
 
 class _Recording:
-    """Preset ``hinf``'s back-end, recording per step the running realisation and the estimate (H, or NaN)."""
+    """Preset ``hinf``'s controller, recording per step the running realisation and the estimate (H, or NaN)."""
 
-    def __init__(self, backend: object) -> None:
-        self.backend, self.weak, self.l_th = backend, [], []
+    def __init__(self, controller: StateSpaceController) -> None:
+        self.controller, self.weak, self.l_th = controller, [], []
+        self.inputs, self.design_box = controller.inputs, controller.design_box
 
-    def _record(self) -> None:
-        controller = self.backend.controller
-        self.weak.append(controller.weak_variant)
-        self.l_th.append(np.nan if controller.estimator.l_th_h is None else controller.estimator.l_th_h)
+    def compute(self, sensed: Sensed) -> float:
+        return self.controller.compute(sensed)
 
-    def step(self, i_ref: float, sample: object) -> float:
-        v = self.backend.step(i_ref, sample)
-        self._record()
-        return v
+    def update(self, v_applied: float) -> None:
+        self.controller.update(v_applied)
+        self.weak.append(self.controller.weak_variant)
+        estimate = self.controller.estimator.l_th_h
+        self.l_th.append(np.nan if estimate is None else estimate)
 
-    def track(self, v_applied: float, i_ref: float, sample: object) -> None:
-        self.backend.track(v_applied, i_ref, sample)
-        self._record()
+    def reset(self) -> None:
+        self.controller.reset()
 
 
 def _run(case: str, monkeypatch: pytest.MonkeyPatch) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

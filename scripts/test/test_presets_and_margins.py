@@ -12,19 +12,20 @@ import numpy as np
 import pytest
 import yaml
 
+from gfvsi_common import registry
+from gfvsi_common.controller import Sensed, apply_step
 from gfvsi_tools import margins
 from gfvsi_tools.presets import PRESETS, build_controller, controller_system
-from hinf_controller.design_file import PRESETS as HINF_PRESETS
-from hinf_controller.design_file import default_design_path, load_design
+from hinf_controller.design_file import load_design
+from hinf_controller.preset import NODE as HINF_NODE
 from inverter_plant import load_parameters
 from inverter_plant.margin_sweep import l_th_axis, margin_sweep
 from inverter_plant.parameters import default_parameters_path
-from inverter_plant.simulator import Measurement
 
 PARAMS = load_parameters()
 
 
-@pytest.mark.parametrize("preset", PRESETS)
+@pytest.mark.parametrize("preset", [preset for preset in PRESETS if registry.preset(preset).lti is not None])
 def test_lti_model_equals_the_runtime_controller(preset: str) -> None:
     """Small random inputs (no saturation): the runtime's commands equal the LTI system's response to 1e-9 V.
 
@@ -40,10 +41,11 @@ def test_lti_model_equals_the_runtime_controller(preset: str) -> None:
     runtime = build_controller(preset, PARAMS)
     got = []
     for k in range(n):
-        sample = Measurement(k, k * PARAMS.ts, signals["i_inv"][k], signals["v_pcc"][k], signals["i_l"][k], 0.0,
-                             0.0, 0.0, 0.0, False)
-        got.append(runtime.step(signals["i_ref"][k], sample))
-    schedule = load_design(default_design_path(preset)).schedule if preset in HINF_PRESETS else None
+        sensed = Sensed(k, k * PARAMS.ts, signals["i_inv"][k], signals["v_pcc"][k], signals["i_l"][k], 0.0,
+                        signals["i_ref"][k])
+        got.append(apply_step(runtime, sensed, PARAMS.v_dc))
+    row = registry.preset(preset)
+    schedule = load_design(row.shipped_file(PARAMS)).schedule if row.node == HINF_NODE else None
     if schedule is not None:
         probe = schedule.settings.probe
         signals["i_ref"] = signals["i_ref"] + probe.amplitude * np.sin(

@@ -7,11 +7,14 @@ from pathlib import Path
 
 import pytest
 
+from gfvsi_bringup.nodes import PRESETS
 from gfvsi_bringup.scenario import ScenarioError, shipped_scenario
 from gfvsi_bringup.scenario_file import load_scenario_file
 
 SCENARIOS = shipped_scenario("case1.yaml").parent
 RATED_P, RATED_Q = 11000.0 * 0.95, 11000.0 * math.sin(math.acos(0.95))
+# every registered preset, as the schema lists them: 'hinf', 'hinf_paper', ... or 'pr_paper_il'
+KNOWN = ", ".join(map(repr, PRESETS[:-1])) + f" or {PRESETS[-1]!r}"
 
 
 def times(scenario, node: str, parameter: str) -> list[tuple[float, float]]:
@@ -56,8 +59,7 @@ events:
     ("old", "new", "line", "message"),
     [
         ("duration_s: 0.1", "duraton_s: 0.1", 1, "unknown key 'duraton_s'"),
-        ("controller: hinf", "controller: lqr", 2,
-         "controller: must be one of 'hinf', 'hinf_paper', 'pr', 'pr_paper' or 'pr_paper_il', got 'lqr'"),
+        ("controller: hinf", "controller: lqr", 2, f"controller: must be one of {KNOWN}, got 'lqr'"),
         ("controller: hinf", "controller: hinf\nwarmup_s: -0.5", 3, "warmup_s: must be in [0, 60], got -0.5"),
         ("node: pll_refgen, parameter: p_ref", "node: pll, parameter: p_ref", 8, "unknown node 'pll'"),
         ("parameter: l_th, value: 5.3e-4", "parameter: l_grid, value: 5.3e-4", 7,

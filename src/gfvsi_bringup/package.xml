@@ -12,6 +12,7 @@
   <exec_depend>inverter_plant</exec_depend>
   <exec_depend>pll_refgen</exec_depend>
   <exec_depend>hinf_controller</exec_depend>
+  <!-- the presets of the shipped scenarios, found through the controller registry (pr_baseline is not imported) -->
   <exec_depend>pr_baseline</exec_depend>
   <exec_depend>rclpy</exec_depend>
   <exec_depend>rcl_interfaces</exec_depend>

@@ -31,6 +31,7 @@ setup(
             'record_bag = gfvsi_bringup.recorder:main',
             'recover_bag = gfvsi_bringup.recover:main',
             'composed = gfvsi_bringup.composed:main',
+            'controller_node = gfvsi_bringup.controller_node:main',
         ],
     },
 )

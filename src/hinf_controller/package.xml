@@ -3,14 +3,12 @@
 <package format="3">
   <name>hinf_controller</name>
   <version>0.1.0</version>
-  <description>Robust H-infinity current controller: synthesis toolchain and runtime node.</description>
+  <description>Robust H-infinity current controller: synthesis toolchain, runtime controller and its presets.</description>
   <maintainer email="maintainers@gfvsi.dev">gfvsi maintainers</maintainer>
   <license>Apache-2.0</license>
 
-  <exec_depend>gfvsi_interfaces</exec_depend>
   <exec_depend>gfvsi_common</exec_depend>
   <exec_depend>inverter_plant</exec_depend>
-  <exec_depend>rcl_interfaces</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-scipy</exec_depend>
   <exec_depend>python3-yaml</exec_depend>

@@ -19,14 +19,15 @@ setup(
     zip_safe=True,
     maintainer='gfvsi maintainers',
     maintainer_email='maintainers@gfvsi.dev',
-    description='Robust H-infinity current controller: synthesis toolchain and runtime node.',
+    description='Robust H-infinity current controller: synthesis toolchain, runtime controller and its presets.',
     license='Apache-2.0',
     entry_points={
         'console_scripts': [
             'hinf_design = hinf_controller.design.cli:main',
             'hinf_export_c = hinf_controller.design.export_cli:main',
-            'hinf_node = hinf_controller.hinf_node:main',
             'hinf_tune = hinf_controller.design.tune_cli:main',
         ],
+        # its controller presets, for gfvsi_common.registry (as any other package registers its own)
+        'gfvsi.controllers': ['hinf_controller = hinf_controller.preset:PRESETS'],
     },
 )

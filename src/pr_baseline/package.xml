@@ -3,14 +3,12 @@
 <package format="3">
   <name>pr_baseline</name>
   <version>0.1.0</version>
-  <description>PR current controller with harmonic compensators and PCC voltage feed-forward: design helper and runtime node.</description>
+  <description>PR current controller with harmonic compensators and PCC voltage feed-forward: design helper, runtime controller and its presets.</description>
   <maintainer email="maintainers@gfvsi.dev">gfvsi maintainers</maintainer>
   <license>Apache-2.0</license>
 
-  <exec_depend>gfvsi_interfaces</exec_depend>
   <exec_depend>gfvsi_common</exec_depend>
   <exec_depend>inverter_plant</exec_depend>
-  <exec_depend>rcl_interfaces</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-scipy</exec_depend>
   <exec_depend>python3-yaml</exec_depend>

@@ -20,13 +20,15 @@ setup(
     maintainer='gfvsi maintainers',
     maintainer_email='maintainers@gfvsi.dev',
     description=(
-        'PR current controller with harmonic compensators and PCC voltage feed-forward: design helper and runtime node.'
+        'PR current controller with harmonic compensators and PCC voltage feed-forward: design helper, runtime '
+        'controller and its presets.'
     ),
     license='Apache-2.0',
     entry_points={
         'console_scripts': [
             'pr_design = pr_baseline.design_cli:main',
-            'pr_node = pr_baseline.pr_node:main',
         ],
+        # its controller presets, for gfvsi_common.registry (as any other package registers its own)
+        'gfvsi.controllers': ['pr_baseline = pr_baseline.preset:PRESETS'],
     },
 )

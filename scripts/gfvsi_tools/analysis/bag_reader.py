@@ -44,7 +44,6 @@ NEEDED_FIELDS: dict[str, tuple[str, ...]] = {
     COMMAND: ("step", "t", "v_inv", "controller"),
 }
 REQUIRED_TOPICS = (MEASUREMENT, REFERENCE)
-CONTROLLER_NAMES = schema.CONTROLLER_NAMES
 
 
 class BagFormatError(ValueError):
@@ -422,8 +421,11 @@ def _assemble(
     if cmd is None:
         notes.append(f"no messages on {COMMAND}; controller and saturation unknown from the bag")
     else:
+        from gfvsi_common import registry  # here: the presets' modules load only for a bag with commands
+
+        by_id = {row.command_id: row.name for row in registry.rows()}
         ids = np.unique(np.rint(cmd.columns["controller"]).astype(int))
-        names = [CONTROLLER_NAMES.get(int(i), f"id{int(i)}") for i in ids]
+        names = [by_id.get(int(i), f"id{int(i)}") for i in ids]
         controller = "+".join(names)
     i_l = meas.get("i_l")
     return RunData(

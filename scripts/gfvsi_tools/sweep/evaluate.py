@@ -22,7 +22,7 @@ from pll_refgen.config import RefgenConfig
 
 from ..analysis.pipeline import analyse_run
 from ..in_process import simulate_scenario
-from ..presets import controller_system
+from ..presets import controller_system, has_lti
 from .spec import PARAMETERS, Case, Sweep
 
 __all__ = ["LOOP_COLUMNS", "METRIC_COLUMNS", "evaluate", "loop_figures", "segment_columns"]
@@ -30,7 +30,8 @@ __all__ = ["LOOP_COLUMNS", "METRIC_COLUMNS", "evaluate", "loop_figures", "segmen
 #: Columns from the sampled-data loop -> meaning.
 LOOP_COLUMNS: dict[str, str] = {
     "stable": "the sampled-data loop (plant, ZOH, one-sample delay, controller) is stable at every grid impedance "
-              "of the run: all closed-loop poles inside the unit circle",
+              "of the run: all closed-loop poles inside the unit circle; for a preset without an LTI form (its "
+              "other loop columns NaN), the run's: no trip and no growing oscillation",
     "pole_radius": "largest closed-loop pole modulus (< 1: stable)",
     "si_peak": "peak input sensitivity |S_i| (1 / modulus margin); inf when unstable",
     "slowest_damping": "damping ratio of the least damped loop mode, the controller resonators' own poles left out "
@@ -152,7 +153,8 @@ def evaluate(sweep: Sweep, controller: str, case: Case) -> dict[str, Any]:
     if case.draw is not None:
         row["draw"] = case.draw
     row |= case.values
-    row |= loop_figures(sweep, controller, case.values)
+    lti = has_lti(controller)
+    row |= loop_figures(sweep, controller, case.values) if lti else dict.fromkeys(LOOP_COLUMNS, math.nan)
     run = simulate_scenario(scenario, [controller], params=params, bridge=sweep.bridge, duration=sweep.duration,
                             refgen=refgen, nominal=sweep.params)
     analysis = analyse_run(run.data, scenario, params=params, config=sweep.analysis)
@@ -167,6 +169,8 @@ def evaluate(sweep: Sweep, controller: str, case: Case) -> dict[str, Any]:
         "trip_reason": run.trip_reason,
         "growing_oscillation": analysis.unstable,
     }
+    if not lti:
+        row["stable"] = not (row["tripped"] or analysis.unstable)
     for k, s in enumerate(segments):
         row |= {f"seg{k}_rms_pct": _number(s.tracking_rms_pct), f"seg{k}_tail_pct": _number(s.tail_rms_pct),
                 f"seg{k}_peak_a": _number(s.tracking_peak_a),

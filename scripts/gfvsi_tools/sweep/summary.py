@@ -1,8 +1,9 @@
 """``summary.json`` of a sweep: per controller, the stability boundary along each swept axis, worst cases, percentiles.
 
 The boundary along an axis, for each combination of the other axes' values: the last stable and the first unstable
-grid value, and (without Monte Carlo) the value where the sampled-data loop loses stability, found by bisection
-between them on the same loop figures the cases report (:func:`~gfvsi_tools.sweep.evaluate.loop_figures`). With
+grid value, and (without Monte Carlo, for a preset with an LTI form) the value where the sampled-data loop loses
+stability, found by bisection between them on the same loop figures the cases report
+(:func:`~gfvsi_tools.sweep.evaluate.loop_figures`). With
 Monte Carlo a grid point counts as stable only when every draw is, and each grid point gets its stable fraction.
 """
 
@@ -17,6 +18,7 @@ import pandas as pd
 
 from inverter_plant.margin_sweep import scr
 
+from ..presets import has_lti
 from .evaluate import LOOP_COLUMNS, METRIC_COLUMNS, loop_figures, segment_columns
 from .spec import PARAMETERS, Sweep
 
@@ -88,7 +90,7 @@ def boundaries(sweep: Sweep, frame: pd.DataFrame, controller: str) -> dict[str, 
                     entry["boundary"] = order[0]
                 else:
                     entry["last_stable"] = order[lost - 1]
-                    entry["boundary"] = (None if sweep.n_draws else
+                    entry["boundary"] = (None if sweep.n_draws or not has_lti(controller) else
                                          _bisect(sweep, controller, at, axis, order[lost - 1], order[lost]))
             if sweep.n_draws:
                 entry["stable_fraction"] = [float(selected[selected[axis] == v]["stable"].mean()) for v in order]

@@ -15,56 +15,49 @@ import inspect
 from dataclasses import dataclass
 from pathlib import Path
 
+from gfvsi_common import registry
 from gfvsi_common.design_box import BOUNDED, DesignBox
-from gfvsi_interfaces.schema import HINF_NODE, PLANT_NODE, PR_NODE
-from hinf_controller.design_file import PRESETS as HINF_PRESETS
-from hinf_controller.design_file import default_design_path, load_design
-from inverter_plant import SystemParameters
+from gfvsi_interfaces.schema import PLANT_NODE
+from inverter_plant import SystemParameters, load_parameters
 from inverter_plant.simulator import InverterPlant
-from pr_baseline.gains import default_gains_path, load_gains
 
-from .nodes import CONTROLLER_NODES
 from .scenario import Scenario
 
-__all__ = ["FILE_PARAMETER", "RangeWarning", "controller_file", "design_box", "load_controller_file",
-           "range_warnings"]
-
-#: controller node -> its start-up parameter naming the design or gains file it runs (unset: the preset's shipped)
-FILE_PARAMETER = {HINF_NODE: "design_file", PR_NODE: "gains_file"}
+__all__ = ["RangeWarning", "controller_file", "design_box", "load_controller_file", "range_warnings"]
 
 
-def controller_file(scenario: Scenario, preset: str) -> Path:
-    """Return the file controller ``preset`` runs in ``scenario``: its ``initial`` file parameter, else shipped."""
-    node = CONTROLLER_NODES[preset]
-    given = scenario.initial.get(node, {}).get(FILE_PARAMETER[node])
-    if given:
-        return Path(given)
-    return Path(default_design_path(preset)) if preset in HINF_PRESETS else default_gains_path(preset)
+def controller_file(scenario: Scenario, preset: str, params: SystemParameters) -> Path:
+    """Return the file controller ``preset`` runs in ``scenario`` on the system ``params``.
+
+    That is its ``initial`` file parameter (:attr:`gfvsi_common.registry.ControllerPreset.file_parameter`), else the
+    file it ships for ``params``.
+    """
+    row = registry.preset(preset)
+    given = scenario.initial.get(row.node, {}).get(row.file_parameter)
+    return Path(given) if given else row.shipped_file(params)
 
 
 def load_controller_file(preset: str, file: Path, plant: SystemParameters | None = None) -> DesignBox | None:
-    """Load the design or gains ``file`` of ``preset``'s family; return its design box (None if it does not say).
+    """Read the tuning ``file`` of ``preset``; return its design box (None if it does not say).
 
     Raises
     ------
     ParameterError
-        If the file is not a valid design or gains file, or (with ``plant``) was made for another inverter
+        If the file is not a valid file of the preset, or (with ``plant``) was made for another inverter
         (:class:`inverter_plant.identity.PlantMismatch`).
     """
-    if preset in HINF_PRESETS:
-        return load_design(file, plant=plant).design_box
-    return load_gains(file, plant=plant).design_box
+    return registry.preset(preset).design_box(file, plant)
 
 
 @functools.cache
 def design_box(preset: str, file: Path | None = None) -> DesignBox | None:
-    """Return the grid box controller ``preset``'s ``file`` (default: its shipped one) was designed for.
+    """Return the grid box controller ``preset``'s ``file`` was designed for.
 
-    Read once per process and file (the files do not change while it runs); None if the file does not say.
+    ``file`` defaults to the one the preset ships for the shipped system. Read once per process and file (the
+    files do not change while it runs); None if the file does not say.
     """
-    if file is None:
-        file = Path(default_design_path(preset)) if preset in HINF_PRESETS else default_gains_path(preset)
-    return load_controller_file(preset, file)
+    return load_controller_file(preset, file if file is not None else
+                                registry.preset(preset).shipped_file(load_parameters()))
 
 
 @dataclass(frozen=True)
@@ -100,9 +93,10 @@ def range_warnings(scenario: Scenario) -> list[RangeWarning]:
     """
     defaults = inspect.signature(InverterPlant).parameters  # the plant's grid before any parameter is set
     grid = {name: float(defaults[name].default) for name in BOUNDED}
-    node_preset = {CONTROLLER_NODES[preset]: preset for preset in scenario.controllers}
+    node_preset = {registry.preset(preset).node: preset for preset in scenario.controllers}
     active = {preset: preset == scenario.controller for preset in scenario.controllers}
-    boxes = {preset: design_box(preset, controller_file(scenario, preset)) for preset in scenario.controllers}
+    params = load_parameters(scenario.system)
+    boxes = {preset: design_box(preset, controller_file(scenario, preset, params)) for preset in scenario.controllers}
     timeline = [(-scenario.warmup, [(node, name, value) for node, values in scenario.initial.items()
                                     for name, value in values.items()])]
     for event in scenario.events:

@@ -31,6 +31,7 @@ from typing import Any
 import yaml
 from std_msgs.msg import Float64MultiArray
 
+from gfvsi_common import registry
 from gfvsi_common.config import ParameterError
 from gfvsi_common.outdir import OutputDir, OutputDirError, claim_output_dir
 from gfvsi_interfaces import schema as io
@@ -47,7 +48,8 @@ from .recover import RecoveryError, recover_bag, sealed_counts
 from .scenario import Scenario, ScenarioError, resolve_scenario
 from .scenario_file import event_step, load_scenario_file, total_steps
 
-PLANT, REFGEN, RECORDER, HINF = io.PLANT_NODE, io.REFGEN_NODE, io.RECORDER_NODE, io.HINF_NODE
+PLANT, REFGEN, RECORDER = io.PLANT_NODE, io.REFGEN_NODE, io.RECORDER_NODE
+BACKEND = "backend"  # the node option of the presets that can run as their C export (hinf_controller.preset)
 PROGRESS_STEPS = 20_000  # gate at least this often to report progress (1 s of simulated time)
 GATE_TIMEOUT_S = 600.0  # wall clock s a node may take to answer at a gate, the plant to reach the next gate
 
@@ -152,7 +154,7 @@ def run_scenario(
         copied; the analysis reads its ratings), ``parameters.yaml`` (the nodes' parameters as they started, a
         standard params file), ``logs/``.
     controller : str, optional
-        A preset (``gfvsi_bringup.nodes.CONTROLLER_NODES``) that replaces the scenario's controller(s).
+        A registered preset (:mod:`gfvsi_common.registry`) that replaces the scenario's controller(s).
     bridge : {'averaged', 'switched'}
     show : callable
         Receives progress lines.
@@ -177,8 +179,9 @@ def run_scenario(
     system : path, optional
         The inverter's system file, in place of the scenario's ``system`` (default: that, else the shipped one).
     backend : {'python', 'c'}
-        What computes the H-infinity node's step (its ``backend`` parameter): the Python runtime, or the design's C
-        export in float32 (:mod:`hinf_controller.c_backend`); a scenario without an H-infinity preset refuses 'c'.
+        What computes the step of the presets with a ``backend`` option (the H-infinity node's): the Python runtime,
+        or the design's C export in float32 (:mod:`hinf_controller.c_backend`); a run without such a preset refuses
+        'c'.
 
     Raises
     ------
@@ -206,9 +209,10 @@ def run_scenario(
         raise ScenarioError(f"--namespace: {error}") from None
     assert scenario.controller is not None and scenario.duration is not None
     controller_nodes = [CONTROLLER_NODES[preset] for preset in scenario.controllers]
-    if backend != "python" and HINF not in controller_nodes:
-        raise ScenarioError(f"--backend {backend} runs on the H-infinity node, but this run has only "
-                            f"{list(scenario.controllers)}")
+    if backend != "python" and not any(map(_has_backend, scenario.controllers)):
+        runs_c = [row.name for row in registry.rows() if _has_backend(row.name)]
+        raise ScenarioError(f"--backend {backend} runs the presets that have a C export ({runs_c}), but this run has "
+                            f"only {list(scenario.controllers)}")
     own = _claim(out, Path(scenario_file), force) if claim is None else None
     held = claim if claim is not None else own
     assert held is not None
@@ -220,6 +224,11 @@ def run_scenario(
     finally:
         if own is not None:
             own.release()
+
+
+def _has_backend(preset: str) -> bool:
+    """Whether ``preset``'s node takes the ``backend`` option (runs the preset as its C export on request)."""
+    return BACKEND in (option.name for option in registry.preset(preset).options)
 
 
 def _claim(out: str | Path, scenario_file: Path, force: bool) -> OutputDir:
@@ -282,8 +291,8 @@ def _run(claim: OutputDir, scenario_file: str | Path, scenario: Scenario, params
                   REFGEN: {**initial.get(REFGEN, {}), "min_readers": 2 + extra}}
         for i, (preset, node) in enumerate(zip(scenario.controllers, controller_nodes, strict=True)):
             starts[node] = {"active": i == 0, **initial.get(node, {}), "preset": preset, "min_readers": 3 + extra}
-            if node == HINF:
-                starts[node]["backend"] = backend
+            if _has_backend(preset):
+                starts[node][BACKEND] = backend
         for values in starts.values():
             values["system_file"] = system_file  # every node on the one inverter
         failure, recorder_process = None, None
@@ -385,7 +394,8 @@ def _start_nodes(graph: Graph, starts: dict[str, dict[str, Any]], composed: bool
                                                for name, values in starts.items()}, sort_keys=False))
         return graph.start("composed", "gfvsi_bringup.composed", params_file=params_file,
                            arguments=("--nodes", ",".join(starts)))
-    processes = {name: graph.start(name, NODES[name].module, values) for name, values in starts.items()}
+    processes = {name: graph.start(name, NODES[name].module, values, arguments=NODES[name].arguments)
+                 for name, values in starts.items()}
     return processes[RECORDER]
 
 
@@ -545,7 +555,8 @@ def main(argv: list[str] | None = None, claim: OutputDir | None = None) -> int:
     parser.add_argument("scenario", type=resolve_scenario,
                         help="scenario YAML (duration, controller, initial, events): a path, or a shipped "
                         "scenario's name such as case3")
-    parser.add_argument("--controller", choices=sorted(CONTROLLER_NODES), help="override the scenario's controller")
+    parser.add_argument("--controller", choices=sorted(CONTROLLER_NODES),
+                        help="override the scenario's controller (any registered preset)")
     parser.add_argument("--system", metavar="FILE",
                         help="the inverter's system file (inverter_plant's config/system.yaml format) in place of the "
                         "scenario's 'system' (default: that, else the shipped one); every node runs on it, the run "
@@ -553,8 +564,8 @@ def main(argv: list[str] | None = None, claim: OutputDir | None = None) -> int:
     parser.add_argument("--bridge", choices=("averaged", "switched"), default="averaged",
                         help="bridge model (default: averaged)")
     parser.add_argument("--backend", choices=BACKENDS, default="python",
-                        help="what computes the H-infinity node's step: python (the runtime, default) or c (the "
-                        "design exported to C, built by gcc, float32 as on the DSP)")
+                        help="what computes the step of the presets with a C export (the H-infinity ones): python "
+                        "(the runtime, default) or c (the design exported to C, built by gcc, float32 as on the DSP)")
     parser.add_argument("--out", help="run directory, new or empty (default: runs/<timestamp>-<scenario>-<controller>)")
     parser.add_argument("--force", action="store_true",
                         help="write into --out although it holds files (the run's own are overwritten; never a bag)")

@@ -109,7 +109,7 @@ class Scenario:
     duration : float or None
         Planned run length, s.
     controller : str or None
-        The preset active at the start (``hinf``, ``hinf_paper``, ``pr``, ``pr_paper``, ``pr_paper_il``).
+        The preset active at the start (a registered preset, :mod:`gfvsi_common.registry`, e.g. ``hinf``).
     initial : dict
         node -> {parameter: value} at t = 0.
     events : tuple of Event

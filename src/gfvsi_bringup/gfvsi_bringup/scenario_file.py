@@ -1,8 +1,8 @@
 """Scenario files (``src/gfvsi_bringup/scenarios/*.yaml``): strict validation before anything starts.
 
-A scenario has ``duration_s``, ``controller`` (a preset: ``hinf`` | ``hinf_paper`` | ``pr`` | ``pr_paper`` |
-``pr_paper_il``) or ``controllers`` (several presets on different nodes, the first active; events swap them with
-``active``),
+A scenario has ``duration_s``, ``controller`` (a registered preset, :mod:`gfvsi_common.registry`: ``hinf`` |
+``hinf_paper`` | ``pr`` | ``pr_paper`` | ``pr_paper_il`` | a third party's) or ``controllers`` (several presets on
+different nodes, the first active; events swap them with ``active``),
 ``warmup_s`` (simulated before t = 0 with the initial parameters, so that t = 0 finds the loop in steady state;
 default 0), ``initial`` (node -> {parameter: value}) and ``events`` (a list of ``{t_s, node, parameter, value}`` in
 time order); times in s. Parameters are the nodes' ROS parameters, by their names (``l_th``, ``p_ref``, ...). Every
@@ -29,6 +29,7 @@ from typing import Any
 
 from pydantic import Field, model_validator
 
+from gfvsi_common import registry
 from gfvsi_common.config import ParameterError, Problems, number, read_document, validate
 from gfvsi_interfaces.schema import PLANT_NODE as PLANT
 from gfvsi_interfaces.schema import REFGEN_NODE as REFGEN
@@ -37,7 +38,7 @@ from inverter_plant.plant_node import apply_plant_parameter
 from inverter_plant.simulator import InverterPlant
 from pll_refgen.reference import ReferenceGenerator, SetpointError
 
-from .design_range import FILE_PARAMETER, controller_file, load_controller_file
+from .design_range import controller_file, load_controller_file
 from .nodes import CONTROLLER_NODES
 from .scenario import Scenario, ScenarioError, ScenarioSpec, scenario_from, scenario_system
 
@@ -79,7 +80,8 @@ class _Checker:
     The state each valid change leads to is kept; a refused change is recorded and skipped.
     """
 
-    def __init__(self, problems: Problems, params: SystemParameters, controller_nodes: list[str]) -> None:
+    def __init__(self, problems: Problems, params: SystemParameters, controller_nodes: dict[str, str]) -> None:
+        # controller_nodes: node -> its file parameter, for the nodes that run in the scenario
         self.problems, self.controller_nodes, self.params = problems, controller_nodes, params
         self.plant = InverterPlant(params)
         self.reference = ReferenceGenerator(params)
@@ -137,13 +139,13 @@ class _Checker:
                 self.problems.add(str(error), *path)
                 return
             self.setpoint_path = path
-        elif node in self.controller_nodes and parameter == FILE_PARAMETER[node] and path[0] == "initial":
+        elif node in self.controller_nodes and parameter == self.controller_nodes[node] and path[0] == "initial":
             if not isinstance(value, str) or not value:
                 self.problems.add(f"'{key}' must be a file's path (relative to the scenario's folder)", *path)
         elif node in self.controller_nodes:
             if parameter != "active" or not isinstance(value, bool):
                 self.problems.add(f"'{key}': a controller takes 'active' (true/false), and at start-up (initial) "
-                                  f"'{FILE_PARAMETER[node]}'", *path)
+                                  f"'{self.controller_nodes[node]}'", *path)
                 return
             self.active[node] = value
             self.setpoint_path = path
@@ -198,10 +200,11 @@ def load_scenario_file(
     if any(c not in CONTROLLER_NODES for c in listed):
         problems.add(f"must be one of {list(CONTROLLER_NODES)}, got {listed[0]!r}", key)
         problems.check(ScenarioError)
-    controller_nodes = [CONTROLLER_NODES[c] for c in listed]
+    rows = [registry.preset(c) for c in listed]
+    controller_nodes = [row.node for row in rows]
     if len(set(controller_nodes)) != len(controller_nodes):
         problems.add(f"{listed} need the same node twice; run at most one preset per node ({CONTROLLER_NODES})", key)
-    check = _Checker(problems, params, controller_nodes)
+    check = _Checker(problems, params, {row.node: row.file_parameter for row in rows})
     for node, values in spec.initial.items():
         for parameter, value in values.items():
             if parameter in PER_UNIT and PER_UNIT[parameter] in values:
@@ -211,15 +214,16 @@ def load_scenario_file(
     check.check_active("initial")
     scenario = scenario_from(spec, file, listed)
     initial = {node: dict(values) for node, values in scenario.initial.items()}
-    for preset, node in zip(listed, controller_nodes, strict=True):
-        given = initial.get(node, {}).get(FILE_PARAMETER[node])
+    for row in rows:
+        node, parameter = row.node, row.file_parameter
+        given = initial.get(node, {}).get(parameter)
         if given is not None and not (isinstance(given, str) and given):
             continue  # reported as not a path
         if given is not None:
-            initial[node][FILE_PARAMETER[node]] = str((file.parent / Path(given).expanduser()).resolve())
-        where = ("initial", node, FILE_PARAMETER[node]) if given is not None else ("system",) if spec.system else (key,)
-        _check_controller_file(problems, preset, controller_file(dataclasses.replace(scenario, initial=initial),
-                                                                 preset), params, where)
+            initial[node][parameter] = str((file.parent / Path(given).expanduser()).resolve())
+        where = ("initial", node, parameter) if given is not None else ("system",) if spec.system else (key,)
+        _check_controller_file(problems, row.name, controller_file(dataclasses.replace(scenario, initial=initial),
+                                                                   row.name, params), params, where)
     previous = 0.0
     for i, event in enumerate(spec.events):
         if event.t < previous:
@@ -250,7 +254,7 @@ def _check_controller_file(problems: Problems, preset: str, file: Path, params: 
 
     ``where`` is the file's own key when the scenario names it, else the key that chose the inverter or the preset.
     """
-    node = CONTROLLER_NODES[preset]
+    row = registry.preset(preset)
     try:
         load_controller_file(preset, file, plant=params)
     except ParameterError as error:
@@ -258,7 +262,7 @@ def _check_controller_file(problems: Problems, preset: str, file: Path, params: 
             problems.add(str(error), *where)
         else:
             problems.add(f"{preset}'s shipped file cannot run on this system: {error}; name one made for it as "
-                         f"initial.{node}.{FILE_PARAMETER[node]}", *where)
+                         f"initial.{row.node}.{row.file_parameter}", *where)
 
 
 def event_step(t: float, ts: float) -> int:

@@ -93,5 +93,6 @@ def test_the_c_backend_without_an_hinf_controller_is_refused_before_anything_sta
         tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     assert main([CASE3, "--controller", "pr", "--backend", "c", "--out", str(tmp_path / "run")]) == 2
     err = capsys.readouterr().err
-    assert "--backend c runs on the H-infinity node, but this run has only ['pr']" in err and "Traceback" not in err
+    assert ("--backend c runs the presets that have a C export (['hinf', 'hinf_paper']), but this run has only ['pr']"
+            in err and "Traceback" not in err)
     assert not (tmp_path / "run" / "logs").exists()

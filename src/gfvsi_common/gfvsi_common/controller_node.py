@@ -1,15 +1,18 @@
-"""The lockstep controller node shared by the H-infinity and PR nodes: buffering, the swap, the per-step loop.
+"""The lockstep controller node's machinery: buffering, the swap, the per-step loop (ROS, no controller of its own).
 
 For every ``inverter/measurement`` of step k the node takes the ``inverter/current_reference`` labelled k (step 0
-has none: ``i_ref`` = 0), buffering both by step since they may arrive in either order, and asks its subclass for
-the voltage command.
+has none: ``i_ref`` = 0), buffering both by step since they may arrive in either order, and runs its controller
+(:mod:`gfvsi_common.controller`'s protocol) on the sensed part of the two with
+:func:`gfvsi_common.controller.apply_step`. The controller itself comes from the subclass's
+:meth:`ControllerNode.configure` (:mod:`gfvsi_bringup.controller_node` builds any registered preset).
 
 Parameter ``active`` (default true) makes controllers swappable at run time:
 
 - active: publishes one ``inverter/voltage_command`` per measurement, labelled step k, ``t`` = t_k,
   ``controller`` = its id;
 - inactive: publishes nothing; for step k it waits for the command of step k from the active controller (a
-  command whose ``controller`` id is not its own) and tracks it, so that taking over later is bumpless.
+  command whose ``controller`` id is not its own) and updates its controller with it, so that taking over later is
+  bumpless.
 
 The output depends only on the messages' contents, never on their arrival order. The node is a plain callback node
 (each message callback answers what it can), run on :class:`gfvsi_common.lockstep.LockstepExecutor`. A change of
@@ -25,6 +28,9 @@ that matches later misses what came before); until then measurements wait.
 Readiness: the per-step endpoints (the command publisher, the three subscriptions) are created only after the
 subclass's :meth:`ControllerNode.configure` has built its controller, so a node is never matched (and the plant
 released towards it) while it still loads its design and cannot answer.
+
+A controller with a ``notice()`` method (see :class:`gfvsi_common.controller.Controller`) has each line it returns
+logged with the step it came at.
 """
 
 from __future__ import annotations
@@ -41,10 +47,11 @@ from std_msgs.msg import Float64MultiArray
 from gfvsi_interfaces import schema as io
 from gfvsi_interfaces import wire
 
+from .controller import Controller, Sensed, apply_step
 from .descriptors import describe, integer_range
 from .lockstep import fast_subscriptions, raw_publish, readers_matched, take_all
 
-_BOOL, _INT, _STRING = ParameterType.PARAMETER_BOOL, ParameterType.PARAMETER_INTEGER, ParameterType.PARAMETER_STRING
+_BOOL, _INT = ParameterType.PARAMETER_BOOL, ParameterType.PARAMETER_INTEGER
 # s (wall clock) without a message after which a requested swap applies although an input is missing (the active
 # controller died). A command lost on UDP just before a gate, when traffic stops, comes at the writer's next
 # heartbeat (50 ms with gfvsi_bringup's discovery profile, 3 s without); the old 50 ms wait took such a late command
@@ -55,18 +62,22 @@ _TICK_S = 0.05  # s: the idle timer's period (the readers check before the first
 
 
 class ControllerNode(Node):
-    """Base of the controller nodes; subclasses implement :meth:`compute` and :meth:`follow`.
+    """Base of the controller node; a subclass implements :meth:`configure`.
 
     Parameters
     ----------
     node_name : str
-    controller_id : float
-        The ``controller`` field of its commands (``gfvsi_interfaces.schema.CONTROLLER_IDS``).
     """
 
-    def __init__(self, node_name: str, controller_id: float, **kwargs: Any) -> None:
+    #: the controller it runs, set by :meth:`configure`
+    controller: Controller
+    #: the ``controller`` field of its commands (the preset's ``command_id``), set by :meth:`configure`
+    controller_id: float
+    #: the bridge's limit, V (the dc-bus voltage), set by :meth:`configure`
+    v_limit: float
+
+    def __init__(self, node_name: str, **kwargs: Any) -> None:
         super().__init__(node_name, **kwargs)
-        self.controller_id = controller_id
         self.active: bool = self.declare_parameter(
             "active", True, describe(_BOOL, "true: publish the voltage command; false: track the active controller's "
                                      "command (bumpless swap)")
@@ -83,6 +94,7 @@ class ControllerNode(Node):
         ).value
         self._requested_active = self.active
         self.configure()
+        self._notice = getattr(self.controller, "notice", None)
         self.add_on_set_parameters_callback(self._validate_parameters)
         self.add_post_set_parameters_callback(self._apply_parameters)
 
@@ -105,30 +117,11 @@ class ControllerNode(Node):
         self._last_progress = time.monotonic()
         self.create_timer(_TICK_S, self._on_idle_timer)
 
-    def declare_preset(self, presets: dict[str, str], default: str) -> str:
-        """Declare the read-only ``preset`` parameter and return its value.
-
-        ``preset`` is a key of ``presets`` (its shipped file); the command's controller id is taken from it
-        (``gfvsi_interfaces.schema.CONTROLLER_IDS``).
-        """
-        preset: str = self.declare_parameter("preset", default, describe(
-            _STRING, f"shipped configuration {sorted(presets)}; also the command's controller id", read_only=True)
-        ).value
-        if preset not in presets:
-            raise ValueError(f"parameter 'preset' must be one of {sorted(presets)}, got {preset!r}")
-        self.controller_id = io.CONTROLLER_IDS[preset]
-        return preset
-
     def configure(self) -> None:
-        """Declare the subclass's parameters and build its controller; called before any per-step endpoint exists."""
-        raise NotImplementedError
+        """Declare the subclass's parameters and build the controller; called before any per-step endpoint exists.
 
-    def compute(self, i_ref: float, sample: io.Measurement) -> float:
-        """Return the command (V) for the measurement ``sample`` and reference ``i_ref`` (A)."""
-        raise NotImplementedError
-
-    def follow(self, v_applied: float, i_ref: float, sample: io.Measurement) -> None:
-        """Track the command ``v_applied`` (V) that the active controller computed for ``sample``."""
+        Sets :attr:`controller`, :attr:`controller_id` and :attr:`v_limit`.
+        """
         raise NotImplementedError
 
     # -- parameters ----------------------------------------------------------------------------------------
@@ -217,13 +210,15 @@ class ControllerNode(Node):
             else:
                 break
             if self.active:
-                v_inv = self.compute(i_ref, sample)
+                v_inv = apply_step(self.controller, Sensed.of(sample, i_ref), self.v_limit)
                 self._publish_command(wire.COMMAND.serialize(io.Command(step, sample.t, v_inv, self.controller_id)))
             elif step in commands:
-                self.follow(commands.pop(step), i_ref, sample)
+                apply_step(self.controller, Sensed.of(sample, i_ref), self.v_limit, commands.pop(step))
                 self._drop_before(commands, step)
             else:
                 break
+            if self._notice is not None and (notice := self._notice()) is not None:
+                self.get_logger().info(f"step {step}: {notice}")
             references.pop(step, None)
             self._drop_before(references, step)
             measurements.popleft()

@@ -17,13 +17,9 @@ from typing import NamedTuple
 __all__ = [
     "CLOCK_TOPIC",
     "COMMAND_TOPIC",
-    "CONTROLLER_IDS",
-    "CONTROLLER_NAMES",
     "FIELD_UNITS",
-    "HINF_NODE",
     "MEASUREMENT_TOPIC",
     "PLANT_NODE",
-    "PR_NODE",
     "RECORDER_NODE",
     "RECORDER_STATUS_TOPIC",
     "REFERENCE_TOPIC",
@@ -41,11 +37,10 @@ __all__ = [
     "sim_time_ns",
 ]
 
-# Node names: parameters are set through them (scenario events, the runner), so they are part of the interface.
+# Node names: parameters are set through them (scenario events, the runner), so they are part of the interface. The
+# controller nodes' names are their presets' (gfvsi_common.registry: hinf_controller, pr_baseline, ...).
 PLANT_NODE = "inverter_plant"
 REFGEN_NODE = "pll_refgen"
-HINF_NODE = "hinf_controller"
-PR_NODE = "pr_baseline"
 RECORDER_NODE = "bag_recorder"
 
 MEASUREMENT_TOPIC = "inverter/measurement"
@@ -68,7 +63,9 @@ class Measurement(NamedTuple):
 
     Attributes: ``step`` (control step k), ``t`` (s, t_k), ``i_inv`` (A, injected current, grid-side inductor),
     ``v_pcc`` (V, point of common coupling), ``i_l`` (A, bridge-side inductor), ``v_c`` (V, filter capacitor), ``v_th``
-    (V, Thevenin emf), ``l_th`` (H) and ``r_th`` (ohm) in force, ``tripped`` (the bridge is off).
+    (V, Thevenin emf), ``l_th`` (H) and ``r_th`` (ohm) in force, ``tripped`` (the bridge is off). A controller sees
+    only the sensed part (:class:`gfvsi_common.controller.Sensed`), the recorder and the analysis the ground truth too
+    (:class:`gfvsi_common.controller.GroundTruth`).
     """
 
     step: int
@@ -101,7 +98,8 @@ class Reference(NamedTuple):
 class Command(NamedTuple):
     """The bridge voltage command computed from the samples of ``step`` (``inverter/voltage_command``).
 
-    Attributes: ``step``, ``t`` (s), ``v_inv`` (V), ``controller`` (the preset's id, :data:`CONTROLLER_IDS`).
+    Attributes: ``step``, ``t`` (s), ``v_inv`` (V), ``controller`` (the preset's
+    ``command_id``, :mod:`gfvsi_common.registry`).
     """
 
     step: int
@@ -153,10 +151,6 @@ FIELD_UNITS: dict[str, str] = {
     "tripped": "", "i_ref": "A", "theta": "rad", "v_rms": "V", "freq": "Hz", "v_inv": "V", "controller": "",
     "held": "", "steps_per_s": "1/s",
 }
-
-# The ``controller`` field of a command: which preset computed it.
-CONTROLLER_IDS = {"hinf": 0.0, "pr": 1.0, "hinf_paper": 2.0, "pr_paper": 3.0, "pr_paper_il": 4.0}
-CONTROLLER_NAMES = {int(value): name for name, value in CONTROLLER_IDS.items()}
 
 
 def sim_time_ns(step: int, ts: float) -> int:

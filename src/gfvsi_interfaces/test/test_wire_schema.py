@@ -104,9 +104,11 @@ def test_topic_names_are_relative_so_a_namespace_moves_the_graph() -> None:
     ("gfvsi_interfaces.schema", "rclpy"),
     ("pll_refgen.refgen_node", "control"),
     ("gfvsi_common.config", "rclpy"),
-    # python-control takes ~1 s to load: the plant and H-infinity nodes and the runner start without it
+    ("gfvsi_common.controller", "rclpy"),  # the protocol and the registry are ROS-free
+    ("gfvsi_common.registry", "rclpy"),
+    # python-control takes ~1 s to load: the plant and controller nodes and the runner start without it
     ("inverter_plant.plant_node", "control"),
-    ("hinf_controller.hinf_node", "control"),
+    ("gfvsi_bringup.controller_node", "control"),
     ("gfvsi_bringup.runner", "control"),
 ])
 def test_importing_a_module_does_not_load_what_it_does_not_need(module: str, absent: str) -> None:

@@ -1,9 +1,10 @@
 """The exported C controller in the loop: :func:`.design.export_c.write_c` compiled by gcc, loaded by ctypes.
 
 :class:`CStateSpaceController` is a drop-in for :class:`.runtime.StateSpaceController` as the node and the
-in-process loop use it (``step``, ``track``, ``reset``, ``saturated``, ``weak_variant``, ``estimator.l_th_h``,
-``state``), computed by the very C a DSP would run: float32 by default (``real="float32"``, the F28379D's FPU),
-double on request. The inputs are rounded to the C type on the way in, as an ADC result converted to float is.
+in-process loop use it (the controller protocol's ``compute``, ``update``, ``reset``, and ``notice``,
+``weak_variant``, ``estimator.l_th_h``, ``state``), computed by the very C a DSP would run: float32 by default
+(``real="float32"``, the F28379D's FPU), double on request. The inputs are rounded to the C type on the way in, as
+an ADC result converted to float is.
 
 The library is built once per design and reused: ``<cache>/<sha256 of the design file>/`` holds the generated
 ``.h``/``.c`` and ``lib<name>_<real>_<sha256 of the source>.so`` (named by its source, so a changed exporter builds
@@ -26,9 +27,11 @@ from typing import Literal
 
 import numpy as np
 
+from gfvsi_common.controller import Sensed
+
 from .design.export_c import write_c
 from .design_file import Design
-from .runtime import StateSpaceController
+from .runtime import StateSpaceController, switch_notice
 
 __all__ = ["BACKENDS", "GCC_FLAGS", "REALS", "CBackendError", "CStateSpaceController", "build_library", "cache_dir",
            "make_controller"]
@@ -121,13 +124,18 @@ class _Estimate:
 
 
 class CStateSpaceController:
-    """The compiled C export of ``design``, with :class:`.runtime.StateSpaceController`'s interface.
+    """The compiled C export of ``design`` on :mod:`gfvsi_common.controller`'s protocol.
+
+    A drop-in for :class:`.runtime.StateSpaceController`. The C has one function per period that commits the step
+    (``<name>_track(state, v_applied, ...)``, the port of compute and update in one): :meth:`compute` runs it on the
+    state and puts the state back (a copy of its bytes), :meth:`update` runs it for good with the command the bridge
+    got.
 
     Parameters
     ----------
     design : Design
     v_limit : float
-        Output saturation in V (the dc-bus voltage).
+        The C state's saturation in V (the dc-bus voltage), which its own ``<name>_step`` applies on a DSP.
     design_digest : str
         sha256 (hex) of the design file's bytes (the build cache's key).
     real : {"float32", "float64"}
@@ -141,6 +149,8 @@ class CStateSpaceController:
             raise ValueError(f"v_limit must be a positive number of volts, got {v_limit!r}")
         self.library = build_library(design, design_digest, real, cache)
         self.design = design
+        self.design_box = design.design_box
+        self.inputs = StateSpaceController.sensed_inputs(design)
         self.v_limit = float(v_limit)
         self.backend = f"c {real}"
         lib = ctypes.CDLL(str(self.library))
@@ -148,9 +158,7 @@ class CStateSpaceController:
         pointer = ctypes.c_void_p
         signatures: dict[str, tuple[object, list[object]]] = {
             "init": (None, [pointer, c_real]), "reset": (None, [pointer]),
-            "step": (c_real, [pointer, c_real, c_real, c_real]),
-            "track": (c_real, [pointer, c_real, c_real, c_real, c_real]),
-            "saturated": (ctypes.c_int, [pointer]), "state_bytes": (ctypes.c_size_t, [])}
+            "track": (c_real, [pointer, c_real, c_real, c_real, c_real]), "state_bytes": (ctypes.c_size_t, [])}
         if design.schedule is not None:
             signatures |= {"weak_variant": (ctypes.c_int, [pointer]),
                            "estimate": (ctypes.c_int, [pointer, ctypes.POINTER(c_real), ctypes.POINTER(c_real)])}
@@ -158,16 +166,22 @@ class CStateSpaceController:
             function = getattr(lib, f"{_NAME}_{name}")
             function.restype, function.argtypes = restype, argtypes
         self._lib = lib
-        self._state = ctypes.create_string_buffer(lib.hinf_controller_state_bytes())
+        self._size = lib.hinf_controller_state_bytes()
+        self._state = ctypes.create_string_buffer(self._size)
+        self._saved = ctypes.create_string_buffer(self._size)
         self._state_address = ctypes.addressof(self._state)
+        self._saved_address = ctypes.addressof(self._saved)
         self._real = c_real
         self._l_th, self._r_th = c_real(), c_real()
         # the struct's first member is x[ORDER] (export_c's header)
         self._x: np.ndarray = np.frombuffer(memoryview(self._state).cast("B"),
                                             dtype=np.dtype(np.float32 if real == "float32" else np.float64),
                                             count=design.order)
-        self._c_step, self._c_track = lib.hinf_controller_step, lib.hinf_controller_track
-        self._c_saturated = lib.hinf_controller_saturated
+        self._c_track = lib.hinf_controller_track
+        self._pending: Sensed | None = None
+        self._v = 0.0
+        self._notice: str | None = None
+        self._weak_variant = False
         if design.schedule is not None:
             self._c_weak_variant = lib.hinf_controller_weak_variant
             self.estimator = _Estimate(self)
@@ -180,11 +194,6 @@ class CStateSpaceController:
         return state
 
     @property
-    def saturated(self) -> bool:
-        """Whether the last step's command was clipped to +-v_limit."""
-        return bool(self._c_saturated(self._state_address))
-
-    @property
     def weak_variant(self) -> bool:
         """Whether the weak-grid realisation runs (always False without a schedule)."""
         return self.design.schedule is not None and bool(self._c_weak_variant(self._state_address))
@@ -195,23 +204,49 @@ class CStateSpaceController:
         return (float(self._l_th.value), float(self._r_th.value)) if known else (None, None)
 
     def reset(self) -> None:
-        """Zero the state and restart the schedule and its estimator."""
+        """Zero the state, restart the schedule and its estimator, forget a step computed but not committed."""
         self._lib.hinf_controller_reset(self._state_address)
+        self._pending, self._notice, self._weak_variant = None, None, False
 
-    def step(self, i_ref: float, i_inv: float, v_pcc: float = 0.0) -> float:
-        """Run one control period; return the saturated command ``v_inv`` in V (A and V in, as the runtime)."""
-        return float(self._c_step(self._state_address, i_ref, i_inv, v_pcc))
+    def compute(self, sensed: Sensed) -> float:
+        """Return the C's unconstrained command (V) of this step; the state is left as it was."""
+        if sensed is self._pending:
+            return self._v
+        ctypes.memmove(self._saved_address, self._state_address, self._size)
+        v = float(self._c_track(self._state_address, 0.0, sensed.i_ref, sensed.i_inv, sensed.v_pcc))
+        ctypes.memmove(self._state_address, self._saved_address, self._size)
+        self._pending, self._v = sensed, v
+        return v
 
-    def track(self, v_applied: float, i_ref: float, i_inv: float, v_pcc: float = 0.0) -> float:
-        """Follow the command ``v_applied`` (V) of another controller; return this one's unconstrained command (V)."""
-        return float(self._c_track(self._state_address, v_applied, i_ref, i_inv, v_pcc))
+    def update(self, v_applied: float) -> None:
+        """Commit the step last computed with the command ``v_applied`` (V) that reached the bridge.
+
+        Raises
+        ------
+        RuntimeError
+            No step was computed since the last update or reset.
+        """
+        sensed = self._pending
+        if sensed is None:
+            raise RuntimeError("update() without compute(): there is no step to commit")
+        self._pending = None
+        self._c_track(self._state_address, v_applied, sensed.i_ref, sensed.i_inv, sensed.v_pcc)
+        if self.design.schedule is not None:
+            weak = self.weak_variant
+            self._notice = None if weak == self._weak_variant else switch_notice(weak, self.estimator.l_th_h)
+            self._weak_variant = weak
+
+    def notice(self) -> str | None:
+        """Say so once the step just committed changed the running realisation (with the L_Th estimate)."""
+        return self._notice
 
 
 def make_controller(design: Design, design_file: str | Path, v_limit: float, backend: str = "python",
                     real: str = "float32") -> StateSpaceController | CStateSpaceController:
-    """Build the controller of ``design`` (read from ``design_file``) on ``backend``, saturated at ``v_limit`` (V).
+    """Build the controller of ``design`` (read from ``design_file``) on ``backend``.
 
-    ``backend`` is one of :data:`BACKENDS`; ``real`` (one of :data:`REALS`) is the C back-end's number type.
+    ``backend`` is one of :data:`BACKENDS`; ``real`` (one of :data:`REALS`) is the C back-end's number type;
+    ``v_limit`` (V, the dc-bus voltage) the C state's own saturation.
 
     Raises
     ------
@@ -221,7 +256,7 @@ def make_controller(design: Design, design_file: str | Path, v_limit: float, bac
     if backend not in BACKENDS:
         raise ValueError(f"backend must be one of {list(BACKENDS)}, got {backend!r}")
     if backend == "python":
-        return StateSpaceController(design, v_limit=v_limit)
+        return StateSpaceController(design)
     if real not in REALS:
         raise ValueError(f"the C back-end's real type must be one of {list(REALS)}, got {real!r}")
     digest = hashlib.sha256(Path(design_file).read_bytes()).hexdigest()

@@ -122,8 +122,9 @@ class GridInductanceEstimator:
     """Sliding, Hann-weighted DFT estimate of L_Th (H) and R_Th (Ohm) at the probe frequency.
 
     Per control step: :meth:`probe` is the probe current (A) to add to this step's reference, :meth:`update` takes
-    the step's measured ``i_inv`` (A) and ``v_pcc`` (V). ``l_th_h`` / ``r_th_ohm`` hold the last accepted estimate
-    (None before the first); ``accepted`` whether the last evaluated window was.
+    the step's measured ``i_inv`` (A) and ``v_pcc`` (V) (or :meth:`pending` computes that step without taking it and
+    :meth:`commit` takes it, as a controller's compute and update do). ``l_th_h`` / ``r_th_ohm`` hold the last
+    accepted estimate (None before the first); ``accepted`` whether the last evaluated window was.
 
     Raises
     ------
@@ -145,50 +146,86 @@ class GridInductanceEstimator:
         self.reset()
 
     def reset(self) -> None:
-        """Forget everything: empty window, no estimate."""
+        """Forget everything: empty window, no estimate (and a step computed but not committed)."""
         n = self._n
         self._v, self._i = [0.0] * n, [0.0] * n
         self._sv, self._si = [0j] * 5, [0j] * 5
+        self._sv_next, self._si_next = [0j] * 5, [0j] * 5  # the sums after the pending step
         self._k = 0
         self._filled = 0
         self.l_th_h: float | None = None
         self.r_th_ohm: float | None = None
         self.accepted = False
+        self._step: tuple[float, float] | None = None  # the pending step's i_inv (A), v_pcc (V)
+        self._estimate: tuple[bool, float | None, float | None] | None = None  # its evaluation, if one is due
 
     def probe(self) -> float:
         """Return the probe current (A) to add to this step's reference."""
         return self._probe[self._k]
 
-    def update(self, i_inv: float, v_pcc: float) -> None:
-        """Take this step's grid current (A) and PCC voltage (V); every ``evaluate_every`` samples, re-estimate."""
+    def pending(self, i_inv: float, v_pcc: float) -> float | None:
+        """Compute what :meth:`update` with this step's ``i_inv`` (A) and ``v_pcc`` (V) would do, without taking it.
+
+        Returns the L_Th estimate (H) after the step (None before the first); :meth:`commit` takes the step.
+        """
         k = self._k
         dv, di = v_pcc - self._v[k], i_inv - self._i[k]
-        self._v[k], self._i[k] = v_pcc, i_inv
-        sv, si = self._sv, self._si
+        sv, si, sv_next, si_next = self._sv, self._si, self._sv_next, self._si_next
         for j, twiddle in enumerate(self._twiddle[k]):
-            sv[j] += dv * twiddle
-            si[j] += di * twiddle
+            sv_next[j] = sv[j] + dv * twiddle
+            si_next[j] = si[j] + di * twiddle
+        self._step = (i_inv, v_pcc)
+        filled = self._filled + 1
+        if filled >= self._n and filled % self.settings.evaluate_every == 0:
+            estimate = self._evaluate(sv_next, si_next, (k + 1) % self._n)
+            self._estimate = (False, self.l_th_h, self.r_th_ohm) if estimate is None else (True, *estimate)
+            return self._estimate[1]
+        self._estimate = None
+        return self.l_th_h
+
+    def commit(self) -> None:
+        """Take the step :meth:`pending` computed last.
+
+        Raises
+        ------
+        RuntimeError
+            No step was computed since the last commit or reset.
+        """
+        if self._step is None:
+            raise RuntimeError("commit() without pending(): there is no step to take")
+        k = self._k
+        self._i[k], self._v[k] = self._step
+        self._step = None
+        self._sv, self._sv_next = self._sv_next, self._sv
+        self._si, self._si_next = self._si_next, self._si
         self._k = (k + 1) % self._n
         self._filled += 1
-        if self._filled >= self._n and self._filled % self.settings.evaluate_every == 0:
-            self._evaluate()
+        if self._estimate is not None:
+            self.accepted, self.l_th_h, self.r_th_ohm = self._estimate
 
-    def _evaluate(self) -> None:
+    def update(self, i_inv: float, v_pcc: float) -> None:
+        """Take this step's grid current (A) and PCC voltage (V); every ``evaluate_every`` samples, re-estimate."""
+        self.pending(i_inv, v_pcc)
+        self.commit()
+
+    def _evaluate(self, sv: list[complex], si: list[complex], k: int) -> tuple[float, float] | None:
+        """Return ``(L_Th, R_Th)`` (H, Ohm) from the window's sums ``sv``, ``si`` (sample ``k`` its first).
+
+        None if the window is rejected.
+        """
         # the sums are phased to sample 0 of the ring; rephase to the window's first sample for the Hann weights
-        start = self._twiddle[self._k]
-        v = [s * t.conjugate() for s, t in zip(self._sv, start, strict=True)]
-        i = [s * t.conjugate() for s, t in zip(self._si, start, strict=True)]
+        start = self._twiddle[k]
+        v = [s * t.conjugate() for s, t in zip(sv, start, strict=True)]
+        i = [s * t.conjugate() for s, t in zip(si, start, strict=True)]
         v_probe, i_probe = 0.5 * v[3] - 0.25 * (v[2] + v[4]), 0.5 * i[3] - 0.25 * (i[2] + i[4])
         v_check, i_check = 0.5 * v[1] - 0.25 * (v[0] + v[2]), 0.5 * i[1] - 0.25 * (i[0] + i[2])
-        self.accepted = False
         if abs(i_probe) < self._min_current:
-            return
+            return None
         z = v_probe / i_probe
         tolerance = self.settings.consistency
         if min(z.real, z.imag) < -tolerance * abs(z):
-            return
+            return None
         z_check = complex(z.real, z.imag * self._check_ratio)
         if abs(v_check - z_check * i_check) > tolerance * abs(v_probe):
-            return
-        self.accepted = True
-        self.l_th_h, self.r_th_ohm = z.imag / self._omega, z.real
+            return None
+        return z.imag / self._omega, z.real

@@ -3,17 +3,16 @@
 Per step, from the samples of step k, with ``u`` the design's named inputs (``e = i_ref - i_inv``, ``i_ref``,
 ``i_inv``, ``v_pcc``; a 1-DOF design reads ``e`` alone)::
 
-    v     = C x + D u
-    v_inv = clip(v, -v_limit, v_limit)
-    x    <- A x + B u + L (v_inv - v)
+    v     = C x + D u                    (compute: the unsaturated command)
+    v_inv = clip(v, -V_dc, V_dc)         (gfvsi_common.controller.apply_step), or another controller's command
+    x    <- A x + B u + L (v_inv - v)    (update: with the command the bridge got)
 
 Anti-windup is the observer form of back-calculation (Astrom & Rundqwist; Hanus' conditioning technique is the case
 ``L = B / D``): the saturated output is fed back into the state update, so while saturated the state follows the
 stable dynamics ``A - L C`` driven by the realised output instead of integrating an error the actuator cannot remove.
 ``L`` is the design file's ``antiwindup`` when it has one (a design whose state holds the applied command, e.g.
-an observer, needs exactly that column), else :func:`antiwindup_gain`. :meth:`StateSpaceController.track` uses
-the same update with another controller's command in place of the clipped output, so an inactive controller
-stays ready for a bumpless swap.
+an observer, needs exactly that column), else :func:`antiwindup_gain`. An inactive controller gets the same update
+with the active controller's command in place of the clipped output, so it stays ready for a bumpless swap.
 
 A design with a ``schedule`` (:class:`.design_file.Schedule`) carries a second realisation on the same states, for
 weak grids: the default design's reference feed-forward, shaped over 12 samples on a stiff grid (where a one-sample
@@ -38,6 +37,8 @@ import math
 
 import numpy as np
 import scipy.linalg
+
+from gfvsi_common.controller import Sensed
 
 from .design_file import INPUT_SIGNALS, Design, ScheduleSettings
 from .grid_estimate import GridInductanceEstimator
@@ -68,24 +69,23 @@ def antiwindup_gain(design: Design, hanus_radius: float = 0.999) -> np.ndarray:
 
 
 class StateSpaceController:
-    """Discrete controller ``u -> v_inv`` with output saturation and anti-windup.
+    """Discrete controller ``u -> v_inv`` with anti-windup, on :mod:`gfvsi_common.controller`'s protocol.
+
+    :meth:`compute` returns the unsaturated ``v = C x + D u`` of a step and changes nothing (the step's schedule
+    decision and estimator update are held as pending); :meth:`update` commits them and ``x <- A x + B u + L
+    (v_applied - v)`` with the command the bridge got (the clip to +-V_dc, or another controller's).
 
     Parameters
     ----------
     design : Design
         The controller (``ts`` in s, arrays (n, n), (n, m), (1, n), (1, m), inputs named by ``design.inputs``).
-    v_limit : float
-        Output saturation in V (the dc-bus voltage).
     antiwindup : numpy.ndarray, optional
         Gain ``L`` of shape (n, 1) or (n,); the design's own, else :func:`antiwindup_gain`, if omitted; zeros turn
         anti-windup off.
     backend : {"auto", "python", "numpy"}
     """
 
-    def __init__(self, design: Design, v_limit: float, antiwindup: np.ndarray | None = None,
-                 backend: str = "auto") -> None:
-        if not (math.isfinite(v_limit) and v_limit > 0):
-            raise ValueError(f"v_limit must be a positive number of volts, got {v_limit!r}")
+    def __init__(self, design: Design, antiwindup: np.ndarray | None = None, backend: str = "auto") -> None:
         if backend not in BACKENDS:
             raise ValueError(f"backend must be one of {BACKENDS}, got {backend!r}")
         n, m = design.order, len(design.inputs)
@@ -101,10 +101,10 @@ class StateSpaceController:
                 raise ValueError(f"the anti-windup gain leaves A - L C{name} unstable; the state would diverge when "
                                  "saturated")
         self.design = design
-        self.v_limit = float(v_limit)
+        self.design_box = design.design_box
+        self.inputs = self.sensed_inputs(design)
         self.antiwindup = gain
         self.backend = ("numpy" if n >= NUMPY_FROM_ORDER else "python") if backend == "auto" else backend
-        self.saturated = False
         self._n, self._m_in = n, m
         self._select = tuple(INPUT_SIGNALS.index(name) for name in design.inputs)
         self._variants = [_Realisation(design.a, design.b, design.c, design.d, gain)]
@@ -120,13 +120,21 @@ class StateSpaceController:
         self._zx = self._z[:n]
         self._zu = self._z[n : n + m]
         self._next = np.zeros(n)
-        self._step = self._step_numpy if self.backend == "numpy" else self._step_python
+        self._output = self._output_numpy if self.backend == "numpy" else self._output_python
+        self._advance = self._advance_numpy if self.backend == "numpy" else self._advance_python
+        self._pending: Sensed | None = None  # the step computed and not yet committed, with:
+        self._v = 0.0  # its command (V)
+        self._u: list[float] = []  # its inputs
+        self._next_running = self._variants[0]  # the realisation that computed it
+        self._next_grid = self._next_variant = False  # the grid's class and the realisation from it on
+        self._notice: str | None = None
         self._restart_schedule()
 
-    def _use(self, variant: int) -> None:
-        """Run realisation ``variant`` (0: the design's own, 1: the schedule's weak-grid one) from this step on."""
-        r = self._variants[variant]
-        self._rows, self._c, self._d, self._m, self._out_row = r.rows, r.c, r.d, r.m, r.out_row
+    @staticmethod
+    def sensed_inputs(design: Design) -> tuple[str, ...]:
+        """Return the :class:`~gfvsi_common.controller.Sensed` fields ``design``'s inputs are made of."""
+        return tuple(dict.fromkeys(field for name in design.inputs
+                                   for field in (("i_ref", "i_inv") if name == "e" else (name,))))
 
     def _restart_schedule(self) -> None:
         self.weak_grid = False  # the grid's class from the estimate
@@ -134,7 +142,7 @@ class StateSpaceController:
         self._reference = (0.0, 0.0)  # r[k-1], r[k-2]
         if self._schedule is not None:
             self.estimator.reset()
-        self._use(0)
+        self._running = self._variants[0]
 
     @property
     def state(self) -> np.ndarray:
@@ -142,58 +150,89 @@ class StateSpaceController:
         return np.array(self._zx if self.backend == "numpy" else self._x)
 
     def reset(self) -> None:
-        """Zero the state."""
+        """Zero the state, restart the schedule and forget a step computed but not committed."""
         self._zx[:] = 0.0
         for i in range(self._n):
             self._x[i] = 0.0
-        self.saturated = False
+        self._pending = None
+        self._notice = None
         self._restart_schedule()
 
-    def _applied(self, v: float, forced: float | None) -> float:
-        """Return what reaches the bridge: ``v`` saturated to +-v_limit, or another controller's ``forced`` command."""
-        if forced is not None:
-            return forced
-        limit = self.v_limit
-        out = limit if v > limit else (-limit if v < -limit else v)
-        self.saturated = out != v
-        return out
-
     def _scheduled(self, settings: ScheduleSettings, i_ref: float, i_inv: float, v_pcc: float) -> float:
-        """Run the schedule (its ``settings``) for this step; return the reference with the estimator's probe added."""
+        """Compute the schedule's step (its ``settings``) without taking it; return the reference with the probe.
+
+        The grid's class and the realisation to run from this step are held for :meth:`update`.
+        """
         estimator = self.estimator
         probe = estimator.probe()  # a_p sin(w_p k Ts) at the k-th step since construction or reset
-        estimator.update(i_inv, v_pcc)
-        l_th = estimator.l_th_h
+        l_th = estimator.pending(i_inv, v_pcc)
+        weak_grid = self.weak_grid
         if l_th is not None:
             if l_th > settings.weak_from:
-                self.weak_grid = True
+                weak_grid = True
             elif l_th < settings.stiff_below:
-                self.weak_grid = False
+                weak_grid = False
         previous, before = self._reference
-        self._reference = (i_ref, previous)
-        if self.weak_grid != self.weak_variant and abs(i_ref - self._two_cos * previous + before) >= \
-                settings.reference_change:
-            self.weak_variant = self.weak_grid
-            self._use(int(self.weak_variant))
+        weak_variant = self.weak_variant
+        if weak_grid != weak_variant and abs(i_ref - self._two_cos * previous + before) >= settings.reference_change:
+            weak_variant = weak_grid
+        self._next_grid, self._next_variant = weak_grid, weak_variant
         return i_ref + probe
 
-    def _inputs(self, i_ref: float, i_inv: float, v_pcc: float) -> list[float]:
+    def compute(self, sensed: Sensed) -> float:
+        """Return the unsaturated command ``v`` (V) of this step; changes no state (the step is held as pending)."""
+        if sensed is self._pending:
+            return self._v
+        i_ref, i_inv = sensed.i_ref, sensed.i_inv
+        running = self._running
         if self._schedule is not None:
-            i_ref = self._scheduled(self._schedule.settings, i_ref, i_inv, v_pcc)
-        signals = (i_ref - i_inv, i_ref, i_inv, v_pcc)  # INPUT_SIGNALS order
-        return [signals[j] for j in self._select]
+            i_ref = self._scheduled(self._schedule.settings, i_ref, i_inv, sensed.v_pcc)
+            running = self._variants[self._next_variant]
+        signals = (i_ref - i_inv, i_ref, i_inv, sensed.v_pcc)  # INPUT_SIGNALS order
+        u = [signals[j] for j in self._select]
+        self._v = self._output(running, u)
+        self._pending, self._u, self._next_running = sensed, u, running
+        return self._v
 
-    def _step_python(self, u: list[float], forced: float | None) -> float:
-        x, c, n, m, d = self._x, self._c, self._n, self._m_in, self._d
+    def update(self, v_applied: float) -> None:
+        """Commit the step last computed with the command ``v_applied`` (V) that reached the bridge.
+
+        Raises
+        ------
+        RuntimeError
+            No step was computed since the last update or reset.
+        """
+        sensed = self._pending
+        if sensed is None:
+            raise RuntimeError("update() without compute(): there is no step to commit")
+        self._pending = None
+        if self._schedule is not None:
+            self.estimator.commit()
+            self.weak_grid = self._next_grid
+            self._reference = (sensed.i_ref, self._reference[0])
+            switched = self._next_variant != self.weak_variant
+            self.weak_variant = self._next_variant
+            self._running = self._next_running
+            self._notice = switch_notice(self.weak_variant, self.estimator.l_th_h) if switched else None
+        self._advance(self._next_running, self._u, v_applied - self._v)
+
+    def notice(self) -> str | None:
+        """Say so once the step just committed changed the running realisation (with the L_Th estimate)."""
+        return self._notice
+
+    def _output_python(self, r: _Realisation, u: list[float]) -> float:
+        x, c, n, m, d = self._x, r.c, self._n, self._m_in, r.d
         v = 0.0
         for j in range(m):
             v += d[j] * u[j]
         for j in range(n):
             v += c[j] * x[j]
-        out = self._applied(v, forced)
-        dv = out - v
+        return v
+
+    def _advance_python(self, r: _Realisation, u: list[float], dv: float) -> None:
+        x, n, m = self._x, self._n, self._m_in
         x_next = self._x_next
-        for i, row in enumerate(self._rows):
+        for i, row in enumerate(r.rows):
             s = row[n + m] * dv
             for j in range(m):
                 s += row[n + j] * u[j]
@@ -201,32 +240,24 @@ class StateSpaceController:
                 s += row[j] * x[j]
             x_next[i] = s
         self._x, self._x_next = x_next, x
-        return out if forced is None else v
 
-    def _step_numpy(self, u: list[float], forced: float | None) -> float:
+    def _output_numpy(self, r: _Realisation, u: list[float]) -> float:
         z = self._z
-        self._zu[:] = u
+        self._zu[:] = u  # scratch, left holding the pending step's u for _advance_numpy
         z[-1] = 0.0
-        v = float(self._out_row.dot(z))
-        out = self._applied(v, forced)
-        z[-1] = out - v
-        np.dot(self._m, z, out=self._next)
+        return float(r.out_row.dot(z))
+
+    def _advance_numpy(self, r: _Realisation, u: list[float], dv: float) -> None:
+        z = self._z  # its u part: the pending step's, as compute left it
+        z[-1] = dv
+        np.dot(r.m, z, out=self._next)
         self._zx[:] = self._next
-        return out if forced is None else v
 
-    def step(self, i_ref: float, i_inv: float, v_pcc: float = 0.0) -> float:
-        """Run one control period; return the saturated command ``v_inv`` in V.
 
-        From the reference and grid current (A) and the PCC voltage (V; read only by designs with a ``v_pcc`` input).
-        """
-        return self._step(self._inputs(i_ref, i_inv, v_pcc), None)
-
-    def track(self, v_applied: float, i_ref: float, i_inv: float, v_pcc: float = 0.0) -> float:
-        """Follow the command ``v_applied`` (V) that another controller put on the bridge (bumpless transfer).
-
-        Returns this controller's own unconstrained command for the step, in V.
-        """
-        return self._step(self._inputs(i_ref, i_inv, v_pcc), float(v_applied))
+def switch_notice(weak_variant: bool, l_th: float | None) -> str:
+    """Return the log line of a change of the running realisation to ``weak_variant``, with the L_Th estimate (H)."""
+    estimate = "none" if l_th is None else f"{l_th * 1e3:.2f} mH"  # none only after a reset
+    return f"{'weak' if weak_variant else 'stiff'}-grid feed-forward from here (L_Th estimate {estimate})"
 
 
 class _Realisation:

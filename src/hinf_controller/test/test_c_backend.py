@@ -13,6 +13,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from gfvsi_common.controller import Sensed, apply_step
 from hinf_controller.c_backend import CBackendError, CStateSpaceController, build_library, make_controller
 from hinf_controller.design_file import default_design_path, load_design
 from hinf_controller.runtime import StateSpaceController
@@ -34,6 +35,11 @@ def _inputs(steps: int, amplitude_a: float) -> list[tuple[float, float, float]]:
     return list(zip(i_ref.tolist(), i_inv.tolist(), v_pcc.tolist(), strict=True))
 
 
+def _sensed(k: int, u: tuple[float, float, float]) -> Sensed:
+    i_ref, i_inv, v_pcc = u
+    return Sensed(k, k * PARAMS.ts, i_inv, v_pcc, 0.0, 0.0, i_ref)
+
+
 @pytest.fixture(scope="module")
 def cache(tmp_path_factory: pytest.TempPathFactory) -> Path:
     return tmp_path_factory.mktemp("cache")
@@ -43,17 +49,19 @@ def cache(tmp_path_factory: pytest.TempPathFactory) -> Path:
 def test_c_backend_equals_the_runtime_in_double_and_within_float32_rounding(cache: Path) -> None:
     # 150 A on a 10 % error saturates the command: the clamp, the anti-windup term, the estimator all run
     inputs = _inputs(4000, 150.0)
-    python = StateSpaceController(DESIGN, v_limit=PARAMS.v_dc)
+    python = StateSpaceController(DESIGN)
     runs = {}
     for real in ("float64", "float32"):
         c = CStateSpaceController(DESIGN, PARAMS.v_dc, DIGEST, real, cache)
         python.reset()
         v_c, v_py, sat_c, sat_py = [], [], [], []
-        for u in inputs:
-            v_c.append(c.step(*u))
-            v_py.append(python.step(*u))
-            sat_c.append(c.saturated)
-            sat_py.append(python.saturated)
+        for k, u in enumerate(inputs):
+            now = _sensed(k, u)
+            own_c, own_py = c.compute(now), python.compute(now)  # no side effect: apply_step computes them again
+            v_c.append(apply_step(c, now, PARAMS.v_dc))
+            v_py.append(apply_step(python, now, PARAMS.v_dc))
+            sat_c.append(v_c[-1] != own_c)
+            sat_py.append(v_py[-1] != own_py)
         assert sum(sat_py) > 100 and sat_c == sat_py
         runs[real] = float(np.max(np.abs(np.subtract(v_c, v_py))))
         if real == "float64":  # float32 may flip an acceptance test at its threshold: on these inputs, whose
@@ -71,11 +79,14 @@ def test_c_backend_equals_the_runtime_in_double_and_within_float32_rounding(cach
 @pytest.mark.slow  # a gcc build
 def test_track_follows_another_command_as_the_runtime(cache: Path) -> None:
     c = CStateSpaceController(DESIGN, PARAMS.v_dc, DIGEST, "float64", cache)
-    python = StateSpaceController(DESIGN, v_limit=PARAMS.v_dc)
+    python = StateSpaceController(DESIGN)
     worst = 0.0
     for k, u in enumerate(_inputs(2000, 20.0)):
-        applied = 100.0 * np.sin(0.01 * k)
-        worst = max(worst, abs(c.track(applied, *u) - python.track(applied, *u)))
+        now = _sensed(k, u)
+        worst = max(worst, abs(c.compute(now) - python.compute(now)))
+        applied = 100.0 * np.sin(0.01 * k)  # another controller's command
+        apply_step(c, now, PARAMS.v_dc, applied)
+        apply_step(python, now, PARAMS.v_dc, applied)
     assert worst <= 1e-9
 
 

@@ -18,8 +18,7 @@ import numpy as np
 import pytest
 
 from hinf_controller.design.observer_design import ObserverGains, build_design
-from hinf_controller.design_file import Design, load_design
-from hinf_controller.hinf_node import default_design_path
+from hinf_controller.design_file import Design, default_design_path, load_design
 from inverter_plant import load_parameters, state_space
 
 PARAMS = load_parameters()

@@ -9,8 +9,8 @@ import math
 import numpy as np
 import pytest
 
-from hinf_controller.design_file import load_design
-from hinf_controller.hinf_node import default_design_path
+from gfvsi_common.controller import Sensed, apply_step
+from hinf_controller.design_file import default_design_path, load_design
 from hinf_controller.runtime import StateSpaceController
 from inverter_plant import load_parameters
 from inverter_plant.closed_loop import simulate
@@ -31,11 +31,11 @@ def reference(t: float) -> float:
 
 def tracking_error_percent(l_th: float) -> float:
     """Steady-state RMS of i_ref - i_inv over 6 cycles after 0.3 s, in % of the rated RMS current."""
-    controller = StateSpaceController(DESIGN, v_limit=PARAMS.v_dc)
+    controller = StateSpaceController(DESIGN)
     plant = InverterPlant(PARAMS, l_th=l_th)
 
     def law(sample: Measurement) -> float:
-        return controller.step(reference(sample.t), sample.i_inv)
+        return apply_step(controller, Sensed.of(sample, reference(sample.t)), PARAMS.v_dc)
 
     measurements, _ = simulate(plant, law, SETTLE_STEPS + WINDOW_STEPS)
     error = np.array([reference(m.t) - m.i_inv for m in measurements[SETTLE_STEPS:]])

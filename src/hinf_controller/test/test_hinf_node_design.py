@@ -17,8 +17,7 @@ import pytest
 
 from hinf_controller.design.config import load_design_config
 from hinf_controller.design.pipeline import DesignRun
-from hinf_controller.design_file import Design, load_design
-from hinf_controller.hinf_node import default_design_path
+from hinf_controller.design_file import Design, default_design_path, load_design
 from inverter_plant import load_parameters
 
 PARAMS = load_parameters()

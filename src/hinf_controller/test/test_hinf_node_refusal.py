@@ -7,8 +7,12 @@ from pathlib import Path
 import pytest
 import yaml
 
+from gfvsi_bringup.nodes import NODES
 from gfvsi_bringup.processes import Graph
-from hinf_controller.hinf_node import default_design_path
+from hinf_controller.design_file import default_design_path
+from hinf_controller.preset import NODE
+
+SPEC = NODES[NODE]  # the controller node that runs the H-infinity presets
 
 pytestmark = pytest.mark.graph
 
@@ -19,7 +23,7 @@ def test_hinf_node_refuses_a_design_for_another_control_period(tmp_path: Path) -
     bad = tmp_path / "design_10khz.yaml"
     bad.write_text(yaml.safe_dump(design))
     with Graph(tmp_path, udp_only=True) as graph:
-        node = graph.start("hinf", "hinf_controller.hinf_node", {"design_file": str(bad)})
+        node = graph.start("hinf", SPEC.module, {"design_file": str(bad)}, arguments=SPEC.arguments)
         assert node.process.wait(30.0) == 2
     log = node.log_path.read_text()
     assert f"hinf_controller: {bad}: 'ts' is 0.0001 s but the plant's control period is 5e-05 s" in log
@@ -29,7 +33,7 @@ def test_hinf_node_without_gcc_says_so_in_one_line(tmp_path: Path, monkeypatch: 
     monkeypatch.setenv("PATH", str(tmp_path / "empty"))  # the node runs by sys.executable's absolute path
     monkeypatch.setenv("GFVSI_CACHE_DIR", str(tmp_path / "cache"))
     with Graph(tmp_path, udp_only=True) as graph:
-        node = graph.start("hinf", "hinf_controller.hinf_node", {"backend": "c"})
+        node = graph.start("hinf", SPEC.module, {"backend": "c"}, arguments=SPEC.arguments)
         assert node.process.wait(30.0) == 2
     lines = [line for line in node.log_path.read_text().splitlines() if "gcc" in line]
     assert lines == ["hinf_controller: the C back-end needs gcc on PATH to build the exported controller (install "

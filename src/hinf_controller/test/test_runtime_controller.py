@@ -1,4 +1,5 @@
-"""The runtime state-space controller: linear behaviour, anti-windup recovery, bumpless tracking, validation."""
+"""The runtime state-space controller: linear behaviour, anti-windup recovery, bumpless tracking, validation; stepped
+as the node steps it (:func:`gfvsi_common.controller.apply_step`)."""
 
 from __future__ import annotations
 
@@ -8,6 +9,7 @@ import control
 import numpy as np
 import pytest
 
+from gfvsi_common.controller import Sensed, apply_step
 from hinf_controller.design_file import Design
 from hinf_controller.runtime import StateSpaceController, antiwindup_gain
 from inverter_plant import load_parameters
@@ -18,6 +20,10 @@ from inverter_plant.simulator import InverterPlant, Measurement
 PARAMS = load_parameters()
 TS = PARAMS.ts
 CYCLE = round(PARAMS.f_sw / PARAMS.f0)  # control steps per grid cycle (333)
+
+
+def sensed(i_ref: float, i_inv: float, v_pcc: float = 0.0, step: int = 0) -> Sensed:
+    return Sensed(step, step * TS, i_inv, v_pcc, 0.0, 0.0, i_ref)
 
 
 def lqg_design() -> Design:
@@ -66,10 +72,10 @@ def design() -> Design:
 
 @pytest.mark.parametrize("backend", ["python", "numpy"])
 def test_unsaturated_step_is_the_linear_controller(design, backend):
-    controller = StateSpaceController(design, v_limit=1e9, backend=backend)
+    controller = StateSpaceController(design, backend=backend)
     e = np.sin(np.arange(400) * 0.05) + 0.1 * np.cos(np.arange(400) * 1.3)
     expected = control.forced_response(design.to_statespace(), U=e).outputs
-    got = np.array([controller.step(float(x), 0.0) for x in e])
+    got = np.array([apply_step(controller, sensed(float(x), 0.0), 1e9) for x in e])
     # same arithmetic in another order: agreement to a few ulps of the output scale
     np.testing.assert_allclose(got, expected, rtol=0, atol=1e-9 * np.max(np.abs(expected)))
 
@@ -84,15 +90,16 @@ def test_antiwindup_gain_is_stabilising(design):
 def run_sag(design: Design, antiwindup=None) -> tuple[float, float]:
     """Short-circuit grid (emf 0), sine reference of rated amplitude; the bridge limit is cut to 20 V for 5 cycles
     (the loop needs ~60 V), then restored. Returns (peak |i_inv| after recovery / reference peak, steady error %)."""
-    controller = StateSpaceController(design, v_limit=PARAMS.v_dc, antiwindup=antiwindup)
+    controller = StateSpaceController(design, antiwindup=antiwindup)
     sag_start, sag_end, total = 10 * CYCLE, 15 * CYCLE, 30 * CYCLE
     saturated_steps = 0
 
     def law(m: Measurement) -> float:
         nonlocal saturated_steps
-        controller.v_limit = 20.0 if sag_start <= m.step < sag_end else PARAMS.v_dc
-        v = controller.step(reference(m.t), m.i_inv)
-        saturated_steps += controller.saturated
+        now = Sensed.of(m, reference(m.t))
+        own = controller.compute(now)  # no side effect: apply_step computes the same again
+        v = apply_step(controller, now, 20.0 if sag_start <= m.step < sag_end else PARAMS.v_dc)
+        saturated_steps += v != own
         return v
 
     measurements, _ = simulate(short_circuit_plant(), law, total)
@@ -118,37 +125,37 @@ def test_without_antiwindup_the_same_event_overshoots(design):
 
 def test_tracking_makes_the_swap_bumpless(design):
     """An inactive controller tracking the active one's command takes over with a small output step."""
-    active = StateSpaceController(design, v_limit=PARAMS.v_dc)
-    standby = StateSpaceController(design, v_limit=PARAMS.v_dc)
-    standby_untracked = StateSpaceController(design, v_limit=PARAMS.v_dc)
+    active = StateSpaceController(design)
+    standby = StateSpaceController(design)
+    standby_untracked = StateSpaceController(design)
     plant = short_circuit_plant()
 
     def law(m: Measurement) -> float:
-        v = active.step(reference(m.t), m.i_inv)
-        standby.track(v, reference(m.t), m.i_inv)
+        now = Sensed.of(m, reference(m.t))
+        v = apply_step(active, now, PARAMS.v_dc)
+        apply_step(standby, now, PARAMS.v_dc, v)
         return v
 
     simulate(plant, law, 6 * CYCLE)
-    m = plant.measure()
-    i_ref, i_inv = reference(m.t), m.i_inv
-    v_active = active.step(i_ref, i_inv)
+    now = Sensed.of(plant.measure(), reference(plant.measure().t))
+    v_active = active.compute(now)
     # the same design: tracking converges (A - L C is stable) to the active controller's state
-    assert standby.step(i_ref, i_inv) == pytest.approx(v_active, abs=1e-6 * PARAMS.v_dc)
-    assert abs(standby_untracked.step(i_ref, i_inv) - v_active) > 1.0
+    assert standby.compute(now) == pytest.approx(v_active, abs=1e-6 * PARAMS.v_dc)
+    assert abs(standby_untracked.compute(now) - v_active) > 1.0
 
 
 def test_reset_and_validation(design):
-    controller = StateSpaceController(design, v_limit=100.0)
-    for _ in range(10):
-        controller.step(1.0, 0.0)
+    controller = StateSpaceController(design)
+    for k in range(10):
+        apply_step(controller, sensed(1.0, 0.0, step=k), 100.0)
     controller.reset()
     assert not controller.state.any()
-    with pytest.raises(ValueError, match="v_limit"):
-        StateSpaceController(design, v_limit=-1.0)
+    with pytest.raises(RuntimeError, match="without compute"):
+        controller.update(0.0)  # nothing computed: nothing to commit
     with pytest.raises(ValueError, match="backend"):
-        StateSpaceController(design, v_limit=1.0, backend="gpu")
+        StateSpaceController(design, backend="gpu")
     with pytest.raises(ValueError, match="unstable"):
-        StateSpaceController(design, v_limit=1.0, antiwindup=np.full((design.order, 1), 1e6))
+        StateSpaceController(design, antiwindup=np.full((design.order, 1), 1e6))
 
 
 def test_the_schedule_switches_realisation_only_at_a_reference_change() -> None:
@@ -160,7 +167,7 @@ def test_the_schedule_switches_realisation_only_at_a_reference_change() -> None:
 
     design = load_design(default_design_path("hinf"))
     realisations = [tuple(getattr(source, key) for key in ("a", "b", "c", "d")) for source in (design, design.schedule)]
-    controller = StateSpaceController(design, v_limit=PARAMS.v_dc)
+    controller = StateSpaceController(design)
     probe = design.schedule.settings.probe
     x, amplitude = np.zeros(design.order), 10.0  # A; with i_inv = 0 the command grows, staying below V_dc
     for k in range(400):
@@ -173,7 +180,8 @@ def test_the_schedule_switches_realisation_only_at_a_reference_change() -> None:
         a, b, c, d = realisations[int(k >= 250)]
         expected = float(c[0] @ x + d[0] @ u)
         x = a @ x + b @ u
-        assert controller.step(i_ref, 0.0, 0.0) == pytest.approx(expected, abs=1e-9), k
+        assert apply_step(controller, sensed(i_ref, 0.0, step=k), PARAMS.v_dc) == pytest.approx(expected, abs=1e-9), k
+        assert (controller.notice() is not None) == (k == 250), k  # the node logs the change of realisation
         assert controller.weak_grid == (k >= 50), k
         assert controller.weak_variant == (k >= 250), k
     controller.reset()

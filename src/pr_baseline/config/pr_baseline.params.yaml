@@ -1,5 +1,5 @@
-# ROS parameters of the pr_baseline node (pr_baseline.pr_node), at their defaults.
-#   ros2 run pr_baseline pr_node --ros-args --params-file pr_baseline.params.yaml [-p name:=value ...]
+# ROS parameters of the pr_baseline node (gfvsi_bringup.controller_node running its presets), at their defaults.
+#   ros2 run gfvsi_bringup controller_node --node pr_baseline --ros-args --params-file pr_baseline.params.yaml [-p name:=value ...]
 # "/**" gives them to the node under any name and namespace (-r __ns:=/inv1); a -p after the file overrides it.
 # test/test_params_files.py checks every entry against the node's defaults.
 /**:

@@ -8,15 +8,15 @@ Per step (samples of step k)::
     e     = i_ref - i_inv                                 (feedback: i_inv, the default)
     e     = i_ref + k_c (v_pcc[k] - v_pcc[k-1]) - i_l     (feedback: i_l; k_c = C_f / Ts with capacitor_correction)
     v     = C(z) e + v_pcc - k_ad (i_l - i_inv)          C(z) = kp + sum_h R_h(z)
-    v_inv = clip(v, -v_limit, v_limit)
+    v_inv = clip(v, -V_dc, V_dc)                       (gfvsi_common.controller.apply_step)
 
 With inverter-current feedback the reference is the grid current's, so the loop alone would leave the filter
 capacitor's current (``C_f dv_c/dt``, ``C_f w0 sqrt(2) V_rms`` peak in steady state) as a steady error of the grid
 current; the correction adds its estimate from the measured PCC voltage (``v_c`` differs from ``v_pcc`` by the drop
 across ``L_g``, a few percent of it). The first step has no previous sample: its difference is taken as zero.
 
-Anti-windup is Hanus' conditioning technique: when the output is clipped (or, in :meth:`PRController.track`,
-replaced by another controller's output), the resonator states are updated with the *realisable* error
+Anti-windup is Hanus' conditioning technique: when the output is clipped (or replaced by another controller's output
+while this one is inactive), the resonator states are updated with the *realisable* error
 ``e_r = e + (v_inv - v) / D`` (``D`` = direct feed-through of ``C(z)``), the error that would have produced
 exactly ``v_inv``. While saturated the states then evolve with the zeros of ``C(z)``; ``C(z)`` is strictly
 positive real (a positive ``kp`` plus resonators that are positive real, which prewarped or plain Tustin preserves),
@@ -29,6 +29,8 @@ import math
 from typing import TYPE_CHECKING
 
 import numpy as np
+
+from gfvsi_common.controller import Sensed
 
 from .gains import HARMONICS, PRGains
 from .resonator import biquad, discretise, resonator
@@ -110,7 +112,10 @@ def linear_law(gains: PRGains, omega0: float, ts: float, c_f: float = 0.0) -> co
 
 
 class PRController:
-    """PR current controller, computed per step in plain Python floats (no numpy on the per-step path).
+    """PR current controller on :mod:`gfvsi_common.controller`'s protocol, per step in plain Python floats.
+
+    :meth:`compute` returns the unsaturated command of a step and changes nothing; :meth:`update` conditions the
+    resonators on the command the bridge got (the module docstring's anti-windup).
 
     Parameters
     ----------
@@ -119,18 +124,14 @@ class PRController:
         Grid angular frequency in rad/s that the resonators are tuned to.
     ts : float
         Control period in s.
-    v_limit : float
-        Output saturation in V (the dc-bus voltage).
     c_f : float
         Filter capacitance in F, for ``gains.capacitor_correction``.
     """
 
-    def __init__(self, gains: PRGains, omega0: float, ts: float, v_limit: float, c_f: float = 0.0) -> None:
-        if not (v_limit > 0 and math.isfinite(v_limit)):
-            raise ValueError(f"v_limit must be a positive number of volts, got {v_limit!r}")
+    def __init__(self, gains: PRGains, omega0: float, ts: float, c_f: float = 0.0) -> None:
         self.gains = gains
         self.ts = ts
-        self.v_limit = float(v_limit)
+        self.design_box = gains.design_box
         sections = [biquad(section) for section in resonator_bank(gains, omega0, ts)]
         self._b0 = [s[0] for s in sections]
         self._b1 = [s[1] for s in sections]
@@ -152,67 +153,65 @@ class PRController:
         self._kad = gains.active_damping
         self._il = gains.feedback == "i_l"
         self._kc = correction_gain(gains, ts, c_f)
+        feedback = ("i_ref", "i_l") if self._il else ("i_ref", "i_inv")
+        reads = {"v_pcc": self._ff != 0.0 or self._kc != 0.0, "i_l": self._kad != 0.0, "i_inv": self._kad != 0.0}
+        self.inputs = (*feedback, *(name for name, read in reads.items() if read and name not in feedback))
         self._v_prev: float | None = None  # the previous step's v_pcc, for the correction
         self._s1 = [0.0] * self._n
         self._s2 = [0.0] * self._n
-        self.saturated = False
+        self._pending: Sensed | None = None
+        self._e = self._v = 0.0  # the pending step's error (A) and command (V)
 
     def reset(self) -> None:
-        """Zero the resonator states and forget the previous PCC voltage."""
+        """Zero the resonator states, forget the previous PCC voltage and a step computed but not committed."""
         for i in range(self._n):
             self._s1[i] = 0.0
             self._s2[i] = 0.0
         self._v_prev = None
-        self.saturated = False
+        self._pending = None
 
-    def _error_il(self, i_ref: float, v_pcc: float, i_l: float) -> float:
-        """Return the ``i_l`` feedback error of the module docstring; remember ``v_pcc`` for the next difference."""
-        previous = v_pcc if self._v_prev is None else self._v_prev
-        self._v_prev = v_pcc
-        return i_ref + self._kc * (v_pcc - previous) - i_l
+    def compute(self, sensed: Sensed) -> float:
+        """Return the unsaturated command ``v_inv`` (V) of this step; changes no state.
 
-    def _output(self, e: float, v_pcc: float, i_l: float, i_inv: float) -> float:
+        Reads ``i_ref``, ``i_inv`` (A), ``v_pcc`` (V, if ``feedforward`` or the correction) and ``i_l`` (A, with
+        ``i_l`` feedback and if ``active_damping`` > 0; ``i_C = i_l - i_inv``) of ``sensed``.
+        """
+        if sensed is self._pending:
+            return self._v
+        v_pcc, i_l, i_inv = sensed.v_pcc, sensed.i_l, sensed.i_inv
+        if self._il:  # the i_l feedback error of the module docstring; the first step has no previous v_pcc
+            previous = v_pcc if self._v_prev is None else self._v_prev
+            e = sensed.i_ref + self._kc * (v_pcc - previous) - i_l
+        else:
+            e = sensed.i_ref - i_inv
         v = self.gains.kp * e + self._ff * v_pcc - self._kad * (i_l - i_inv)
         s1, b0 = self._s1, self._b0
         for i in range(self._n):
             v += b0[i] * e + s1[i]
+        self._pending, self._e, self._v = sensed, e, v
         return v
 
-    def _update(self, e: float) -> None:
+    def update(self, v_applied: float) -> None:
+        """Commit the step last computed with the command ``v_applied`` (V) that reached the bridge.
+
+        The resonators take the realisable error ``e + (v_applied - v) / D`` (``e`` itself when the command was
+        the controller's own).
+
+        Raises
+        ------
+        RuntimeError
+            No step was computed since the last update or reset.
+        """
+        sensed = self._pending
+        if sensed is None:
+            raise RuntimeError("update() without compute(): there is no step to commit")
+        self._pending = None
+        self._v_prev = sensed.v_pcc  # for the next step's correction
+        e, v = self._e, self._v
+        if v_applied != v:
+            e += (v_applied - v) / self._feedthrough
         s1, s2, b0, b1, b2, a1, a2 = self._s1, self._s2, self._b0, self._b1, self._b2, self._a1, self._a2
         for i in range(self._n):
             y = b0[i] * e + s1[i]
             s1[i] = b1[i] * e - a1[i] * y + s2[i]
             s2[i] = b2[i] * e - a2[i] * y
-
-    def step(self, i_ref: float, i_inv: float, v_pcc: float = 0.0, i_l: float = 0.0) -> float:
-        """One control period: the saturated command ``v_inv`` (V) from the samples of this step.
-
-        Parameters
-        ----------
-        i_ref, i_inv : float
-            Reference and measured grid-side current in A.
-        v_pcc : float
-            Measured PCC voltage in V (used if ``feedforward``).
-        i_l : float
-            Measured inverter-side current in A (used with ``i_l`` feedback and if ``active_damping`` > 0;
-            ``i_C = i_l - i_inv``).
-        """
-        e = self._error_il(i_ref, v_pcc, i_l) if self._il else i_ref - i_inv  # the common case inline: per step
-        v = self._output(e, v_pcc, i_l, i_inv)
-        limit = self.v_limit
-        v_sat = limit if v > limit else (-limit if v < -limit else v)
-        self.saturated = v_sat != v
-        self._update(e + (v_sat - v) / self._feedthrough if self.saturated else e)
-        return v_sat
-
-    def track(self, v_applied: float, i_ref: float, i_inv: float, v_pcc: float = 0.0, i_l: float = 0.0) -> float:
-        """Follow another controller's command ``v_applied`` (V) so that a later switch to this one is bumpless.
-
-        The states are conditioned exactly as under saturation, with ``v_applied`` in place of the clipped output;
-        returns this controller's own (unconditioned) command for the step, in V.
-        """
-        e = self._error_il(i_ref, v_pcc, i_l) if self._il else i_ref - i_inv  # the common case inline: per step
-        v = self._output(e, v_pcc, i_l, i_inv)
-        self._update(e + (v_applied - v) / self._feedthrough)
-        return v

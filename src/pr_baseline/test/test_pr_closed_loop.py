@@ -7,6 +7,7 @@ import math
 import numpy as np
 import pytest
 
+from gfvsi_common.controller import Sensed, apply_step
 from inverter_plant import load_parameters
 from inverter_plant.closed_loop import simulate
 from inverter_plant.simulator import InverterPlant, Measurement
@@ -26,12 +27,12 @@ def run(controller, plant: InverterPlant, steps: int, swap_at: int | None = None
     drives the plant until ``swap_at`` while ``controller`` tracks it, then ``controller`` takes over."""
 
     def law(m: Measurement) -> float:
-        i_ref = reference(m.t)
+        now = Sensed.of(m, reference(m.t))
         if other is not None and m.step < swap_at:
-            v = other.step(i_ref, m.i_inv, m.v_pcc, m.i_l)
-            controller.track(v, i_ref, m.i_inv, m.v_pcc, m.i_l)
+            v = apply_step(other, now, PARAMS.v_dc)
+            apply_step(controller, now, PARAMS.v_dc, v)
             return v
-        return controller.step(i_ref, m.i_inv, m.v_pcc, m.i_l)
+        return apply_step(controller, now, PARAMS.v_dc)
 
     measurements, _ = simulate(plant, law, steps)
     t = np.array([m.t for m in measurements])
@@ -40,7 +41,7 @@ def run(controller, plant: InverterPlant, steps: int, swap_at: int | None = None
 
 
 def shipped() -> PRController:
-    return PRController(load_gains(), PARAMS.omega0, PARAMS.ts, PARAMS.v_dc)
+    return PRController(load_gains(), PARAMS.omega0, PARAMS.ts)
 
 
 def tracking_error_percent(l_th: float) -> float:
@@ -70,9 +71,10 @@ def test_pr_recovers_from_five_cycles_of_saturation():
 
     def law(m: Measurement) -> float:
         nonlocal saturated
-        controller.v_limit = 0.8 * math.sqrt(2.0) * PARAMS.v_rms if m.step in sag else PARAMS.v_dc
-        v = controller.step(reference(m.t), m.i_inv, m.v_pcc, m.i_l)
-        saturated += controller.saturated
+        now = Sensed.of(m, reference(m.t))
+        own = controller.compute(now)  # no side effect: apply_step computes the same again
+        v = apply_step(controller, now, 0.8 * math.sqrt(2.0) * PARAMS.v_rms if m.step in sag else PARAMS.v_dc)
+        saturated += v != own
         return v
 
     measurements, _ = simulate(plant, law, 25 * CYCLE_STEPS)
@@ -84,7 +86,7 @@ def test_pr_recovers_from_five_cycles_of_saturation():
 
 def test_swap_from_another_controller_is_bumpless():
     """The shipped PR tracks a differently tuned PR that drives the plant, then takes over at rated power."""
-    other = PRController(load_gains().with_changes(kp=8.0), PARAMS.omega0, PARAMS.ts, PARAMS.v_dc)
+    other = PRController(load_gains().with_changes(kp=8.0), PARAMS.omega0, PARAMS.ts)
     swap = 20 * CYCLE_STEPS
     plant = InverterPlant(PARAMS, l_th=1.0e-4)
     _, ref, i = run(shipped(), plant, steps=swap + 2 * CYCLE_STEPS, swap_at=swap, other=other)

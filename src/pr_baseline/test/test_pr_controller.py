@@ -6,6 +6,7 @@ import control
 import numpy as np
 import pytest
 
+from gfvsi_common.controller import Sensed, apply_step
 from inverter_plant import load_parameters
 from pr_baseline import GainsError, PRController, PRGains, feedback_controller, linear_law, load_gains
 from pr_baseline.gains import default_gains_path, gains_from_dict
@@ -13,16 +14,21 @@ from pr_baseline.gains import default_gains_path, gains_from_dict
 PARAMS = load_parameters()
 
 
+def sensed(k: int, i_ref: float, i_inv: float, v_pcc: float = 0.0, i_l: float = 0.0) -> Sensed:
+    return Sensed(k, k * PARAMS.ts, i_inv, v_pcc, i_l, 0.0, i_ref)
+
+
 def test_step_is_kp_plus_resonators_plus_feedforward_minus_damping():
     gains = load_gains()
-    controller = PRController(gains, PARAMS.omega0, PARAMS.ts, v_limit=1e9)
+    controller = PRController(gains, PARAMS.omega0, PARAMS.ts)
     k = np.arange(600)
     e = 3.0 * np.sin(PARAMS.omega0 * k * PARAMS.ts) + 0.5 * np.sin(9.0 * PARAMS.omega0 * k * PARAMS.ts)
     v_pcc, i_l = 300.0 * np.cos(0.02 * k), 0.7 * np.sin(0.3 * k)
     i_inv = 0.25 * np.ones_like(e)
     expected = control.forced_response(feedback_controller(gains, PARAMS.omega0, PARAMS.ts), U=e).outputs
     expected = expected + v_pcc - gains.active_damping * (i_l - i_inv)
-    got = [controller.step(float(e[j] + i_inv[j]), float(i_inv[j]), float(v_pcc[j]), float(i_l[j])) for j in k]
+    got = [apply_step(controller, sensed(j, float(e[j] + i_inv[j]), float(i_inv[j]), float(v_pcc[j]), float(i_l[j])),
+                      1e9) for j in k]
     np.testing.assert_allclose(got, expected, rtol=0, atol=1e-9 * np.max(np.abs(expected)))
 
 
@@ -32,7 +38,7 @@ def test_inverter_current_feedback_with_the_capacitor_correction_is_its_linear_l
     (taken as zero) and the law's zero initial state agree. 1e-9 of the output: float64 round-off over 600 steps."""
     gains = load_gains(default_gains_path("pr_paper_il"))
     assert gains.feedback == "i_l" and gains.capacitor_correction
-    controller = PRController(gains, PARAMS.omega0, PARAMS.ts, v_limit=1e9, c_f=PARAMS.c_f)
+    controller = PRController(gains, PARAMS.omega0, PARAMS.ts, c_f=PARAMS.c_f)
     k = np.arange(600)
     t = k * PARAMS.ts
     i_ref = 30.0 * np.sin(PARAMS.omega0 * t)
@@ -41,7 +47,8 @@ def test_inverter_current_feedback_with_the_capacitor_correction_is_its_linear_l
     law = linear_law(gains, PARAMS.omega0, PARAMS.ts, PARAMS.c_f)
     assert list(law.input_labels) == ["i_ref", "v_pcc", "i_l", "i_inv"]
     expected = np.asarray(control.forced_response(law, U=np.vstack([i_ref, v_pcc, i_l, i_inv])).outputs)[0]
-    got = [controller.step(float(i_ref[j]), float(i_inv[j]), float(v_pcc[j]), float(i_l[j])) for j in k]
+    got = [apply_step(controller, sensed(j, float(i_ref[j]), float(i_inv[j]), float(v_pcc[j]), float(i_l[j])), 1e9)
+           for j in k]
     np.testing.assert_allclose(got, expected, rtol=0, atol=1e-9 * np.max(np.abs(expected)))
     # Without i_inv in the law: the grid current only reaches an i_l-fed loop through the plant.
     assert np.allclose(np.asarray(law.D)[0, 3], 0.0) and np.allclose(np.asarray(law.B)[:, 3], 0.0)
@@ -52,15 +59,17 @@ def test_the_correction_needs_inverter_current_feedback_and_a_capacitance():
         gains_from_dict({"kp_ohm": 1.0, "capacitor_correction": True})
     gains = load_gains(default_gains_path("pr_paper_il"))
     with pytest.raises(ValueError, match="needs the filter capacitance"):
-        PRController(gains, PARAMS.omega0, PARAMS.ts, v_limit=PARAMS.v_dc)
+        PRController(gains, PARAMS.omega0, PARAMS.ts)
 
 
 def test_output_is_clipped_and_reset_clears_the_state():
-    controller = PRController(load_gains(), PARAMS.omega0, PARAMS.ts, v_limit=PARAMS.v_dc)
-    assert controller.step(1000.0, 0.0) == PARAMS.v_dc
-    assert controller.saturated
+    controller = PRController(load_gains(), PARAMS.omega0, PARAMS.ts)
+    assert controller.compute(sensed(0, 1000.0, 0.0)) > PARAMS.v_dc  # the unsaturated command
+    assert apply_step(controller, sensed(0, 1000.0, 0.0), PARAMS.v_dc) == PARAMS.v_dc
     controller.reset()
-    assert controller.step(0.0, 0.0, v_pcc=10.0) == pytest.approx(10.0)
+    assert apply_step(controller, sensed(0, 0.0, 0.0, v_pcc=10.0), PARAMS.v_dc) == pytest.approx(10.0)
+    with pytest.raises(RuntimeError, match="without compute"):
+        controller.update(0.0)  # committed already: nothing to commit
 
 
 @pytest.mark.parametrize(

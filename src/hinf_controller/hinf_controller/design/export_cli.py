@@ -6,12 +6,20 @@ import argparse
 import sys
 from pathlib import Path
 
+from gfvsi_common import registry
 from gfvsi_common.outdir import OutputDirError, claim_output_dir
+from inverter_plant import load_parameters
 
-from ..design_file import PRESETS, DesignFileError, default_design_path, load_design
+from ..design_file import DesignFileError, load_design
 from .export_c import ExportError, Footprint, footprint, write_c
 
 __all__ = ["main"]
+
+
+def exportable() -> list[str]:
+    """Return the registered presets that run as a C export (their node takes ``backend`` c: the H-infinity ones)."""
+    return [row.name for row in registry.rows()
+            if any(option.name == "backend" and "c" in option.choices for option in row.options)]
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -29,8 +37,8 @@ def _parser() -> argparse.ArgumentParser:
         ),
     )
     source = parser.add_mutually_exclusive_group()
-    source.add_argument("--preset", choices=sorted(PRESETS), default="hinf",
-                        help="a shipped design (default: hinf, the robust default)")
+    source.add_argument("--preset", choices=exportable(), default="hinf",
+                        help="a registered preset's shipped design (default: hinf, the robust default)")
     source.add_argument("--design", type=Path, help="a design file written by hinf_design or hinf_tune")
     parser.add_argument("--out", required=True, help="output directory (new or empty; created if missing)")
     parser.add_argument("--name", default="hinf_controller",
@@ -64,7 +72,7 @@ def main(argv: list[str] | None = None) -> int:
     if not args.name.isidentifier():
         print(f"hinf_export_c: --name {args.name!r} is not a C identifier", file=sys.stderr)
         return 2
-    path = args.design if args.design is not None else default_design_path(args.preset)
+    path = args.design if args.design is not None else registry.preset(args.preset).shipped_file(load_parameters())
     try:
         design = load_design(path)
         clock_hz = args.clock_mhz * 1e6
