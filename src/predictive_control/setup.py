@@ -21,4 +21,8 @@ setup(
     maintainer_email='maintainers@gfvsi.dev',
     description='Deadbeat and constrained MPC current controllers on the sampled LCL model.',
     license='Apache-2.0',
+    entry_points={
+        # its presets, for gfvsi_common.registry: registered as any package outside gfvsi registers its own
+        'gfvsi.controllers': ['predictive_control = predictive_control.preset:PRESETS'],
+    },
 )

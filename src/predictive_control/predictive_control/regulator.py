@@ -10,10 +10,11 @@ there is nothing to wind up and a swap is bumpless).
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING, NamedTuple, Protocol
+from typing import TYPE_CHECKING, NamedTuple
 
 import numpy as np
 
+from gfvsi_common.controller import Sensed
 from gfvsi_common.design_box import DesignBox
 
 from .model import PccEstimator, PredictionModel
@@ -21,29 +22,9 @@ from .model import PccEstimator, PredictionModel
 if TYPE_CHECKING:
     import control
 
-__all__ = ["RegulatorController", "SensedValues", "linear_law"]
+__all__ = ["RegulatorController", "linear_law"]
 
-INPUTS = ("i_inv", "v_pcc", "i_l", "v_c", "i_ref")
-
-
-class SensedValues(Protocol):
-    """The sensed values a model-based controller reads (A, V, A, V, A)."""
-
-    @property
-    def i_inv(self) -> float:
-        """Grid current, A."""
-    @property
-    def v_pcc(self) -> float:
-        """PCC voltage, V."""
-    @property
-    def i_l(self) -> float:
-        """Bridge-side current, A."""
-    @property
-    def v_c(self) -> float:
-        """Capacitor voltage, V."""
-    @property
-    def i_ref(self) -> float:
-        """Grid-current reference, A."""
+INPUTS = ("i_inv", "v_pcc", "i_l", "v_c", "i_ref")  # the Sensed fields read
 
 
 class _Pending(NamedTuple):
@@ -65,11 +46,11 @@ class RegulatorController:
         The grid the tuning was checked for.
     """
 
-    inputs = INPUTS
+    inputs: tuple[str, ...] = INPUTS
 
     def __init__(self, model: PredictionModel, pcc_bandwidth_hz: float, design_box: DesignBox | None) -> None:
         self.model = model
-        self.design_box = design_box
+        self.design_box: DesignBox | None = design_box
         self._pcc = PccEstimator(model.rotation, pcc_bandwidth_hz, model.ts)
         self._v_d = 0.0  # the command applied over the present period, V
         self._i_ref_previous = 0.0  # A
@@ -79,7 +60,7 @@ class RegulatorController:
         """Return the error command ``e_v`` (V) for the error state ``error`` (shape (4,)) and exosystem ``w``."""
         raise NotImplementedError
 
-    def compute(self, sensed: SensedValues) -> float:
+    def compute(self, sensed: Sensed) -> float:
         """Return the command (V, not yet limited) for the sensed values of this step; changes no state."""
         w_pcc = self._pcc.posterior(sensed.v_pcc)
         w_ref = self.model.from_samples @ (sensed.i_ref, self._i_ref_previous)
