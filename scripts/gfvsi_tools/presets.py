@@ -2,15 +2,8 @@
 
 Each preset builds its runtime controller exactly as its node does (for the in-process loop, the fleet, the sweep),
 and one with an LTI form gives it for the loop analysis (``loop_margins``, the sweep's loop columns, the fleet's
-network loop); one without (e.g. an MPC) is named as skipped there. The shipped presets:
-
-| preset       | node              | what                                                                       |
-| ------------ | ----------------- | -------------------------------------------------------------------------- |
-| ``hinf``       | hinf_controller   | robust default: observer-based, internal model, band-pass v_pcc feed-forward |
-| ``hinf_paper`` | hinf_controller   | the paper's 1-DOF H-infinity design (LFT box L_Th <= 0.53 mH)               |
-| ``pr``         | pr_baseline       | PR with capacitor-current active damping and unit v_pcc feed-forward        |
-| ``pr_paper``   | pr_baseline       | the paper's PR recipe: no active damping, PM >= 45 deg on the stiff grid     |
-| ``pr_paper_il``| pr_baseline       | the same recipe on i_l, the reference corrected for the capacitor current  |
+network loop); one without (e.g. an MPC) is named as skipped there. What each preset is: its row's ``summary``
+(``hinf_controller.preset``, ``pr_baseline.preset``, a third party's), and the README's table.
 """
 
 from __future__ import annotations

@@ -21,7 +21,7 @@ EXECUTABLE = "run_scenario"
 #: launch argument -> (default, description); an empty default leaves the runner's own default.
 ARGUMENTS = {
     "scenario": ("case3.yaml", "scenario YAML: a path, or a file name in gfvsi_bringup's scenarios/"),
-    "controller": ("", "preset replacing the scenario's controller(s): hinf, hinf_paper, pr, pr_paper, pr_paper_il"),
+    "controller": ("", "a registered preset replacing the scenario's controller(s), e.g. hinf or pr"),
     "out": ("", "run directory (default: runs/<timestamp>-<scenario>-<controller>)"),
     "bridge": ("averaged", "bridge model: averaged or switched"),
     "namespace": ("", "ROS namespace of the whole graph, e.g. /inv1"),
