@@ -127,9 +127,8 @@ class CStateSpaceController:
     """The compiled C export of ``design`` on :mod:`gfvsi_common.controller`'s protocol.
 
     A drop-in for :class:`.runtime.StateSpaceController`. The C has one function per period that commits the step
-    (``<name>_track(state, v_applied, ...)``, the port of compute and update in one): :meth:`compute` runs it on the
-    state and puts the state back (a copy of its bytes), :meth:`update` runs it for good with the command the bridge
-    got.
+    (``<name>_track(state, v_applied, ...)``, the port of compute and update in one): :meth:`compute` runs it on a copy
+    of the state's bytes, :meth:`update` on the state itself with the command the bridge got.
 
     Parameters
     ----------
@@ -168,9 +167,9 @@ class CStateSpaceController:
         self._lib = lib
         self._size = lib.hinf_controller_state_bytes()
         self._state = ctypes.create_string_buffer(self._size)
-        self._saved = ctypes.create_string_buffer(self._size)
+        self._scratch = ctypes.create_string_buffer(self._size)
         self._state_address = ctypes.addressof(self._state)
-        self._saved_address = ctypes.addressof(self._saved)
+        self._scratch_address = ctypes.addressof(self._scratch)
         self._real = c_real
         self._l_th, self._r_th = c_real(), c_real()
         # the struct's first member is x[ORDER] (export_c's header)
@@ -212,9 +211,8 @@ class CStateSpaceController:
         """Return the C's unconstrained command (V) of this step; the state is left as it was."""
         if sensed is self._pending:
             return self._v
-        ctypes.memmove(self._saved_address, self._state_address, self._size)
-        v = float(self._c_track(self._state_address, 0.0, sensed.i_ref, sensed.i_inv, sensed.v_pcc))
-        ctypes.memmove(self._state_address, self._saved_address, self._size)
+        ctypes.memmove(self._scratch_address, self._state_address, self._size)  # the step runs on a copy
+        v = float(self._c_track(self._scratch_address, 0.0, sensed.i_ref, sensed.i_inv, sensed.v_pcc))
         self._pending, self._v = sensed, v
         return v
 
