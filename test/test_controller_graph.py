@@ -24,6 +24,8 @@ from inverter_plant.simulator import InverterPlant
 from pll_refgen import ReferenceGenerator, SogiPll, load_config
 from pr_baseline import PRController, load_gains
 from pr_baseline.gains import default_gains_path
+from predictive_control.mpc import MpcController
+from predictive_control.mpc import load_tuning as load_mpc
 
 pytestmark = pytest.mark.graph
 
@@ -46,6 +48,8 @@ CONTROLLERS: dict[str, tuple[Callable[[], Controller], float]] = {
     "hinf": (hinf_law, 1.0),
     "pr": (pr_law, 1.0),
     "pr_paper_il": (lambda: pr_law("pr_paper_il"), 3.0),
+    # a preset from a package outside gfvsi's tables (entry point only), and a QP per step in the lockstep
+    "mpc": (lambda: MpcController(PARAMS, load_mpc()), 1.0),
 }
 
 
@@ -118,8 +122,8 @@ def test_controller_node_closes_the_loop_over_dds(tmp_path: Path, name: str) -> 
     np.testing.assert_allclose(i_inv, expected_i_inv, rtol=0.0, atol=1e-9)
 
     # The loop tracks over the last 3 cycles (1000 steps, whole 60 Hz periods) within issue 5's 1 % of rated RMS
-    # current (H-infinity ~0.8 %, PR ~0.7 % here, the start-up transient still decaying; pr_paper_il 2.5 % within
-    # 3 %); an untracked or one-step-off loop gives tens of %.
+    # current (H-infinity ~0.8 %, PR ~0.7 % here, the start-up transient still decaying; mpc 0.002 %; pr_paper_il
+    # 2.5 % within 3 %); an untracked or one-step-off loop gives tens of %.
     window = slice(-1000, None)
     error = 100.0 * math.sqrt(float(np.mean((i_ref[window] - i_inv[window]) ** 2))) / PARAMS.i_rated_rms
     print(f"{name} over DDS, L_Th = 0: tracking error RMS {error:.3f} % of rated RMS current")
