@@ -7,7 +7,6 @@ import json
 import math
 from pathlib import Path
 
-import control
 import numpy as np
 import pytest
 import yaml
@@ -21,39 +20,49 @@ from hinf_controller.preset import NODE as HINF_NODE
 from inverter_plant import load_parameters
 from inverter_plant.margin_sweep import l_th_axis, margin_sweep
 from inverter_plant.parameters import default_parameters_path
+from inverter_plant.simulator import InverterPlant
 
 PARAMS = load_parameters()
 
 
 @pytest.mark.parametrize("preset", [preset for preset in PRESETS if registry.preset(preset).lti is not None])
 def test_lti_model_equals_the_runtime_controller(preset: str) -> None:
-    """Small random inputs (no saturation): the runtime's commands equal the LTI system's response to 1e-9 V.
+    """The runtime's commands equal the LTI system's to 1e-9 V, each closing the loop on its own plant simulator.
 
-    A design with a feed-forward schedule adds its L_Th estimator's probe (a sinusoid) to the reference; the LTI
-    system gets it too. 400 steps are shorter than the estimator's window, so the design's own realisation runs."""
-    rng = np.random.default_rng(3)
+    In closed loop because a controller alone may diverge (a model-based one feeds its own delayed command back with
+    a gain > 1), where rounding would grow without bound; both loops are stable, on 1 mH at 0.1 pu, so it stays at
+    ~1e-12 of the commands. A design with a feed-forward schedule adds its L_Th estimator's probe (a sinusoid) to the
+    reference; the LTI system gets it too. 400 steps are shorter than the estimator's window, so the design's own
+    realisation runs; from rest at the emf's zero crossing, pr_paper_il's first v_pcc difference is zero in both."""
     n = 400
-    signals = {"i_ref": rng.normal(0, 2, n), "i_inv": rng.normal(0, 2, n), "v_pcc": rng.normal(0, 5, n),
-               "i_l": rng.normal(0, 2, n)}
-    # pr_paper_il's runtime takes the first difference of v_pcc as zero (no previous sample), its LTI law from a
-    # zero previous sample: the two agree from a first sample of 0.
-    signals["v_pcc"][0] = 0.0
-    runtime = build_controller(preset, PARAMS)
-    got = []
-    for k in range(n):
-        sensed = Sensed(k, k * PARAMS.ts, signals["i_inv"][k], signals["v_pcc"][k], signals["i_l"][k], 0.0,
-                        signals["i_ref"][k])
-        got.append(apply_step(runtime, sensed, PARAMS.v_dc))
+    # a sinusoid with white noise, which excites every mode of both loops (10 mA: the model-based presets take the
+    # reference's exosystem from two samples, which multiplies its noise by ~1 / (w0 Ts), 53 here, on the command;
+    # with their start-up from an empty PCC estimate, 0.1 pu keeps every command inside the bridge's limit)
+    i_ref = (0.1 * PARAMS.i_rated_peak * np.sin(PARAMS.omega0 * PARAMS.ts * np.arange(n))
+             + np.random.default_rng(3).normal(0.0, 0.01, n))
     row = registry.preset(preset)
     schedule = load_design(row.shipped_file(PARAMS)).schedule if row.node == HINF_NODE else None
+    probe = np.zeros(n)
     if schedule is not None:
-        probe = schedule.settings.probe
-        signals["i_ref"] = signals["i_ref"] + probe.amplitude * np.sin(
-            2.0 * np.pi * probe.frequency * PARAMS.ts * np.arange(n))
-    signals["e"] = signals["i_ref"] - signals["i_inv"]
-    system = controller_system(preset, PARAMS)
-    u = np.array([signals[name] for name in system.input_labels])
-    expected = control.forced_response(system, U=u).outputs
+        settings = schedule.settings.probe
+        probe = settings.amplitude * np.sin(2.0 * np.pi * settings.frequency * PARAMS.ts * np.arange(n))
+    runtime, system = build_controller(preset, PARAMS), controller_system(preset, PARAMS)
+    a, b, c, d = (np.asarray(m, dtype=float) for m in (system.A, system.B, system.C, system.D))
+    plants = [InverterPlant(PARAMS, l_th=1e-3), InverterPlant(PARAMS, l_th=1e-3)]
+    x, held, got, expected = np.zeros(a.shape[0]), [0.0, 0.0], [], []
+    for k in range(n):
+        own, lti = (plant.measure() for plant in plants)
+        got.append(apply_step(runtime, Sensed(k, own.t, own.i_inv, own.v_pcc, own.i_l, own.v_c, i_ref[k]),
+                              PARAMS.v_dc))
+        signals = {"i_ref": i_ref[k] + probe[k], "e": i_ref[k] + probe[k] - lti.i_inv, "i_inv": lti.i_inv,
+                   "v_pcc": lti.v_pcc, "i_l": lti.i_l, "v_c": lti.v_c}
+        u = np.array([signals[name] for name in system.input_labels])
+        expected.append(float((c @ x + d @ u)[0]))
+        x = a @ x + b @ u
+        for plant, command in zip(plants, held, strict=True):
+            plant.advance(command)
+        held = [got[-1], expected[-1]]
+    assert max(abs(v) for v in got) < PARAMS.v_dc  # no clip: the LTI system has none
     assert np.max(np.abs(np.array(got) - expected)) <= 1e-9 * max(1.0, float(np.max(np.abs(expected))))
 
 
