@@ -19,13 +19,13 @@ PACKAGES = sorted(path.parent.name for path in SRC.glob("*/package.xml"))
 # ROS packages: the import name is the key.
 ROS_PACKAGES = {"ament_index_python", "launch", "launch_ros", "rcl_interfaces", "rclpy", "rosgraph_msgs", "std_msgs",
                 "std_srvs"}
-# Python libraries: the rosdep key of each (ros/rosdistro rosdep/python.yaml). control, slycot, rosbags and mcap are
+# Python libraries: the rosdep key of each (ros/rosdistro rosdep/python.yaml). control, slycot, rosbags, mcap, daqp are
 # on PyPI only, so their keys are rosdep's pip keys.
 ROSDEP_KEYS = {
     "matplotlib": "python3-matplotlib", "numpy": "python3-numpy", "scipy": "python3-scipy", "yaml": "python3-yaml",
     "pydantic": "python3-pydantic",
     "control": "python-control-pip", "slycot": "python-slycot-pip", "rosbags": "python3-rosbags-pip",
-    "mcap": "python3-mcap-pip",
+    "mcap": "python3-mcap-pip", "daqp": "daqp-pip",
 }
 
 

@@ -12,7 +12,8 @@
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-scipy</exec_depend>
   <exec_depend>python3-pydantic</exec_depend>
-  <!-- daqp: on PyPI only, so the key is rosdep's pip key -->
+  <!-- control (the LTI forms) and daqp: on PyPI only, so the keys are rosdep's pip keys -->
+  <exec_depend>python-control-pip</exec_depend>
   <exec_depend>daqp-pip</exec_depend>
 
   <test_depend>python3-pytest</test_depend>
