@@ -37,6 +37,8 @@ CHANGES: dict[str, dict[str, Any]] = {
     io.REFGEN_NODE: {"p_ref": 5000.0, "q_ref": -1000.0, "damping": 0.8},
     HINF_NODE: {"preset": "hinf_paper", "active": False},
     PR_NODE: {"preset": "pr_paper", "min_readers": 2},
+    "deadbeat_controller": {"active": False},
+    "mpc_controller": {"min_readers": 2},
     io.RECORDER_NODE: {},
 }
 
