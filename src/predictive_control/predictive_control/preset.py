@@ -8,10 +8,11 @@ shipped file serves every inverter.
 
 from __future__ import annotations
 
-from pathlib import Path
+from collections.abc import Callable
+from types import ModuleType
 from typing import TYPE_CHECKING
 
-from gfvsi_common.design_box import DesignBox
+from gfvsi_common.controller import Controller
 from gfvsi_common.registry import ControllerPreset
 
 from . import deadbeat, mpc
@@ -19,41 +20,25 @@ from . import deadbeat, mpc
 if TYPE_CHECKING:
     import control
 
-    from inverter_plant import SystemParameters
-
 __all__ = ["PRESETS"]
 
 
-def _deadbeat(params: SystemParameters, file: Path) -> deadbeat.DeadbeatController:
-    return deadbeat.DeadbeatController(params, deadbeat.load_tuning(file))
-
-
-def _deadbeat_box(file: Path, params: SystemParameters | None) -> DesignBox | None:
-    return deadbeat.load_tuning(file).design_box
-
-
-def _deadbeat_lti(params: SystemParameters, file: Path) -> control.StateSpace:
-    return deadbeat.deadbeat_law(params, deadbeat.load_tuning(file))
-
-
-def _mpc(params: SystemParameters, file: Path) -> mpc.MpcController:
-    return mpc.MpcController(params, mpc.load_tuning(file))
-
-
-def _mpc_box(file: Path, params: SystemParameters | None) -> DesignBox | None:
-    return mpc.load_tuning(file).design_box
-
-
-def _mpc_lti(params: SystemParameters, file: Path) -> control.StateSpace:
-    # while no constraint binds the MPC is its LQ feedback (the Riccati terminal cost): the loop analysis of that
-    return mpc.mpc_law(params, mpc.load_tuning(file))
+def _row(name: str, command_id: int, module: ModuleType, controller: Callable[..., Controller],
+         law: Callable[..., control.StateSpace], summary: str) -> ControllerPreset:
+    """Return the row of a preset whose ``module`` loads its tuning file (``load_tuning``) and ships one."""
+    return ControllerPreset(
+        name, command_id, f"{name}_controller",
+        lambda params, file: controller(params, module.load_tuning(file)),
+        lambda params: module.default_tuning_path(),
+        lambda file, params: module.load_tuning(file).design_box,
+        # the MPC's LTI form is its LQ feedback: what it is while no constraint binds (the Riccati terminal cost)
+        lambda params, file: law(params, module.load_tuning(file)),
+        file_parameter="tuning_file", summary=summary)
 
 
 PRESETS = (
-    ControllerPreset("deadbeat", 5, "deadbeat_controller", _deadbeat, lambda params: deadbeat.default_tuning_path(),
-                     _deadbeat_box, _deadbeat_lti, file_parameter="tuning_file",
-                     summary="deadbeat state feedback on the sampled LCL model, exosystem feed-forward"),
-    ControllerPreset("mpc", 6, "mpc_controller", _mpc, lambda params: mpc.default_tuning_path(), _mpc_box, _mpc_lti,
-                     file_parameter="tuning_file",
-                     summary="constrained MPC (bridge limit, current limit) on the sampled LCL model, DAQP"),
+    _row("deadbeat", 5, deadbeat, deadbeat.DeadbeatController, deadbeat.deadbeat_law,
+         "deadbeat state feedback on the sampled LCL model, exosystem feed-forward"),
+    _row("mpc", 6, mpc, mpc.MpcController, mpc.mpc_law,
+         "constrained MPC (bridge limit, current limit) on the sampled LCL model, DAQP"),
 )
