@@ -55,7 +55,7 @@ CASES = ("case1", "case3", "case4_weak_grid", "case5_distorted_grid")
 #: the box's grid for the loop figures: 0.25 mH apart and log-spaced from 10 uH (where |S_i| moves fastest), H; Ohm
 BOX_L_TH = sorted(set(np.linspace(0.0, 5.0e-3, 21)) | set(np.logspace(-5.0, np.log10(5.0e-3), 19)))
 BOX_R_TH = (0.0, 0.025, 0.05)
-TAIL_S = 2.0 / 60.0
+TAIL_CYCLES = 2.0  # the tail: the last two cycles of f0
 
 
 class _Candidate:
@@ -73,8 +73,8 @@ class _Candidate:
 
 def segments(params: SystemParameters, case: str, preset: str, design: Design | None = None) -> list[dict]:
     """Per segment after the warm-up: RMS error %, tail %, TDD %, saturation %, tripped (``design`` replaces hinf)."""
-    def chosen(name: str, p: SystemParameters) -> object:
-        return _Candidate(design, p) if design is not None and name == "hinf" else build_controller(name, p)
+    def chosen(name: str, p: SystemParameters, system: Path | None = None) -> object:
+        return _Candidate(design, p) if design is not None and name == "hinf" else build_controller(name, p, system)
 
     saved = in_process.build_controller
     in_process.build_controller = chosen
@@ -87,7 +87,7 @@ def segments(params: SystemParameters, case: str, preset: str, design: Design | 
     for segment in analyse_run(run, scenario, params=params).segments:
         if segment.plan.warmup:
             continue
-        tail = (run.t >= segment.t_end - TAIL_S - 1e-9) & (run.t < segment.t_end - 1e-9)
+        tail = (run.t >= segment.t_end - TAIL_CYCLES / params.f0 - 1e-9) & (run.t < segment.t_end - 1e-9)
         error = run.i_ref[tail] - run.i_inv[tail]
         rows.append({"t": round(segment.t_start, 4), "rms": segment.tracking_rms_pct,
                      "tail": 100.0 * float(np.sqrt(np.mean(error**2))) / params.i_rated_rms,

@@ -31,8 +31,8 @@ from inverter_plant import load_parameters
 
 def measure(system: Path, design_file: Path, jump_t_s: float = 0.10, tail_cycles: float = 2.0) -> str:
     params = load_parameters(system)
-    shipped = presets.default_design_path
-    presets.default_design_path = lambda preset: str(design_file) if preset == "hinf" else shipped(preset)
+    shipped = presets.preset_file
+    presets.preset_file = lambda preset, system=None: design_file if preset == "hinf" else shipped(preset, system)
     try:
         parts = []
         for case in ("case3", "case4_weak_grid"):
@@ -63,7 +63,7 @@ def measure(system: Path, design_file: Path, jump_t_s: float = 0.10, tail_cycles
             parts.append(text)
         return "; ".join(parts)
     finally:
-        presets.default_design_path = shipped
+        presets.preset_file = shipped
 
 
 def main(argv: list[str]) -> None:

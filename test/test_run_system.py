@@ -12,6 +12,7 @@ import numpy as np
 import pytest
 from rclpy.parameter import Parameter, parameter_dict_from_yaml_file
 
+from gfvsi_bringup.design_range import controller_file, range_warnings
 from gfvsi_bringup.runner import run_scenario
 from gfvsi_bringup.scenario import ScenarioError
 from gfvsi_bringup.scenario_file import load_scenario_file
@@ -59,13 +60,29 @@ def _scenario(folder: Path, with_design: bool = True) -> Path:
     return path
 
 
-def test_a_scenario_on_another_inverter_refuses_the_shipped_design_naming_what_differs(tmp_path: Path) -> None:
+def test_a_scenario_on_another_inverter_takes_the_design_beside_its_system_or_says_how_to_make_one(
+        tmp_path: Path) -> None:
+    # Table I's shipped design is never taken for another inverter: with none beside its system file, one line
+    # names the file looked for and the tool that makes it.
     with pytest.raises(ScenarioError) as refused:
         load_scenario_file(_scenario(tmp_path, with_design=False))
     message = str(refused.value)
-    assert re.search(r"scenario\.yaml:4: system: hinf_paper's shipped file cannot run on this system: .*"
-                     r"v_rms 240 \(here 230\), s_rated 11000 \(here 5500\).*initial\.hinf_controller\.design_file",
+    own = tmp_path / "other_system" / "hinf_paper_design.yaml"
+    assert message.count("\n") == 0
+    assert re.search(rf"scenario\.yaml:4: system: hinf_paper: .*other_system\.yaml has no hinf_paper_design\.yaml "
+                     rf"\(looked for {re.escape(str(own))}\); make it: hinf_design --system .*other_system\.yaml",
                      message), message
+    # Beside it, the design of that inverter is taken; one made for Table I there is refused, naming what differs.
+    design = load_design(default_design_path("hinf_paper"))
+    other = load_parameters(tmp_path / "other_system.yaml")
+    save_design(own, dataclasses.replace(design, plant=plant_stamp(other)))
+    scenario = load_scenario_file(tmp_path / "scenario.yaml")
+    assert range_warnings(scenario) == []  # its box read from the file beside the system
+    assert controller_file(scenario, "hinf_paper") == own
+    own.write_text(Path(default_design_path("hinf_paper")).read_text())
+    with pytest.raises(ScenarioError, match=r"scenario\.yaml:4: system: hinf_paper's file cannot run on this system: "
+                                            r".*v_rms 240 \(here 230\), s_rated 11000 \(here 5500\)"):
+        load_scenario_file(tmp_path / "scenario.yaml")
     # A design file for another inverter, named in the scenario, is refused at its line.
     scenario = _scenario(tmp_path)
     (tmp_path / "designs" / "for_other.yaml").write_text(Path(default_design_path("hinf_paper")).read_text())

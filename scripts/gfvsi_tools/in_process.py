@@ -94,6 +94,8 @@ def simulate_scenario(
     -------
     InProcessRun
     """
+    # the controllers' files are found beside the scenario's system file when the board runs it, else by identity
+    own_system = scenario.system if params is None and nominal is None else None
     params = params or load_parameters(scenario.system)
     names = list(controllers or scenario.controllers)
     ts = params.ts
@@ -103,7 +105,7 @@ def simulate_scenario(
     board = nominal or params  # what the control board's software is set up for
     pll = SogiPll.from_settings(pll_settings.pll, ts, board.f0, board.v_rms)
     reference = ReferenceGenerator(board, pll_settings.reference)
-    backends = {name: build_controller(name, board) for name in names}
+    backends = {name: build_controller(name, board, own_system) for name in names}
     active = {name: i == 0 for i, name in enumerate(names)}
     node_of = {CONTROLLER_NODES[name]: name for name in names}
 

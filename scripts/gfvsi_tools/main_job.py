@@ -1,6 +1,6 @@
 """``make run``: the main job, and its verdict.
 
-Runs the paper's CASE-1, CASE-2 and CASE-3 and the weak-grid case4 (L_Th to 4.6 mH, SCR 3) with the H-infinity and
+Runs the paper's CASE-1, CASE-2 and CASE-3 and the weak-grid case4 (L_Th to SCR 3) with the H-infinity and
 PR presets (every preset with ``--all``, ``make run-all``) through the real node graph (its nodes composed in one
 process on one executor, the messages over DDS; ``--separate`` for one process per node), records each to
 ``<out>/<case>-<controller>/bag``, analyses every bag (report.md, summary.json, figures in its ``analysis/``) and
@@ -128,9 +128,8 @@ def _steps(job: RunJob) -> int:
     from gfvsi_bringup.scenario_file import load_scenario_file, total_steps
     from inverter_plant import load_parameters
 
-    params = load_parameters(job.system) if job.system is not None else None
-    scenario = load_scenario_file(job.scenario, job.controller, params)
-    return total_steps(scenario, (params or load_parameters(scenario.system)).ts)
+    scenario = load_scenario_file(job.scenario, job.controller, system=job.system)
+    return total_steps(scenario, load_parameters(scenario.system).ts)
 
 
 class Workers:

@@ -105,8 +105,8 @@ def _sweep(args: argparse.Namespace, out: Path) -> int:
     for name in args.presets:
         print(f"loop_margins: {name} ...", flush=True)
         try:
-            controller = controller_system(name, params)
-        except ParameterError as error:  # a preset's file made for another inverter
+            controller = controller_system(name, params, args.system)
+        except ParameterError as error:  # no file of the preset for this inverter, or one made for another
             print(f"loop_margins: {error}", file=sys.stderr)
             return 2
         results[name] = margin_sweep(params, controller, l_th)

@@ -20,6 +20,7 @@ from inverter_plant import load_parameters
 from inverter_plant.margin_sweep import l_th_axis, margin_sweep
 from inverter_plant.parameters import default_parameters_path
 from inverter_plant.simulator import Measurement
+from pr_baseline.gains import default_gains_path
 
 PARAMS = load_parameters()
 
@@ -90,6 +91,14 @@ def test_the_margins_are_taken_at_the_ends_of_the_systems_r_th_range(tmp_path: P
 
 def test_loop_margins_refuses_a_preset_made_for_another_inverter(tmp_path: Path,
                                                                 capsys: pytest.CaptureFixture[str]) -> None:
-    other = Path(default_parameters_path()).with_name("system_5kva_230v_50hz.yaml")
-    assert margins.main(["--out", str(tmp_path), "--presets", "pr", "--system", str(other), "--points", "3"]) == 2
-    assert "was made for another inverter" in capsys.readouterr().err
+    """Table I at 230 V: no gains beside it, and Table I's put there, are each refused in one line."""
+    other = tmp_path / "mine.yaml"
+    other.write_text(default_parameters_path().read_text().replace("v_rms: 240.0", "v_rms: 230.0"))
+    arguments = ["--presets", "pr", "--system", str(other), "--points", "3"]
+    assert margins.main(["--out", str(tmp_path / "a"), *arguments]) == 2
+    assert f"mine.yaml has no pr.yaml (looked for {tmp_path / 'mine' / 'pr.yaml'}); make it: pr_design --system " \
+           in capsys.readouterr().err
+    (tmp_path / "mine").mkdir()
+    (tmp_path / "mine" / "pr.yaml").write_text(default_gains_path("pr").read_text())
+    assert margins.main(["--out", str(tmp_path / "b"), *arguments]) == 2
+    assert "was made for another inverter: v_rms 240 (here 230)" in capsys.readouterr().err

@@ -26,20 +26,33 @@ from pr_baseline.gains import default_gains_path, load_gains
 from .nodes import CONTROLLER_NODES
 from .scenario import Scenario
 
-__all__ = ["FILE_PARAMETER", "RangeWarning", "controller_file", "design_box", "load_controller_file",
+__all__ = ["FILE_PARAMETER", "RangeWarning", "controller_file", "design_box", "load_controller_file", "preset_file",
            "range_warnings"]
 
 #: controller node -> its start-up parameter naming the design or gains file it runs (unset: the preset's shipped)
 FILE_PARAMETER = {HINF_NODE: "design_file", PR_NODE: "gains_file"}
 
 
-def controller_file(scenario: Scenario, preset: str) -> Path:
-    """Return the file controller ``preset`` runs in ``scenario``: its ``initial`` file parameter, else shipped."""
+def preset_file(preset: str, system: str | Path | SystemParameters | None = None) -> Path:
+    """Return the design or gains file of ``preset`` for the inverter ``system`` (None: Table I's shipped one).
+
+    As the preset's node finds it (:func:`hinf_controller.design_file.default_design_path`,
+    :func:`pr_baseline.gains.default_gains_path`); raises :class:`inverter_plant.identity.NoFileForSystem` if there
+    is none.
+    """
+    return Path(default_design_path(preset, system)) if preset in HINF_PRESETS else default_gains_path(preset, system)
+
+
+def controller_file(scenario: Scenario, preset: str, system: str | Path | SystemParameters | None = None) -> Path:
+    """Return the file controller ``preset`` runs in ``scenario``.
+
+    Its ``initial`` file parameter, else the preset's file for ``system`` (default: the scenario's system file).
+    """
     node = CONTROLLER_NODES[preset]
     given = scenario.initial.get(node, {}).get(FILE_PARAMETER[node])
     if given:
         return Path(given)
-    return Path(default_design_path(preset)) if preset in HINF_PRESETS else default_gains_path(preset)
+    return preset_file(preset, system if system is not None else scenario.system)
 
 
 def load_controller_file(preset: str, file: Path, plant: SystemParameters | None = None) -> DesignBox | None:
@@ -62,9 +75,7 @@ def design_box(preset: str, file: Path | None = None) -> DesignBox | None:
 
     Read once per process and file (the files do not change while it runs); None if the file does not say.
     """
-    if file is None:
-        file = Path(default_design_path(preset)) if preset in HINF_PRESETS else default_gains_path(preset)
-    return load_controller_file(preset, file)
+    return load_controller_file(preset, preset_file(preset) if file is None else file)
 
 
 @dataclass(frozen=True)

@@ -39,7 +39,7 @@ from hinf_controller.c_backend import BACKENDS
 from inverter_plant import load_parameters
 from inverter_plant.parameters import default_parameters_path
 
-from .design_range import RangeWarning, range_warnings
+from .design_range import FILE_PARAMETER, RangeWarning, controller_file, range_warnings
 from .graph_client import GraphClient, GraphError
 from .nodes import CONTROLLER_NODES, NODES
 from .processes import DomainError, DomainLease, Graph, NodeProcess, check_namespace, clean_stale_shared_memory
@@ -190,12 +190,8 @@ def run_scenario(
         A node died, rejected a value or did not answer; everything started has been ended.
     """
     started = time.monotonic()
-    if system is not None:
-        params = load_parameters(system)
-        scenario = dataclasses.replace(load_scenario_file(scenario_file, controller, params), system=Path(system))
-    else:
-        scenario = load_scenario_file(scenario_file, controller)
-        params = load_parameters(scenario.system)
+    scenario = load_scenario_file(scenario_file, controller, system=system)
+    params = load_parameters(scenario.system)
     if bridge not in ("averaged", "switched"):
         raise ScenarioError(f"--bridge must be 'averaged' or 'switched', got {bridge!r}")
     if backend not in BACKENDS:
@@ -281,7 +277,9 @@ def _run(claim: OutputDir, scenario_file: str | Path, scenario: Scenario, params
         starts = {RECORDER: {"output": str(bag)}, PLANT: plant_start,
                   REFGEN: {**initial.get(REFGEN, {}), "min_readers": 2 + extra}}
         for i, (preset, node) in enumerate(zip(scenario.controllers, controller_nodes, strict=True)):
-            starts[node] = {"active": i == 0, **initial.get(node, {}), "preset": preset, "min_readers": 3 + extra}
+            # the preset's file for the scenario's system, found beside it, not beside the run's copy
+            starts[node] = {"active": i == 0, FILE_PARAMETER[node]: str(controller_file(scenario, preset)),
+                            **initial.get(node, {}), "preset": preset, "min_readers": 3 + extra}
             if node == HINF:
                 starts[node]["backend"] = backend
         for values in starts.values():

@@ -33,6 +33,7 @@ from gfvsi_common.config import ParameterError, Problems, number, read_document,
 from gfvsi_interfaces.schema import PLANT_NODE as PLANT
 from gfvsi_interfaces.schema import REFGEN_NODE as REFGEN
 from inverter_plant import SystemParameters, load_parameters
+from inverter_plant.identity import NoFileForSystem
 from inverter_plant.plant_node import apply_plant_parameter
 from inverter_plant.simulator import InverterPlant
 from pll_refgen.reference import ReferenceGenerator, SetpointError
@@ -160,7 +161,8 @@ def _on_step(t: float, ts: float) -> bool:
 
 
 def load_scenario_file(
-    path: str | Path, controller: str | None = None, params: SystemParameters | None = None
+    path: str | Path, controller: str | None = None, params: SystemParameters | None = None,
+    system: str | Path | None = None,
 ) -> Scenario:
     """Read and validate a scenario file.
 
@@ -173,8 +175,12 @@ def load_scenario_file(
     controller : str, optional
         A preset that replaces the file's ``controller``/``controllers`` (the runner's ``--controller``).
     params : SystemParameters, optional
-        The plant's parameters (Ts, limits) when the caller chose the system (the runner's ``--system``); by
-        default those of the file's ``system`` key, else of the shipped system file.
+        The plant's parameters (Ts, limits) when the caller chose the inverter; by default those of ``system``,
+        else of the file's ``system`` key, else of the shipped system file. The controllers' files are then found
+        by its identity (:func:`.design_range.preset_file`).
+    system : path, optional
+        The inverter's system file in place of the file's ``system`` key (the runner's ``--system``); the returned
+        scenario's ``system`` is it, and the controllers' files are found beside it first.
 
     Raises
     ------
@@ -185,12 +191,14 @@ def load_scenario_file(
     data, marks, _ = read_document(file, "scenario", ScenarioError)
     spec = validate(data, ScenarioFile, str(file), marks=marks, error=ScenarioError)
     problems = Problems(str(file), data, marks)
+    own_system = Path(system) if system is not None else scenario_system(spec.system, file)
+    for_system: Path | SystemParameters | None = own_system if params is None else params  # the files' inverter
     if params is None:
         try:
-            params = load_parameters(scenario_system(spec.system, file))
+            params = load_parameters(own_system)
         except ParameterError as error:
-            raise ScenarioError(f"{file}:{marks.line('system')}: system: the system file cannot be used: "
-                                f"{error}") from None
+            at = "" if system is not None else f"{file}:{marks.line('system')}: system: "
+            raise ScenarioError(f"{at}the system file cannot be used: {error}") from None
     if not _on_step(spec.warmup, params.ts):
         problems.add(f"{spec.warmup} s is not a whole number of control steps (Ts = {params.ts} s)", "warmup_s")
     listed = [controller] if controller else spec.controllers or [spec.controller or ""]  # one is set (schema)
@@ -209,7 +217,7 @@ def load_scenario_file(
             check.apply(node, parameter, value, "initial", node, parameter)
     check.check_setpoint()
     check.check_active("initial")
-    scenario = scenario_from(spec, file, listed)
+    scenario = dataclasses.replace(scenario_from(spec, file, listed), system=own_system)
     initial = {node: dict(values) for node, values in scenario.initial.items()}
     for preset, node in zip(listed, controller_nodes, strict=True):
         given = initial.get(node, {}).get(FILE_PARAMETER[node])
@@ -218,8 +226,8 @@ def load_scenario_file(
         if given is not None:
             initial[node][FILE_PARAMETER[node]] = str((file.parent / Path(given).expanduser()).resolve())
         where = ("initial", node, FILE_PARAMETER[node]) if given is not None else ("system",) if spec.system else (key,)
-        _check_controller_file(problems, preset, controller_file(dataclasses.replace(scenario, initial=initial),
-                                                                 preset), params, where)
+        _check_controller_file(problems, preset, dataclasses.replace(scenario, initial=initial), for_system, params,
+                               where)
     previous = 0.0
     for i, event in enumerate(spec.events):
         if event.t < previous:
@@ -244,20 +252,25 @@ def load_scenario_file(
     return dataclasses.replace(scenario, initial=initial, events=events)
 
 
-def _check_controller_file(problems: Problems, preset: str, file: Path, params: SystemParameters,
+def _check_controller_file(problems: Problems, preset: str, scenario: Scenario,
+                           system: Path | SystemParameters | None, params: SystemParameters,
                            where: tuple[str, ...]) -> None:
-    """Check that controller ``preset`` can run ``file`` on this inverter; add the problem at ``where``.
+    """Check that controller ``preset`` has a file for this inverter and can run it; add the problem at ``where``.
 
-    ``where`` is the file's own key when the scenario names it, else the key that chose the inverter or the preset.
+    The file is the scenario's ``initial`` one, else the preset's for ``system``
+    (:func:`.design_range.controller_file`). ``where`` is the file's own key when the scenario names it, else the
+    key that chose the inverter or the preset.
     """
     node = CONTROLLER_NODES[preset]
     try:
-        load_controller_file(preset, file, plant=params)
+        load_controller_file(preset, controller_file(scenario, preset, system), plant=params)
+    except NoFileForSystem as error:
+        problems.add(f"{preset}: {error}", *where)
     except ParameterError as error:
         if where[0] == "initial":
             problems.add(str(error), *where)
         else:
-            problems.add(f"{preset}'s shipped file cannot run on this system: {error}; name one made for it as "
+            problems.add(f"{preset}'s file cannot run on this system: {error}; name one made for it as "
                          f"initial.{node}.{FILE_PARAMETER[node]}", *where)
 
 

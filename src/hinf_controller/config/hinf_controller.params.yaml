@@ -5,7 +5,7 @@
 /**:
   ros__parameters:
     preset: hinf                # shipped design: hinf (robust 2-DOF) or hinf_paper (the paper's 1-DOF) (read-only)
-    design_file: ""             # design file of hinf_design / hinf_tune; "": the preset's shipped file (read-only)
+    design_file: ""             # design file of hinf_design / hinf_tune; "": the preset's file for system_file (read-only)
     backend: python             # what computes the step: python (the runtime) or c (its C export, gcc + ctypes)
                                 # (read-only)
     c_real: float32             # the C back-end's number type: float32 (as on the DSP) or float64 (read-only)

@@ -44,27 +44,43 @@ from pydantic import Field, field_validator, model_validator
 
 from gfvsi_common.config import ConfigModel, ParameterError, load_model, shipped_config
 from gfvsi_common.design_box import DesignBox
-from inverter_plant.identity import check_made_for
+from inverter_plant import SystemParameters
+from inverter_plant.identity import check_made_for, file_for_system
 
 from .grid_estimate import ProbeSettings, ProbeSpec
 
 if TYPE_CHECKING:
     import control
 
-    from inverter_plant import SystemParameters
-
 #: Signals a design may read, SI units: tracking error, reference and grid current (A), PCC voltage (V).
 InputSignal = Literal["e", "i_ref", "i_inv", "v_pcc"]
 INPUT_SIGNALS: tuple[InputSignal, ...] = get_args(InputSignal)
 
 
-#: preset -> shipped design file (config/): ``hinf`` the robust default, ``hinf_paper`` the paper's 1-DOF design
+#: preset -> its design file's name (Table I's in config/, another system's in its folder): ``hinf`` the robust
+#: default, ``hinf_paper`` the paper's 1-DOF design
 PRESETS = {"hinf": "hinf_design.yaml", "hinf_paper": "hinf_paper_design.yaml"}
+#: preset -> the tool that writes its design file (``DIR/hinf_design.yaml``)
+_MAKERS = {"hinf": "hinf_tune", "hinf_paper": "hinf_design"}
 
 
-def default_design_path(preset: str = "hinf") -> str:
-    """Return the path of the shipped design file of ``preset`` (a key of :data:`PRESETS`)."""
-    return str(shipped_config("hinf_controller", PRESETS[preset]))
+def default_design_path(preset: str = "hinf", system: str | Path | SystemParameters | None = None) -> str:
+    """Return the design file of ``preset`` (a key of :data:`PRESETS`) for the inverter ``system``.
+
+    ``system`` is its system file (or its parameters; None: the shipped Table I); the file is found as
+    :func:`inverter_plant.identity.file_for_system` says (for another inverter: ``<system>/<file>`` beside its
+    system file).
+
+    Raises
+    ------
+    inverter_plant.identity.NoFileForSystem
+        No design of ``preset`` for that inverter: one line naming the command that makes one.
+    """
+    def make(system_file: str, target: Path) -> str:
+        return (f"{_MAKERS[preset]} --system {system_file} --out DIR, then copy DIR/hinf_design.yaml to {target} "
+                "(or give it to the node as design_file)")
+
+    return str(file_for_system(shipped_config("hinf_controller", PRESETS[preset]), PRESETS[preset], system, make))
 
 
 class DesignFileError(ParameterError):

@@ -45,7 +45,8 @@ class HinfNode(ControllerNode):
         ).value
         design_file = self.declare_parameter("design_file", "", ParameterDescriptor(
             type=_STRING, read_only=True,
-            description="design file written by hinf_design / hinf_tune; empty: the preset's shipped file")
+            description="design file written by hinf_design / hinf_tune; empty: the preset's file for the "
+                        "system (design_file.default_design_path)")
         ).value
         backend = self.declare_parameter("backend", "python", ParameterDescriptor(
             type=_STRING, read_only=True,
@@ -57,7 +58,7 @@ class HinfNode(ControllerNode):
             description=f"the C back-end's number type {list(REALS)} (float32: as on the DSP's FPU)")
         ).value
         params = load_parameters(system_file or None)
-        design_file = design_file or default_design_path(preset)
+        design_file = design_file or default_design_path(preset, system_file or None)
         design = load_design(design_file, plant=params)  # refused if made for another inverter
         if design.plant is None:  # the loader refused a stamp of another inverter; none cannot be checked
             self.get_logger().warning(unstamped(design_file))

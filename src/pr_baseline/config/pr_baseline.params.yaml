@@ -5,7 +5,7 @@
 /**:
   ros__parameters:
     preset: pr                  # shipped gains: pr (with active damping), pr_paper (the paper's) or pr_paper_il (the paper's on i_l) (read-only)
-    gains_file: ""              # YAML with the PR gains; "": the preset's shipped file (read-only)
+    gains_file: ""              # YAML with the PR gains; "": the preset's file for system_file (read-only)
     system_file: ""             # YAML with the Table I parameters; "": the shipped inverter_plant config (read-only)
     active: true                # true: publish the voltage command; false: track the active controller's (swap)
     active_from_step: -1        # step from which a change of active applies (the runner sets it with active at a

@@ -3,18 +3,16 @@
 from __future__ import annotations
 
 from pathlib import Path
-from typing import TYPE_CHECKING, Annotated, Any, Literal, get_args
+from typing import Annotated, Any, Literal, get_args
 
 from pydantic import Field, field_validator, model_validator
 
 from gfvsi_common.config import ConfigModel, ParameterError, load_model, shipped_config, validate
 from gfvsi_common.design_box import DesignBox
-from inverter_plant.identity import check_made_for
+from inverter_plant import SystemParameters
+from inverter_plant.identity import check_made_for, file_for_system
 
 from .resonator import Method
-
-if TYPE_CHECKING:
-    from inverter_plant import SystemParameters
 
 HarmonicOrder = Literal[1, 3, 5, 7]
 HARMONICS: tuple[HarmonicOrder, ...] = get_args(HarmonicOrder)
@@ -98,14 +96,28 @@ def gains_from_dict(data: Any, where: str = "<dict>") -> PRGains:
     return validate(data, PRGains, where, error=GainsError)
 
 
-#: preset -> shipped gains file (config/): ``pr`` PR with active damping, ``pr_paper`` the paper's recipe,
-#: ``pr_paper_il`` the paper's recipe on the inverter-side current with the capacitor-current correction
+#: preset -> its gains file's name (Table I's in config/, another system's in its folder): ``pr`` PR with active
+#: damping, ``pr_paper`` the paper's recipe, ``pr_paper_il`` the paper's recipe on the inverter-side current with
+#: the capacitor-current correction; ``pr_design --recipe PRESET`` makes each
 PRESETS = {"pr": "pr.yaml", "pr_paper": "pr_paper.yaml", "pr_paper_il": "pr_paper_il.yaml"}
 
 
-def default_gains_path(preset: str = "pr") -> Path:
-    """Return the path of the shipped gains file of ``preset`` (a key of :data:`PRESETS`)."""
-    return shipped_config("pr_baseline", PRESETS[preset])
+def default_gains_path(preset: str = "pr", system: str | Path | SystemParameters | None = None) -> Path:
+    """Return the gains file of ``preset`` (a key of :data:`PRESETS`) for the inverter ``system``.
+
+    ``system`` is its system file (or its parameters; None: the shipped Table I); the file is found as
+    :func:`inverter_plant.identity.file_for_system` says (for another inverter: ``<system>/<file>`` beside its
+    system file).
+
+    Raises
+    ------
+    inverter_plant.identity.NoFileForSystem
+        No gains of ``preset`` for that inverter: one line naming the command that makes them.
+    """
+    def make(system_file: str, target: Path) -> str:
+        return f"pr_design --system {system_file} --recipe {preset} --out {target}"
+
+    return file_for_system(shipped_config("pr_baseline", PRESETS[preset]), PRESETS[preset], system, make)
 
 
 def load_gains(path: str | Path | None = None, plant: SystemParameters | None = None) -> PRGains:

@@ -42,10 +42,11 @@ class PrNode(ControllerNode):
             description="the inverter's system file (config/system.yaml format); empty: the shipped one")
         ).value
         gains_file = self.declare_parameter("gains_file", "", ParameterDescriptor(
-            type=_STRING, read_only=True, description="YAML with the PR gains; empty: the preset's shipped file")
+            type=_STRING, read_only=True, description="YAML with the PR gains; empty: the preset's file for the system "
+                                        "(gains.default_gains_path)")
         ).value
         params = load_parameters(system_file or None)
-        gains_file = gains_file or str(default_gains_path(preset))
+        gains_file = gains_file or str(default_gains_path(preset, system_file or None))
         gains = load_gains(gains_file, plant=params)  # refused if made for another inverter
         if gains.plant is None:  # the loader refused a stamp of another inverter; none cannot be checked
             self.get_logger().warning(unstamped(gains_file))
