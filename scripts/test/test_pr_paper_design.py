@@ -12,16 +12,24 @@ from gfvsi_bringup.scenario import resolve_scenario
 from gfvsi_bringup.scenario_file import load_scenario_file
 from gfvsi_tools.in_process import simulate_scenario
 from inverter_plant import load_parameters
-from pr_baseline.design import Spec, highest_crossover, meets_everywhere, scaled_resonators, size_resonators
+from pr_baseline.design import (
+    PAPER_RECIPES,
+    Spec,
+    highest_crossover,
+    meets_everywhere,
+    scaled_resonators,
+    size_resonators,
+)
 from pr_baseline.gains import PRGains, default_gains_path, load_gains
 from pr_baseline.loop import analyse
 
 PARAMS = load_parameters()
-# The recipe of config/pr_paper.yaml's header: the paper's PM at the stiff grid, stability on its box.
-SPEC = Spec(crossover_hz=100, minimum_crossover_hz=2, crossover_tolerance_hz=0.25, gm_floor_db=0)
+# The recipe of config/pr_paper.yaml's header (pr_design --recipe pr_paper): the paper's PM at the stiff grid,
+# stability on its box.
+SPEC = PAPER_RECIPES["pr_paper"]
 SHIPPED = load_gains(default_gains_path("pr_paper"))
 # config/pr_paper_il.yaml: the same recipe at the paper's 1.5 kHz target on the inverter-side current.
-SPEC_IL = Spec(feedback="i_l", capacitor_correction=True, crossover_tolerance_hz=2.0)
+SPEC_IL = PAPER_RECIPES["pr_paper_il"]
 SHIPPED_IL = load_gains(default_gains_path("pr_paper_il"))
 
 

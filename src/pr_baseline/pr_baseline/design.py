@@ -21,10 +21,25 @@ given, are ``CHECK_POINTS`` (5) evenly spaced over the system file's ``l_th_rang
 
 Every candidate is judged with :func:`pr_baseline.loop.analyse` (exact ZOH plant, one-sample delay, feed-forward and
 damping paths closed, python-control margin conventions).
+
+When no option meets the spec, the helper recommends a robust PR instead (:func:`most_robust`): the highest
+crossover whose loop keeps the peak input sensitivity |S_i| (the inverse of the modulus margin, the loop broken at
+the bridge command: :func:`inverter_plant.sampled_loop.analyse_loop`, as ``loop_margins`` and the H-infinity tools
+judge every controller) within :func:`si_bound` at every check point, the bound that guarantees the spec's
+gain-margin floor (6 dB: |S_i| <= 2), with the damping gain that makes it smallest and the largest resonators that
+keep it (``resonator_sizing = "margins"``). Why the spec can fail whatever the crossover: the
+1.5 samples of delay put the loop's phase at -180 deg at f_sw / 6 (the critical frequency, below which
+capacitor-current damping is a positive resistance and above which a negative one). With the LCL resonance within
+the box on both sides of it (a 5 kVA, 10 kHz unit: 1.84 kHz at L_Th = 0 to 1.22 kHz at 3 mH, f_sw / 6 = 1.67 kHz)
+no damping gain helps at both ends, and at the stiff end the undamped resonance crosses |L| = 1 a few degrees
+from -180 deg for every crossover down to 10 Hz (PM -59 to -2 deg): the phase margin of 45 deg at the stiff grid
+(on every crossing, python-control's convention) is out of reach, while loops stable over the whole box with
+|S_i| near 3 exist (:data:`Option.si_peak`).
 """
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -32,8 +47,10 @@ from typing import Literal
 
 import numpy as np
 
-from inverter_plant import SystemParameters
+from inverter_plant import SystemParameters, resonance_frequency
+from inverter_plant.sampled_loop import analyse_loop
 
+from .controller import linear_law
 from .gains import HarmonicOrder, PRGains
 from .loop import LoopReport, analyse
 
@@ -43,6 +60,8 @@ Progress = Callable[[str], None]
 CROSSOVER_PER_F_SW = 3.0 / 40.0
 #: How many grid inductances a spec without them checks, evenly over the system's L_Th box.
 CHECK_POINTS = 5
+#: How many crossovers :func:`most_robust` tries, log-spaced from the spec's minimum to its crossover.
+ROBUST_CROSSOVERS = 16
 
 
 @dataclass(frozen=True)
@@ -128,6 +147,8 @@ class Option:
     crossover_target_hz: float
     reports: tuple[LoopReport, ...]
     resonator_scale: float = 1.0
+    #: peak input sensitivity |S_i| over the reported grid inductances (inf: unstable at one; :func:`si_peak`)
+    si_peak: float = math.inf
 
     @property
     def stiff(self) -> LoopReport:
@@ -257,21 +278,39 @@ def size_resonators(params: SystemParameters, gains: PRGains, spec: Spec,
     tuple of PRGains and float
         The scaled gains and the factor; ``gains`` and 1.0 if they do not meet the spec themselves.
     """
+    return largest_resonators(gains, lambda g: meets_everywhere(params, g, spec), spec, progress)
+
+
+def largest_resonators(gains: PRGains, meets: Callable[[PRGains], bool], spec: Spec,
+                       progress: Progress | None = None) -> tuple[PRGains, float]:
+    """Scale the resonators of ``gains`` by the largest factor >= 1 for which ``meets`` holds.
+
+    The search of :func:`size_resonators`; ``gains`` and 1.0 if ``meets(gains)`` does not hold.
+    """
     say = progress or (lambda _message: None)
-    if not meets_everywhere(params, gains, spec):
+    if not meets(gains):
         return gains, 1.0
     low, high = 1.0, 2.0
-    while high <= spec.resonator_scale_max and meets_everywhere(params, scaled_resonators(gains, high), spec):
+    while high <= spec.resonator_scale_max and meets(scaled_resonators(gains, high)):
         say(f"  resonators x {high:g}: meets")
         low, high = high, 2.0 * high
     if high > spec.resonator_scale_max:
         return scaled_resonators(gains, low), low
     while high / low > 1.0 + spec.resonator_scale_tolerance:
         middle = math.sqrt(low * high)
-        meets = meets_everywhere(params, scaled_resonators(gains, middle), spec)
-        say(f"  resonators x {middle:.4g}: {'meets' if meets else 'fails'}")
-        low, high = (middle, high) if meets else (low, middle)
+        ok = meets(scaled_resonators(gains, middle))
+        say(f"  resonators x {middle:.4g}: {'meets' if ok else 'fails'}")
+        low, high = (middle, high) if ok else (low, middle)
     return scaled_resonators(gains, low), low
+
+
+def si_peak(params: SystemParameters, gains: PRGains, l_th_values: tuple[float, ...]) -> float:
+    """Return the peak input sensitivity |S_i| of the loop over ``l_th_values`` (H) at R_Th = 0; inf if unstable.
+
+    R_Th = 0: the least damped end, as for the margins (series resistance only adds damping).
+    """
+    law = linear_law(gains, params.omega0, params.ts, params.c_f)
+    return max(analyse_loop(params, law, l_th, 0.0).si_peak for l_th in l_th_values)
 
 
 def report_option(params: SystemParameters, name: str, gains: PRGains, f_x: float, spec: Spec,
@@ -281,7 +320,108 @@ def report_option(params: SystemParameters, name: str, gains: PRGains, f_x: floa
     if spec.resonator_sizing == "margins":
         gains, factor = size_resonators(params, gains, spec, progress)
     values = (0.0, *[value for value in spec.for_plant(params).l_th_values if value != 0.0])
-    return Option(name, gains, f_x, tuple(analyse(params, gains, l_th) for l_th in values), factor)
+    return Option(name, gains, f_x, tuple(analyse(params, gains, l_th) for l_th in values), factor,
+                  si_peak(params, gains, values))
+
+
+def si_bound(spec: Spec) -> float:
+    """Return the peak |S_i| that guarantees the spec's gain-margin floor at the bridge: ``1 / (1 - 10^(-GM/20))``.
+
+    A modulus margin ``m = 1 / max |S_i|`` keeps every gain margin of the loop broken there at least ``1 / (1 - m)``;
+    the 6 dB floor gives 1.995, the textbook modulus margin 0.5.
+    """
+    return float(1.0 / (1.0 - 10.0 ** (-spec.gm_floor_db / 20.0)))
+
+
+def _best_damping_si(params: SystemParameters, f_x: float, spec: Spec,
+                     values: tuple[float, ...]) -> tuple[float, PRGains]:
+    """Return the smallest peak |S_i| at crossover ``f_x`` and its gains, over the damping gain.
+
+    0 and the candidates, then 9 gains around the best of them, a quarter of the candidates' spacing apart.
+    """
+    def tried(gains: list[PRGains]) -> tuple[float, PRGains]:
+        return min(((si_peak(params, g, values), g) for g in gains), key=lambda c: c[0])
+
+    coarse = (0.0, *spec.damping_candidates)
+    peak, gains = tried([gains_for(params, f_x, k, spec) for k in coarse])
+    step = max(np.diff(sorted(coarse)), default=0.0)
+    if step > 0.0:
+        near = np.linspace(max(0.0, gains.active_damping - step), gains.active_damping + step, 9)
+        peak, gains = min((peak, gains), tried([gains_for(params, f_x, float(k), spec) for k in near]),
+                          key=lambda c: c[0])
+    return peak, gains
+
+
+def most_robust(params: SystemParameters, spec: Spec, progress: Progress | None = None
+                ) -> tuple[float, PRGains, bool] | None:
+    """Return ``(f_x, gains, within)``: the highest crossover whose loop keeps peak |S_i| <= :func:`si_bound`.
+
+    Over the check points, with the damping gain that makes the peak smallest there (:func:`_best_damping_si`),
+    the resonators the phase-budget rule's (:func:`gains_for`). The crossovers are
+    ``ROBUST_CROSSOVERS`` log-spaced from ``spec.minimum_crossover_hz`` to the spec's, the highest within the bound
+    then bisected towards the next one to ``spec.crossover_tolerance_hz``. ``within`` is False when no crossover
+    keeps the bound: then the one with the smallest peak. None if none is stable at every check point.
+    """
+    resolved = spec.for_plant(params)
+    values = (0.0, *[value for value in resolved.l_th_values if value != 0.0])
+    bound = si_bound(spec)
+    grid = [float(f) for f in np.geomspace(spec.minimum_crossover_hz, resolved.crossover_hz, ROBUST_CROSSOVERS)]
+    found = []
+    for f_x in grid:
+        found.append(_best_damping_si(params, f_x, spec, values))
+        if progress:
+            progress(f"  robust f_x = {f_x:7.1f} Hz: peak |S_i| {found[-1][0]:.3f} with k_ad "
+                     f"{found[-1][1].active_damping:g} Ohm")
+    within = [i for i, (peak, _) in enumerate(found) if peak <= bound]
+    if not within:
+        i = min(range(len(found)), key=lambda j: found[j][0])
+        return None if not math.isfinite(found[i][0]) else (grid[i], found[i][1], False)
+    i = within[-1]
+    low, gains = grid[i], found[i][1]
+    high = grid[i + 1] if i + 1 < len(grid) else low
+    while high - low > spec.crossover_tolerance_hz:
+        middle = math.sqrt(low * high)
+        peak, candidate = _best_damping_si(params, middle, spec, values)
+        if progress:
+            progress(f"  robust f_x = {middle:7.1f} Hz: peak |S_i| {peak:.3f}")
+        if peak <= bound:
+            low, gains = middle, candidate
+        else:
+            high = middle
+    return low, gains, True
+
+
+def critical_note(params: SystemParameters, l_th_values: tuple[float, ...]) -> str | None:
+    """Say where the LCL resonance lies against f_sw / 6 over ``l_th_values`` when it lies on both sides of it."""
+    f_crit = params.f_sw / 6.0
+    res = [resonance_frequency(params, l_th) for l_th in l_th_values]
+    if not min(res) < f_crit < max(res):
+        return None
+    return (f"the LCL resonance moves from {max(res):.0f} Hz to {min(res):.0f} Hz over the check points, across "
+            f"f_sw / 6 = {f_crit:.0f} Hz, where the 1.5-sample delay puts the loop's phase at -180 deg: "
+            "capacitor-current damping is a positive resistance below it and a negative one above it, and at the "
+            "stiff grid the undamped resonance crosses |L| = 1 near -180 deg")
+
+
+#: The paper's PR recipes (presets ``pr_paper``, ``pr_paper_il``; ``pr`` is :func:`design`'s): no active damping,
+#: the highest crossover with PM >= 45 deg at the stiff grid (:func:`highest_crossover`), then the largest resonators
+#: that keep it and stability at every check point (:func:`size_resonators`). ``pr_paper`` on the grid current,
+#: crossovers from 2 Hz up to 100 Hz (its loop is slow: the undamped LCL resonance caps kp), to 0.25 Hz, without a
+#: gain-margin floor; ``pr_paper_il`` on the inverter-side current with the capacitor-current correction, up to the
+#: derived crossover.
+PAPER_RECIPES = {
+    "pr_paper": Spec(crossover_hz=100, minimum_crossover_hz=2, crossover_tolerance_hz=0.25, gm_floor_db=0),
+    "pr_paper_il": Spec(feedback="i_l", capacitor_correction=True, crossover_tolerance_hz=2.0),
+}
+
+
+def paper_recipe(params: SystemParameters, spec: Spec, progress: Progress | None = None) -> Option | None:
+    """Run a recipe of :data:`PAPER_RECIPES` on ``params``; return its option, None if no crossover meets it."""
+    gains = highest_crossover(params, spec, damped=False, progress=progress)
+    if gains is None:
+        return None
+    f_x = gains.kp / (2.0 * math.pi * (params.l_f + params.l_g))
+    return report_option(params, "paper's recipe", gains, f_x, spec, progress)
 
 
 def design(params: SystemParameters, spec: Spec | None = None, progress: Progress | None = None) -> DesignResult:
@@ -330,19 +470,37 @@ def design(params: SystemParameters, spec: Spec | None = None, progress: Progres
             f_x = damped.kp / (2.0 * math.pi * (params.l_f + params.l_g))
             options.append(report_option(params, "highest damped PR", damped, f_x, spec, progress))
         meeting = [o for o in options if o.meets(spec)]
-        # short of the spec, only a loop stable everywhere with positive margins: a negative one is a rounding from
-        # unstable (on a 5 kVA, 10 kHz plant the damped PR at 750 Hz was stable with PM -0.9 deg, GM -0.3 dB)
-        stable = [o for o in options if o.stable and o.stiff.margins.pm_deg > 0.0 and o.stiff.margins.gm_db > 0.0]
         if meeting:
             recommended = max(meeting, key=lambda o: o.crossover_target_hz)
-        elif stable:
-            recommended = max(stable, key=lambda o: o.stiff.margins.pm_deg)
-            notes.append(f"{recommended.name} misses the spec but is the stable option with the most phase margin")
         else:
-            recommended = None
-            notes.append("no option is stable at every grid inductance checked with positive margins at the stiff "
-                         "grid: nothing to recommend")
-    if recommended is not None and (gm := recommended.stiff.margins.gm_db) < spec.gm_db:
+            # short of the spec, the PR with the largest modulus margin over the box: a stable loop's stiff-grid
+            # PM of -0.9 deg (a 5 kVA, 10 kHz plant's damped PR at 750 Hz) says nothing of how near instability it
+            # is at the bridge, where |S_i| sums up every path of the controller
+            if (note := critical_note(params, spec.l_th_values)) is not None:
+                notes.append(note)
+            say(f"searching the highest crossover with peak |S_i| <= {si_bound(spec):.3f} over the check points")
+            robust = most_robust(params, spec, progress)
+            if robust is None:
+                recommended = None
+                notes.append("no option is stable at every grid inductance checked: nothing to recommend")
+            else:
+                f_x, gains, within = robust
+                factor = 1.0
+                if within and spec.resonator_sizing == "margins":  # the largest resonators that keep the bound
+                    values = (0.0, *[value for value in spec.l_th_values if value != 0.0])
+                    gains, factor = largest_resonators(
+                        gains, lambda g: si_peak(params, g, values) <= si_bound(spec), spec, progress)
+                options.append(dataclasses.replace(report_option(
+                    params, "robust PR", gains, f_x, dataclasses.replace(spec, resonator_sizing="budget")),
+                    resonator_scale=factor))
+                recommended = options[-1]
+                notes.append(
+                    f"{recommended.name} misses the spec; it is the highest crossover whose loop keeps peak |S_i| <= "
+                    f"{si_bound(spec):.3f} (a modulus margin that guarantees the {spec.gm_floor_db:g} dB gain "
+                    f"margin at the bridge) at every check point: {recommended.si_peak:.3f}" if within else
+                    f"{recommended.name} misses the spec, and no crossover keeps peak |S_i| <= {si_bound(spec):.3f}: "
+                    f"it has the smallest, {recommended.si_peak:.3f}")
+    if recommended is not None and 0.0 < (gm := recommended.stiff.margins.gm_db) < spec.gm_db:
         notes.append(
             f"GM reached: {gm:.1f} dB (spec {spec.gm_db:.0f} dB) at {recommended.stiff.margins.f_gm:.0f} Hz: the phase "
             "crosses -180 deg at the LCL resonance just above the crossover, where |L| is within a few dB of 1; "

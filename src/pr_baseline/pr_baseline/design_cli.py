@@ -1,8 +1,9 @@
-"""``pr_design``: design the PR baseline for the paper's spec, or check a gains file, on the discrete loop."""
+"""``pr_design``: design the PR baseline for the paper's spec (or a preset's recipe), or check a gains file."""
 
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import sys
 from collections.abc import Sequence
 from pathlib import Path
@@ -14,7 +15,7 @@ from gfvsi_common.design_box import DesignBox
 from inverter_plant import ParameterError, load_parameters
 from inverter_plant.identity import PlantMismatch, plant_stamp
 
-from .design import Option, Spec, design
+from .design import PAPER_RECIPES, Option, Spec, design, paper_recipe
 from .gains import GainsError, load_gains
 from .loop import analyse
 
@@ -26,20 +27,24 @@ def _parser() -> argparse.ArgumentParser:
             "Design the PR current controller (resonators at 1, 3, 5, 7 w0, PCC feed-forward, optional "
             "capacitor-current active damping) for a crossover, phase and gain margin, with the exact ZOH plant and "
             "one sample of computation delay, and report margins, stability and closed-loop damping at several grid "
-            "inductances. With --check, analyse a gains file instead (exit 1 if it is unstable at the stiff grid)."
+            "inductances. With --check, analyse a gains file instead (exit 1 if it is unstable at the stiff grid). "
+            "--recipe makes the file of each shipped PR preset for a system."
         ),
     )
+    parser.add_argument("--recipe", choices=("pr", *PAPER_RECIPES), default="pr",
+                        help="pr: the design for --crossover, --pm, --gm, --resonators (the pr preset's gains); "
+                             "pr_paper, pr_paper_il: the paper's recipes of those presets (their own spec) [pr]")
     parser.add_argument("--system", "--params", dest="system", metavar="FILE",
                         help="system file of the inverter (default: inverter_plant's shipped config/system.yaml); "
                              "the gains written are stamped with it")
     parser.add_argument("--crossover", type=float, default=None,
-                        help="target bandwidth (crossover) in Hz [3/40 of the system's f_sw: 1500 on Table I]")
-    parser.add_argument("--pm", type=float, default=45.0, help="required phase margin in deg [45]")
-    parser.add_argument("--gm", type=float, default=40.0, help="requested gain margin in dB [40]")
+                        help="target bandwidth (crossover) in Hz [3/40 of the system's f_sw]")
+    parser.add_argument("--pm", type=float, default=None, help="required phase margin in deg [45]")
+    parser.add_argument("--gm", type=float, default=None, help="requested gain margin in dB [40]")
     parser.add_argument("--l-th", type=float, nargs="+", default=None, metavar="MH",
                         help="grid inductances to report and to be stable at, in mH [5 evenly over the system's "
                              "l_th_range_h]")
-    parser.add_argument("--resonators", choices=("margins", "budget"), default="margins",
+    parser.add_argument("--resonators", choices=("margins", "budget"), default=None,
                         help="resonator sizing: 'margins' scales the phase-budget rule's gains by the largest factor "
                              "that still meets the PM and GM floor at the stiff grid and stability at every --l-th; "
                              "'budget' keeps the rule's gains (5 deg at the crossover) [margins]")
@@ -57,7 +62,8 @@ def _print_option(option: Option, out: TextIO) -> None:
     g = option.gains
     print(f"{option.name}: f_x = {option.crossover_target_hz:.1f} Hz, kp = {g.kp:.4g} Ohm, "
           f"k_r = {[round(g.resonant_gains[h], 4) for h in sorted(g.resonant_gains)]} Ohm, "
-          f"k_ad = {g.active_damping:g} Ohm, resonators x {option.resonator_scale:.4g} the phase-budget rule", file=out)
+          f"k_ad = {g.active_damping:g} Ohm, resonators x {option.resonator_scale:.4g} the phase-budget rule, "
+          f"peak |S_i| {option.si_peak:.3f}", file=out)
     for report in option.reports:
         print("    " + report.summary(), file=out)
 
@@ -68,7 +74,11 @@ def main(argv: Sequence[str] | None = None) -> int:
     1 also when the checked file is unstable at the stiff grid.
     """
     args = _parser().parse_args(argv)
-    if (args.crossover is not None and args.crossover <= 0) or args.pm <= 0 or any(
+    if args.recipe != "pr" and any(given is not None for given in (args.crossover, args.pm, args.gm,
+                                                                    args.resonators)):
+        _parser().error(f"--recipe {args.recipe} has its own spec; --crossover, --pm, --gm and --resonators are "
+                        "for --recipe pr")
+    if (args.crossover is not None and args.crossover <= 0) or (args.pm is not None and args.pm <= 0) or any(
             value < 0 for value in args.l_th or ()):
         _parser().error("--crossover and --pm must be > 0 and --l-th values >= 0")
     try:
@@ -76,9 +86,13 @@ def main(argv: Sequence[str] | None = None) -> int:
     except ParameterError as error:
         print(f"pr_design: {error}", file=sys.stderr)
         return 2
-    spec = Spec(crossover_hz=args.crossover, pm_deg=args.pm, gm_db=args.gm,
-                l_th_values=None if args.l_th is None else tuple(value * 1e-3 for value in args.l_th),
-                resonator_sizing=args.resonators).for_plant(params)
+    l_th_values = None if args.l_th is None else tuple(value * 1e-3 for value in args.l_th)
+    if args.recipe == "pr":
+        spec = Spec(crossover_hz=args.crossover, pm_deg=45.0 if args.pm is None else args.pm,
+                    gm_db=40.0 if args.gm is None else args.gm, l_th_values=l_th_values,
+                    resonator_sizing=args.resonators or "margins").for_plant(params)
+    else:
+        spec = dataclasses.replace(PAPER_RECIPES[args.recipe], l_th_values=l_th_values).for_plant(params)
     l_th = spec.l_th_values
     if args.check is not None:
         try:
@@ -91,18 +105,23 @@ def main(argv: Sequence[str] | None = None) -> int:
             print(report.summary())
         return 0 if reports[0].stable else 1
     log = sys.stderr if args.yaml else sys.stdout  # --yaml: stdout is the YAML alone
-    result = design(params, spec, progress=lambda message: print(message, file=sys.stderr, flush=True))
-    for option in result.options:
+    progress = lambda message: print(message, file=sys.stderr, flush=True)  # noqa: E731
+    if args.recipe == "pr":
+        result = design(params, spec, progress=progress)
+        options, recommended, notes = result.options, result.recommended, result.notes
+    else:
+        recommended = paper_recipe(params, spec, progress)
+        options = () if recommended is None else (recommended,)
+        notes = () if recommended is None else (f"{args.recipe}'s recipe",)
+    for option in options:
         _print_option(option, log)
-    recommended = result.recommended
     print(f"recommended: {'none' if recommended is None else recommended.name}", file=log)
-    for note in result.notes:
+    for note in notes:
         print(f"note: {note}", file=log)
     if recommended is None:
-        print("pr_design: no option is stable at every grid inductance checked with positive margins; nothing "
-              "recommended"
-              + ("" if args.out is None else f", {args.out} not written") + " (change --crossover or --pm)",
-              file=sys.stderr)
+        print("pr_design: no option is stable at every grid inductance checked; nothing recommended"
+              + ("" if args.out is None else f", {args.out} not written")
+              + (" (change --crossover or --pm)" if args.recipe == "pr" else ""), file=sys.stderr)
         return 1
     # R_Th is analysed at 0 only, the least damped end: resistance in series with L_Th only adds damping.
     box = DesignBox(l_th=(0.0, max((0.0, *l_th))), r_th=params.r_th_range)  # the stiff grid is always analysed
@@ -112,7 +131,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(text, end="")
     if args.out is not None:
         args.out.parent.mkdir(parents=True, exist_ok=True)
-        args.out.write_text(f"# PR gains by pr_design ({recommended.name}); check: pr_design --check FILE\n" + text)
+        args.out.write_text(f"# PR gains by pr_design --recipe {args.recipe} ({recommended.name}); check: pr_design "
+                            "--check FILE\n" + text)
         print(f"wrote {args.out}", file=log)
     return 0
 

@@ -1,9 +1,10 @@
 """``pr_design`` derives its spec from the system file and recommends only a stable design, written as valid YAML.
 
 Facts checked: on Table I the derived crossover is the paper's 1.5 kHz and the check points span its 0-0.53 mH box;
-on a 5 kVA, 230 V / 50 Hz / 10 kHz plant they follow its f_sw and its 0-3 mH box; there, at the default spec, no
-option is stable with positive margins (the damped PR at 750 Hz is stable with PM -0.9 deg), so pr_design writes
-nothing and exits 1; with --yaml its stdout is the gains alone, a gains file stamped for the system.
+on a 5 kVA, 230 V / 50 Hz / 10 kHz plant they follow its f_sw and its 0-3 mH box; there no PR meets the spec (its
+LCL resonance crosses f_sw / 6 inside the box), so pr_design recommends the highest crossover whose loop keeps the
+modulus margin of the 6 dB gain-margin floor at every check point; with nothing to recommend it writes nothing and
+exits 1; with --yaml its stdout is the gains alone, a gains file stamped for the system.
 """
 
 from __future__ import annotations
@@ -16,7 +17,10 @@ import yaml
 
 from inverter_plant import load_parameters
 from inverter_plant.parameters import default_parameters_path
-from pr_baseline.design import CHECK_POINTS, Spec
+from inverter_plant.sampled_loop import analyse_loop
+from pr_baseline import design_cli
+from pr_baseline.controller import linear_law
+from pr_baseline.design import CHECK_POINTS, DesignResult, Spec, si_bound
 from pr_baseline.design_cli import main
 from pr_baseline.gains import load_gains
 from pr_baseline.loop import analyse
@@ -38,11 +42,43 @@ def test_the_spec_follows_the_plant() -> None:
 
 
 @pytest.mark.slow
-def test_no_stable_option_is_not_recommended(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+def test_short_of_the_spec_the_robust_pr_keeps_the_gain_margin_floor_at_the_bridge(
+        tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """The 5 kVA unit: the PM spec is missed at the stiff grid (the undamped resonance at 1.84 kHz, above f_sw / 6 =
+    1.67 kHz, crosses |L| = 1 near -180 deg), and the recommended loop is stable over the box (11 L_Th x both R_Th
+    ends) with peak |S_i| <= 2.005 at every check point, hence a gain margin of at least 6 dB at the bridge there."""
     out = tmp_path / "gains.yaml"
-    assert main(["--system", str(OTHER_FILE), "--out", str(out)]) == 1
+    assert main(["--system", str(OTHER_FILE), "--out", str(out)]) == 0
+    printed = capsys.readouterr().out
+    assert "recommended: robust PR" in printed and "across f_sw / 6 = 1667 Hz" in printed
+    gains = load_gains(out, plant=OTHER)
+    spec = Spec().for_plant(OTHER)
+    assert analyse(OTHER, gains, 0.0).margins.pm_deg < spec.pm_deg
+    law = linear_law(gains, OTHER.omega0, OTHER.ts, OTHER.c_f)
+    for l_th in spec.l_th_values:
+        point = analyse_loop(OTHER, law, l_th, 0.0)
+        assert point.si_peak <= si_bound(spec) and point.gm_db >= spec.gm_floor_db
+    for l_th in np.linspace(0.0, 3.0e-3, 11):
+        for r_th in OTHER.r_th_range:
+            assert analyse(OTHER, gains, float(l_th), r_th).stable
+    # a crossover well above the fundamental's resonator, below the spec's
+    assert 20.0 < gains.kp / (2.0 * np.pi * (OTHER.l_f + OTHER.l_g)) < spec.crossover_hz
+
+
+def test_nothing_stable_is_not_recommended_and_nothing_written(tmp_path: Path, monkeypatch: pytest.MonkeyPatch,
+                                                               capsys: pytest.CaptureFixture[str]) -> None:
+    spec = Spec().for_plant(TABLE_I)
+    monkeypatch.setattr(design_cli, "design", lambda *_args, **_kwargs: DesignResult(spec, (), None, ("none",)))
+    out = tmp_path / "gains.yaml"
+    assert main(["--out", str(out)]) == 1
     assert not out.exists()
     assert "nothing recommended" in capsys.readouterr().err
+
+
+def test_a_papers_recipe_has_its_own_spec(capsys: pytest.CaptureFixture[str]) -> None:
+    with pytest.raises(SystemExit) as refused:
+        main(["--recipe", "pr_paper", "--crossover", "100"])
+    assert refused.value.code == 2 and "has its own spec" in capsys.readouterr().err
 
 
 @pytest.mark.slow
