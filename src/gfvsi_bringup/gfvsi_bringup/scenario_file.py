@@ -13,7 +13,11 @@ node later.
 pll_refgen's set-points may be given per unit of the run's system, ``p_ref_pu`` / ``q_ref_pu`` (fractions of its
 rating ``s_rated``, in ``initial`` and in events), so one scenario runs the same case on any inverter: the loaded
 scenario holds them converted to ``p_ref`` (W) / ``q_ref`` (var) with the system the run uses (the scenario's
-``system``, or the runner's ``--system``), and that is what the runner sets and writes beside the bag.
+``system``, or the runner's ``--system``), and that is what the runner sets and writes beside the bag. A scenario
+``written_for`` one inverter (the paper's cases: Table I) runs on another per unit of it: its set-points (W, var)
+scale with the rating, its grid impedance with the base impedance ``V^2 / S`` (``l_th`` at ``f0``: the same SCR),
+so the case keeps its operating point and grid strength (:func:`in_si`); on the inverter it was written for the
+values are exactly as written.
 
 When an event at time t lands (step ``k = (t + warmup) / ts``): the plant's parameters are in force from sample k (its
 measurement k shows them), a controller's from its command of step k, and pll_refgen's from the reference of step
@@ -48,13 +52,32 @@ _RESERVED = {"run_until_step", "system_file", "watchdog_timeout", "startup_timeo
 PER_UNIT = {"p_ref_pu": "p_ref", "q_ref_pu": "q_ref"}
 
 
-def in_si(node: str, parameter: str, value: Any, params: SystemParameters) -> tuple[str, Any]:
-    """Return ``(parameter, value)`` with a per-unit set-point (:data:`PER_UNIT`) as its SI parameter on ``params``.
+def per_unit_scale(params: SystemParameters, written_for: SystemParameters) -> dict[tuple[str, str], float]:
+    """Return (node, parameter) -> the factor that takes a value written for ``written_for`` to ``params``.
 
-    Anything else is returned as given (a value that is not a number too: the check reports it).
+    Set-points scale with the rating ``s_rated``, ``r_th`` with the base impedance ``z_base``, ``l_th`` with the
+    base inductance ``l_base`` (the same SCR); each factor is exactly 1 where the two inverters' values agree
+    (``x / x``).
     """
-    if node == REFGEN and parameter in PER_UNIT and isinstance(value, int | float) and not isinstance(value, bool):
+    power = params.s_rated / written_for.s_rated
+    return {(REFGEN, "p_ref"): power, (REFGEN, "q_ref"): power, (PLANT, "r_th"): params.z_base / written_for.z_base,
+            (PLANT, "l_th"): params.l_base / written_for.l_base}
+
+
+def in_si(node: str, parameter: str, value: Any, params: SystemParameters,
+          written_for: SystemParameters | None = None) -> tuple[str, Any]:
+    """Return ``(parameter, value)`` in SI on ``params``: a per-unit set-point (:data:`PER_UNIT`) as its parameter.
+
+    With ``written_for`` (the inverter the value was written for), a set-point in W / var and the grid impedance
+    are taken per unit of it (:func:`per_unit_scale`). Anything else is returned as given (a value that is not a
+    number too: the check reports it).
+    """
+    if not isinstance(value, int | float) or isinstance(value, bool):
+        return parameter, value
+    if node == REFGEN and parameter in PER_UNIT:
         return PER_UNIT[parameter], float(value) * params.s_rated
+    if written_for is not None and (factor := per_unit_scale(params, written_for).get((node, parameter))):
+        return parameter, value * factor
     return parameter, value
 
 
@@ -80,8 +103,10 @@ class _Checker:
     The state each valid change leads to is kept; a refused change is recorded and skipped.
     """
 
-    def __init__(self, problems: Problems, params: SystemParameters, controller_nodes: list[str]) -> None:
+    def __init__(self, problems: Problems, params: SystemParameters, controller_nodes: list[str],
+                 written_for: SystemParameters | None = None) -> None:
         self.problems, self.controller_nodes, self.params = problems, controller_nodes, params
+        self.written_for = written_for
         self.plant = InverterPlant(params)
         self.reference = ReferenceGenerator(params)
         self.p_ref, self.q_ref = 0.0, 0.0
@@ -115,7 +140,9 @@ class _Checker:
                 return
             trial = copy.deepcopy(self.plant)
             try:
-                known = apply_plant_parameter(trial, parameter, number(value, f"'{key}'", ScenarioError))
+                _, value = in_si(node, parameter, number(value, f"'{key}'", ScenarioError), self.params,
+                                 self.written_for)
+                known = apply_plant_parameter(trial, parameter, value)
             except ScenarioError as error:
                 self.problems.add(str(error), *path)
                 return
@@ -132,7 +159,8 @@ class _Checker:
                                   *path)
                 return
             try:
-                parameter, value = in_si(node, parameter, number(value, f"'{key}'", ScenarioError), self.params)
+                parameter, value = in_si(node, parameter, number(value, f"'{key}'", ScenarioError), self.params,
+                                         self.written_for)
                 setattr(self, parameter, value)
             except ScenarioError as error:
                 self.problems.add(str(error), *path)
@@ -209,7 +237,13 @@ def load_scenario_file(
     controller_nodes = [CONTROLLER_NODES[c] for c in listed]
     if len(set(controller_nodes)) != len(controller_nodes):
         problems.add(f"{listed} need the same node twice; run at most one preset per node ({CONTROLLER_NODES})", key)
-    check = _Checker(problems, params, controller_nodes)
+    written_for = None
+    if spec.written_for is not None:
+        try:
+            written_for = load_parameters(scenario_system(spec.written_for, file))
+        except ParameterError as error:
+            raise ScenarioError(f"{file}:{marks.line('written_for')}: written_for: {error}") from None
+    check = _Checker(problems, params, controller_nodes, written_for)
     for node, values in spec.initial.items():
         for parameter, value in values.items():
             if parameter in PER_UNIT and PER_UNIT[parameter] in values:
@@ -245,10 +279,10 @@ def load_scenario_file(
             check.check_setpoint()
             check.check_active("events", i)
     problems.check(ScenarioError)
-    initial = {node: dict(in_si(node, parameter, value, params) for parameter, value in values.items())
+    initial = {node: dict(in_si(node, parameter, value, params, written_for) for parameter, value in values.items())
                for node, values in initial.items()}
     events = tuple(event.model_copy(update=dict(zip(("parameter", "value"), in_si(
-        event.node, event.parameter, event.value, params), strict=True))) for event in scenario.events)
+        event.node, event.parameter, event.value, params, written_for), strict=True))) for event in scenario.events)
     return dataclasses.replace(scenario, initial=initial, events=events)
 
 

@@ -92,6 +92,16 @@ class SystemParameters(ConfigModel):
         return math.sqrt(2.0) * self.i_rated_rms
 
     @property
+    def z_base(self) -> float:
+        """Base impedance in Ohm, ``v_rms^2 / s_rated``: a grid of SCR k has ``|Z| = z_base / k``."""
+        return self.v_rms**2 / self.s_rated
+
+    @property
+    def l_base(self) -> float:
+        """Base inductance in H, ``z_base / omega0``: an inductive grid of SCR k has ``L_Th = l_base / k``."""
+        return self.z_base / self.omega0
+
+    @property
     def trip_current(self) -> float:
         """Default over-current trip level in A."""
         return self.trip_current_pu * self.i_rated_peak
