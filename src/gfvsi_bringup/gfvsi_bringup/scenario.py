@@ -5,9 +5,10 @@ preset active at the start), ``controllers`` (every preset running, the first ac
 (node -> {parameter: value}), ``events`` (list of {t_s, node, parameter, value}) and ``system`` (``system.yaml``,
 the run's copy of the inverter's system file beside it): the keys of a scenario file, validated by the same schema
 (:class:`ScenarioSpec`). A scenario's ``system`` is a system file's path relative to the scenario's folder (or
-absolute); without one, the shipped ``inverter_plant`` system (:func:`scenario_system`). ``written_for`` (the same
-kind of path) names the inverter its values are for: on another one they are taken per unit
-(:func:`gfvsi_bringup.scenario_file.in_si`); the runner's copy holds them converted, without the key.
+absolute); without one, the shipped ``inverter_plant`` system (:func:`scenario_system`). ``written_for``
+(``shipped``, the shipped system file, or a path as ``system``) names the inverter its values are for: on another
+one they are taken per unit (:func:`gfvsi_bringup.scenario_file.in_si`); the runner's copy holds them converted,
+without the key.
 """
 
 from __future__ import annotations
@@ -86,8 +87,8 @@ class ScenarioSpec(ConfigModel):
     initial: dict[str, dict[str, Any]] = Field(default_factory=dict)
     events: list[Event] = Field(default_factory=list)
     system: str | None = Field(None, min_length=1)
-    #: the system file the values are written for (relative to the scenario's folder); on another inverter they are
-    #: taken per unit of it (:func:`gfvsi_bringup.scenario_file.in_si`)
+    #: the system file the values are written for (``shipped``: Table I's, else relative to the scenario's folder);
+    #: on another inverter they are taken per unit of it (:func:`gfvsi_bringup.scenario_file.in_si`)
     written_for: str | None = Field(None, min_length=1)
 
     @field_validator("initial")

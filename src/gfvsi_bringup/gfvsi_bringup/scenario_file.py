@@ -38,6 +38,7 @@ from gfvsi_interfaces.schema import PLANT_NODE as PLANT
 from gfvsi_interfaces.schema import REFGEN_NODE as REFGEN
 from inverter_plant import SystemParameters, load_parameters
 from inverter_plant.identity import NoFileForSystem
+from inverter_plant.parameters import system_path
 from inverter_plant.plant_node import apply_plant_parameter
 from inverter_plant.simulator import InverterPlant
 from pll_refgen.reference import ReferenceGenerator, SetpointError
@@ -240,7 +241,7 @@ def load_scenario_file(
     written_for = None
     if spec.written_for is not None:
         try:
-            written_for = load_parameters(scenario_system(spec.written_for, file))
+            written_for = load_parameters(system_path(spec.written_for, file.parent))
         except ParameterError as error:
             raise ScenarioError(f"{file}:{marks.line('written_for')}: written_for: {error}") from None
     check = _Checker(problems, params, controller_nodes, written_for)

@@ -1,8 +1,8 @@
 # CASE-1 of the paper (Sec. V-B), times shifted by -50 s: load steps and a 20 % under-voltage.
 # 1 pu = 11 kVA at pf 0.95: P = 10450 W, Q = 3434.75 var (current lagging). The paper gives no grid impedance for
 # this case: the centre of the Table I box is used.
-written_for: ../../inverter_plant/config/system.yaml   # Table I; on another inverter per unit of it (same
-                                                      # load in pu, same SCR: gfvsi_bringup.scenario_file)
+written_for: shipped   # Table I (the shipped system file); on another inverter per unit of it (same
+                      # load in pu, same SCR: gfvsi_bringup.scenario_file)
 duration_s: 0.42
 controller: hinf
 warmup_s: 0.5          # before t = 0 with the initial set-points: the paper shows a loop long in steady state

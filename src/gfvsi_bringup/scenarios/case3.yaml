@@ -1,7 +1,7 @@
 # CASE-3 of the paper (Sec. V-C), times shifted by -17.43 s: rated load on a nearly stiff grid (0.1 mH), the grid
 # inductance jumps to 0.53 mH, then 150 % load on the weak grid. Run with each controller (--controller hinf|pr).
-written_for: ../../inverter_plant/config/system.yaml   # Table I; on another inverter per unit of it (same
-                                                      # load in pu, same SCR: gfvsi_bringup.scenario_file)
+written_for: shipped   # Table I (the shipped system file); on another inverter per unit of it (same
+                      # load in pu, same SCR: gfvsi_bringup.scenario_file)
 duration_s: 0.30
 controller: hinf
 warmup_s: 0.5          # before t = 0 with the initial set-points: the paper shows a loop long in steady state

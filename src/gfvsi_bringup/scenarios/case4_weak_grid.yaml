@@ -3,8 +3,8 @@
 # 240 V unit. The paper claims robustness to a weak grid; the PR with active damping loses stability at
 # L_Th = 2.59 mH (SCR 5.4), the default H-infinity design is built for L_Th up to 5 mH (SCR 2.8).
 # 1 pu = 11 kVA at pf 0.95: P = 10450 W, Q = 3434.75 var; 150 % = 15675 W, 5152.123 var.
-written_for: ../../inverter_plant/config/system.yaml   # Table I; on another inverter per unit of it (same
-                                                      # load in pu, same SCR: gfvsi_bringup.scenario_file)
+written_for: shipped   # Table I (the shipped system file); on another inverter per unit of it (same
+                      # load in pu, same SCR: gfvsi_bringup.scenario_file)
 duration_s: 0.30
 controller: hinf
 warmup_s: 0.5          # before t = 0 with the initial set-points: the loop starts in steady state

@@ -3,8 +3,8 @@
 # It exercises the controllers' harmonic rejection (the H-infinity W_d channel, the PR's harmonic resonators): the
 # injected current must stay within IEEE 519's current limits (TDD <= 5 %, 3rd-9th individually <= 4 % of rated
 # current for I_sc / I_L < 20). Half load, then rated load at 0.10 s, on the centre of the paper's box.
-written_for: ../../inverter_plant/config/system.yaml   # Table I; on another inverter per unit of it (same
-                                                      # load in pu, same SCR: gfvsi_bringup.scenario_file)
+written_for: shipped   # Table I (the shipped system file); on another inverter per unit of it (same
+                      # load in pu, same SCR: gfvsi_bringup.scenario_file)
 duration_s: 0.25
 controller: hinf
 warmup_s: 0.5          # before t = 0 with the initial set-points: the loop starts in steady state

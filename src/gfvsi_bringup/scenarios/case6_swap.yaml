@@ -1,8 +1,8 @@
 # Bumpless swap on a weak grid: PR with active damping runs at rated load; the grid inductance jumps to 4.6 mH
 # (SCR 3), where that PR oscillates (it loses stability at L_Th = 2.59 mH); at 0.15 s the default H-infinity
 # controller, which has been tracking the PR's commands all along, takes over and recovers the loop.
-written_for: ../../inverter_plant/config/system.yaml   # Table I; on another inverter per unit of it (same
-                                                      # load in pu, same SCR: gfvsi_bringup.scenario_file)
+written_for: shipped   # Table I (the shipped system file); on another inverter per unit of it (same
+                      # load in pu, same SCR: gfvsi_bringup.scenario_file)
 duration_s: 0.30
 controllers: [pr, hinf]     # the first is active at the start; the others track it
 warmup_s: 0.5

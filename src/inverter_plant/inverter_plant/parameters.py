@@ -13,8 +13,8 @@ from gfvsi_common.design_box import Range
 
 from .sensors import SensorsSpec
 
-__all__ = ["HARMONIC_ORDERS", "Harmonic", "ParameterError", "SystemParameters", "default_parameters_path",
-           "load_parameters", "parameters_from_dict"]
+__all__ = ["HARMONIC_ORDERS", "SHIPPED", "Harmonic", "ParameterError", "SystemParameters", "default_parameters_path",
+           "load_parameters", "parameters_from_dict", "system_path"]
 
 HARMONIC_ORDERS = (3, 5, 7)
 # pydantic checks a file's orders against HARMONIC_ORDERS; in code an order is an int (GridSource checks it).
@@ -121,6 +121,15 @@ def parameters_from_dict(data: Any, where: str = "<dict>") -> SystemParameters:
 def default_parameters_path() -> Path:
     """Path of the shipped ``system.yaml``."""
     return shipped_config("inverter_plant", "system.yaml")
+
+
+#: The name by which a file refers to the shipped system file (Table I) wherever it lies.
+SHIPPED = "shipped"
+
+
+def system_path(name: str, folder: Path) -> Path:
+    """Return the system file a file in ``folder`` names: :data:`SHIPPED`, or a path relative to ``folder``."""
+    return default_parameters_path() if name == SHIPPED else folder / Path(name).expanduser()
 
 
 def load_parameters(path: str | Path | None = None) -> SystemParameters:
