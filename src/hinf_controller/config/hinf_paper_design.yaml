@@ -175,7 +175,7 @@ plant:
   r_g_ohm: 0.05
 provenance:
   weights_yaml: src/hinf_controller/config/hinf_weights.yaml
-  weights_yaml_sha256: a197be943c5a37e0696a844a026dd0a617e3639b5775301884246c37a96b1bb8
+  weights_yaml_sha256: 366cf3f30da5cf34f9bc26eb784681864377eee4eb3b67e3d46cdd8dffcb2b06
   gamma: 0.9706459494113725
   gamma_unscaled: 1.741839500267349
   order: 11

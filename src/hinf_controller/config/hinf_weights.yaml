@@ -5,6 +5,12 @@
 # slycot hang).
 
 plant: null                 # path to an inverter_plant system YAML; null = the shipped Table I (inverter_plant)
+written_for: shipped        # the inverter these values are for: the shipped system file, Table I (or a system
+                            # file's path, relative to this file). On another, hinf_design takes them per unit of
+                            # it (design/config.py, per_unit_design): w_cs.gain with the base impedance V^2/S, and the uncertainty box is
+                            # Table I's 0-0.53 mH x 0-0.05 Ohm at the same per-unit impedance (SCR >= 26.2): on a
+                            # wider box the paper's gamma < 1 is out of reach (the 5 kVA unit's 0-3 mH: 1.43).
+                            # null: the values as written, on the plant's own box
 
 w_s:                        # W_S = k_S1(s) * peak(w0) * peak(w_r), shapes the sensitivity e/i_ref
   gain: 0.25                # dc gain of k_S1; |W_S| -> 0.25 means |S| < 4 gamma where no peak asks more
@@ -45,9 +51,10 @@ synthesis:
   time_limit_s: 30.0        # wall-clock limit per synthesis; a hang becomes an error
   d_scales: [0.45, 0.04]    # start of the D-scale search (d_L, d_R); the search result replaces it
   d_scale_iterations: 30    # Nelder-Mead iterations on log(d); converges in ~20 here
-  w_cs_backoff: null        # a factor in (0, 1): while the D-scaled gamma is >= 1, multiply w_cs.gain by it and
-  w_cs_backoff_steps: 6     # synthesise again, at most this many times (the report says which gain it took).
-                            # Table I needs none; the 5 kVA, 10 kHz unit of issue #25 needed the gain cut ~10x
+  w_cs_backoff: 0.9         # a factor in (0, 1): while the D-scaled gamma is >= 1, multiply w_cs.gain by it and
+  w_cs_backoff_steps: 6     # synthesise again, at most this many times (the report says which gain it took);
+                            # null: never. Table I needs none (gamma < 1 at once); the 5 kVA unit, per unit of
+                            # Table I, starts at 1.02
 
 reduction:
   order: null               # null = smallest order with gamma < 1 and a robustly stable sampled loop

@@ -101,6 +101,34 @@ def test_the_weights_take_the_switching_pole_and_the_prewarp_from_the_plant(tmp_
         load_design_config(given)
 
 
+def test_weights_written_for_table_i_design_another_inverter_per_unit_of_it(tmp_path: Path) -> None:
+    """On Table I the file's values and box exactly (every factor x / x); on the 5 kVA unit W_CS's cap on |K S|
+    per unit of the base impedance (0.2 x 5.236 / 10.58 Ohm) and Table I's box at the same per-unit impedance
+    (0.53 mH x 33.68 / 13.89 mH: SCR 26.2; R_Th x 10.58 / 5.236 Ohm); without written_for the plant's own box.
+    1e-14: one product and quotient of rounded values."""
+    from inverter_plant import load_parameters
+
+    table_i = load_design_config()
+    assert (table_i.w_cs.gain, table_i.l_th_range, table_i.r_th_range) == (0.2, (0.0, 5.3e-4), (0.0, 0.05))
+    other_file = DEFAULT_CONFIG.parents[2] / "inverter_plant/config/system_5kva_230v_50hz.yaml"
+    t1, other = load_parameters(), load_parameters(other_file)
+    config = load_design_config(system=other_file)
+    assert config.w_cs.gain == pytest.approx(0.2 * (240.0**2 / 11000.0) / (230.0**2 / 5000.0), rel=1e-14)
+    assert config.l_th_range[1] == pytest.approx(5.3e-4 * other.l_base / t1.l_base, rel=1e-14)
+    assert other.l_base / config.l_th_range[1] == pytest.approx(t1.l_base / 5.3e-4, rel=1e-14)  # the same SCR
+    assert config.r_th_range[1] == pytest.approx(0.05 * other.z_base / t1.z_base, rel=1e-14)
+    boxed = config.box_plant(other)
+    assert (boxed.l_th_range, boxed.r_th_range) == (config.l_th_range, config.r_th_range)
+    assert boxed.model_dump(exclude={"l_th_range", "r_th_range"}) == other.model_dump(
+        exclude={"l_th_range", "r_th_range"})
+    data = yaml.safe_load(DEFAULT_CONFIG.read_text())
+    data["written_for"] = None
+    given = tmp_path / "given.yaml"
+    given.write_text(yaml.safe_dump(data))
+    own = load_design_config(given, system=other_file)
+    assert (own.w_cs.gain, own.l_th_range, own.r_th_range) == (0.2, (0.0, 3.0e-3), (0.0, 0.05))
+
+
 def test_the_peak_input_sensitivity_check_flags_a_fragile_design() -> None:
     """hinf_design's |S_i| check on the box: the shipped paper design peaks at 2.65 (measured; within the weights
     file's si_max of 3), half its gain at 1.60; with 1.5 times its gain the loop is still stable on the box but peaks

@@ -4,6 +4,15 @@ The schema below is the file's; :class:`DesignConfig` is what the pipeline uses 
 rad/s where the weight classes want them). What follows from the plant is computed here from its system file: the
 pole of W_CS at the switching frequency (``k2`` left out: ``f_sw / f0``) and the Tustin prewarp at the fundamental
 (``prewarp_hz: f0``); on Table I they are the 333.33 and 60 Hz the file used to type.
+
+A file ``written_for`` one inverter (the shipped one: Table I, the paper's) designs another per unit of it
+(:func:`per_unit_design`): W_CS's gain, which caps ``|K S|`` in V/A, scales with the base impedance (the same cap
+per unit), and the uncertainty box is that inverter's at the same per-unit impedance (L_Th with the base
+inductance, R_Th with the base impedance: the paper's SCR range, 26.2 and up), since the paper's robust
+performance (gamma < 1) does not hold on a wider box: on the 5 kVA, 10 kHz unit's own 0-3 mH (SCR 11.2) gamma
+stays 1.43 even with the performance weights W_S, W_d cut to 1 % (the uncertainty channels and W_CS set it), and
+reaches 1.02 only with W_CS cut 8.5x, at peak |S_i| 11.9. On the inverter it was written for the rule changes
+nothing (every factor is x / x = 1). With ``synthesis.w_cs_backoff`` the gain is then cut until gamma < 1.
 """
 
 from __future__ import annotations
@@ -17,6 +26,7 @@ from pydantic import Field, model_validator
 
 from gfvsi_common.config import ConfigModel, FromList, ParameterError, read_document, shipped_config, validate
 from inverter_plant import SystemParameters, load_parameters
+from inverter_plant.parameters import system_path
 
 from .weights import ControlWeight, DisturbanceWeight, SensitivityWeight
 
@@ -116,6 +126,7 @@ class WeightsFile(ConfigModel):
     """The content of a weights file (see ``config/hinf_weights.yaml`` for each meaning)."""
 
     plant: str | None = None
+    written_for: str | None = Field(None, min_length=1)
     w_s: _Sensitivity
     w_cs: _Control
     w_d: _Disturbance
@@ -135,7 +146,8 @@ def switching_over_fundamental(params: SystemParameters) -> float:
 class DesignConfig:
     """All constants of one design run (see ``config/hinf_weights.yaml`` for each meaning; SI units, Hz).
 
-    ``plant`` is the system file it was loaded for (None: the shipped one); ``k2`` and ``prewarp_hz`` are its.
+    ``plant`` is the system file it was loaded for (None: the shipped one); ``k2`` and ``prewarp_hz`` are its;
+    ``l_th_range``, ``r_th_range`` the uncertainty box (H, Ohm; :func:`per_unit_design`).
     """
 
     plant: str | None
@@ -165,8 +177,29 @@ class DesignConfig:
     l_th_limit_h: float
     si_max: float
     si_points: int
+    l_th_range: tuple[float, float] = (0.0, 0.0)
+    r_th_range: tuple[float, float] = (0.0, 0.0)
     source: str = ""
     text: str = ""
+
+    def box_plant(self, params: SystemParameters) -> SystemParameters:
+        """Return ``params`` with the grid box this design is for (not part of the inverter's identity)."""
+        return params.model_copy(update={"l_th_range": self.l_th_range, "r_th_range": self.r_th_range})
+
+
+def per_unit_design(params: SystemParameters, written_for: SystemParameters | None, w_cs_gain: float
+                    ) -> tuple[float, tuple[float, float], tuple[float, float]]:
+    """Return W_CS's gain (V/A) and the box (H, Ohm) of weights written for ``written_for``, on ``params``.
+
+    None: as written, on the plant's own box. Else the gain per unit of the base impedance and ``written_for``'s
+    box at the same per-unit impedance (the module docstring says why).
+    """
+    if written_for is None:
+        return w_cs_gain, tuple(params.l_th_range), tuple(params.r_th_range)  # type: ignore[return-value]
+    z, lb = written_for.z_base / params.z_base, params.l_base / written_for.l_base
+    r = params.z_base / written_for.z_base
+    return (w_cs_gain * z, (written_for.l_th_range[0] * lb, written_for.l_th_range[1] * lb),
+            (written_for.r_th_range[0] * r, written_for.r_th_range[1] * r))
 
 
 def load_design_config(path: str | Path | None = None, system: str | Path | None = None) -> DesignConfig:
@@ -187,6 +220,8 @@ def load_design_config(path: str | Path | None = None, system: str | Path | None
     f = validate(data, WeightsFile, str(file), marks=marks, error=DesignConfigError)
     plant = str(system) if system is not None else f.plant
     params = load_parameters(plant)
+    written_for = None if f.written_for is None else load_parameters(system_path(f.written_for, file.parent))
+    w_cs_gain, l_th_range, r_th_range = per_unit_design(params, written_for, f.w_cs.gain)
     k2 = f.w_cs.k2 if f.w_cs.k2 is not None else switching_over_fundamental(params)
     if not f.w_cs.k1 < k2:
         raise DesignConfigError(f"{file}: w_cs: need k1 < k2 (a high-pass), got k1 = {f.w_cs.k1} and k2 = {k2:g}")
@@ -197,7 +232,7 @@ def load_design_config(path: str | Path | None = None, system: str | Path | None
         w_s=SensitivityWeight(ws.gain, 2.0 * math.pi * ws.rolloff_hz, ws.rolloff_zeta, ws.peak_w0, ws.zeta_w0,
                               ws.peak_wr, ws.zeta_wr),
         f_r_hz=ws.f_r_hz,
-        w_cs=ControlWeight(f.w_cs.gain, f.w_cs.k1, k2),
+        w_cs=ControlWeight(w_cs_gain, f.w_cs.k1, k2),
         w_d=DisturbanceWeight(f.w_d.gain, 2.0 * math.pi * f.w_d.lowpass_hz, f.w_d.zeta, dict(f.w_d.peaks)),
         delay_samples=f.delay.samples,
         pade_order=f.delay.pade_order,
@@ -221,6 +256,8 @@ def load_design_config(path: str | Path | None = None, system: str | Path | None
         l_th_limit_h=ver.l_th_limit_h,
         si_max=ver.si_max,
         si_points=ver.si_points,
+        l_th_range=l_th_range,
+        r_th_range=r_th_range,
         source=str(file),
         text=text,
     )

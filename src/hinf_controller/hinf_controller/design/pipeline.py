@@ -135,7 +135,7 @@ def run_design(config: DesignConfig, out: str | Path | None = None,
     """
     stages = _Stages(progress)
     stages.start("plant and weights")
-    params = load_parameters(config.plant) if config.plant else load_parameters()
+    params = config.box_plant(load_parameters(config.plant) if config.plant else load_parameters())
     box = GridBox.from_parameters(params)
     delay_s = config.delay_samples * params.ts
     delay = pade_delay(delay_s, config.pade_order)
