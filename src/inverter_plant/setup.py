@@ -14,6 +14,9 @@ setup(
         ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
         ('share/' + package_name, ['package.xml']),
         ('share/' + package_name + '/config', glob('config/*.yaml')),
+        # a system's own design and gains files, in the folder beside it named as its stem
+        *[('share/' + package_name + '/' + folder.rstrip('/'), glob(folder + '*.yaml'))
+          for folder in sorted(glob('config/*/'))],
     ],
     install_requires=['setuptools'],
     zip_safe=True,
