@@ -8,6 +8,9 @@ import numpy as np
 
 from hinf_controller.design_file import PRESETS, Design, default_design_path, load_design
 from hinf_controller.runtime import StateSpaceController
+from inverter_plant import load_parameters
+
+V_DC = load_parameters().v_dc  # the shipped system's dc bus: the saturation limit
 
 
 def _design(order: int, ts: float = 5e-5) -> Design:
@@ -40,13 +43,13 @@ def bench_runtime(orders: tuple[int, ...] = (2, 4, 6, 8, 11, 16), steps: int = 2
     for order in orders:
         design = _design(order)
         for backend in ("python", "numpy"):
-            controller = StateSpaceController(design, v_limit=500.0, backend=backend)
+            controller = StateSpaceController(design, v_limit=V_DC, backend=backend)
             result[backend][order] = min(_time_steps(controller, steps) for _ in range(repeats))
-        result["auto_backend"][order] = StateSpaceController(design, v_limit=500.0).backend
-    auto = StateSpaceController(_design(11), v_limit=500.0)
+        result["auto_backend"][order] = StateSpaceController(design, v_limit=V_DC).backend
+    auto = StateSpaceController(_design(11), v_limit=V_DC)
     result["us_per_step_order_11"] = min(_time_steps(auto, steps) for _ in range(repeats))
     for preset in PRESETS:
-        shipped = StateSpaceController(load_design(default_design_path(preset)), v_limit=500.0)
+        shipped = StateSpaceController(load_design(default_design_path(preset)), v_limit=V_DC)
         result[f"us_per_step_{preset}"] = min(_time_steps(shipped, steps) for _ in range(repeats))
     return result
 

@@ -17,13 +17,14 @@ from pll_refgen.sogi_pll import SogiPll
 def bench_pll(n_steps: int = 200_000) -> dict[str, float]:
     """Time ``n_steps`` of ``SogiPll.step`` followed by ``ReferenceGenerator.i_ref_next``.
 
-    The input is a 240 V RMS, 60 Hz sine with 3/2/1 % 3rd/5th/7th harmonics, precomputed so that only the
-    per-step path is timed; the set-point is the rated 11 kVA at pf 0.95.
+    The input is a sine of the shipped system's grid voltage and frequency (Table I: 240 V RMS, 60 Hz) with
+    3/2/1 % 3rd/5th/7th harmonics, precomputed so that only the per-step path is timed; the set-point is its rated
+    power at its power factor.
 
     Parameters
     ----------
     n_steps : int
-        Number of samples (> 0); 20 000 is one simulated second at Ts = 50 us.
+        Number of samples (> 0); 1 / Ts is one simulated second (20 000 on Table I).
 
     Returns
     -------
@@ -66,7 +67,7 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(
         prog="python -m pll_refgen.bench",
         description="Measure the steps/s of the SOGI-PLL + current-reference path in process (no ROS). "
-        "Real time is 20 000 steps/s at Ts = 50 us.",
+        "Real time is 1 / Ts steps/s (20 000 on Table I).",
     )
     parser.add_argument("--steps", type=int, default=200_000, help="number of samples to run (default: %(default)s)")
     args = parser.parse_args(argv)

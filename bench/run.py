@@ -138,7 +138,8 @@ def main(argv: list[str] | None = None) -> int:
         print(f"lockstep over DDS, {args.steps} steps (plant + proportional controller, two processes):")
         dds = lockstep_over_dds(args.steps, Path(tmp))
     rate = dds["lockstep_steps_per_s"]
-    print(f"  lockstep  {rate:>10,.0f} steps/s  ({rate / 20000:.3f}x real time)")
+    real_time = 1.0 / load_parameters().ts  # steps/s of the shipped system's control period
+    print(f"  lockstep  {rate:>10,.0f} steps/s  ({rate / real_time:.3f}x real time)")
     print(f"  ping-pong {dds['pingpong_round_trips_per_s']:>10,.0f} round trips/s (bare rclpy, same run)")
     print(f"  lockstep / ping-pong = {dds['ratio']:.2f}")
     report["lockstep_two_processes"] = dds
@@ -151,7 +152,7 @@ def main(argv: list[str] | None = None) -> int:
     for mode, run in figures["case3_hinf"].items():
         ratio = figures["ratios"][mode]
         verdict = "meets" if ratio["ratio"] >= ratio["target"] else "BELOW"
-        print(f"  graph {mode:<26} {run['steps_per_s']:>10,.0f} steps/s ({run['steps_per_s'] / 20000:.3f}x real "
+        print(f"  graph {mode:<26} {run['steps_per_s']:>10,.0f} steps/s ({run['steps_per_s'] / real_time:.3f}x real "
               f"time), start-up {run['startup_s']:.1f} s of {run['wall_s']:.1f} s; {ratio['ratio']:.2f}x the "
               f"{ratio['floor']} floor ({verdict} the {ratio['target']}x target; "
               f"{ratio['ratio_to_bytes_floor']:.2f}x its _bytes variant)")

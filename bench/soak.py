@@ -21,20 +21,23 @@ import yaml
 
 from gfvsi_bringup.runner import RunError, run_scenario
 from gfvsi_tools.analysis.bag_reader import read_run
+from inverter_plant import load_parameters
 
 
 def scenario(duration_s: float, event_period_s: float) -> dict:
-    """Events every ``event_period_s``: rated / half load and L_Th 0.1 / 0.53 mH in turn."""
+    """Events every ``event_period_s``: rated / half load and L_Th 0.1 mH / the top of the system's box in turn."""
+    params = load_parameters()
+    rated = params.pf * params.s_rated
     events = []
     for k, t in enumerate(x * event_period_s for x in range(1, int(duration_s / event_period_s))):
         if k % 2 == 0:
             events.append({"t_s": round(t, 6), "node": "pll_refgen", "parameter": "p_ref",
-                           "value": 5225.0 if k % 4 == 0 else 10450.0})
+                           "value": 0.5 * rated if k % 4 == 0 else rated})
         else:
             events.append({"t_s": round(t, 6), "node": "inverter_plant", "parameter": "l_th",
-                           "value": 5.3e-4 if k % 4 == 1 else 1.0e-4})
+                           "value": params.l_th_range[1] if k % 4 == 1 else 1.0e-4})
     return {"duration_s": duration_s, "controller": "hinf", "warmup_s": 0.0,
-            "initial": {"inverter_plant": {"l_th": 1.0e-4}, "pll_refgen": {"p_ref": 10450.0, "q_ref": 0.0}},
+            "initial": {"inverter_plant": {"l_th": 1.0e-4}, "pll_refgen": {"p_ref": rated, "q_ref": 0.0}},
             "events": events}
 
 

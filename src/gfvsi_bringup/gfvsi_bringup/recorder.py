@@ -63,7 +63,8 @@ from inverter_plant import load_parameters
 NODE_NAME = io.RECORDER_NODE
 STATUS_PERIOD_S = 0.2
 # Seal the open MCAP chunk once it spans this much simulated time (a SIGKILL loses at most 0.25 s of simulation);
-# the span is checked every CHUNK_CHECK_STEPS measurements (5 ms at Ts = 50 us), so a chunk never exceeds 0.25 s.
+# the span is checked every CHUNK_CHECK_STEPS measurements (5 ms at Ts = 50 us, 10 ms at 100 us), so a chunk
+# never exceeds 0.25 s at either.
 CHUNK_SPAN_S = 0.24
 CHUNK_CHECK_STEPS = 100
 BAG_VERSION: Literal[9] = 9  # rosbag2 metadata version of Jazzy
