@@ -10,10 +10,10 @@ import numpy as np
 import pytest
 import yaml
 
-from gfvsi_bringup.scenario import ScenarioError
+from gfvsi_bringup.scenario import ScenarioError, shipped_scenario
 from gfvsi_bringup.scenario_file import load_scenario_file
 from gfvsi_tools.in_process import simulate_scenario
-from inverter_plant import load_parameters
+from inverter_plant import SystemParameters, load_parameters
 from inverter_plant.identity import plant_stamp
 from inverter_plant.parameters import default_parameters_path
 from pr_baseline.gains import default_gains_path
@@ -65,3 +65,39 @@ def test_per_unit_runs_the_same_loop_as_watts(tmp_path: Path) -> None:
             for name, document in (("pu", PER_UNIT), ("w", watts))]
     assert np.array_equal(runs[0].data.i_inv, runs[1].data.i_inv)
     assert np.max(np.abs(runs[0].data.i_inv)) > 0.9 * params.i_rated_peak
+
+
+@pytest.mark.parametrize("case", ["case1", "case2", "case3", "case4_weak_grid"])
+def test_the_papers_cases_run_per_unit_of_table_i_on_another_inverter(case: str) -> None:
+    """Written for Table I: exactly its values there; on the 5 kVA unit the same per-unit load (W and var x 5/11)
+    and the same grid strength (L_Th x the ratio of the base inductances V^2 / (S w0), R_Th of V^2 / S): case4's
+    jump is Table I's SCR (240^2 / (377 * 4.6 mH) / 11 kVA = 3.02) there. 1e-12: a product and a quotient of
+    rounded values."""
+    table_i, other = load_parameters(), load_parameters(OTHER)
+    written = yaml.safe_load(shipped_scenario(f"{case}.yaml").read_text())
+    on_table_i = load_scenario_file(shipped_scenario(f"{case}.yaml"), "pr")
+    on_other = load_scenario_file(shipped_scenario(f"{case}.yaml"), "pr", system=OTHER)
+    assert on_other.system == OTHER
+
+    def base(params: SystemParameters, parameter: str) -> float:
+        z = params.v_rms ** 2 / params.s_rated
+        return {"p_ref": params.s_rated, "q_ref": params.s_rated, "r_th": z, "l_th": z / params.omega0}[parameter]
+
+    pairs = [(node, parameter, value) for node, values in written["initial"].items()
+             for parameter, value in values.items()]
+    pairs += [(e["node"], e["parameter"], e["value"]) for e in written["events"]]
+    n_initial = sum(len(values) for values in written["initial"].values())
+    for i, (node, parameter, value) in enumerate(pairs):
+        if i < n_initial:
+            here, there = on_table_i.initial[node][parameter], on_other.initial[node][parameter]
+        else:
+            here, there = on_table_i.events[i - n_initial].value, on_other.events[i - n_initial].value
+        assert here == value  # on Table I exactly as written
+        if parameter in ("p_ref", "q_ref", "l_th", "r_th"):
+            assert there / base(other, parameter) == pytest.approx(value / base(table_i, parameter), rel=1e-12)
+        else:
+            assert there == value
+    if case == "case4_weak_grid":
+        jump = next(e.value for e in on_other.events if e.parameter == "l_th")
+        scr = other.v_rms ** 2 / (other.omega0 * jump) / other.s_rated
+        assert scr == pytest.approx(3.0, rel=0.01)
