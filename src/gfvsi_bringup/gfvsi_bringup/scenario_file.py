@@ -16,8 +16,8 @@ scenario holds them converted to ``p_ref`` (W) / ``q_ref`` (var) with the system
 ``system``, or the runner's ``--system``), and that is what the runner sets and writes beside the bag. A scenario
 ``written_for`` one inverter (the paper's cases: Table I) runs on another per unit of it: its set-points (W, var)
 scale with the rating, its grid impedance with the base impedance ``V^2 / S`` (``l_th`` at ``f0``: the same SCR),
-so the case keeps its operating point and grid strength (:func:`in_si`); on the inverter it was written for the
-values are exactly as written.
+its times with the grid period, so the case keeps its operating point, its grid strength and its cycles
+(:func:`in_si`, :func:`in_cycles`); on the inverter it was written for the values are exactly as written.
 
 When an event at time t lands (step ``k = (t + warmup) / ts``): the plant's parameters are in force from sample k (its
 measurement k shows them), a controller's from its command of step k, and pll_refgen's from the reference of step
@@ -63,6 +63,18 @@ def per_unit_scale(params: SystemParameters, written_for: SystemParameters) -> d
     power = params.s_rated / written_for.s_rated
     return {(REFGEN, "p_ref"): power, (REFGEN, "q_ref"): power, (PLANT, "r_th"): params.z_base / written_for.z_base,
             (PLANT, "l_th"): params.l_base / written_for.l_base}
+
+
+def in_cycles(spec: ScenarioFile, scale: float) -> ScenarioFile:
+    """Return ``spec`` with its times (duration, warm-up, events) times ``scale``, the ratio of the grid periods.
+
+    A scenario written for one inverter keeps its times in cycles of the fundamental on another (``scale`` =
+    ``f0`` written for / ``f0`` run on): every segment spans as many cycles, so windows and tails counted in cycles
+    fall alike; exactly as written where the two are one frequency (``x / x``).
+    """
+    return spec.model_copy(update={"duration": spec.duration * scale, "warmup": spec.warmup * scale,
+                                   "events": [event.model_copy(update={"t": event.t * scale})
+                                              for event in spec.events]})
 
 
 def in_si(node: str, parameter: str, value: Any, params: SystemParameters,
@@ -228,6 +240,13 @@ def load_scenario_file(
         except ParameterError as error:
             at = "" if system is not None else f"{file}:{marks.line('system')}: system: "
             raise ScenarioError(f"{at}the system file cannot be used: {error}") from None
+    written_for = None
+    if spec.written_for is not None:
+        try:
+            written_for = load_parameters(system_path(spec.written_for, file.parent))
+        except ParameterError as error:
+            raise ScenarioError(f"{file}:{marks.line('written_for')}: written_for: {error}") from None
+        spec = in_cycles(spec, written_for.f0 / params.f0)
     if not _on_step(spec.warmup, params.ts):
         problems.add(f"{spec.warmup} s is not a whole number of control steps (Ts = {params.ts} s)", "warmup_s")
     listed = [controller] if controller else spec.controllers or [spec.controller or ""]  # one is set (schema)
@@ -238,12 +257,6 @@ def load_scenario_file(
     controller_nodes = [CONTROLLER_NODES[c] for c in listed]
     if len(set(controller_nodes)) != len(controller_nodes):
         problems.add(f"{listed} need the same node twice; run at most one preset per node ({CONTROLLER_NODES})", key)
-    written_for = None
-    if spec.written_for is not None:
-        try:
-            written_for = load_parameters(system_path(spec.written_for, file.parent))
-        except ParameterError as error:
-            raise ScenarioError(f"{file}:{marks.line('written_for')}: written_for: {error}") from None
     check = _Checker(problems, params, controller_nodes, written_for)
     for node, values in spec.initial.items():
         for parameter, value in values.items():

@@ -69,15 +69,21 @@ def test_per_unit_runs_the_same_loop_as_watts(tmp_path: Path) -> None:
 
 @pytest.mark.parametrize("case", ["case1", "case2", "case3", "case4_weak_grid"])
 def test_the_papers_cases_run_per_unit_of_table_i_on_another_inverter(case: str) -> None:
-    """Written for Table I: exactly its values there; on the 5 kVA unit the same per-unit load (W and var x 5/11)
-    and the same grid strength (L_Th x the ratio of the base inductances V^2 / (S w0), R_Th of V^2 / S): case4's
-    jump is Table I's SCR (240^2 / (377 * 4.6 mH) / 11 kVA = 3.02) there. 1e-12: a product and a quotient of
-    rounded values."""
+    """Written for Table I: exactly its values there; on the 5 kVA unit the same per-unit load (W and var x 5/11),
+    the same grid strength (L_Th x the ratio of the base inductances V^2 / (S w0), R_Th of V^2 / S) and the same
+    cycles (every time x 60/50): case4's jump is Table I's SCR (240^2 / (377 * 4.6 mH) / 11 kVA = 3.02) there.
+    1e-12: a product and a quotient of rounded values."""
     table_i, other = load_parameters(), load_parameters(OTHER)
     written = yaml.safe_load(shipped_scenario(f"{case}.yaml").read_text())
     on_table_i = load_scenario_file(shipped_scenario(f"{case}.yaml"), "pr")
     on_other = load_scenario_file(shipped_scenario(f"{case}.yaml"), "pr", system=OTHER)
     assert on_other.system == OTHER
+    cycles = table_i.f0 / other.f0
+    assert (on_table_i.duration, on_table_i.warmup) == (written["duration_s"], written["warmup_s"])
+    assert on_other.duration == pytest.approx(written["duration_s"] * cycles, rel=1e-12)
+    assert on_other.warmup == pytest.approx(written["warmup_s"] * cycles, rel=1e-12)
+    assert [e.t for e in on_table_i.events] == [e["t_s"] for e in written["events"]]
+    assert [e.t for e in on_other.events] == pytest.approx([e["t_s"] * cycles for e in written["events"]], rel=1e-12)
 
     def base(params: SystemParameters, parameter: str) -> float:
         z = params.v_rms ** 2 / params.s_rated
