@@ -18,7 +18,7 @@ from gfvsi_common.config import ConfigModel, load_model, shipped_config
 from gfvsi_common.design_box import DesignBox
 from gfvsi_common.outdir import OutputDirError, claim_output_dir
 from inverter_plant import SystemParameters, load_parameters
-from inverter_plant.identity import plant_stamp
+from inverter_plant.identity import plant_stamp, system_folder
 
 from ..design_file import ScheduleSettings, ScheduleSpec, save_design
 from .config import DesignConfigError
@@ -124,12 +124,26 @@ def load_tuning(path: str | Path | None = None) -> Tuning:
 
 _HEADER = """\
 Default current controller (preset hinf): the robust observer-based design of
-hinf_controller.design.observer_design, tuned for the grid box of config/hinf_tuning.yaml;
+hinf_controller.design.observer_design, tuned for the grid box of {tuning};
 discrete, Ts = {ts_us:g} us; inputs i_ref, i_inv (A) and v_pcc (V); a schedule runs its single-tap weak-grid
-realisation while the online L_Th estimate reads a weak grid. Written by `hinf_tune --out DIR` and copied here
-from DIR/hinf_design.yaml; `provenance` holds the gains and the figures the tuning weighs.
-Rebuild exactly:  hinf_tune --out /tmp/tune --no-search && cp /tmp/tune/hinf_design.yaml config/hinf_design.yaml
-(test_default_design_robustness.py verifies the file over the box, test_feedforward_shaping.py that it is rebuilt.)"""
+realisation while the online L_Th estimate reads a weak grid. Written by `hinf_tune{options} --out DIR` and copied
+here from DIR/hinf_design.yaml; `provenance` holds the gains and the figures the tuning weighs.
+Rebuild exactly:  hinf_tune{options} --out /tmp/tune --no-search && cp /tmp/tune/hinf_design.yaml {target}"""
+#: what the header adds for Table I's shipped design (its tests)
+_TABLE_I_TESTS = ("(test_default_design_robustness.py verifies the file over the box, test_feedforward_shaping.py "
+                  "that it is rebuilt.)")
+
+
+def _header(args: argparse.Namespace, params: SystemParameters) -> str:
+    """Return the design file's header: what it is, and the command that rebuilds it (its tuning and system)."""
+    if args.config is None and args.system is None:
+        return _HEADER.format(tuning="config/hinf_tuning.yaml", ts_us=params.ts * 1e6, options="",
+                              target="config/hinf_design.yaml") + "\n" + _TABLE_I_TESTS
+    tuning = _repo_relative(str(args.config if args.config is not None else DEFAULT_TUNING))
+    options = f" --config {tuning}" + ("" if args.system is None else f" --system {_repo_relative(str(args.system))}")
+    target = ("config/hinf_design.yaml" if args.system is None
+              else _repo_relative(str(system_folder(args.system) / "hinf_design.yaml")))
+    return _HEADER.format(tuning=tuning, ts_us=params.ts * 1e6, options=options, target=target)
 
 
 def _repo_relative(path: str) -> str:
@@ -205,7 +219,7 @@ def _tune(args: argparse.Namespace, config: Any, params: Any, schedule: Schedule
     design = (build_design(params, gains, provenance) if schedule is None
               else scheduled_design(params, gains, schedule, provenance))
     design = dataclasses.replace(design, design_box=config.design_box, plant=plant_stamp(params))
-    save_design(out / "hinf_design.yaml", design, header=_HEADER.format(ts_us=params.ts * 1e6))
+    save_design(out / "hinf_design.yaml", design, header=_header(args, params))
     (out / "report.json").write_text(json.dumps({"figures": figures, "order": design.order}, indent=2))
     print(f"hinf_tune: order {design.order}, figures {json.dumps(figures)} -> {out / 'hinf_design.yaml'}")
     return 0
