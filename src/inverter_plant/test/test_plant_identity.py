@@ -10,7 +10,14 @@ import yaml
 
 from hinf_controller.design_file import default_design_path, load_design, save_design
 from inverter_plant import load_parameters
-from inverter_plant.identity import IDENTITY_KEYS, PlantMismatch, check_made_for, plant_digest, plant_stamp
+from inverter_plant.identity import (
+    IDENTITY_KEYS,
+    NoFileForSystem,
+    PlantMismatch,
+    check_made_for,
+    plant_digest,
+    plant_stamp,
+)
 from inverter_plant.parameters import default_parameters_path
 from pr_baseline.gains import PRESETS as PR_PRESETS
 from pr_baseline.gains import default_gains_path, load_gains
@@ -83,3 +90,42 @@ def test_a_design_and_gains_of_one_inverter_are_refused_on_another_in_one_line(t
     saved.write_text(saved.read_text().replace(plant_digest(SHIPPED), "0123456789abcdef"))
     with pytest.raises(PlantMismatch, match="digest '0123456789abcdef'"):
         load_design(saved, plant=SHIPPED)
+
+
+OTHER_FILE = default_parameters_path().with_name("system_5kva_230v_50hz.yaml")
+OTHER = load_parameters(OTHER_FILE)
+PRESET_FILES = [("hinf", default_design_path), ("hinf_paper", default_design_path), *[
+    (preset, default_gains_path) for preset in PR_PRESETS]]
+
+
+@pytest.mark.parametrize(("preset", "find"), PRESET_FILES, ids=[p for p, _ in PRESET_FILES])
+def test_a_preset_finds_its_file_per_inverter(tmp_path: Path, preset: str, find) -> None:
+    table_i = Path(find(preset))
+    # Table I: the package's own file, by name, by its system file, by a copy of it, by a profile of its sensors.
+    copy = _system(tmp_path, "copy", TEXT)
+    sensors = default_parameters_path().with_name("system_sensors_12bit.yaml")
+    assert {Path(find(preset, s)) for s in (None, default_parameters_path(), copy, sensors, SHIPPED)} == {table_i}
+    # The second shipped inverter: the folder beside its system file, found too from a copy (a run's system.yaml)
+    # or its parameters; made for it, and refused on Table I in one line.
+    own = Path(find(preset, OTHER_FILE))
+    assert own == OTHER_FILE.with_suffix("") / table_i.name
+    assert Path(find(preset, _system(tmp_path, "system", OTHER_FILE.read_text()))) == own
+    assert Path(find(preset, OTHER)) == own
+    load = load_design if preset.startswith("hinf") else load_gains
+    assert load(own, plant=OTHER).plant == plant_stamp(OTHER)
+    with pytest.raises(PlantMismatch) as refused:
+        load(own, plant=SHIPPED)
+    assert str(refused.value).count("\n") == 0 and "f_sw_hz 10000 (here 20000)" in str(refused.value)
+    with pytest.raises(PlantMismatch, match="f_sw_hz 20000 \\(here 10000\\)"):
+        load(table_i, plant=OTHER)
+    # Another inverter's own file beside its system file wins; without one, one line says what to run.
+    mine = _changed(tmp_path, "v_rms", "230.0")
+    with pytest.raises(NoFileForSystem) as missing:
+        find(preset, mine)
+    message = str(missing.value)
+    target = mine.with_suffix("") / table_i.name
+    tool = {"hinf": "hinf_tune", "hinf_paper": "hinf_design"}.get(preset, "pr_design")
+    assert message.count("\n") == 0 and f"(looked for {target}); make it: {tool} --system {mine}" in message
+    target.parent.mkdir()
+    target.write_text("anything")
+    assert Path(find(preset, mine)) == target
