@@ -9,6 +9,9 @@ import numpy as np
 from gfvsi_common.controller import Sensed, apply_step
 from hinf_controller.design_file import PRESETS, Design, default_design_path, load_design
 from hinf_controller.runtime import StateSpaceController
+from inverter_plant import load_parameters
+
+V_DC = load_parameters().v_dc  # the shipped system's dc bus: the saturation limit
 
 
 def _design(order: int, ts: float = 5e-5) -> Design:
@@ -23,7 +26,7 @@ def _time_steps(controller: StateSpaceController, steps: int) -> float:
     """Microseconds per step as the node runs it: the step's samples, compute, the clip, update."""
     start = time.perf_counter()
     for k in range(steps):
-        apply_step(controller, Sensed(k, k * 5e-5, 0.0, 0.0, 0.0, 0.0, 0.001 * (k % 7)), 500.0)
+        apply_step(controller, Sensed(k, k * 5e-5, 0.0, 0.0, 0.0, 0.0, 0.001 * (k % 7)), V_DC)
     return (time.perf_counter() - start) / steps * 1e6
 
 

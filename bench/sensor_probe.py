@@ -19,6 +19,7 @@ import numpy as np
 import yaml
 
 import gfvsi_tools.in_process as in_process
+import gfvsi_tools.presets as presets
 from gfvsi_bringup.scenario import shipped_scenario
 from gfvsi_bringup.scenario_file import load_scenario_file
 from gfvsi_common.config import shipped_config
@@ -31,9 +32,8 @@ from inverter_plant import load_parameters
 
 def measure(system: Path, design_file: Path, jump_t_s: float = 0.10, tail_cycles: float = 2.0) -> str:
     params = load_parameters(system)
-    shipped = in_process.build_controller
-    in_process.build_controller = lambda preset, p: (StateSpaceController(load_design(design_file, plant=p))
-                                                  if preset == "hinf" else shipped(preset, p))
+    shipped = presets.preset_file
+    presets.preset_file = lambda preset, system=None: design_file if preset == "hinf" else shipped(preset, system)
     try:
         parts = []
         for case in ("case3", "case4_weak_grid"):
@@ -66,7 +66,7 @@ def measure(system: Path, design_file: Path, jump_t_s: float = 0.10, tail_cycles
             parts.append(text)
         return "; ".join(parts)
     finally:
-        in_process.build_controller = shipped
+        presets.preset_file = shipped
 
 
 def main(argv: list[str]) -> None:

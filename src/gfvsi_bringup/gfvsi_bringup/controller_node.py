@@ -66,7 +66,7 @@ class ControllerPresetNode(ControllerNode):
                 read_only=True)).value
             for option in row.options}
         params = load_parameters(system_file or None)
-        file = Path(given) if given else row.shipped_file(params)
+        file = Path(given) if given else row.shipped_file(Path(system_file) if system_file else params)
         with warnings.catch_warnings(record=True) as caught:
             warnings.simplefilter("always")
             self.controller = row.build(params, file, **options)

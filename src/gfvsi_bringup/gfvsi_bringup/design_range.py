@@ -23,18 +23,33 @@ from inverter_plant.simulator import InverterPlant
 
 from .scenario import Scenario
 
-__all__ = ["RangeWarning", "controller_file", "design_box", "load_controller_file", "range_warnings"]
+__all__ = ["RangeWarning", "controller_file", "design_box", "load_controller_file", "preset_file", "range_warnings"]
 
 
-def controller_file(scenario: Scenario, preset: str, params: SystemParameters) -> Path:
-    """Return the file controller ``preset`` runs in ``scenario`` on the system ``params``.
+def preset_file(preset: str, system: str | Path | SystemParameters | None = None) -> Path:
+    """Return the file of ``preset`` for the inverter ``system`` (None: Table I's shipped one), as its node finds it.
 
-    That is its ``initial`` file parameter (:attr:`gfvsi_common.registry.ControllerPreset.file_parameter`), else the
-    file it ships for ``params``.
+    ``system`` is the inverter's system file (whose folder holds its own files) or its parameters; the preset's row
+    finds the file (:attr:`gfvsi_common.registry.ControllerPreset.shipped_file`; hinf's and PR's search is
+    :func:`inverter_plant.identity.file_for_system`, which raises :class:`inverter_plant.identity.NoFileForSystem` if
+    there is none).
+    """
+    row = registry.preset(preset)
+    return row.shipped_file(load_parameters() if system is None else
+                            system if isinstance(system, SystemParameters) else Path(system))
+
+
+def controller_file(scenario: Scenario, preset: str, system: str | Path | SystemParameters | None = None) -> Path:
+    """Return the file controller ``preset`` runs in ``scenario``.
+
+    Its ``initial`` file parameter (:attr:`gfvsi_common.registry.ControllerPreset.file_parameter`), else the
+    preset's file for ``system`` (default: the scenario's system file).
     """
     row = registry.preset(preset)
     given = scenario.initial.get(row.node, {}).get(row.file_parameter)
-    return Path(given) if given else row.shipped_file(params)
+    if given:
+        return Path(given)
+    return preset_file(preset, system if system is not None else scenario.system)
 
 
 def load_controller_file(preset: str, file: Path, plant: SystemParameters | None = None) -> DesignBox | None:
@@ -56,8 +71,7 @@ def design_box(preset: str, file: Path | None = None) -> DesignBox | None:
     ``file`` defaults to the one the preset ships for the shipped system. Read once per process and file (the
     files do not change while it runs); None if the file does not say.
     """
-    return load_controller_file(preset, file if file is not None else
-                                registry.preset(preset).shipped_file(load_parameters()))
+    return load_controller_file(preset, preset_file(preset) if file is None else file)
 
 
 @dataclass(frozen=True)
@@ -95,8 +109,7 @@ def range_warnings(scenario: Scenario) -> list[RangeWarning]:
     grid = {name: float(defaults[name].default) for name in BOUNDED}
     node_preset = {registry.preset(preset).node: preset for preset in scenario.controllers}
     active = {preset: preset == scenario.controller for preset in scenario.controllers}
-    params = load_parameters(scenario.system)
-    boxes = {preset: design_box(preset, controller_file(scenario, preset, params)) for preset in scenario.controllers}
+    boxes = {preset: design_box(preset, controller_file(scenario, preset)) for preset in scenario.controllers}
     timeline = [(-scenario.warmup, [(node, name, value) for node, values in scenario.initial.items()
                                     for name, value in values.items()])]
     for event in scenario.events:

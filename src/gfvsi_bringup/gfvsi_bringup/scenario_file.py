@@ -13,7 +13,11 @@ node later.
 pll_refgen's set-points may be given per unit of the run's system, ``p_ref_pu`` / ``q_ref_pu`` (fractions of its
 rating ``s_rated``, in ``initial`` and in events), so one scenario runs the same case on any inverter: the loaded
 scenario holds them converted to ``p_ref`` (W) / ``q_ref`` (var) with the system the run uses (the scenario's
-``system``, or the runner's ``--system``), and that is what the runner sets and writes beside the bag.
+``system``, or the runner's ``--system``), and that is what the runner sets and writes beside the bag. A scenario
+``written_for`` one inverter (the paper's cases: Table I) runs on another per unit of it: its set-points (W, var)
+scale with the rating, its grid impedance with the base impedance ``V^2 / S`` (``l_th`` at ``f0``: the same SCR),
+its times with the grid period, so the case keeps its operating point, its grid strength and its cycles
+(:func:`in_si`, :func:`in_cycles`); on the inverter it was written for the values are exactly as written.
 
 When an event at time t lands (step ``k = (t + warmup) / ts``): the plant's parameters are in force from sample k (its
 measurement k shows them), a controller's from its command of step k, and pll_refgen's from the reference of step
@@ -34,6 +38,8 @@ from gfvsi_common.config import ParameterError, Problems, number, read_document,
 from gfvsi_interfaces.schema import PLANT_NODE as PLANT
 from gfvsi_interfaces.schema import REFGEN_NODE as REFGEN
 from inverter_plant import SystemParameters, load_parameters
+from inverter_plant.identity import NoFileForSystem
+from inverter_plant.parameters import system_path
 from inverter_plant.plant_node import apply_plant_parameter
 from inverter_plant.simulator import InverterPlant
 from pll_refgen.reference import ReferenceGenerator, SetpointError
@@ -48,13 +54,44 @@ _RESERVED = {"run_until_step", "system_file", "watchdog_timeout", "startup_timeo
 PER_UNIT = {"p_ref_pu": "p_ref", "q_ref_pu": "q_ref"}
 
 
-def in_si(node: str, parameter: str, value: Any, params: SystemParameters) -> tuple[str, Any]:
-    """Return ``(parameter, value)`` with a per-unit set-point (:data:`PER_UNIT`) as its SI parameter on ``params``.
+def per_unit_scale(params: SystemParameters, written_for: SystemParameters) -> dict[tuple[str, str], float]:
+    """Return (node, parameter) -> the factor that takes a value written for ``written_for`` to ``params``.
 
-    Anything else is returned as given (a value that is not a number too: the check reports it).
+    Set-points scale with the rating ``s_rated``, ``r_th`` with the base impedance ``z_base``, ``l_th`` with the
+    base inductance ``l_base`` (the same SCR); each factor is exactly 1 where the two inverters' values agree
+    (``x / x``).
     """
-    if node == REFGEN and parameter in PER_UNIT and isinstance(value, int | float) and not isinstance(value, bool):
+    power = params.s_rated / written_for.s_rated
+    return {(REFGEN, "p_ref"): power, (REFGEN, "q_ref"): power, (PLANT, "r_th"): params.z_base / written_for.z_base,
+            (PLANT, "l_th"): params.l_base / written_for.l_base}
+
+
+def in_cycles(spec: ScenarioFile, scale: float) -> ScenarioFile:
+    """Return ``spec`` with its times (duration, warm-up, events) times ``scale``, the ratio of the grid periods.
+
+    A scenario written for one inverter keeps its times in cycles of the fundamental on another (``scale`` =
+    ``f0`` written for / ``f0`` run on): every segment spans as many cycles, so windows and tails counted in cycles
+    fall alike; exactly as written where the two are one frequency (``x / x``).
+    """
+    return spec.model_copy(update={"duration": spec.duration * scale, "warmup": spec.warmup * scale,
+                                   "events": [event.model_copy(update={"t": event.t * scale})
+                                              for event in spec.events]})
+
+
+def in_si(node: str, parameter: str, value: Any, params: SystemParameters,
+          written_for: SystemParameters | None = None) -> tuple[str, Any]:
+    """Return ``(parameter, value)`` in SI on ``params``: a per-unit set-point (:data:`PER_UNIT`) as its parameter.
+
+    With ``written_for`` (the inverter the value was written for), a set-point in W / var and the grid impedance
+    are taken per unit of it (:func:`per_unit_scale`). Anything else is returned as given (a value that is not a
+    number too: the check reports it).
+    """
+    if not isinstance(value, int | float) or isinstance(value, bool):
+        return parameter, value
+    if node == REFGEN and parameter in PER_UNIT:
         return PER_UNIT[parameter], float(value) * params.s_rated
+    if written_for is not None and (factor := per_unit_scale(params, written_for).get((node, parameter))):
+        return parameter, value * factor
     return parameter, value
 
 
@@ -80,9 +117,11 @@ class _Checker:
     The state each valid change leads to is kept; a refused change is recorded and skipped.
     """
 
-    def __init__(self, problems: Problems, params: SystemParameters, controller_nodes: dict[str, str]) -> None:
+    def __init__(self, problems: Problems, params: SystemParameters, controller_nodes: dict[str, str],
+                 written_for: SystemParameters | None = None) -> None:
         # controller_nodes: node -> its file parameter, for the nodes that run in the scenario
         self.problems, self.controller_nodes, self.params = problems, controller_nodes, params
+        self.written_for = written_for
         self.plant = InverterPlant(params)
         self.reference = ReferenceGenerator(params)
         self.p_ref, self.q_ref = 0.0, 0.0
@@ -116,7 +155,9 @@ class _Checker:
                 return
             trial = copy.deepcopy(self.plant)
             try:
-                known = apply_plant_parameter(trial, parameter, number(value, f"'{key}'", ScenarioError))
+                _, value = in_si(node, parameter, number(value, f"'{key}'", ScenarioError), self.params,
+                                 self.written_for)
+                known = apply_plant_parameter(trial, parameter, value)
             except ScenarioError as error:
                 self.problems.add(str(error), *path)
                 return
@@ -133,7 +174,8 @@ class _Checker:
                                   *path)
                 return
             try:
-                parameter, value = in_si(node, parameter, number(value, f"'{key}'", ScenarioError), self.params)
+                parameter, value = in_si(node, parameter, number(value, f"'{key}'", ScenarioError), self.params,
+                                         self.written_for)
                 setattr(self, parameter, value)
             except ScenarioError as error:
                 self.problems.add(str(error), *path)
@@ -162,7 +204,8 @@ def _on_step(t: float, ts: float) -> bool:
 
 
 def load_scenario_file(
-    path: str | Path, controller: str | None = None, params: SystemParameters | None = None
+    path: str | Path, controller: str | None = None, params: SystemParameters | None = None,
+    system: str | Path | None = None,
 ) -> Scenario:
     """Read and validate a scenario file.
 
@@ -175,8 +218,12 @@ def load_scenario_file(
     controller : str, optional
         A preset that replaces the file's ``controller``/``controllers`` (the runner's ``--controller``).
     params : SystemParameters, optional
-        The plant's parameters (Ts, limits) when the caller chose the system (the runner's ``--system``); by
-        default those of the file's ``system`` key, else of the shipped system file.
+        The plant's parameters (Ts, limits) when the caller chose the inverter; by default those of ``system``,
+        else of the file's ``system`` key, else of the shipped system file. The controllers' files are then found
+        by its identity (:func:`.design_range.preset_file`).
+    system : path, optional
+        The inverter's system file in place of the file's ``system`` key (the runner's ``--system``); the returned
+        scenario's ``system`` is it, and the controllers' files are found beside it first.
 
     Raises
     ------
@@ -187,12 +234,21 @@ def load_scenario_file(
     data, marks, _ = read_document(file, "scenario", ScenarioError)
     spec = validate(data, ScenarioFile, str(file), marks=marks, error=ScenarioError)
     problems = Problems(str(file), data, marks)
+    own_system = Path(system) if system is not None else scenario_system(spec.system, file)
+    for_system: Path | SystemParameters | None = own_system if params is None else params  # the files' inverter
     if params is None:
         try:
-            params = load_parameters(scenario_system(spec.system, file))
+            params = load_parameters(own_system)
         except ParameterError as error:
-            raise ScenarioError(f"{file}:{marks.line('system')}: system: the system file cannot be used: "
-                                f"{error}") from None
+            at = "" if system is not None else f"{file}:{marks.line('system')}: system: "
+            raise ScenarioError(f"{at}the system file cannot be used: {error}") from None
+    written_for = None
+    if spec.written_for is not None:
+        try:
+            written_for = load_parameters(system_path(spec.written_for, file.parent))
+        except ParameterError as error:
+            raise ScenarioError(f"{file}:{marks.line('written_for')}: written_for: {error}") from None
+        spec = in_cycles(spec, written_for.f0 / params.f0)
     if not _on_step(spec.warmup, params.ts):
         problems.add(f"{spec.warmup} s is not a whole number of control steps (Ts = {params.ts} s)", "warmup_s")
     listed = [controller] if controller else spec.controllers or [spec.controller or ""]  # one is set (schema)
@@ -204,7 +260,7 @@ def load_scenario_file(
     controller_nodes = [row.node for row in rows]
     if len(set(controller_nodes)) != len(controller_nodes):
         problems.add(f"{listed} need the same node twice; run at most one preset per node ({CONTROLLER_NODES})", key)
-    check = _Checker(problems, params, {row.node: row.file_parameter for row in rows})
+    check = _Checker(problems, params, {row.node: row.file_parameter for row in rows}, written_for)
     for node, values in spec.initial.items():
         for parameter, value in values.items():
             if parameter in PER_UNIT and PER_UNIT[parameter] in values:
@@ -212,7 +268,7 @@ def load_scenario_file(
             check.apply(node, parameter, value, "initial", node, parameter)
     check.check_setpoint()
     check.check_active("initial")
-    scenario = scenario_from(spec, file, listed)
+    scenario = dataclasses.replace(scenario_from(spec, file, listed), system=own_system)
     initial = {node: dict(values) for node, values in scenario.initial.items()}
     for row in rows:
         node, parameter = row.node, row.file_parameter
@@ -222,8 +278,8 @@ def load_scenario_file(
         if given is not None:
             initial[node][parameter] = str((file.parent / Path(given).expanduser()).resolve())
         where = ("initial", node, parameter) if given is not None else ("system",) if spec.system else (key,)
-        _check_controller_file(problems, row.name, controller_file(dataclasses.replace(scenario, initial=initial),
-                                                                   row.name, params), params, where)
+        _check_controller_file(problems, row.name, dataclasses.replace(scenario, initial=initial), for_system, params,
+                               where)
     previous = 0.0
     for i, event in enumerate(spec.events):
         if event.t < previous:
@@ -241,27 +297,32 @@ def load_scenario_file(
             check.check_setpoint()
             check.check_active("events", i)
     problems.check(ScenarioError)
-    initial = {node: dict(in_si(node, parameter, value, params) for parameter, value in values.items())
+    initial = {node: dict(in_si(node, parameter, value, params, written_for) for parameter, value in values.items())
                for node, values in initial.items()}
     events = tuple(event.model_copy(update=dict(zip(("parameter", "value"), in_si(
-        event.node, event.parameter, event.value, params), strict=True))) for event in scenario.events)
+        event.node, event.parameter, event.value, params, written_for), strict=True))) for event in scenario.events)
     return dataclasses.replace(scenario, initial=initial, events=events)
 
 
-def _check_controller_file(problems: Problems, preset: str, file: Path, params: SystemParameters,
+def _check_controller_file(problems: Problems, preset: str, scenario: Scenario,
+                           system: Path | SystemParameters | None, params: SystemParameters,
                            where: tuple[str, ...]) -> None:
-    """Check that controller ``preset`` can run ``file`` on this inverter; add the problem at ``where``.
+    """Check that controller ``preset`` has a file for this inverter and can run it; add the problem at ``where``.
 
-    ``where`` is the file's own key when the scenario names it, else the key that chose the inverter or the preset.
+    The file is the scenario's ``initial`` one, else the preset's for ``system``
+    (:func:`.design_range.controller_file`). ``where`` is the file's own key when the scenario names it, else the
+    key that chose the inverter or the preset.
     """
     row = registry.preset(preset)
     try:
-        load_controller_file(preset, file, plant=params)
+        load_controller_file(preset, controller_file(scenario, preset, system), plant=params)
+    except NoFileForSystem as error:
+        problems.add(f"{preset}: {error}", *where)
     except ParameterError as error:
         if where[0] == "initial":
             problems.add(str(error), *where)
         else:
-            problems.add(f"{preset}'s shipped file cannot run on this system: {error}; name one made for it as "
+            problems.add(f"{preset}'s file cannot run on this system: {error}; name one made for it as "
                          f"initial.{row.node}.{row.file_parameter}", *where)
 
 

@@ -88,7 +88,9 @@ class ControllerPreset:
         (:attr:`options`, by name; none for most). May raise ``ValueError`` (e.g. a file made for another inverter)
         and warn (``warnings.warn``) about what the node should log.
     shipped_file : callable
-        ``shipped_file(params) -> Path``: the tuning file the preset ships for the system ``params``.
+        ``shipped_file(system) -> Path``: the tuning file the preset ships for the inverter ``system``, its system file
+        (a Path: a file of its own may lie beside it) or its parameters (:class:`inverter_plant.SystemParameters`).
+        May raise :class:`gfvsi_common.config.ParameterError` naming what to run to make one.
     design_box : callable
         ``design_box(file, params) -> DesignBox | None``: the grid ``file`` was designed for; with ``params`` not
         None, raises :class:`gfvsi_common.config.ParameterError` if the file cannot run on that system (invalid,
@@ -110,7 +112,7 @@ class ControllerPreset:
     command_id: int
     node: str
     factory: Callable[..., Controller]
-    shipped_file: Callable[[SystemParameters], Path]
+    shipped_file: Callable[[SystemParameters | Path], Path]
     design_box: Callable[[Path, SystemParameters | None], DesignBox | None]
     lti: Callable[[SystemParameters, Path], Any] | None = None
     file_parameter: str = "file"

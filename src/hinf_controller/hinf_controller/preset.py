@@ -53,9 +53,13 @@ def lti(params: SystemParameters, file: Path) -> control.StateSpace:
     return load_design(file, plant=params).to_statespace()
 
 
-def shipped_file(preset: str, params: SystemParameters) -> Path:
-    """Return the design file preset ``preset`` ships for ``params``."""
-    return Path(default_design_path(preset))
+def shipped_file(preset: str, system: SystemParameters | Path) -> Path:
+    """Return the file preset ``preset`` runs on the inverter ``system`` (its system file or parameters) by default.
+
+    Found per inverter (:func:`.design_file.default_design_path`); raises
+    :class:`inverter_plant.identity.NoFileForSystem` naming the command that makes one if there is none.
+    """
+    return Path(default_design_path(preset, system))
 
 
 OPTIONS = (

@@ -48,9 +48,13 @@ def lti(params: SystemParameters, file: Path) -> control.StateSpace:
     return linear_law(load_gains(file, plant=params), params.omega0, params.ts, params.c_f)
 
 
-def shipped_file(preset: str, params: SystemParameters) -> Path:
-    """Return the gains file preset ``preset`` ships for ``params``."""
-    return default_gains_path(preset)
+def shipped_file(preset: str, system: SystemParameters | Path) -> Path:
+    """Return the file preset ``preset`` runs on the inverter ``system`` (its system file or parameters) by default.
+
+    Found per inverter (:func:`.gains.default_gains_path`); raises
+    :class:`inverter_plant.identity.NoFileForSystem` naming the command that makes one if there is none.
+    """
+    return Path(default_gains_path(preset, system))
 
 
 def _row(name: str, command_id: int, summary: str) -> ControllerPreset:
