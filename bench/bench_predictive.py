@@ -13,6 +13,7 @@ from types import SimpleNamespace
 
 import numpy as np
 
+from gfvsi_common.controller import Controller, Sensed, apply_step
 from inverter_plant import load_parameters
 from inverter_plant.simulator import InverterPlant
 from pr_baseline.controller import PRController
@@ -23,8 +24,8 @@ from predictive_control.mpc import MpcController
 from predictive_control.mpc import load_tuning as load_mpc
 
 
-def _loop(controller: object, steps: int) -> np.ndarray:
-    """Per-step seconds of ``controller`` (compute + update, or a PR step) in closed loop on the simulator."""
+def _loop(controller: Controller, steps: int) -> np.ndarray:
+    """Per-step seconds of ``controller`` (``apply_step``: compute and update) in closed loop on the simulator."""
     params = load_parameters()
     plant = InverterPlant(params, l_th=2.65e-4, r_th=0.025)
     held, cost = 0.0, np.empty(steps)
@@ -33,14 +34,9 @@ def _loop(controller: object, steps: int) -> np.ndarray:
         sample = plant.measure()
         amplitude = (1.0 if (k // period) % 2 == 0 else 1.5) * params.i_rated_peak
         i_ref = amplitude * math.sin(params.omega0 * k * params.ts)
+        sensed = Sensed(k, sample.t, sample.i_inv, sample.v_pcc, sample.i_l, sample.v_c, i_ref)
         start = time.perf_counter()
-        if isinstance(controller, PRController):
-            v = controller.step(i_ref, sample.i_inv, sample.v_pcc, sample.i_l)
-        else:
-            sensed = SimpleNamespace(i_ref=i_ref, i_inv=sample.i_inv, v_pcc=sample.v_pcc, i_l=sample.i_l,
-                                     v_c=sample.v_c)
-            v = min(max(controller.compute(sensed), -params.v_dc), params.v_dc)  # type: ignore[attr-defined]
-            controller.update(v)  # type: ignore[attr-defined]
+        v = apply_step(controller, sensed, params.v_dc)
         cost[k] = time.perf_counter() - start
         plant.advance(held)
         held = v
@@ -71,7 +67,7 @@ def bench_controllers(steps: int = 20000) -> dict:
     mpc = MpcController(params, load_mpc())
     result: dict = {}
     for name, controller in (("deadbeat", DeadbeatController(params, load_deadbeat())), ("mpc", mpc),
-                             ("pr", PRController(load_gains(), params.omega0, params.ts, params.v_dc))):
+                             ("pr", PRController(load_gains(), params.omega0, params.ts, c_f=params.c_f))):
         cost = _loop(controller, steps) * 1e6
         result[name] = {"us_median": float(np.median(cost)), "us_p99": float(np.percentile(cost, 99)),
                         "us_max": float(cost.max())}
