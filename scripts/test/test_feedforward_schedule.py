@@ -49,8 +49,8 @@ def _run(case: str, monkeypatch: pytest.MonkeyPatch) -> tuple[np.ndarray, np.nda
     recorded: dict[str, _Recording] = {}
     original = in_process.build_controller
 
-    def recording(name: str, params: object) -> object:
-        backend = original(name, params)
+    def recording(name: str, params: object, system: object = None) -> object:
+        backend = original(name, params, system)
         if name == "hinf":
             recorded[name] = _Recording(backend)
             return recorded[name]
