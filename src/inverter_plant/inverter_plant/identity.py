@@ -126,8 +126,8 @@ def file_for_system(table_i_file: Path, name: str, system: str | Path | SystemPa
 
     The search, first found wins: None is Table I; a system file's own folder; then the shipped system files
     (``inverter_plant/config/system*.yaml``) of the same identity (:func:`plant_digest`): Table I's is
-    ``table_i_file``, another's lies in its folder. The file found may still be refused by its loader (a stamp of
-    another inverter); a file is never taken for another inverter by its name alone.
+    ``table_i_file``, another's lies in its folder. The file found is then checked by its loader: a file beside a
+    system stamped for another inverter is refused there (:func:`check_made_for`).
 
     Raises
     ------

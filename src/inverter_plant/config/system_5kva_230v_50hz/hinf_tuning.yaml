@@ -1,16 +1,17 @@
 # Tuning of the default robust controller (preset hinf) for the 5 kVA, 230 V / 50 Hz, 10 kHz inverter of
-# ../system_5kva_230v_50hz.yaml: the INPUT of `hinf_tune --config THIS --system ../system_5kva_230v_50hz.yaml`, whose
-# output is hinf_design.yaml beside this file. The keys mean what they mean in hinf_controller's config/hinf_tuning.yaml
-# (Table I's); the grid points are Table I's at the same per-unit impedance: each L_Th there times the ratio of the
-# base inductances V^2 / (S w0), 33.68 mH / 13.89 mH = 2.4246, so the box reaches the same SCR (2.78) and the jump the
-# same weak grid (SCR 3: 230^2 / (2 pi 50 5000 3) = 11.2 mH). Left out, derived from the plant: the shaping's points
-# (the box's), its high-pass (half the LCL resonance at the top of the system's 3 mH box: 608 Hz), the probe.
+# ../system_5kva_230v_50hz.yaml: the INPUT of `hinf_tune --config THIS --system ../system_5kva_230v_50hz.yaml`,
+# whose output is hinf_design.yaml beside this file. The keys mean what they mean in hinf_controller's
+# config/hinf_tuning.yaml (Table I's). The grid points are Table I's at the same per-unit impedance: each L_Th there
+# times the ratio of the base inductances V^2 / (S w0), 33.68 mH / 13.89 mH = 2.4246, each R_Th times that of the
+# base impedances V^2 / S, 2.0205; so the box reaches the same SCR (2.78) and the jump the same weak grid (SCR 3:
+# 230^2 / (2 pi 50 5000 3) = 11.2 mH). Left out, derived from the plant: the shaping's points (the box's), its
+# high-pass (half the LCL resonance at the top of the system's 3 mH box: 608 Hz), the probe.
 
 plant: null                 # the system is given with --system
 si_bound: 1.95
 si_weight: 300.0
 l_th_box_h: [0.0, 1.2e-4, 2.4e-4, 3.6e-4, 6.0e-4, 1.2e-3, 2.4e-3, 3.6e-3, 4.8e-3, 7.3e-3, 9.7e-3, 12.1e-3]
-r_th_box_ohm: [0.0, 0.05]
+r_th_box_ohm: [0.0, 0.101]      # Table I's 0-0.05 Ohm at the same per-unit impedance (x 10.58 / 5.236 Ohm)
 l_th_perf_h: [1.0e-4, 11.2e-3]  # stiff, and SCR 3
 harmonics_pu: {3: 0.045, 5: 0.04, 7: 0.03}
 restarts: 0                 # one Nelder-Mead start (Table I runs 2 restarts more): an evaluation costs 0.7 s here, the
