@@ -52,6 +52,10 @@ def test_colcon_build_installs_the_executables_and_one_runs(tmp_path: Path) -> N
     assert "plant_node" in console_scripts("inverter_plant")
     for spec in NODES.values():  # each node's params file, where ros2 launch finds it
         assert (install / spec.package / "share" / spec.package / "config" / spec.params_file.name).is_file()
+    # the second shipped inverter's own files, beside its system file, where the preset lookup searches
+    config = install / "inverter_plant" / "share" / "inverter_plant" / "config"
+    assert {f.name for f in (config / "system_5kva_230v_50hz").glob("*.yaml")} >= {
+        "hinf_design.yaml", "hinf_paper_design.yaml", "pr.yaml", "pr_paper.yaml", "pr_paper_il.yaml"}
 
     # What `source install/setup.bash` provides: the installed packages first on the path and in the index.
     site = [str(p) for p in sorted(install.glob("*/lib/python3.11/site-packages"))]
