@@ -9,6 +9,10 @@ import numpy as np
 import pytest
 import yaml
 from matplotlib import image
+from matplotlib.backends.backend_agg import RendererAgg
+from matplotlib.figure import Figure
+from matplotlib.font_manager import FontProperties
+from PIL import Image
 
 from gfvsi_bringup.scenario import Scenario, load_scenario, shipped_scenario
 from gfvsi_tools.analysis import figures
@@ -158,6 +162,49 @@ def test_default_figures_start_at_t0_label_their_events_and_say_when_a_window_is
              figures.overlay_figure(list(synthetic["caseX"].values()), tmp_path / "overlay.png")]
     for png in files:
         _check_png(png)
+
+
+def _offset_plot() -> Figure:
+    """A figure whose axes carry offset texts ("+1e5" below the x labels, "1e-6" above the y ones)."""
+    fig = Figure(figsize=(6, 4))
+    ax = fig.add_subplot()
+    ax.plot([1e5, 1e5 + 1.0], [2e-6, 3e-6])
+    ax.set_xlabel("x")
+    return fig
+
+
+def test_written_figures_are_matplotlibs_own_agg_rendering_to_the_pixel(
+        synthetic: dict[str, dict[str, RunAnalysis]], tmp_path: Path) -> None:
+    # The written figures skip ticks outside the view, tick label measurement, per-glyph font sizing and Pillow's
+    # filter search; matplotlib's savefig of the same figure (labels placed as the module places them) is the reference.
+    hinf, pr = synthetic["caseX"]["hinf"], synthetic["caseX"]["pr"]  # pr trips: a dashed line and a label
+    plots = {"tracking": lambda: figures.tracking_plot(pr),
+             "tracking_warmup": lambda: figures.tracking_plot(hinf, warmup=True),
+             "power": lambda: figures.power_plot(pr, warmup=True),
+             "spectrum": lambda: figures.spectrum_plot(hinf, hinf.segments[0]),
+             "overlay": lambda: figures.overlay_plot([hinf, pr], title="caseX"), "offsets": _offset_plot}
+    for name, plot in plots.items():
+        written, stock = tmp_path / f"{name}.png", tmp_path / f"{name}_stock.png"
+        figures._save(plot(), written)
+        reference = plot()
+        figures._place_labels(reference, figures._XLABEL_IN)
+        reference.savefig(stock, dpi=figures.DPI)
+        with Image.open(written) as ours, Image.open(stock) as theirs:
+            assert ours.info["dpi"] == pytest.approx(theirs.info["dpi"])
+            assert np.array_equal(np.asarray(ours), np.asarray(theirs)), name
+
+
+def test_the_figures_text_renderer_draws_matplotlibs_pixels() -> None:
+    texts = [("\u22120.25", 10.0, 0.0), ("L_Th 0.53 mH", 8.3, 20.0), ("error i_ref - i_inv (A)", 10.0, 90.0),
+             ("case3 (hinf): output current and reference", 12.0, 0.0), (r"$\alpha_2 \sqrt{x}$ mathtext", 10.0, 15.0)]
+    canvases = [RendererAgg(600, 400, figures.DPI), figures._Renderer(600, 400, figures.DPI)]
+    for renderer in canvases:
+        gc = renderer.new_gc()
+        for i, (text, size, angle) in enumerate(texts):
+            renderer.draw_text(gc, 20.0 + 90 * i, 200.0, text, FontProperties(size=size), angle,
+                               ismath=text.startswith("$"))
+    stock, ours = (np.asarray(renderer.buffer_rgba()) for renderer in canvases)
+    assert np.ptp(stock) > 0 and np.array_equal(ours, stock)
 
 
 @pytest.mark.graph

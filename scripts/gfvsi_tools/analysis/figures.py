@@ -8,33 +8,46 @@ with what changed (``L_Th 0.53 mH``, ``150 % load``), trips a dashed red line; b
 The layout is fixed in inches (:func:`_grids`: margins for the labels, a right margin sized to the longest legend
 entry) rather than solved by constrained layout, which measured every tick label's extent on each save and took half
 of a figure's time; titles are placed at the top of their axes (``y=1.0``: no axis has tick labels above, so the
-automatic placement, which measures the axes' tick labels again, has nothing to avoid); PNGs are written at zlib
-level 1.
+automatic placement, which measures the axes' tick labels again, has nothing to avoid).
+
+Drawing is then mostly matplotlib's work per artist; :func:`_save` trims what adds no pixel: each linear axis gets only
+the ticks inside its view (:class:`_InView`), the tick labels are kept out of the layout measurement where nothing is
+placed by it (:func:`_settle_ticks`), text is drawn by :class:`_Renderer` and the PNG is encoded by :func:`_write_png`.
+Event lines are one collection per style. The figures are the same to the pixel (the figure tests compare the two
+renderers and decode the PNG).
 """
 
 from __future__ import annotations
 
+import math
+import struct
+import zlib
+from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 from matplotlib.axes import Axes
+from matplotlib.axis import XAxis
+from matplotlib.backends.backend_agg import FigureCanvasAgg, RendererAgg, get_hinting_flag
 from matplotlib.collections import PolyCollection
 from matplotlib.figure import Figure
+from matplotlib.ft2font import RenderMode
 from matplotlib.patches import Patch
-from matplotlib.ticker import FuncFormatter, LogLocator
+from matplotlib.ticker import AutoLocator, FuncFormatter, LogLocator
 from matplotlib.transforms import ScaledTranslation
 
 from .events import segment_text
 from .pipeline import RunAnalysis, SegmentResult
 
-__all__ = ["ZOOM_CYCLES", "overlay_figure", "overlay_plot", "power_figure", "spectrum_figure", "spectrum_plot",
-           "tracking_figure", "tracking_plot", "verdict_figure"]
+__all__ = ["ZOOM_CYCLES", "overlay_figure", "overlay_plot", "power_figure", "power_plot", "spectrum_figure",
+           "spectrum_plot", "tracking_figure", "tracking_plot", "verdict_figure"]
 
 DPI = 120
 #: zlib level of the PNGs: level 1 writes them 2-3x faster than the default 6, files ~1.5x larger.
 PNG_COMPRESSION = 1
+PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
 #: Margins of every figure, inches: left (tick labels and y label), bottom (x label), between stacked axes sharing x.
 _LEFT_IN, _BOTTOM_IN, _GAP_IN = 0.9, 0.6, 0.22
 _XLABEL_IN, _YLABEL_IN = 0.26, 0.5  # axis labels from their axes: past the tick labels (4-5 digits at 10 pt)
@@ -71,16 +84,18 @@ def _shown(analysis: RunAnalysis, warmup: bool) -> np.ndarray:
 
 
 def _mark(ax: Axes, events: list[_Event], trips: list[float], label: bool) -> None:
-    for event in events:
-        ax.axvline(event.t, color="0.4", linestyle=":", linewidth=1.0)
-        if label:
-            ax.annotate(event.text, xy=(event.t, 1.0), xycoords=("data", "axes fraction"), xytext=(2, 2),
-                        textcoords="offset points", fontsize="small", rotation=20, ha="left", va="bottom")
-    for t in trips:
-        ax.axvline(t, color="tab:red", linestyle="--", linewidth=1.0)
-        if label:
-            ax.annotate("trip", xy=(t, 1.0), xycoords=("data", "axes fraction"), xytext=(2, 2),
-                        textcoords="offset points", fontsize="small", color="tab:red", ha="left", va="bottom")
+    """Draw events (dotted) and trips (dashed red) as vertical lines across ``ax``, labelled above it if ``label``."""
+    across = ax.get_xaxis_transform()  # x in data, y in axes fraction
+    if events:
+        ax.vlines([e.t for e in events], 0.0, 1.0, transform=across, colors="0.4", linestyles=":", linewidth=1.0)
+    if trips:
+        ax.vlines(trips, 0.0, 1.0, transform=across, colors="tab:red", linestyles="--", linewidth=1.0)
+    if label:
+        above = across + ScaledTranslation(2 / 72, 2 / 72, ax.figure.dpi_scale_trans)  # 2 pt up and right
+        for event in events:
+            ax.text(event.t, 1.0, event.text, transform=above, fontsize="small", rotation=20, ha="left", va="bottom")
+        for t in trips:
+            ax.text(t, 1.0, "trip", transform=above, fontsize="small", color="tab:red", ha="left", va="bottom")
 
 
 def _place_labels(fig: Figure, xlabel_in: float) -> None:
@@ -96,9 +111,115 @@ def _place_labels(fig: Figure, xlabel_in: float) -> None:
         ax.yaxis.set_label_coords(0.0, 0.5, transform=left)
 
 
+class _InView(AutoLocator):
+    """:class:`~matplotlib.ticker.AutoLocator` without its locations outside the view.
+
+    matplotlib builds a tick (five artists) for each location a locator returns, one or two past either end of the
+    view among them, and leaves those out when drawing: the drawn ticks are the same.
+    """
+
+    def __call__(self) -> Sequence[float]:
+        ticks = np.asarray(super().__call__())
+        if self.axis is None:
+            return cast(Sequence[float], ticks)
+        low, high = sorted(self.axis.get_view_interval())
+        slack = 1e-9 * (high - low)  # wider than the 1e-10 of the view within which matplotlib draws an end tick
+        return cast(Sequence[float], ticks[(ticks >= low - slack) & (ticks <= high + slack)])  # an array, as its own
+
+
+def _settle_ticks(fig: Figure) -> None:
+    """Give the linear axes :class:`_InView` and build their major ticks now, the labels out of layout measurement.
+
+    Before drawing an axis, matplotlib measures every tick label in the layout to place the offset text (``1e3``,
+    ``+0.5``) below those of an x axis; a y axis places its own without them. Only an x axis with an offset text keeps
+    its labels in; the ticks are made here because one made while drawing does not copy that setting.
+    """
+    for ax in fig.axes:
+        for axis in (ax.xaxis, ax.yaxis):
+            if type(axis.get_major_locator()) is AutoLocator:
+                axis.set_major_locator(_InView())
+            locs = axis.get_majorticklocs()  # settles autoscaling: the view is the drawn one from here on
+            formatter = axis.get_major_formatter()
+            formatter.set_locs(list(locs))
+            measured = isinstance(axis, XAxis) and bool(formatter.get_offset())
+            for tick in axis.get_major_ticks(len(locs)):
+                tick.label1.set_in_layout(measured)
+
+
+class _Renderer(RendererAgg):
+    """Agg renderer drawing text glyph by glyph as matplotlib's, setting a font's size once for a run of its glyphs.
+
+    matplotlib 3.11 sets the size before every glyph, after which FreeType runs the font's hinting set-up again for
+    the next one: a third of the time of a figure's text. The rotation matrix is also built once per string.
+    """
+
+    def _draw_text_glyphs_and_boxes(self, gc: Any, x: float, y: float, angle: float,
+                                    glyphs: Iterable[tuple[Any, ...]], boxes: Sequence[Any]) -> None:
+        cos, sin = math.cos(math.radians(angle)), math.sin(math.radians(angle))
+        flags = get_hinting_flag()
+        antialiased = gc.get_antialiased()
+        mode = RenderMode.NORMAL if antialiased else RenderMode.MONO
+        sized: tuple[Any, float] | None = None
+        turns: dict[tuple[float, float], np.ndarray] = {}
+        for font, size, glyph_index, slant, extend, dx, dy in glyphs:  # dy is upwards
+            if sized is None or sized[0] is not font or sized[1] != size:
+                font.set_size(size, self.dpi)
+                sized = (font, size)
+            if (slant, extend) not in turns:
+                turns[slant, extend] = (0x10000 * np.array([[cos, -sin], [sin, cos]])
+                                        @ [[extend, extend * slant], [0, 1]]).round().astype(int)
+            font._set_transform(turns[slant, extend], [round(0x40 * (x + dx * cos - dy * sin)),  # FreeType's y is up
+                                                       round(0x40 * (self.height - y + dx * sin + dy * cos))])
+            bitmap = font._render_glyph(glyph_index, flags, mode)
+            buffer = bitmap.buffer
+            if not antialiased:
+                buffer *= 0xff
+            self._renderer.draw_text_image(buffer, bitmap.left, int(self.height) - bitmap.top + buffer.shape[0], 0, gc)
+        if boxes:  # mathtext's rules
+            super()._draw_text_glyphs_and_boxes(gc, x, y, angle, (), boxes)  # type: ignore[no-untyped-call]
+
+
+class _Canvas(FigureCanvasAgg):
+    """Agg canvas drawing with :class:`_Renderer`."""
+
+    def get_renderer(self) -> _Renderer:
+        width, height = self.get_width_height(physical=True)
+        key = (width, height, self.figure.dpi)
+        if self._lastKey != key:  # as FigureCanvasAgg's: one renderer per size
+            self.renderer = _Renderer(width, height, self.figure.dpi)
+            self._lastKey = key
+        return cast(_Renderer, self.renderer)
+
+
+def _chunk(kind: bytes, data: bytes) -> bytes:
+    return struct.pack(">I", len(data)) + kind + data + struct.pack(">I", zlib.crc32(kind + data))
+
+
+def _write_png(rgba: np.ndarray, path: Path) -> None:
+    """Write an (h, w, 4) uint8 image as an 8-bit RGBA PNG, each row stored as its difference from the row above.
+
+    That filter ("up") leaves the plain backgrounds zeros, which deflate at :data:`PNG_COMPRESSION` packs fast.
+    Pillow's encoder tried all five filters on every row: half the PNG time of matplotlib's ``savefig``.
+    """
+    height, width, _ = rgba.shape
+    rows = rgba.reshape(height, 4 * width)
+    raw = np.empty((height, 1 + 4 * width), np.uint8)
+    raw[:, 0] = 2  # the filter of each row: "up"
+    raw[0, 1:] = rows[0]
+    np.subtract(rows[1:], rows[:-1], out=raw[1:, 1:])  # modulo 256, as PNG's filters
+    ppm = round(DPI / 0.0254)
+    path.write_bytes(PNG_SIGNATURE + _chunk(b"IHDR", struct.pack(">IIBBBBB", width, height, 8, 6, 0, 0, 0))
+                     + _chunk(b"pHYs", struct.pack(">IIB", ppm, ppm, 1))  # pixels per metre: the DPI
+                     + _chunk(b"IDAT", zlib.compress(raw.data, PNG_COMPRESSION)) + _chunk(b"IEND", b""))
+
+
 def _save(fig: Figure, path: Path, xlabel_in: float = _XLABEL_IN) -> Path:
     _place_labels(fig, xlabel_in)
-    fig.savefig(path, dpi=DPI, format="png", pil_kwargs={"compress_level": PNG_COMPRESSION})
+    fig.set_dpi(DPI)
+    _settle_ticks(fig)
+    canvas = _Canvas(fig)
+    canvas.draw()
+    _write_png(np.asarray(canvas.buffer_rgba()), path)
     return path
 
 
@@ -196,7 +317,12 @@ def tracking_figure(analysis: RunAnalysis, path: Path, *, warmup: bool = False) 
 
 
 def power_figure(analysis: RunAnalysis, path: Path, *, warmup: bool = False) -> Path:
-    """Per-cycle P and Q with their set-points (top) and v_pcc (bottom), from t = 0 unless ``warmup``."""
+    """Write :func:`power_plot` to ``path`` (PNG); return the path."""
+    return _save(power_plot(analysis, warmup=warmup), path)
+
+
+def power_plot(analysis: RunAnalysis, *, warmup: bool = False) -> Figure:
+    """Draw per-cycle P and Q with their set-points (top) and v_pcc (bottom), from t = 0 unless ``warmup``."""
     run = analysis.run
     shown = _shown(analysis, warmup)
     fig = Figure(figsize=(12, 6))
@@ -229,7 +355,7 @@ def power_figure(analysis: RunAnalysis, path: Path, *, warmup: bool = False) -> 
         _mark(ax, events, trips, label)
         ax.grid(True, alpha=0.3)
         ax.set_xlim(float(t[0]), float(t[-1] + run.ts))
-    return _save(fig, path)
+    return fig
 
 
 def spectrum_figure(analysis: RunAnalysis, segment: SegmentResult, path: Path) -> Path | None:
