@@ -20,7 +20,7 @@ import tempfile
 import time
 from pathlib import Path
 
-from bench_analysis import bench_analysis
+from bench_analysis import bench_analysis, bench_figures
 from bench_hinf_design import bench_pipeline
 from bench_hinf_runtime import bench_runtime
 from bench_make_run import bench_make_run
@@ -162,6 +162,8 @@ def main(argv: list[str] | None = None) -> int:
         ("H-infinity design pipeline, s per stage", bench_pipeline),
         ("bag recorder", bench_recorder),
         ("bag analysis of a 1 s bag", bench_analysis),
+        ("figures of a CASE-3 run, s each (target <= 0.3 idle; the CPU time is the nearer to it when loaded)",
+         bench_figures),
         ("sweep: in-process loop, steps/s per worker (target >= 50 000)", bench_loop_throughput),
         ("sweep: loop figures per case, ms (target < 50)", bench_loop_figures),
         ("sweep: scr_boundary.yaml end to end, s (target < 120 on 2 cores)", bench_scr_boundary),
