@@ -13,8 +13,7 @@ automatic placement, which measures the axes' tick labels again, has nothing to 
 Drawing is then mostly matplotlib's work per artist; :func:`_save` trims what adds no pixel: each linear axis gets only
 the ticks inside its view (:class:`_InView`), the tick labels are kept out of the layout measurement where nothing is
 placed by it (:func:`_settle_ticks`), text is drawn by :class:`_Renderer` and the PNG is encoded by :func:`_write_png`.
-Event lines are one collection per style. The figures are the same to the pixel (the figure tests compare the two
-renderers and decode the PNG).
+Event lines are one collection per style. The figures are matplotlib's own ``savefig`` of them to the pixel (tested).
 """
 
 from __future__ import annotations
@@ -47,7 +46,7 @@ __all__ = ["ZOOM_CYCLES", "overlay_figure", "overlay_plot", "power_figure", "pow
 DPI = 120
 #: zlib level of the PNGs: level 1 writes them 2-3x faster than the default 6, files ~1.5x larger.
 PNG_COMPRESSION = 1
-PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
+_PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
 #: Margins of every figure, inches: left (tick labels and y label), bottom (x label), between stacked axes sharing x.
 _LEFT_IN, _BOTTOM_IN, _GAP_IN = 0.9, 0.6, 0.22
 _XLABEL_IN, _YLABEL_IN = 0.26, 0.5  # axis labels from their axes: past the tick labels (4-5 digits at 10 pt)
@@ -198,8 +197,8 @@ def _chunk(kind: bytes, data: bytes) -> bytes:
 def _write_png(rgba: np.ndarray, path: Path) -> None:
     """Write an (h, w, 4) uint8 image as an 8-bit RGBA PNG, each row stored as its difference from the row above.
 
-    That filter ("up") leaves the plain backgrounds zeros, which deflate at :data:`PNG_COMPRESSION` packs fast.
-    Pillow's encoder tried all five filters on every row: half the PNG time of matplotlib's ``savefig``.
+    That filter ("up") leaves the plain backgrounds zeros, which deflate at :data:`PNG_COMPRESSION` packs fast;
+    Pillow's encoder, which ``savefig`` uses, tries all five filters on every row, most of its time.
     """
     height, width, _ = rgba.shape
     rows = rgba.reshape(height, 4 * width)
@@ -208,7 +207,7 @@ def _write_png(rgba: np.ndarray, path: Path) -> None:
     raw[0, 1:] = rows[0]
     np.subtract(rows[1:], rows[:-1], out=raw[1:, 1:])  # modulo 256, as PNG's filters
     ppm = round(DPI / 0.0254)
-    path.write_bytes(PNG_SIGNATURE + _chunk(b"IHDR", struct.pack(">IIBBBBB", width, height, 8, 6, 0, 0, 0))
+    path.write_bytes(_PNG_SIGNATURE + _chunk(b"IHDR", struct.pack(">IIBBBBB", width, height, 8, 6, 0, 0, 0))
                      + _chunk(b"pHYs", struct.pack(">IIB", ppm, ppm, 1))  # pixels per metre: the DPI
                      + _chunk(b"IDAT", zlib.compress(raw.data, PNG_COMPRESSION)) + _chunk(b"IEND", b""))
 
